@@ -1,0 +1,210 @@
+"""Dynamics quantities of a free-floating robot at one state (method.md §2).
+
+A :class:`State` is one configuration ``q`` and velocity ``v`` of the Pinocchio
+model (free-flyer base first, then the arm joints). It computes each quantity
+at most once, from a single kinematics update:
+
+* ``pin.crba`` in the WORLD convention gives the mass matrix ``M`` and, in the
+  same pass, the joint placements and world Jacobians;
+* one 6×6 solve gives the base/arm coupling ``X = M_bb⁻¹ M_bj``, from which the
+  zero-momentum base twist, the GJM, the reduced inertia and the reduced bias
+  all follow.
+
+Conventions: ``q = [p_B, quat_B (x, y, z, w), θ]``; ``v = [v_B, ω_B, θ̇]`` with
+the base twist in the base's LOCAL frame (Pinocchio's free flyer). Controlled
+frame twists are ``[v_E; ω_E]`` with world axes at the frame origin
+(``LOCAL_WORLD_ALIGNED``), the paper's convention.
+
+Why ``M_bb⁻¹ M_bj`` and not the centroidal map: the first six rows of ``M v``
+are the system's spatial momentum seen from the base frame, a fixed invertible
+transform of the centroidal momentum ``A_g v``. Hence both vanish together and
+``A_b⁻¹ A_m = M_bb⁻¹ M_bj`` (tested in ``tests/test_dynamics.py``).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+#: Rows of a LOCAL_WORLD_ALIGNED frame twist kept by a planar task: v_x, v_y, ω_z.
+PLANAR_ROWS = (0, 1, 5)
+#: Rows kept by a spatial task: all six.
+SPATIAL_ROWS = (0, 1, 2, 3, 4, 5)
+
+
+class Momentum(NamedTuple):
+    """Total momentum of the system about the inertial origin (method.md eq. (2))."""
+
+    linear: np.ndarray
+    """P = Σ m_i ṙ_i, shape (3,) [kg·m/s]."""
+    angular: np.ndarray
+    """L = Σ (I_i ω_i + m_i r_i × ṙ_i) about the inertial origin, shape (3,) [kg·m²/s]."""
+
+
+class SingularityMeasures(NamedTuple):
+    """How close the GJM is to losing rank (method.md §9)."""
+
+    determinant: float
+    """det J* for a square GJM, NaN otherwise [task units]."""
+    smallest_singular_value: float
+    """σ_min(J*) [task units]."""
+    manipulability: float
+    """Yoshikawa's √det(J* J*ᵀ) (the product of the singular values; √det(J*ᵀJ*) when
+    J* has more rows than columns) [task units]."""
+
+
+class FramePose(NamedTuple):
+    """Placement of the controlled frame in the inertial frame."""
+
+    rotation: np.ndarray
+    """A_E = [n_E s_E a_E], shape (3, 3): columns are the frame's unit axes in I."""
+    position: np.ndarray
+    """p_E, shape (3,) [m]."""
+
+
+class State:
+    """One state of a free-floating robot, with its dynamics quantities.
+
+    Build it with :meth:`gjmctl.Robot.state` (zero momentum by construction) or
+    :meth:`gjmctl.Robot.state_from_qv` (any ``q, v``). The arrays it returns
+    are computed on first use and cached; do not modify them.
+
+    Args:
+        model: Pinocchio model with a free-flyer root joint.
+        data: Pinocchio data of ``model``; this state uses it as scratch space.
+        frame_id: Index of the controlled frame in ``model.frames``.
+        rows: Rows of the frame twist that make up the task space.
+        q: Configuration, shape (nq,).
+        v: Velocity, shape (nv,); ``None`` means "zero momentum", computed
+            from ``theta_dot``.
+        theta_dot: Joint rates [rad/s], used when ``v`` is ``None``.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        frame_id: int,
+        rows: tuple[int, ...],
+        q: np.ndarray,
+        v: np.ndarray | None = None,
+        theta_dot: np.ndarray | None = None,
+    ) -> None:
+        self._model = model
+        self._data = data
+        self._frame_id = frame_id
+        self._rows = rows
+        self.q = np.array(q, dtype=float)
+        self.q.flags.writeable = False
+        # One pass: mass matrix, joint placements and world joint Jacobians.
+        pin.crba(model, data, self.q, pin.Convention.WORLD)
+        mass = np.triu(data.M)
+        self.mass_matrix = mass + np.triu(mass, 1).T
+        """Joint-space mass matrix M(q), shape (nv, nv) [kg, kg·m, kg·m²]."""
+        self.mass_matrix.flags.writeable = False
+        pin.updateFramePlacement(model, data, frame_id)
+        placement = data.oMf[frame_id]
+        self.frame_pose = FramePose(placement.rotation.copy(), placement.translation.copy())
+        """Pose (A_E, p_E) of the controlled frame in I."""
+        self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        self.coupling = np.linalg.solve(self.mass_matrix[:6, :6], self.mass_matrix[:6, 6:])
+        """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
+        if v is None:
+            rates = np.zeros(model.nv - 6) if theta_dot is None else np.asarray(theta_dot, float)
+            v = np.concatenate([-self.coupling @ rates, rates])
+        self.v = np.array(v, dtype=float)
+        self.v.flags.writeable = False
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Joint angles θ, shape (n,) [rad]."""
+        return self.q[7:]
+
+    @property
+    def theta_dot(self) -> np.ndarray:
+        """Joint rates θ̇, shape (n,) [rad/s]."""
+        return self.v[6:]
+
+    @property
+    def base_twist(self) -> np.ndarray:
+        """Base twist [v_B; ω_B] in the base's LOCAL frame, shape (6,) [m/s, rad/s]."""
+        return self.v[:6]
+
+    @property
+    def base_pose(self) -> pin.SE3:
+        """Placement of the base frame in I."""
+        return pin.XYZQUATToSE3(self.q[:7])
+
+    @cached_property
+    def gjm(self) -> np.ndarray:
+        """Generalized Jacobian Matrix J* = J_j − J_b M_bb⁻¹ M_bj (method.md eq. (4)).
+
+        Maps joint rates to the controlled-frame twist at zero momentum,
+        ``ξ_E = J* θ̇``. Shape (6, n) for a spatial task, (3, n) for a planar one.
+        """
+        jac = self._frame_jacobian
+        full = jac[:, 6:] - jac[:, :6] @ self.coupling
+        return full[list(self._rows), :]
+
+    @cached_property
+    def reduced_inertia(self) -> np.ndarray:
+        """Reduced inertia H* = M_jj − M_jb M_bb⁻¹ M_bj (method.md eq. (3)), shape (n, n).
+
+        The Schur complement of the base block: symmetric positive definite
+        [kg·m²].
+        """
+        mass = self.mass_matrix
+        reduced = mass[6:, 6:] - mass[6:, :6] @ self.coupling
+        return 0.5 * (reduced + reduced.T)
+
+    @cached_property
+    def nonlinear_effects(self) -> np.ndarray:
+        """Full Coriolis/centrifugal vector c(q, v) (zero gravity), shape (nv,) [N, N·m]."""
+        return pin.nonLinearEffects(self._model, self._data, self.q, self.v).copy()
+
+    @cached_property
+    def reduced_bias(self) -> np.ndarray:
+        """Reduced bias c* = C* θ̇ = c_j − M_jb M_bb⁻¹ c_b (method.md eq. (3)), shape (n,) [N·m].
+
+        With the base force-free, ``H* θ̈ + c* = τ`` holds exactly.
+        """
+        bias = self.nonlinear_effects
+        return bias[6:] - self.coupling.T @ bias[:6]
+
+    @cached_property
+    def frame_twist(self) -> np.ndarray:
+        """Controlled-frame twist [v_E; ω_E] (world axes at the frame), shape (6,) [m/s, rad/s]."""
+        return self._frame_jacobian @ self.v
+
+    @cached_property
+    def center_of_mass(self) -> np.ndarray:
+        """System centre of mass in I, shape (3,) [m]."""
+        return pin.centerOfMass(self._model, self._data, self.q).copy()
+
+    @cached_property
+    def momentum(self) -> Momentum:
+        """Total linear and angular momentum about the inertial origin (method.md eq. (2))."""
+        centroidal = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
+        linear = centroidal.linear.copy()
+        com = self._data.com[0]
+        return Momentum(linear, centroidal.angular + np.cross(com, linear))
+
+    @cached_property
+    def kinetic_energy(self) -> float:
+        """Kinetic energy ½ vᵀ M v [J]."""
+        return 0.5 * float(self.v @ self.mass_matrix @ self.v)
+
+    @cached_property
+    def singularity(self) -> SingularityMeasures:
+        """Determinant, smallest singular value and manipulability of J* (method.md §9)."""
+        gjm = self.gjm
+        singular_values = np.linalg.svd(gjm, compute_uv=False)
+        square = gjm.shape[0] == gjm.shape[1]
+        return SingularityMeasures(
+            determinant=float(np.linalg.det(gjm)) if square else float("nan"),
+            smallest_singular_value=float(singular_values[-1]),
+            manipulability=float(np.prod(singular_values)),
+        )

@@ -1,0 +1,62 @@
+"""Shared fixtures and helpers for the gjmctl tests."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import gjmctl
+from gjmctl.reference import ExplicitModel
+
+#: The satellite body of the paper's robot A, used for mounted arms.
+SATELLITE = gjmctl.BaseBody(mass=2000.0, inertia=(1933.0, 1936.0, 2537.0), size=(3.5, 3.5, 3.5))
+#: Robots the dynamics tests run on: the paper's two and two mounted arms.
+ROBOT_NAMES = ("sixdof", "planar3", "ur5", "panda")
+#: Random configurations per robot in the property tests.
+SAMPLES = 50
+
+
+@functools.cache
+def robot_named(name: str, task: str | None = None) -> gjmctl.Robot:
+    """A robot by test name: a bundled model or an arm mounted on :data:`SATELLITE`."""
+    if name in gjmctl.BUNDLED_MODELS:
+        return gjmctl.load_robot(name, task=task)
+    return gjmctl.mount_arm(name, SATELLITE)
+
+
+@functools.cache
+def explicit_model(robot: gjmctl.Robot) -> ExplicitModel:
+    """The explicit Umetani–Yoshida model of the robot's URDF."""
+    return ExplicitModel(robot.urdf_xml, robot.frame_name, robot.joint_names)
+
+
+def random_pose(rng: np.random.Generator) -> gjmctl.Pose:
+    """A random base placement: uniform rotation, position within ±5 m."""
+    return gjmctl.Pose(
+        pin.Quaternion(*rng.normal(size=4)).normalized().matrix(), rng.uniform(-5, 5, 3)
+    )
+
+
+def random_states(robot: gjmctl.Robot, seed: int = 7, count: int = SAMPLES):
+    """Zero-momentum states at random angles (±π), rates (±1 rad/s) and base poses."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        theta = rng.uniform(-np.pi, np.pi, robot.n)
+        theta_dot = rng.uniform(-1.0, 1.0, robot.n)
+        pose = random_pose(rng)
+        yield pose, robot.state(theta, theta_dot, base_pose=pose)
+
+
+def relative_error(actual: np.ndarray, expected: np.ndarray) -> float:
+    """max |actual − expected| / max(|expected|, tiny): the one closeness measure of these tests."""
+    scale = max(float(np.abs(expected).max()), 1e-300)
+    return float(np.abs(np.asarray(actual) - expected).max()) / scale
+
+
+@pytest.fixture(params=ROBOT_NAMES)
+def robot(request: pytest.FixtureRequest) -> gjmctl.Robot:
+    """Each robot of :data:`ROBOT_NAMES` in turn (spatial task)."""
+    return robot_named(request.param, task="spatial" if request.param == "planar3" else None)

@@ -1,0 +1,41 @@
+"""The command line, run as a user runs it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from gjmctl.__main__ import main
+
+
+def run_cli(*arguments: str) -> subprocess.CompletedProcess:
+    """Run ``python -m gjmctl ARGUMENTS`` in a fresh process."""
+    return subprocess.run(
+        [sys.executable, "-m", "gjmctl", *arguments], capture_output=True, text=True, check=False
+    )
+
+
+def test_info_prints_bodies_joints_frame_and_matrices():
+    result = run_cli("info", "sixdof")
+    assert result.returncode == 0, result.stderr
+    for expected in ("base", "2000.000 kg", "joint6", "controlled frame end_effector", "GJM J*", "H*"):
+        assert expected in result.stdout
+    assert "total mass 2125.000 kg" in result.stdout
+
+
+def test_info_on_a_planar_model_shows_a_three_row_gjm(capsys):
+    assert main(["info", "planar3"]) == 0
+    output = capsys.readouterr().out
+    assert "planar task" in output
+    gjm_block = output.split("GJM J* at θ = 0:\n")[1].split("reduced inertia")[0]
+    assert gjm_block.count("[") == 4  # outer bracket + three rows
+
+
+def test_a_user_mistake_is_one_line_with_exit_status_2():
+    result = run_cli("info", "sixdoff")
+    assert result.returncode == 2
+    assert result.stderr.strip() == (
+        "gjmctl: error: unknown model 'sixdoff' in the bundled models; "
+        "valid model names: planar3, planar3_arm, sixdof"
+    )
+    assert "Traceback" not in result.stderr
