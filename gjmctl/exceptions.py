@@ -51,3 +51,14 @@ class UnknownNameError(GjmctlError, KeyError):
 
 class StateError(GjmctlError, ValueError):
     """A state vector (joint angles, rates, base pose) has the wrong size or values."""
+
+
+class GainError(GjmctlError, ValueError):
+    """A controller parameter (gain, saturation limit, period) is invalid.
+
+    The message names the parameter and says what was expected.
+    """
+
+
+class ControllerError(GjmctlError, RuntimeError):
+    """A controller cannot compute a command (e.g. an exactly singular GJM, a missing hold)."""
