@@ -124,6 +124,16 @@ class Robot:
         rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
         return State(self.model, self.data, self.frame_id, self.rows, q, theta_dot=rates)
 
+    def state_at(self, q: np.ndarray, theta_dot: np.ndarray | None = None) -> State:
+        """The zero-momentum state at a full configuration ``q`` with joint rates ``theta_dot``.
+
+        Raises:
+            StateError: ``q`` or ``theta_dot`` has the wrong length or is not finite.
+        """
+        q = _finite_vector(q, self.model.nq, "q")
+        rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
+        return State(self.model, self.data, self.frame_id, self.rows, q, theta_dot=rates)
+
     def state_from_qv(self, q: np.ndarray, v: np.ndarray) -> State:
         """A state from a full Pinocchio configuration and velocity (momentum not imposed).
 

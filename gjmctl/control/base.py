@@ -1,0 +1,48 @@
+"""The interface every controller shares: a measured state and a target in, a torque out."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+
+from gjmctl.dynamics import State
+from gjmctl.pose_error import PoseError
+
+
+class Target(NamedTuple):
+    """Desired pose and twist of the controlled frame at one instant (method.md eq. (36)(37))."""
+
+    rotation: np.ndarray
+    """A_T(k), shape (3, 3): the target frame's axes in I."""
+    position: np.ndarray
+    """p_T(k), shape (3,) [m]."""
+    linear_velocity: np.ndarray
+    """v_d(k), shape (3,) [m/s]; zero for a stationary target."""
+    angular_velocity: np.ndarray
+    """ω_d(k), shape (3,) [rad/s]; zero for a stationary target."""
+
+
+class ControlOutput(NamedTuple):
+    """What a controller computes at one control instant kT."""
+
+    torque: np.ndarray
+    """Joint torque command τ_d(k), shape (n,) [N·m]."""
+    error: PoseError
+    """Unsaturated pose error e_L, E_A, e_A against the target."""
+    lyapunov: float
+    """W(k) = k_L e_Lᵀe_L + ½ k_A E_AᵀE_A + θ̇ᵀH*θ̇ (eq. (22)) with this law's gains [J]."""
+
+
+class Controller(ABC):
+    """A joint-torque control law evaluated at the sampling instants kT.
+
+    A controller sees only measured quantities: the :class:`~gjmctl.State`
+    built from the measured q and v, and the target. It keeps no hidden copy
+    of the plant.
+    """
+
+    @abstractmethod
+    def command(self, state: State, target: Target) -> ControlOutput:
+        """The torque command for the measured ``state`` and the ``target`` at kT."""

@@ -1,0 +1,199 @@
+"""Simulated plants: what the controller's commands act on.
+
+Three plants, one interface (``advance``), all on the Pinocchio model of a
+:class:`~gjmctl.Robot`:
+
+* :class:`TorquePlant` — the plant of record. The full floating-base dynamics
+  on all 6 + n degrees of freedom (Pinocchio's ABA, the base force-free),
+  torques held over each control period (zero-order hold), integrated with
+  classical RK4 on the configuration manifold (``pin.integrate``).
+* :class:`VelocityServoPlant` — joints with ideal velocity servos: θ̇ follows
+  the commanded rate held over T1, the base responds through momentum
+  conservation (q̇ = [−M_bb⁻¹M_bj θ̇; θ̇]); optionally a first-order servo of
+  bandwidth ``1/time_constant``.
+* :class:`DiscreteModelPlant` — the paper's analysis model (7): backward Euler
+  on the reduced dynamics, with the torque of step k depending on θ̇(k). It is
+  stable for any positive gains, unlike the held-torque plant (method.md §10).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from gjmctl.dynamics import State
+from gjmctl.robot import Robot
+
+
+class PlantState(NamedTuple):
+    """Configuration and velocity of the whole system."""
+
+    q: np.ndarray
+    """Pinocchio configuration, shape (nq,)."""
+    v: np.ndarray
+    """Pinocchio velocity, shape (nv,) (base twist in the LOCAL frame)."""
+
+
+def rk4_step(
+    model: pin.Model, q: np.ndarray, v: np.ndarray, step: float, acceleration: Callable
+) -> PlantState:
+    """One classical RK4 step of q̇ = v, v̇ = a(q, v) on the configuration manifold.
+
+    Stage configurations are reached with ``pin.integrate`` from q, so the
+    base quaternion stays unit-norm.
+    """
+    half = 0.5 * step
+    a1 = acceleration(q, v)
+    v2 = v + half * a1
+    a2 = acceleration(pin.integrate(model, q, half * v), v2)
+    v3 = v + half * a2
+    a3 = acceleration(pin.integrate(model, q, half * v2), v3)
+    v4 = v + step * a3
+    a4 = acceleration(pin.integrate(model, q, step * v3), v4)
+    q_next = pin.integrate(model, q, step / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4))
+    return PlantState(q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+
+
+class TorquePlant:
+    """Floating-base dynamics under joint torques held over each period (zero-order hold).
+
+    Args:
+        robot: The robot.
+        max_step: Largest RK4 step [s]; each hold interval is split into equal
+            steps no longer than this.
+    """
+
+    def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
+        self.robot = robot
+        self.max_step = max_step
+        self._data = robot.model.createData()
+        self._generalized = np.zeros(robot.model.nv)
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
+        self._generalized[6:] = torque
+        return pin.aba(self.robot.model, self._data, q, v, self._generalized).copy()
+
+    def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
+        """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
+        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        step = duration / steps
+        q, v = state
+        for _ in range(steps):
+            q, v = rk4_step(
+                self.robot.model, q, v, step, lambda q, v: self.acceleration(q, v, torque)
+            )
+        return PlantState(q, v)
+
+
+class VelocityServoPlant:
+    """Joints following commanded rates; the base moves so that momentum stays zero.
+
+    Args:
+        robot: The robot.
+        time_constant: Servo time constant [s]; 0 means an ideal servo
+            (θ̇ = command at once).
+        max_step: Largest RK4 step [s] of the base/joint kinematics.
+    """
+
+    def __init__(self, robot: Robot, time_constant: float = 0.0, max_step: float = 0.001) -> None:
+        self.robot = robot
+        self.time_constant = time_constant
+        self.max_step = max_step
+        self._data = robot.model.createData()
+
+    def _zero_momentum_velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+        mass = pin.crba(self.robot.model, self._data, q)
+        upper = np.triu(mass)
+        base = np.linalg.solve((upper + np.triu(upper, 1).T)[:6, :6], upper[:6, 6:] @ theta_dot)
+        return np.concatenate([-base, theta_dot])
+
+    def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
+        """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""
+        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        step = duration / steps
+        q = state.q
+        theta_dot = state.v[6:].copy()
+        model = self.robot.model
+        for _ in range(steps):
+            if self.time_constant > 0.0:  # exact first-order response over the step
+                decay = np.exp(-step / self.time_constant)
+                start, theta_dot = theta_dot, rate + (theta_dot - rate) * decay
+                average = rate + (start - rate) * (1 - decay) * self.time_constant / step
+            else:
+                theta_dot = average = np.asarray(rate, dtype=float)
+            # RK4 on q̇ = v(q, θ̇) with θ̇ the step's average rate.
+            k1 = self._zero_momentum_velocity(q, average)
+            k2 = self._zero_momentum_velocity(pin.integrate(model, q, 0.5 * step * k1), average)
+            k3 = self._zero_momentum_velocity(pin.integrate(model, q, 0.5 * step * k2), average)
+            k4 = self._zero_momentum_velocity(pin.integrate(model, q, step * k3), average)
+            q = pin.integrate(model, q, step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+        return PlantState(q, self._zero_momentum_velocity(q, theta_dot))
+
+
+class DiscreteModelPlant:
+    """The paper's discrete analysis model (7), closed around the controller.
+
+    One step from k−1 to k solves, for the unknown θ̇(k),
+
+    ``H*(k−1) {θ̇(k) − θ̇(k−1)} = −T {c*(θ(k−1), θ̇(k)) − τ(k)}``, with
+    ``q(k) = q(k−1) ⊕ T v(θ̇(k))`` (zero-momentum base twist) and
+    ``τ(k) = controller(state(q(k), θ̇(k)))``,
+
+    i.e. backward Euler: the damping of step k acts on θ̇(k), as Theorem 1
+    assumes. The paper's error updates (9)(15) are the first-order expansion
+    of the forward kinematics used here. The equation is solved by Newton's
+    method with a forward-difference Jacobian (τ is affine in θ̇ at fixed q,
+    so a few iterations reach rounding).
+
+    Args:
+        robot: The robot.
+        tolerance: Newton stops when the residual is below this [N·m·s].
+        max_iterations: Newton iteration limit.
+    """
+
+    def __init__(self, robot: Robot, tolerance: float = 1e-10, max_iterations: int = 20) -> None:
+        self.robot = robot
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+
+    def advance(
+        self, state: PlantState, torque_of: Callable[[State], np.ndarray], period: float
+    ) -> tuple[PlantState, np.ndarray]:
+        """One step of (7); ``torque_of`` maps the measured state at k to τ(k) [N·m].
+
+        Returns:
+            The zero-momentum state at k and the torque τ(k) it was reached with.
+        """
+        robot = self.robot
+        start = robot.state_from_qv(state.q, state.v)
+        inertia = start.reduced_inertia
+        previous = state.v[6:]
+
+        def residual(theta_dot: np.ndarray) -> tuple[np.ndarray, State, np.ndarray]:
+            base_twist = -start.coupling @ theta_dot
+            q = pin.integrate(
+                robot.model, state.q, period * np.concatenate([base_twist, theta_dot])
+            )
+            new = robot.state_at(q, theta_dot)
+            torque = torque_of(new)
+            bias = robot.state_at(state.q, theta_dot).reduced_bias
+            return inertia @ (theta_dot - previous) + period * (bias - torque), new, torque
+
+        theta_dot = previous.copy()
+        value, new, torque = residual(theta_dot)
+        for _ in range(self.max_iterations):
+            if np.abs(value).max() <= self.tolerance:
+                break
+            scale = 1e-7 * (1.0 + np.abs(theta_dot).max())
+            jacobian = np.empty((robot.n, robot.n))
+            for column in range(robot.n):
+                probe = theta_dot.copy()
+                probe[column] += scale
+                jacobian[:, column] = (residual(probe)[0] - value) / scale
+            theta_dot = theta_dot - np.linalg.solve(jacobian, value)
+            value, new, torque = residual(theta_dot)
+        return PlantState(new.q, new.v), torque

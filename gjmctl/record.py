@@ -1,0 +1,192 @@
+"""The run record: everything a simulation computed, as one self-describing ``.npz``.
+
+A record loads with plain NumPy::
+
+    with np.load("run.npz") as f:
+        meta = json.loads(str(f["meta"]))     # scenario text, hashes, versions, complete flag
+        t, e_L = f["time"], f["position_error"]
+
+Every channel is an array whose first axis is the control step k (time kT);
+:data:`CHANNELS` lists them with shapes and units. ``meta`` is a JSON string
+with at least the keys of :data:`META_KEYS`. Files are written atomically (a
+temporary file in the same folder, then ``os.replace``), so a reader never sees
+half a file; an interrupted or diverging run is saved with ``complete: false``
+and a ``status`` message.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gjmctl.exceptions import GjmctlError
+from gjmctl.robot import Robot
+
+#: Channel name -> (shape after the step axis, unit, meaning). ``n``: arm joints,
+#: ``nq``/``nv``: Pinocchio sizes, ``m``: robots (1 for a single robot).
+CHANNELS: dict[str, tuple[str, str, str]] = {
+    "time": ("", "s", "time kT of the control step"),
+    "q": ("nq", "m, -, rad", "Pinocchio configuration [p_B, quat_B, θ]"),
+    "v": ("nv", "m/s, rad/s", "Pinocchio velocity [v_B (local), ω_B (local), θ̇]"),
+    "theta_dot": ("n", "rad/s", "measured joint rates"),
+    "torque_command": ("n", "N·m", "torque computed by the controller at kT"),
+    "torque_applied": ("n", "N·m", "torque the plant received over [kT, (k+1)T)"),
+    "rate_command": ("n", "rad/s", "joint-rate command of velocity servos at kT (NaN if none)"),
+    "target_position": ("3", "m", "desired position p_T(k) of the controlled frame"),
+    "target_rotation": ("3x3", "-", "desired orientation A_T(k)"),
+    "target_linear_velocity": ("3", "m/s", "desired linear velocity v_d(k)"),
+    "target_angular_velocity": ("3", "rad/s", "desired angular velocity ω_d(k)"),
+    "frame_position": ("3", "m", "controlled-frame position p_E(k)"),
+    "frame_rotation": ("3x3", "-", "controlled-frame orientation A_E(k)"),
+    "frame_twist": ("6", "m/s, rad/s", "controlled-frame twist [v_E; ω_E]"),
+    "position_error": ("3", "m", "e_L(k) = p_T − p_E (eq. (8))"),
+    "orientation_error": ("3", "-", "e_A(k) (eq. (16))"),
+    "lyapunov": ("", "J", "W(k) of eq. (22)"),
+    "damping_margin": ("", "-", "sampled damping margin μ(k) of method.md §10"),
+    "momentum_linear": ("3", "kg·m/s", "total linear momentum"),
+    "momentum_angular": ("3", "kg·m²/s", "total angular momentum about the inertial origin"),
+    "center_of_mass": ("3", "m", "system centre of mass"),
+    "gjm_determinant": ("m", "-", "det J* per robot (NaN if J* is not square)"),
+    "gjm_min_singular": ("m", "-", "smallest singular value of J* per robot"),
+    "base_position": ("3", "m", "base position p_B"),
+    "base_rotation": ("3x3", "-", "base orientation R_B"),
+}
+
+#: Keys every record's ``meta`` has.
+META_KEYS = (
+    "format",
+    "complete",
+    "status",
+    "scenario_name",
+    "scenario_text",
+    "model_source",
+    "model_sha256",
+    "model_urdf",
+    "package_dirs",
+    "robot",
+    "joint_names",
+    "frame",
+    "task",
+    "period",
+    "gjmctl_version",
+    "pinocchio_version",
+)
+FORMAT = "gjmctl-run-1"
+
+
+class RunRecordError(GjmctlError):
+    """A file is not a readable gjmctl run record."""
+
+
+@dataclass
+class RunRecord:
+    """A run's channels (arrays with the step axis first) and its metadata.
+
+    Attributes:
+        channels: Channel name -> array, see :data:`CHANNELS`.
+        meta: Metadata, see :data:`META_KEYS`.
+        path: Where the record was loaded from or last saved, if anywhere.
+    """
+
+    channels: dict[str, np.ndarray]
+    meta: dict[str, Any]
+    path: Path | None = field(default=None, compare=False)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name]
+
+    @property
+    def complete(self) -> bool:
+        """Whether the run reached its planned duration."""
+        return bool(self.meta["complete"])
+
+    @property
+    def steps(self) -> int:
+        """Number of recorded control steps."""
+        return len(self.channels["time"])
+
+    def save(self, path: str | Path) -> Path:
+        """Write the record atomically to ``path`` (``.npz``) and return the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(
+            dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+        )
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                np.savez_compressed(stream, meta=np.array(json.dumps(self.meta)), **self.channels)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
+        self.path = path
+        return path
+
+
+def model_meta(robot: Robot) -> dict[str, Any]:
+    """The ``meta`` entries that describe the robot model of a run.
+
+    The URDF text itself is stored, so playback draws exactly what was
+    simulated; ``model_sha256`` lets a reader warn when the file at
+    ``model_source`` has changed since.
+    """
+    return {
+        "model_source": robot.source,
+        "model_sha256": robot.urdf_sha256,
+        "model_urdf": robot.urdf_xml,
+        "package_dirs": list(robot.package_dirs),
+        "robot": robot.name,
+        "joint_names": list(robot.joint_names),
+        "frame": robot.frame_name,
+        "task": robot.task,
+    }
+
+
+class Recorder:
+    """Collects one row of channels per control step, then builds a :class:`RunRecord`."""
+
+    def __init__(self, meta: dict[str, Any]) -> None:
+        self._rows: dict[str, list[np.ndarray]] = {}
+        self._meta = dict(meta)
+
+    def append(self, **row: Any) -> None:
+        """Add one step; every call must give the same channels."""
+        for name, value in row.items():
+            self._rows.setdefault(name, []).append(np.asarray(value, dtype=float))
+
+    def record(self, complete: bool, status: str) -> RunRecord:
+        """The record of the steps appended so far."""
+        channels = {name: np.array(values) for name, values in self._rows.items()}
+        return RunRecord(channels, {**self._meta, "complete": complete, "status": status})
+
+
+def load_run(path: str | Path) -> RunRecord:
+    """Load a run record written by gjmctl.
+
+    Raises:
+        RunRecordError: The file is missing, not an ``.npz`` or not a gjmctl
+            record (the message says which).
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            if not isinstance(archive, np.lib.npyio.NpzFile) or "meta" not in archive.files:
+                raise RunRecordError(f"{path} is not a gjmctl run record: it has no 'meta' entry")
+            meta = json.loads(str(archive["meta"]))
+            channels = {name: archive[name] for name in archive.files if name != "meta"}
+    except FileNotFoundError as exc:
+        raise RunRecordError(f"no such run record: {path}") from exc
+    except (OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        raise RunRecordError(f"{path} is not a gjmctl run record (.npz): {exc}") from exc
+    if meta.get("format") != FORMAT:
+        raise RunRecordError(
+            f"{path} is not a gjmctl run record: format {meta.get('format')!r}, expected {FORMAT!r}"
+        )
+    return RunRecord(channels, meta, path)
