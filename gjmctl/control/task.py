@@ -1,0 +1,132 @@
+"""The task space of a law: linear and angular rows, and the (saturated) task errors.
+
+A GJM has one row per task row of the controlled-frame twist
+``[v_x, v_y, v_z, ω_x, ω_y, ω_z]`` (``Robot.rows``). Rows below 3 are linear,
+rows 3 and above angular, so the planar task ``(0, 1, 5)`` has linear axes
+(x, y) and angular axis (z): ``J_L*`` is the GJM's first two rows, ``J_A*`` its
+last, and the laws use the x, y components of e_L and the z component of e_A.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from gjmctl.control.base import Target
+from gjmctl.dynamics import State
+from gjmctl.pose_error import PoseError, pose_error, saturate_orientation, saturate_position
+
+
+class TaskSplit(NamedTuple):
+    """Which task rows are linear and which angular (method.md eq. (5)(6))."""
+
+    linear_rows: tuple[int, ...]
+    """Positions, among the GJM's rows, of the linear rows (J_L* = J*[linear_rows])."""
+    angular_rows: tuple[int, ...]
+    """Positions, among the GJM's rows, of the angular rows (J_A* = J*[angular_rows])."""
+    linear_axes: tuple[int, ...]
+    """Components of e_L and v_E (x=0, y=1, z=2) that the linear rows control."""
+    angular_axes: tuple[int, ...]
+    """Components of e_A and ω_E (x=0, y=1, z=2) that the angular rows control."""
+
+    @property
+    def size(self) -> int:
+        """Task dimension (number of GJM rows)."""
+        return len(self.linear_rows) + len(self.angular_rows)
+
+    def stack(self, linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
+        """Place a linear and an angular part in task-row order, shape (size,)."""
+        vector = np.empty(self.size)
+        vector[list(self.linear_rows)] = linear
+        vector[list(self.angular_rows)] = angular
+        return vector
+
+    def block_diag(self, linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
+        """diag(K_L, K_A) in task-row order, shape (size, size)."""
+        matrix = np.zeros((self.size, self.size))
+        matrix[np.ix_(self.linear_rows, self.linear_rows)] = linear
+        matrix[np.ix_(self.angular_rows, self.angular_rows)] = angular
+        return matrix
+
+
+def split_task(rows: tuple[int, ...]) -> TaskSplit:
+    """Split task rows (``Robot.rows``) into their linear and angular parts.
+
+    Args:
+        rows: Rows of a LOCAL_WORLD_ALIGNED twist kept by the task, e.g.
+            ``(0, 1, 2, 3, 4, 5)`` or ``(0, 1, 5)``.
+    """
+    linear = tuple(i for i, row in enumerate(rows) if row < 3)
+    angular = tuple(i for i, row in enumerate(rows) if row >= 3)
+    return TaskSplit(
+        linear_rows=linear,
+        angular_rows=angular,
+        linear_axes=tuple(rows[i] for i in linear),
+        angular_axes=tuple(rows[i] - 3 for i in angular),
+    )
+
+
+class TaskError(NamedTuple):
+    """Pose error of the controlled frame, full and restricted to the task (eq. (34)(35))."""
+
+    error: PoseError
+    """Unsaturated e_L, E_A, e_A (all components)."""
+    linear: np.ndarray
+    """ē_L on the task's linear axes, shape (len(linear_axes),) [m] (eq. (34))."""
+    angular: np.ndarray
+    """ē_A on the task's angular axes, shape (len(angular_axes),) [-] (eq. (35))."""
+
+
+def task_error(
+    state: State,
+    target: Target,
+    split: TaskSplit,
+    position_limit: float = np.inf,
+    orientation_limit: float = np.inf,
+) -> TaskError:
+    """The pose error against ``target`` and its saturated task components.
+
+    The position saturation (34) acts on the task's components of e_L (all
+    three for a spatial task, x and y for a planar one); the orientation
+    saturation (35) compares the full ‖E_A‖ with √2 e_Amax and scales e_A,
+    whose task components are then kept.
+
+    Args:
+        state: The measured state (uses the controlled-frame pose).
+        target: The desired pose.
+        split: The task's linear and angular rows.
+        position_limit: e_Lmax [m]; ``inf`` disables (34).
+        orientation_limit: e_Amax [-]; ``inf`` disables (35).
+    """
+    pose = state.frame_pose
+    error = pose_error(pose.rotation, pose.position, target.rotation, target.position)
+    linear = saturate_position(error.position[list(split.linear_axes)], position_limit)
+    angular = saturate_orientation(error, orientation_limit)[list(split.angular_axes)]
+    return TaskError(error, linear, angular)
+
+
+def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: float) -> float:
+    """W(k) = k_L e_Lᵀe_L + ½ k_A E_AᵀE_A + θ̇ᵀH*θ̇ (method.md eq. (22)) [J].
+
+    Uses the unsaturated errors: e_L on the task's linear axes and the full
+    9-vector E_A (for a planar task whose frame stays in the plane only the
+    in-plane axes differ, so E_A is already "on the task"). The orientation
+    term is dropped for a task without angular rows.
+
+    Args:
+        state: The measured state (uses θ̇ and H*).
+        errors: The task errors of :func:`task_error`.
+        split: The task's linear and angular rows.
+        kL: Position stiffness k_L [N/m].
+        kA: Orientation stiffness k_A [N·m].
+    """
+    error = errors.error
+    position = error.position[list(split.linear_axes)]
+    orientation = float(error.axes @ error.axes) if split.angular_rows else 0.0
+    theta_dot = state.theta_dot
+    return (
+        kL * float(position @ position)
+        + 0.5 * kA * orientation
+        + float(theta_dot @ state.reduced_inertia @ theta_dot)
+    )

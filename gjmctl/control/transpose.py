@@ -1,0 +1,143 @@
+"""The basic transpose-GJM law (method.md eq. (18)) with the error saturations (34)(35).
+
+    τ_d(k) = J_L*ᵀ(k){k_L ē_L(k) − K_L v_E(k)} + J_A*ᵀ(k){k_A ē_A(k) − K_A ω_E(k)}
+
+with ``v_E = J_L* θ̇``, ``ω_E = J_A* θ̇`` (eq. (5)(6)): the measured joint rates
+through the GJM, which equal the controlled-frame twist at zero momentum. No
+inverse of the GJM is needed, so the law stays bounded through singular
+configurations (method.md §9).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from gjmctl.control.base import Controller, ControlOutput, Target
+from gjmctl.control.gains import positive_scalar, saturation_limit, spd_matrix
+from gjmctl.control.task import TaskError, lyapunov, split_task, task_error
+from gjmctl.dynamics import State
+from gjmctl.exceptions import GainError
+from gjmctl.robot import Robot
+
+
+class Gains(NamedTuple):
+    """The gains of law (18) at one instant (constant, or scheduled by eq. (38))."""
+
+    position_stiffness: float
+    """Position stiffness k_L [N/m]."""
+    orientation_stiffness: float
+    """Orientation stiffness k_A [N·m]."""
+    linear_damping: np.ndarray
+    """Linear damping K_L, shape (linear rows, linear rows) [N·s/m]."""
+    angular_damping: np.ndarray
+    """Angular damping K_A, shape (angular rows, angular rows) [N·m·s/rad]."""
+
+
+class TransposeLaw(Controller):
+    """Basic transpose-GJM law (method.md eq. (18)), saturations (34)(35) optional.
+
+    Args:
+        robot: The robot; its task rows fix the sizes of K_L and K_A.
+        kL: Position stiffness k_L > 0 [N/m].
+        kA: Orientation stiffness k_A > 0 [N·m].
+        KL: Linear damping K_L, symmetric positive definite, of the task's
+            linear dimension (3 spatial, 2 planar): a scalar, a diagonal or a
+            matrix [N·s/m].
+        KA: Angular damping K_A, likewise, of the angular dimension (3 spatial,
+            1 planar) [N·m·s/rad].
+        eL_max: Position-error saturation e_Lmax > 0 of eq. (34) [m]; ``inf``: none.
+        eA_max: Orientation-error saturation e_Amax > 0 of eq. (35) [-]; ``inf``: none.
+
+    Raises:
+        GainError: A gain or limit is invalid; the message names it.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        kL: float,
+        kA: float,
+        KL: float | np.ndarray,
+        KA: float | np.ndarray,
+        eL_max: float = np.inf,
+        eA_max: float = np.inf,
+    ) -> None:
+        self.robot = robot
+        self.split = split_task(robot.rows)
+        self.gains = Gains(
+            position_stiffness=positive_scalar(kL, "kL", "N/m"),
+            orientation_stiffness=positive_scalar(kA, "kA", "N·m"),
+            linear_damping=spd_matrix(KL, "KL", len(self.split.linear_rows), "N·s/m"),
+            angular_damping=spd_matrix(KA, "KA", len(self.split.angular_rows), "N·m·s/rad"),
+        )
+        """The constant gains k_L, k_A, K_L, K_A as validated."""
+        self.eL_max = saturation_limit(eL_max, "eL_max", "m")
+        """e_Lmax of eq. (34) [m]."""
+        self.eA_max = saturation_limit(eA_max, "eA_max")
+        """e_Amax of eq. (35) [-]."""
+
+    def gains_at(self, target: Target) -> Gains:
+        """The gains used against ``target``: the constant ones for law (18)."""
+        return self.gains
+
+    def command(self, state: State, target: Target) -> ControlOutput:
+        """τ_d(k) of eq. (18) for the measured ``state`` and the ``target`` at kT.
+
+        Returns:
+            The torque [N·m], the unsaturated pose error and W(k) of eq. (22)
+            (see :meth:`lyapunov`).
+        """
+        gains = self.gains_at(target)
+        errors = task_error(state, target, self.split, self.eL_max, self.eA_max)
+        return ControlOutput(
+            torque=self.torque(state, errors, gains),
+            error=errors.error,
+            lyapunov=self.lyapunov(state, errors, gains),
+        )
+
+    def torque(self, state: State, errors: TaskError, gains: Gains) -> np.ndarray:
+        """The torque of eq. (18) with the given (saturated) task errors and gains [N·m]."""
+        split = self.split
+        gjm = state.gjm
+        twist = gjm @ state.theta_dot  # [v_E; ω_E] on the task rows, eq. (5)(6)
+        linear, angular = list(split.linear_rows), list(split.angular_rows)
+        wrench = split.stack(
+            gains.position_stiffness * errors.linear - gains.linear_damping @ twist[linear],
+            gains.orientation_stiffness * errors.angular - gains.angular_damping @ twist[angular],
+        )
+        return gjm.T @ wrench
+
+    def lyapunov(self, state: State, errors: TaskError, gains: Gains) -> float:
+        """W(k) of method.md eq. (22) with the gains k_L, k_A in use [J] (see :func:`lyapunov`)."""
+        return lyapunov(
+            state, errors, self.split, gains.position_stiffness, gains.orientation_stiffness
+        )
+
+    def damping_margin(self, state: State, period: float, target: Target | None = None) -> float:
+        """Sampled damping margin μ(k) = T λ_max(H*⁻¹ J*ᵀ diag(K_L, K_A) J*) (method.md §10).
+
+        The generalized eigenvalue problem of the pair (J*ᵀKJ*, H*) is made
+        symmetric with the Cholesky factor H* = LLᵀ: the eigenvalues are those
+        of L⁻¹ J*ᵀ K J* L⁻ᵀ. On a zero-order-hold plant the damping loop is
+        stable only while μ < 2.
+
+        Args:
+            state: The measured state (uses J* and H*).
+            period: Sampling period T > 0 [s].
+            target: With a target, the damping scheduled for it (eq. (38));
+                without, the nominal K_L, K_A (the largest damping, so the
+                conservative margin).
+
+        Returns:
+            μ(k) [-].
+        """
+        if not (np.isfinite(period) and period > 0.0):
+            raise GainError(f"period must be a positive finite time [s], got {period!r}")
+        gains = self.gains if target is None else self.gains_at(target)
+        damping = self.split.block_diag(gains.linear_damping, gains.angular_damping)
+        factor = np.linalg.cholesky(state.reduced_inertia)
+        scaled = np.linalg.solve(factor, state.gjm.T)  # L⁻¹ J*ᵀ, shape (n, rows)
+        symmetric = scaled @ damping @ scaled.T
+        return period * float(np.linalg.eigvalsh(0.5 * (symmetric + symmetric.T))[-1])
