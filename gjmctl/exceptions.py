@@ -62,3 +62,7 @@ class GainError(GjmctlError, ValueError):
 
 class ControllerError(GjmctlError, RuntimeError):
     """A controller cannot compute a command (e.g. an exactly singular GJM, a missing hold)."""
+
+
+class TrajectoryError(GjmctlError, ValueError):
+    """A desired trajectory's parameters are invalid (shape, duration, rotation)."""
