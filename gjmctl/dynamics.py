@@ -189,8 +189,15 @@ class State:
         """Total linear and angular momentum about the inertial origin (method.md eq. (2))."""
         centroidal = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
         linear = centroidal.linear.copy()
-        com = self._data.com[0]
-        return Momentum(linear, centroidal.angular + np.cross(com, linear))
+        x, y, z = self._data.com[0]
+        moment = np.array(
+            [
+                y * linear[2] - z * linear[1],
+                z * linear[0] - x * linear[2],
+                x * linear[1] - y * linear[0],
+            ]
+        )
+        return Momentum(linear, centroidal.angular + moment)
 
     @cached_property
     def kinetic_energy(self) -> float:

@@ -63,7 +63,15 @@ def pose_error(
         e_L, E_A and e_A. The identity e_A = −½ E_Xᵀ E_A (eq. (17)) holds.
     """
     axes = (np.asarray(target_rotation) - np.asarray(rotation)).T.reshape(9)
-    orientation = 0.5 * np.cross(rotation.T, target_rotation.T).sum(axis=0)
+    # Σ_i a_i × b_i = vee(B Aᵀ − A Bᵀ) for the columns a_i of A_E and b_i of A_T.
+    product = target_rotation @ rotation.T
+    orientation = 0.5 * np.array(
+        [
+            product[2, 1] - product[1, 2],
+            product[0, 2] - product[2, 0],
+            product[1, 0] - product[0, 1],
+        ]
+    )
     return PoseError(np.asarray(target_position) - np.asarray(position), axes, orientation)
 
 
