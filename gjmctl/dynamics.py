@@ -100,15 +100,12 @@ class State:
         self.q = np.array(q, dtype=float)
         self.q.flags.writeable = False
         # One pass: mass matrix, joint placements and world joint Jacobians.
-        pin.crba(model, data, self.q, pin.Convention.WORLD)
-        mass = np.triu(data.M)
-        self.mass_matrix = mass + np.triu(mass, 1).T
+        # (The binding returns M with its lower triangle filled in.)
+        self.mass_matrix = pin.crba(model, data, self.q, pin.Convention.WORLD).copy()
         """Joint-space mass matrix M(q), shape (nv, nv) [kg, kg·m, kg·m²]."""
         self.mass_matrix.flags.writeable = False
         pin.updateFramePlacement(model, data, frame_id)
-        placement = data.oMf[frame_id]
-        self.frame_pose = FramePose(placement.rotation.copy(), placement.translation.copy())
-        """Pose (A_E, p_E) of the controlled frame in I."""
+        self._placement = data.oMf[frame_id].copy()
         self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
         self.coupling = np.linalg.solve(self.mass_matrix[:6, :6], self.mass_matrix[:6, 6:])
         """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
@@ -117,6 +114,11 @@ class State:
             v = np.concatenate([-self.coupling @ rates, rates])
         self.v = np.array(v, dtype=float)
         self.v.flags.writeable = False
+
+    @cached_property
+    def frame_pose(self) -> FramePose:
+        """Pose (A_E, p_E) of the controlled frame in I."""
+        return FramePose(self._placement.rotation, self._placement.translation)
 
     @property
     def theta(self) -> np.ndarray:
@@ -147,7 +149,7 @@ class State:
         """
         jac = self._frame_jacobian
         full = jac[:, 6:] - jac[:, :6] @ self.coupling
-        return full[list(self._rows), :]
+        return full if len(self._rows) == 6 else full[list(self._rows), :]
 
     @cached_property
     def reduced_inertia(self) -> np.ndarray:

@@ -28,6 +28,7 @@ from gjmctl.models import (
 from gjmctl.pose import Pose
 
 TASK_ROWS = {"spatial": SPATIAL_ROWS, "planar": PLANAR_ROWS}
+_IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 _UNBOUNDED = "1e9"  # [rad] limit given to continuous joints turned revolute
 
 
@@ -98,8 +99,10 @@ class Robot:
             base_pose: Base placement in I; default: identity.
         """
         theta = self._joint_vector(theta, "theta")
-        pose = base_pose if base_pose is not None else Pose()
-        return np.concatenate([pin.SE3ToXYZQUAT(pose.to_se3()), theta])
+        if base_pose is None:
+            return np.concatenate([_IDENTITY_XYZQUAT, theta])
+        quaternion = pin.Quaternion(base_pose.R).coeffs()
+        return np.concatenate([base_pose.p, quaternion, theta])
 
     def state(
         self,
@@ -236,7 +239,7 @@ def _finite_vector(values: np.ndarray, size: int, name: str, what: str = "") -> 
     vector = np.asarray(values, dtype=float).reshape(-1)
     if vector.shape != (size,):
         raise StateError(f"{name} must have {size} entries{what}, got {vector.size}")
-    if not np.all(np.isfinite(vector)):
+    if not np.isfinite(vector.sum()):  # NaN and ±inf survive the sum
         raise StateError(f"{name} has non-finite entries: {vector}")
     return vector
 

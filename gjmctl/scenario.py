@@ -40,10 +40,11 @@ Sections and keys (units in brackets; ``[]`` = list of numbers):
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 from gjmctl.exceptions import GjmctlError, UnknownNameError
 from gjmctl.models import bundled_dir

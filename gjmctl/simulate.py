@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control import TrackingLaw, TransposeLaw, TwoRateConverter
-from gjmctl.control.base import ControlOutput, Controller, Target
+from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.exceptions import GjmctlError
 from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
@@ -116,7 +116,8 @@ def _build(scenario: Scenario) -> Setup:
     else:
         if "rate_period" not in simulation:
             raise ScenarioError(
-                f"{scenario.path}: [simulation] plant = 'velocity_servo' needs rate_period (T1 in s)"
+                f"{scenario.path}: [simulation] plant = 'velocity_servo' needs rate_period "
+                "(T1 in s)"
             )
         controller = TwoRateConverter(controller, period, simulation["rate_period"])
         plant = VelocityServoPlant(
@@ -215,7 +216,7 @@ def simulate(
         KeyboardInterrupt: Interrupted; the partial record is saved to ``output``.
     """
     robot, controller, period = setup.robot, setup.controller, setup.period
-    steps = int(round(setup.duration / period))
+    steps = round(setup.duration / period)
     meta = {
         "format": FORMAT,
         **model_meta(robot),
@@ -251,7 +252,7 @@ def simulate(
                 state, applied, rate = _advance(setup, state, measured, output_k, t)
             else:
                 applied = np.full(robot.n, np.nan)
-            _append(recorder, setup, t, measured, target, output_k, applied, rate)
+            margin = _append(recorder, setup, t, measured, target, output_k, applied, rate)
             if not _finite(state):
                 record = finish(False, f"diverged at t = {t + period:.3f} s: non-finite state")
                 raise DivergenceError(
@@ -259,8 +260,9 @@ def simulate(
                 )
             if np.abs(state.v[6:]).max() > DIVERGED_RATE:
                 status = (
-                    f"diverged at t = {t + period:.3f} s: joint rates above {DIVERGED_RATE:g} rad/s "
-                    f"(sampled damping margin μ = {recorder_last(recorder, 'damping_margin'):.2f})"
+                    f"diverged at t = {t + period:.3f} s: joint rates above "
+                    f"{DIVERGED_RATE:g} rad/s "
+                    f"(sampled damping margin μ = {margin:.2f})"
                 )
                 record = finish(False, status)
                 raise DivergenceError(f"{setup.meta['scenario_name']}: {status}", record)
@@ -270,11 +272,6 @@ def simulate(
         finish(False, f"interrupted at t = {t:.3f} s")
         raise
     return finish(True, "complete")
-
-
-def recorder_last(recorder: Recorder, name: str) -> float:
-    """The last value appended to a scalar channel."""
-    return float(recorder._rows[name][-1])
 
 
 def _advance(setup: Setup, state: PlantState, measured, output: ControlOutput, t: float):
@@ -337,6 +334,7 @@ def _append(
         base_position=base.translation,
         base_rotation=base.rotation,
     )
+    return margin
 
 
 def _finite(state: PlantState) -> bool:
