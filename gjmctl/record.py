@@ -22,7 +22,7 @@ import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -190,3 +190,45 @@ def load_run(path: str | Path) -> RunRecord:
             f"{path} is not a gjmctl run record: format {meta.get('format')!r}, expected {FORMAT!r}"
         )
     return RunRecord(channels, meta, path)
+
+
+class RunSummary(NamedTuple):
+    """The headline numbers of a run."""
+
+    final_position_error: float
+    """‖e_L‖ at the last step [m]."""
+    final_orientation_error: float
+    """‖e_A‖ at the last step [-]."""
+    peak_torque: np.ndarray
+    """max_k |τ_i(k)| per joint, shape (n,) [N·m]."""
+    momentum_drift: float
+    """max_k of the largest |P| or |L| component [kg·m/s, kg·m²/s]."""
+    com_drift: float
+    """max_k ‖c(k) − c(0)‖ of the system CoM [m]."""
+    peak_damping_margin: float
+    """max_k μ(k) [-]."""
+    simulated_time: float
+    """Last recorded time [s]."""
+    wall_time: float
+    """Wall-clock time of the run [s]."""
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+def summarize(record: RunRecord) -> RunSummary:
+    """The headline numbers of a run record."""
+    com = record["center_of_mass"]
+    momentum = np.concatenate([record["momentum_linear"], record["momentum_angular"]], axis=1)
+    return RunSummary(
+        final_position_error=float(np.linalg.norm(record["position_error"][-1])),
+        final_orientation_error=float(np.linalg.norm(record["orientation_error"][-1])),
+        peak_torque=np.nanmax(np.abs(record["torque_command"]), axis=0),
+        momentum_drift=float(np.abs(momentum).max()),
+        com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
+        peak_damping_margin=float(np.nanmax(record["damping_margin"], initial=np.nan)),
+        simulated_time=float(record["time"][-1]),
+        wall_time=float(record.meta.get("wall_time", float("nan"))),
+    )
