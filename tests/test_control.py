@@ -15,6 +15,7 @@ import pytest
 from conftest import random_states, relative_error, robot_named
 
 from gjmctl.control import (
+    Controller,
     ControlOutput,
     InverseLaw,
     Target,
@@ -424,3 +425,17 @@ def test_inverse_law_validation():
         InverseLaw(robot_named("planar3", task="spatial"), **INVERSE_GAINS)  # 6 rows, 3 joints
     law = InverseLaw(robot_named("planar3_arm"), **INVERSE_GAINS)
     assert law.damping_margin(robot_named("planar3_arm").state(np.zeros(3)), 0.01) == 0.04
+
+
+def test_damping_margin_through_the_interface():
+    robot = robot_named("planar3")
+    law = TransposeLaw(robot, **PLANAR_GAINS)
+    state = robot.state(np.array([0.5, 1.0, 0.5]))
+    converter = TwoRateConverter(law, 0.01, 0.001)
+    assert converter.damping_margin(state) == law.damping_margin(state, 0.01)
+
+    class Silent(Controller):
+        def command(self, state, target):
+            return ControlOutput(np.zeros(robot.n), None, 0.0)
+
+    assert np.isnan(Silent().damping_margin(state, 0.01))

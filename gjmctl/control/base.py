@@ -46,3 +46,11 @@ class Controller(ABC):
     @abstractmethod
     def command(self, state: State, target: Target) -> ControlOutput:
         """The torque command for the measured ``state`` and the ``target`` at kT."""
+
+    def damping_margin(self, state: State, period: float, target: Target | None = None) -> float:
+        """Sampled damping margin μ(k) of method.md §10 at ``state`` for period T [s].
+
+        The held-torque loop of this law is expected to be stable while μ < 2.
+        Laws that cannot state one return NaN (this default).
+        """
+        return float("nan")

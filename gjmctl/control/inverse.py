@@ -28,7 +28,7 @@ import numpy as np
 
 from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.control.gains import nonnegative_scalar, positive_scalar, saturation_limit, spd_matrix
-from gjmctl.control.task import lyapunov, split_task, task_error
+from gjmctl.control.task import as_index, lyapunov, split_task, task_error
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ControllerError, GainError
 from gjmctl.robot import Robot
@@ -82,8 +82,7 @@ class InverseLaw(Controller):
 
     def task_acceleration(self, state: State, target: Target) -> np.ndarray:
         """a(k): the desired task acceleration, in task-row order [m/s², rad/s²]."""
-        split = self.split
-        errors = task_error(state, target, split, self.eL_max, self.eA_max)
+        errors = task_error(state, target, self.split, self.eL_max, self.eA_max)
         return self._acceleration(state, target, errors.linear, errors.angular)
 
     def joint_acceleration(self, gjm: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
@@ -139,9 +138,9 @@ class InverseLaw(Controller):
     ) -> np.ndarray:
         split = self.split
         twist = state.gjm @ state.theta_dot
-        desired_linear = np.asarray(target.linear_velocity, float)[list(split.linear_axes)]
-        desired_angular = np.asarray(target.angular_velocity, float)[list(split.angular_axes)]
+        desired_linear = np.asarray(target.linear_velocity, float)[as_index(split.linear_axes)]
+        desired_angular = np.asarray(target.angular_velocity, float)[as_index(split.angular_axes)]
         return split.stack(
-            self.kL * linear + self.KL @ (desired_linear - twist[list(split.linear_rows)]),
-            self.kA * angular + self.KA @ (desired_angular - twist[list(split.angular_rows)]),
+            self.kL * linear + self.KL @ (desired_linear - twist[split.linear]),
+            self.kA * angular + self.KA @ (desired_angular - twist[split.angular]),
         )

@@ -9,6 +9,7 @@ last, and the laws use the x, y components of e_L and the z component of e_A.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import NamedTuple
 
 import numpy as np
@@ -35,11 +36,21 @@ class TaskSplit(NamedTuple):
         """Task dimension (number of GJM rows)."""
         return len(self.linear_rows) + len(self.angular_rows)
 
+    @property
+    def linear(self) -> slice | np.ndarray:
+        """Index of the linear rows (a slice when contiguous, as for both task kinds)."""
+        return as_index(self.linear_rows)
+
+    @property
+    def angular(self) -> slice | np.ndarray:
+        """Index of the angular rows."""
+        return as_index(self.angular_rows)
+
     def stack(self, linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
         """Place a linear and an angular part in task-row order, shape (size,)."""
         vector = np.empty(self.size)
-        vector[list(self.linear_rows)] = linear
-        vector[list(self.angular_rows)] = angular
+        vector[self.linear] = linear
+        vector[self.angular] = angular
         return vector
 
     def block_diag(self, linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
@@ -48,6 +59,16 @@ class TaskSplit(NamedTuple):
         matrix[np.ix_(self.linear_rows, self.linear_rows)] = linear
         matrix[np.ix_(self.angular_rows, self.angular_rows)] = angular
         return matrix
+
+
+@cache
+def as_index(positions: tuple[int, ...]) -> slice | np.ndarray:
+    """A NumPy index for ``positions``: a slice when they are contiguous, else an index array."""
+    if positions and positions == tuple(range(positions[0], positions[-1] + 1)):
+        return slice(positions[0], positions[-1] + 1)
+    index = np.array(positions, dtype=int)
+    index.flags.writeable = False
+    return index
 
 
 def split_task(rows: tuple[int, ...]) -> TaskSplit:
@@ -101,8 +122,8 @@ def task_error(
     """
     pose = state.frame_pose
     error = pose_error(pose.rotation, pose.position, target.rotation, target.position)
-    linear = saturate_position(error.position[list(split.linear_axes)], position_limit)
-    angular = saturate_orientation(error, orientation_limit)[list(split.angular_axes)]
+    linear = saturate_position(error.position[as_index(split.linear_axes)], position_limit)
+    angular = saturate_orientation(error, orientation_limit)[as_index(split.angular_axes)]
     return TaskError(error, linear, angular)
 
 
@@ -122,7 +143,7 @@ def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: f
         kA: Orientation stiffness k_A [N·m].
     """
     error = errors.error
-    position = error.position[list(split.linear_axes)]
+    position = error.position[as_index(split.linear_axes)]
     orientation = float(error.axes @ error.axes) if split.angular_rows else 0.0
     theta_dot = state.theta_dot
     return (

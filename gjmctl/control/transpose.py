@@ -102,7 +102,7 @@ class TransposeLaw(Controller):
         split = self.split
         gjm = state.gjm
         twist = gjm @ state.theta_dot  # [v_E; ω_E] on the task rows, eq. (5)(6)
-        linear, angular = list(split.linear_rows), list(split.angular_rows)
+        linear, angular = split.linear, split.angular
         wrench = split.stack(
             gains.position_stiffness * errors.linear - gains.linear_damping @ twist[linear],
             gains.orientation_stiffness * errors.angular - gains.angular_damping @ twist[angular],

@@ -114,3 +114,7 @@ class TwoRateConverter:
         factor = self._factor
         step = np.linalg.solve(factor.T, np.linalg.solve(factor, rhs))  # H*⁻¹(k) rhs
         return state.theta_dot - self.fast_period * step
+
+    def damping_margin(self, state: State, target: Target | None = None) -> float:
+        """μ(k) of the wrapped law at period T (method.md §10)."""
+        return self.law.damping_margin(state, self.period, target)
