@@ -1,0 +1,55 @@
+"""Seeing a run: meshcat playback and the paper's figures, read from run records only.
+
+* :func:`play`, :func:`export_html` — the run as a meshcat animation
+  (:mod:`gjmctl.viz.playback`);
+* :func:`plot_run`, :func:`plot_motion` — time histories and the top-view
+  motion figure (:mod:`gjmctl.viz.plots`);
+* :func:`load_run` — read a record (:func:`gjmctl.record.load_run`).
+
+meshcat and matplotlib are imported on first use of the functions that need them.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from gjmctl.record import RunRecord, RunRecordError, load_run
+from gjmctl.viz.model import ModelChangedWarning, check_model
+
+if TYPE_CHECKING:
+    from gjmctl.viz.playback import Playback, PlaybackError, export_html, play
+    from gjmctl.viz.plots import plot_motion, plot_run, save_figure
+
+_LAZY = {
+    "Playback": "gjmctl.viz.playback",
+    "PlaybackError": "gjmctl.viz.playback",
+    "export_html": "gjmctl.viz.playback",
+    "play": "gjmctl.viz.playback",
+    "plot_motion": "gjmctl.viz.plots",
+    "plot_run": "gjmctl.viz.plots",
+    "save_figure": "gjmctl.viz.plots",
+}
+
+__all__ = [
+    "ModelChangedWarning",
+    "Playback",
+    "PlaybackError",
+    "RunRecord",
+    "RunRecordError",
+    "check_model",
+    "export_html",
+    "load_run",
+    "play",
+    "plot_motion",
+    "plot_run",
+    "save_figure",
+]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

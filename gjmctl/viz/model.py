@@ -1,0 +1,158 @@
+"""The robot models stored in a run record, rebuilt for drawing.
+
+Plots and playback never re-simulate: they rebuild each robot from the URDF
+text the record stores (``meta["model_urdf"]``), so they draw exactly the
+model that was simulated, and read its configurations from the ``q`` channel.
+
+A single-robot record describes its robot in the top level of ``meta``. A
+cooperative record may instead list one dict per robot in ``meta["robots"]``
+(each with the model keys of :func:`gjmctl.record.model_meta`); their
+configurations are concatenated in the ``q`` channel in that order, unless a
+robot's dict gives ``"q_slice": [start, stop]``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from gjmctl.models import file_sha256
+from gjmctl.record import RunRecord, RunRecordError
+from gjmctl.robot import Robot
+
+#: Model keys every robot description in a record must have.
+MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
+
+
+class ModelChangedWarning(UserWarning):
+    """The URDF file a run was recorded with has changed since (the recorded model is drawn)."""
+
+
+@dataclass(frozen=True)
+class RecordedRobot:
+    """One robot of a run record, rebuilt from its stored URDF.
+
+    Attributes:
+        name: The robot's name (``meta["robot"]``).
+        robot: The robot model, built from the stored URDF text.
+        visual_model: Its visual geometry (``pin.buildGeomFromUrdfString``).
+        q_slice: Where its configuration sits in the record's ``q`` channel.
+    """
+
+    name: str
+    robot: Robot
+    visual_model: pin.GeometryModel
+    q_slice: slice
+
+    def configurations(self, run: RunRecord) -> np.ndarray:
+        """Its configurations q(k), shape (steps, nq)."""
+        return np.asarray(run["q"])[:, self.q_slice]
+
+
+def robot_metas(run: RunRecord) -> list[dict[str, Any]]:
+    """The per-robot model descriptions of a record (one for a single-robot run).
+
+    Raises:
+        RunRecordError: A description lacks a model key.
+    """
+    metas = run.meta.get("robots") or [run.meta]
+    for index, meta in enumerate(metas):
+        missing = [key for key in MODEL_KEYS if key not in meta]
+        if missing:
+            where = f"meta['robots'][{index}]" if "robots" in run.meta else "meta"
+            raise RunRecordError(f"{_where(run)}: {where} lacks the model keys {missing}")
+    return list(metas)
+
+
+def check_model(run: RunRecord) -> None:
+    """Warn if a robot's URDF file has changed since the run was recorded.
+
+    Only ``model_source`` values naming an existing file are checked (not
+    ``arm:NAME``). The recorded model is what gets drawn either way.
+
+    Warns:
+        ModelChangedWarning: The file's sha256 differs from ``model_sha256``;
+            the message names both hashes.
+    """
+    for meta in robot_metas(run):
+        source = str(meta["model_source"])
+        path = Path(source)
+        if source.startswith("arm:") or not path.is_file():
+            continue
+        try:
+            current = file_sha256(path.read_text())
+        except (OSError, UnicodeDecodeError):
+            continue
+        recorded = meta["model_sha256"]
+        if current != recorded:
+            warnings.warn(
+                f"{source} has changed since {_where(run)} was recorded: recorded model sha256 "
+                f"{recorded}, file now {current}; drawing the recorded model",
+                ModelChangedWarning,
+                stacklevel=3,
+            )
+
+
+def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
+    """Every robot of a record, rebuilt from its stored URDF, with its slice of ``q``.
+
+    Raises:
+        RunRecordError: A model description is missing, or the ``q`` channel
+            does not fit the models.
+    """
+    robots = []
+    start = 0
+    for index, meta in enumerate(robot_metas(run)):
+        package_dirs = tuple(str(d) for d in meta.get("package_dirs", ()))
+        robot = Robot(
+            meta["model_urdf"],
+            meta["frame"],
+            meta["task"],
+            str(meta.get("robot", f"robot{index}")),
+            str(meta["model_source"]),
+            package_dirs,
+        )
+        visual = pin.buildGeomFromUrdfString(
+            robot.model, meta["model_urdf"], pin.VISUAL, package_dirs=list(package_dirs)
+        )
+        bounds = meta.get("q_slice", (start, start + robot.model.nq))
+        robots.append(RecordedRobot(robot.name, robot, visual, slice(*bounds)))
+        start = bounds[1]
+    width = np.asarray(run["q"]).shape[1]
+    if max(r.q_slice.stop for r in robots) > width:
+        raise RunRecordError(
+            f"{_where(run)}: channel 'q' has {width} columns, the recorded models need "
+            f"{max(r.q_slice.stop for r in robots)}"
+        )
+    return robots
+
+
+def run_label(run: RunRecord) -> str:
+    """A short name for a run: its scenario name, else its file name."""
+    return str(run.meta.get("scenario_name") or (run.path.stem if run.path else "run"))
+
+
+def per_robot(values: np.ndarray) -> np.ndarray:
+    """A (steps, 3) or (steps, m, 3) channel as (steps, m, 3)."""
+    values = np.asarray(values, dtype=float)
+    return values[:, None, :] if values.ndim == 2 else values
+
+
+def _where(run: RunRecord) -> str:
+    return str(run.path) if run.path is not None else f"run {run_label(run)!r}"
+
+
+def require_channels(run: RunRecord, names: tuple[str, ...]) -> None:
+    """Raise a clear exception if the record lacks any of these channels.
+
+    Raises:
+        RunRecordError: Names the missing channels.
+    """
+    missing = [name for name in names if name not in run.channels]
+    if missing:
+        raise RunRecordError(f"{_where(run)} lacks the channels {missing} needed here")
