@@ -1,0 +1,73 @@
+"""Experiments 4.1 and 4.2 (Fig. 5-10) on robot B: tracking a straight line with the disc.
+
+Peak errors are |e_L| in the plane over the motion (0-10 s) and near the
+target (10-12 s), as the paper compares them. Measured (this model):
+Case 1 30.1 mm / 42 µm, Case 2 15.0 mm / 20 µm, Case 3 18.1 mm / 57 µm,
+law (38) 11.8 mm / 41 µm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gjmctl.simulate import run_scenario
+
+SCENARIOS = ("planar_case1", "planar_case2", "planar_case3", "planar_tracking")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {name: run_scenario(name) for name in SCENARIOS}
+
+
+def peak_error(record, start: float, end: float) -> float:
+    time = record["time"]
+    window = (time >= start) & (time <= end)
+    return float(np.linalg.norm(record["position_error"][window, :2], axis=1).max())
+
+
+def test_desired_speed_peaks_near_0_3_m_per_s(runs):
+    speed = np.linalg.norm(runs["planar_case1"]["target_linear_velocity"], axis=1)
+    assert speed.max() == pytest.approx(0.30, abs=0.005)
+
+
+def test_stiffer_or_less_damped_gains_track_better_during_the_motion(runs):
+    case1 = peak_error(runs["planar_case1"], 0.0, 10.0)
+    assert peak_error(runs["planar_case2"], 0.0, 10.0) < case1
+    assert peak_error(runs["planar_case3"], 0.0, 10.0) < case1
+    assert case1 < 0.05  # "a few 1e-2 m"
+
+
+def test_the_variable_gain_law_beats_case_1_during_motion_and_at_the_target(runs):
+    assert peak_error(runs["planar_tracking"], 0.0, 10.0) < peak_error(
+        runs["planar_case1"], 0.0, 10.0
+    )
+    assert peak_error(runs["planar_tracking"], 10.0, 12.0) < peak_error(
+        runs["planar_case1"], 10.0, 12.0
+    )
+
+
+def test_less_damping_settles_slightly_worse_near_the_target(runs):
+    near1 = peak_error(runs["planar_case1"], 10.0, 12.0)
+    assert near1 < peak_error(runs["planar_case3"], 10.0, 12.0) < 3 * near1
+    assert near1 < 1e-3  # "errors ~1e-4"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="disagrees with the paper: doubling k_L with the same damping halves the lag of the "
+    "stiffness-damping loop, so Case 2 settles better than Case 1 in this model (20 vs 42 µm)",
+)
+def test_stiffer_gains_settle_slightly_worse_near_the_target(runs):
+    assert peak_error(runs["planar_case2"], 10.0, 12.0) > peak_error(
+        runs["planar_case1"], 10.0, 12.0
+    )
+
+
+def test_velocity_servo_joints_follow_the_torque_run(runs):
+    """Two-rate (40) at T1 = 1 ms: joint rates within 1e-4 rad/s of the torque-input run."""
+    servo = run_scenario("planar_tracking_velocity")
+    torque = runs["planar_tracking"]
+    assert np.abs(servo["theta_dot"] - torque["theta_dot"]).max() < 1e-4
+    assert peak_error(servo, 0.0, 10.0) < 1.05 * peak_error(torque, 0.0, 10.0)
