@@ -50,6 +50,108 @@ def _info(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _play(arguments: argparse.Namespace) -> int:
+    from gjmctl.viz import export_html, load_run, play
+
+    run = load_run(arguments.run)
+    if not run.complete:
+        print(f"gjmctl: note: INCOMPLETE run: {run.meta.get('status')}", file=sys.stderr)
+    if arguments.html is not None:
+        print(export_html(run, arguments.html))
+        return 0
+    playback = play(run, host=arguments.host, port=arguments.port)
+    print(playback.url, flush=True)
+    try:
+        playback.wait()
+    except KeyboardInterrupt:
+        playback.close()
+    return 0
+
+
+def _add_play_command(commands: argparse._SubParsersAction) -> None:
+    play = commands.add_parser(
+        "play", help="play a run record in meshcat (browser), or export it as HTML"
+    )
+    play.add_argument("run", help="run record (.npz)")
+    play.add_argument("--host", default="127.0.0.1", help="interface to serve on (127.0.0.1)")
+    play.add_argument("--port", type=int, help="HTTP port (default: first free from 7000)")
+    play.add_argument("--html", metavar="FILE", help="write a self-contained HTML page and exit")
+    play.set_defaults(handler=_play)
+
+
+def _plot(arguments: argparse.Namespace) -> int:
+    from gjmctl.viz import load_run, plot_motion, plot_run
+
+    runs = [load_run(path) for path in arguments.runs]
+    if arguments.motion:
+        if len(runs) != 1:
+            raise GjmctlError(f"--motion draws one run, got {len(runs)}")
+        plot_motion(runs[0], arguments.output)
+    else:
+        plot_run(runs, arguments.output, labels=arguments.label)
+    print(arguments.output)
+    return 0
+
+
+def _add_plot_command(commands: argparse._SubParsersAction) -> None:
+    plot = commands.add_parser("plot", help="plot run records (time histories or top view)")
+    plot.add_argument("runs", nargs="+", help="run records (.npz); several overlay")
+    plot.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf or .svg)")
+    plot.add_argument("--motion", action="store_true", help="top-view motion figure of one run")
+    plot.add_argument("--label", action="append", help="legend name of each run, in order (repeat)")
+    plot.set_defaults(handler=_plot)
+
+
+def _run(arguments: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from gjmctl.record import summarize
+    from gjmctl.scenario import load_scenario
+    from gjmctl.simulate import DivergenceError, build, simulate
+
+    scenario = load_scenario(arguments.scenario)
+    setup = build(scenario)
+    output = arguments.output or f"{scenario.name}.npz"
+    steps = round(setup.duration / setup.period)
+    with tqdm(total=steps, desc=scenario.name, unit="step", disable=arguments.quiet) as bar:
+        try:
+            record = simulate(setup, output, progress=lambda step, _: bar.update(1))
+        except DivergenceError as exc:
+            bar.close()
+            print(f"gjmctl: error: {exc}; partial record kept in {output}", file=sys.stderr)
+            return 1
+    summary = summarize(record)
+    print(f"{scenario.name}: {record.meta['status']}, record {output}")
+    print(
+        f"  final |e_L| {summary.final_position_error:.3e} m, |e_A| {summary.final_orientation_error:.3e}"
+    )
+    print(f"  peak |tau| {np.array2string(summary.peak_torque, precision=2)} N·m")
+    print(
+        f"  momentum drift {summary.momentum_drift:.2e}, CoM drift {summary.com_drift:.2e} m, "
+        f"peak mu {summary.peak_damping_margin:.3f}"
+    )
+    print(f"  wall time {summary.wall_time:.2f} s, {summary.real_time_factor:.1f}x real time")
+    return 0
+
+
+def _scenarios(arguments: argparse.Namespace) -> int:
+    from gjmctl.scenario import bundled_scenarios, load_scenario
+
+    for name in bundled_scenarios():
+        print(f"{name:<28} {load_scenario(name).data.get('description', '')}")
+    return 0
+
+
+def _add_run_commands(commands: argparse._SubParsersAction) -> None:
+    run = commands.add_parser("run", help="run a scenario and save its record")
+    run.add_argument("scenario", help="bundled scenario name (see `gjmctl scenarios`) or TOML path")
+    run.add_argument("-o", "--output", help="run record to write (default SCENARIO.npz)")
+    run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(handler=_run)
+    listing = commands.add_parser("scenarios", help="list the bundled scenarios")
+    listing.set_defaults(handler=_scenarios)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gjmctl``."""
     parser = argparse.ArgumentParser(
@@ -62,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     info.add_argument("--frame", help="controlled frame (default: the model's)")
     info.set_defaults(handler=_info)
+    _add_run_commands(commands)
+    _add_play_command(commands)
+    _add_plot_command(commands)
     return parser
 
 
