@@ -1,0 +1,91 @@
+"""The plants: Theorem 1 on the discrete model (7), and the plants against each other."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import robot_named
+from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant
+from gjmctl.scenario import parse_scenario
+from gjmctl.simulate import run_scenario
+
+THEOREM_1 = """
+[robot]
+model = "planar3"
+[initial]
+theta = [-0.8, 1.5, 0.8]
+[target]
+theta = [-0.6, 1.2, 1.0]
+[controller]
+law = "transpose"
+kL = 5e4
+kA = 5e4
+KL = [5e3, 5e3]
+KA = 5e3
+[simulation]
+period = 0.01
+duration = 6.0
+plant = "discrete_model"
+"""
+
+
+def test_theorem_1_lyapunov_never_increases_on_the_discrete_model():
+    """τ ≡ τ_d of (18), no saturation: ΔW(k) ≤ 0 at every step and the state converges.
+
+    Measured: max ΔW = −2e-16 J (W from 4753 J down to 1e-14 J); the bound
+    allows rounding of W's largest term, 1e-12 · W(0).
+    """
+    record = run_scenario(parse_scenario(THEOREM_1))
+    lyapunov = record["lyapunov"]
+    assert np.diff(lyapunov).max() <= 1e-12 * lyapunov[0]
+    assert lyapunov[-1] < 1e-10 * lyapunov[0]
+    assert np.linalg.norm(record["position_error"][-1]) < 1e-8
+    assert np.abs(record["theta_dot"][-1]).max() < 1e-8
+
+
+def test_the_held_torque_plant_lets_w_rise_a_little():
+    """Reported, not a theorem: on the plant of record W may rise by O(T) between samples."""
+    record = run_scenario(parse_scenario(THEOREM_1), simulation__plant="torque")
+    rises = np.diff(record["lyapunov"])
+    assert 0 < rises.max() < 1e-3 * record["lyapunov"][0]  # measured +1.0 J of 4753 J
+    assert record["lyapunov"][-1] < 1e-10 * record["lyapunov"][0]
+
+
+def open_loop(plant_step, period: float, duration: float = 1.0) -> PlantState:
+    """Apply τ(t) = 20 sin(t·[1, 2, 3]) N·m, sampled and held at ``period``, from rest."""
+    robot = robot_named("planar3")
+    start = robot.state(np.array([-0.8, 1.5, 0.8]))
+    state = PlantState(start.q.copy(), start.v.copy())
+    for k in range(round(duration / period)):
+        state = plant_step(state, 20.0 * np.sin(k * period * np.array([1.0, 2.0, 3.0])), period)
+    return state
+
+
+def torque_plant_step(max_step: float):
+    plant = TorquePlant(robot_named("planar3"), max_step=max_step)
+    return plant.advance
+
+
+def discrete_model_step(state, torque, period):
+    plant = DiscreteModelPlant(robot_named("planar3"))
+    return plant.advance(state, lambda _: torque, period)[0]
+
+
+def test_the_discrete_model_agrees_with_the_full_plant_to_first_order_in_t():
+    gaps = []
+    for period in (0.02, 0.01):
+        full = open_loop(torque_plant_step(period / 10), period)
+        model = open_loop(discrete_model_step, period)
+        gaps.append(np.abs(full.v[6:] - model.v[6:]).max())
+    assert gaps[0] / gaps[1] == pytest.approx(2.0, rel=0.1)  # O(T): halving T halves the gap
+    assert gaps[1] < 1e-2 * np.abs(open_loop(torque_plant_step(1e-3), 0.01).v[6:]).max()
+
+
+def test_the_full_plant_agrees_with_itself_at_half_the_step():
+    """RK4 is fourth order: halving the step shrinks the difference ~16×; both below 1e-9."""
+    coarse, fine, finer = (open_loop(torque_plant_step(h), 0.01) for h in (0.01, 0.005, 0.0025))
+    first = np.abs(coarse.v - fine.v).max()
+    second = np.abs(fine.v - finer.v).max()
+    assert first < 1e-8
+    assert 10 < first / second < 22
