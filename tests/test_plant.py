@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import robot_named
+
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant
 from gjmctl.scenario import parse_scenario
 from gjmctl.simulate import run_scenario
