@@ -11,6 +11,8 @@ import colorsys
 import importlib.util
 import io
 import shutil
+import subprocess
+import sys
 import tempfile
 import urllib.request
 import warnings
@@ -261,3 +263,19 @@ def test_a_changed_model_warns_with_both_hashes(tmp_path):
         warnings.simplefilter("error", ModelChangedWarning)
         urdf.write_text(run.meta["model_urdf"])
         check_model(run)  # unchanged file: no warning
+
+
+def test_cli_play_html_writes_the_page_and_exits(tmp_path):
+    record = synthetic_record("planar3", steps=20, complete=False, status="stopped by user")
+    path = record.save(tmp_path / "run.npz")
+    result = subprocess.run(
+        [sys.executable, "-m", "gjmctl", "play", str(path), "--html", str(tmp_path / "run.html")],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == str(tmp_path / "run.html")
+    assert "INCOMPLETE run: stopped by user" in result.stderr
+    assert "MeshCat.Viewer" in (tmp_path / "run.html").read_text()

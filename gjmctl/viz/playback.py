@@ -28,16 +28,20 @@ import os
 import subprocess
 import sys
 import threading
+import warnings
 import webbrowser
 from collections.abc import Iterator
 from pathlib import Path
 
-import meshcat
-import meshcat.geometry as mg
-import meshcat.transformations as mtf
 import numpy as np
-from meshcat.animation import Animation
-from pinocchio.visualize import MeshcatVisualizer
+
+with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (deprecated)
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.geometry as mg
+    import meshcat.transformations as mtf
+    from meshcat.animation import Animation
+    from pinocchio.visualize import MeshcatVisualizer
 
 from gjmctl.exceptions import GjmctlError
 from gjmctl.record import RunRecord, load_run

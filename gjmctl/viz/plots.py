@@ -320,13 +320,18 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
     def half(ordered: np.ndarray) -> list[np.ndarray]:
         hull: list[np.ndarray] = []
         for point in ordered:
-            while len(hull) >= 2 and np.cross(hull[-1] - hull[-2], point - hull[-2]) <= 0:
+            while len(hull) >= 2 and _turn(hull[-2], hull[-1], point) <= 0:
                 hull.pop()
             hull.append(point)
         return hull
 
     lower, upper = half(unique), half(unique[::-1])
     return np.array(lower[:-1] + upper[:-1])
+
+
+def _turn(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    """The z component of (b − a) × (c − a): positive for a left turn."""
+    return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
 
 
 def _has_rate_command(run: RunRecord) -> bool:

@@ -1,0 +1,212 @@
+"""The figures: every panel, labelled with units, drawing exactly the run's data."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+from records import save_synthetic, synthetic_record
+
+from gjmctl.exceptions import UnknownNameError
+from gjmctl.models import file_sha256
+from gjmctl.record import RunRecordError
+from gjmctl.viz import ModelChangedWarning, plot_motion, plot_run
+from gjmctl.viz.plots import PANELS, TIME_LABEL
+
+LABEL = "synthetic_sixdof"
+
+
+@pytest.fixture(scope="module")
+def run():
+    return synthetic_record("sixdof", steps=40)
+
+
+@pytest.fixture(scope="module")
+def figure(run):
+    return plot_run(run)
+
+
+def _panels(figure) -> dict:
+    return {axes.get_title(): axes for axes in figure.axes if axes.get_title()}
+
+
+def _line(axes, label: str):
+    lines = [line for line in axes.get_lines() if line.get_label() == label]
+    assert len(lines) == 1, f"{axes.get_title()}: no single line {label!r} in " + str(
+        [line.get_label() for line in axes.get_lines()]
+    )
+    return lines[0]
+
+
+def _assert_line(axes, label: str, x: np.ndarray, y: np.ndarray) -> None:
+    line = _line(axes, label)
+    np.testing.assert_array_equal(line.get_xdata(), x)
+    np.testing.assert_array_equal(line.get_ydata(), y)
+
+
+def test_every_panel_exists_with_units_on_both_axes(figure):
+    panels = _panels(figure)
+    assert set(panels) == set(PANELS) - {"joint rates"}  # no velocity servos in this run
+    for title, axes in panels.items():
+        assert axes.get_xlabel() == TIME_LABEL
+        ylabel = axes.get_ylabel()
+        assert "[" in ylabel and ylabel.endswith("]"), (title, ylabel)
+        assert axes.get_lines(), title
+
+
+def test_plotted_lines_are_the_recorded_data(run, figure):
+    panels = _panels(figure)
+    t = run["time"]
+    speed = np.linalg.norm(run["target_linear_velocity"], axis=1)
+    _assert_line(panels["desired speed"], f"{LABEL} |v_d|", t, speed)
+    for i, axis in enumerate("xyz"):
+        _assert_line(panels["position error"], f"{LABEL} {axis}", t, run["position_error"][:, i])
+        _assert_line(
+            panels["orientation error"], f"{LABEL} {axis}", t, run["orientation_error"][:, i]
+        )
+        _assert_line(panels["linear momentum"], f"{LABEL} {axis}", t, run["momentum_linear"][:, i])
+        _assert_line(
+            panels["angular momentum"], f"{LABEL} {axis}", t, run["momentum_angular"][:, i]
+        )
+    for j in range(6):
+        _assert_line(panels["joint torques"], f"{LABEL} θ{j + 1}", t, run["torque_command"][:, j])
+    _assert_line(panels["GJM determinant"], f"{LABEL} robot 0", t, run["gjm_determinant"][:, 0])
+    _assert_line(panels["Lyapunov W"], f"{LABEL} W", t, run["lyapunov"])
+
+
+def test_velocity_servo_runs_get_a_joint_rate_panel_with_commands():
+    run = synthetic_record("planar3", steps=30, rate_servo=True)
+    panels = _panels(plot_run(run))
+    assert set(panels) == set(PANELS)
+    rates = panels["joint rates"]
+    assert rates.get_ylabel() == "θ̇ [rad/s]"
+    for j in range(3):
+        label = f"synthetic_planar3 θ{j + 1}"
+        _assert_line(rates, f"{label} measured", run["time"], run["theta_dot"][:, j])
+        _assert_line(rates, f"{label} command", run["time"], run["rate_command"][:, j])
+
+
+def test_several_runs_overlay_with_a_legend(run):
+    other = synthetic_record("sixdof", steps=25, period=0.08)
+    figure = plot_run([run, other], labels=["Case 1", "Case 2"])
+    panels = _panels(figure)
+    _assert_line(panels["Lyapunov W"], "Case 1 W", run["time"], run["lyapunov"])
+    _assert_line(panels["Lyapunov W"], "Case 2 W", other["time"], other["lyapunov"])
+    legend = [text.get_text() for text in panels["Lyapunov W"].get_legend().get_texts()]
+    assert legend == ["Case 1 W", "Case 2 W"]
+    colours = {_line(panels["Lyapunov W"], f"Case {i} W").get_color() for i in (1, 2)}
+    assert len(colours) == 2
+
+
+def test_motion_figure_draws_paths_and_outlines_from_the_record():
+    run = synthetic_record("planar3", steps=30)
+    figure = plot_motion(run)
+    (axes,) = figure.axes
+    assert (axes.get_xlabel(), axes.get_ylabel()) == ("x [m]", "y [m]")
+    for label, channel in (
+        ("controlled point path", "frame_position"),
+        ("target path", "target_position"),
+        ("base path", "base_position"),
+    ):
+        _assert_line(axes, label, run[channel][:, 0], run[channel][:, 1])
+    for label, k in (("start outline", 0), ("end outline", -1)):
+        lines = [line for line in axes.get_lines() if line.get_label() == label]
+        assert len(lines) >= 5  # bodies of the URDF plus the joint chain
+        chain = lines[-1]
+        # The chain runs from the base joint to the controlled frame: forward
+        # kinematics of the recorded q reproduces the recorded positions.
+        x, y = chain.get_xdata(), chain.get_ydata()
+        np.testing.assert_allclose([x[0], y[0]], run["base_position"][k, :2], atol=1e-9)
+        np.testing.assert_allclose([x[-1], y[-1]], run["frame_position"][k, :2], atol=1e-9)
+    legend = [text.get_text() for text in axes.get_legend().get_texts()]
+    assert legend == [
+        "target path",
+        "controlled point path",
+        "base path",
+        "start outline",
+        "end outline",
+    ]
+
+
+def test_an_incomplete_run_still_plots_with_a_visible_mark():
+    run = synthetic_record("sixdof", steps=20, complete=False, status="diverged at t = 0.9 s")
+    for figure in (plot_run(run), plot_motion(run)):
+        marks = [text for text in figure.texts if "INCOMPLETE" in text.get_text()]
+        assert len(marks) == 1
+        assert marks[0].get_text() == "INCOMPLETE: diverged at t = 0.9 s"
+        assert marks[0].get_visible()
+    complete = plot_run(synthetic_record("sixdof", steps=20))
+    assert not [text for text in complete.texts if "INCOMPLETE" in text.get_text()]
+
+
+@pytest.mark.parametrize(
+    "suffix, magic", [(".png", b"\x89PNG"), (".pdf", b"%PDF"), (".svg", b"<?xml")]
+)
+def test_figures_are_saved_by_extension(tmp_path, run, suffix, magic):
+    path = tmp_path / f"figure{suffix}"
+    plot_run(run, path)
+    assert path.read_bytes().startswith(magic)
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_an_unknown_extension_lists_the_valid_ones(tmp_path, run):
+    with pytest.raises(UnknownNameError, match=r"'\.jpg'.*\.pdf, \.png, \.svg"):
+        plot_run(run, tmp_path / "figure.jpg")
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_file_that_is_not_a_record_gives_a_clear_error(tmp_path):
+    text = tmp_path / "notes.npz"
+    text.write_text("hello")
+    with pytest.raises(RunRecordError, match=r"notes\.npz is not a gjmctl run record"):
+        plot_run(text)
+    plain = tmp_path / "plain.npz"
+    np.savez(plain, x=np.zeros(3))
+    with pytest.raises(RunRecordError, match="no 'meta' entry"):
+        plot_motion(plain)
+    with pytest.raises(RunRecordError, match="no such run record"):
+        plot_run(tmp_path / "missing.npz")
+
+
+def test_a_changed_model_warns_naming_both_hashes(tmp_path):
+    run = synthetic_record("planar3", steps=10)
+    urdf = tmp_path / "planar3.urdf"
+    urdf.write_text(run.meta["model_urdf"].replace("<robot ", "<!-- edited -->\n<robot ", 1))
+    run.meta["model_source"] = str(urdf)
+    with pytest.warns(ModelChangedWarning) as caught:
+        plot_run(run)
+    message = str(caught[0].message)
+    assert run.meta["model_sha256"] in message and file_sha256(urdf.read_text()) in message
+    assert run.meta["model_sha256"] != file_sha256(urdf.read_text())
+    urdf.write_text(run.meta["model_urdf"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ModelChangedWarning)
+        plot_motion(run)
+
+
+def _cli(*arguments: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "gjmctl", *arguments], capture_output=True, text=True, check=False
+    )
+
+
+def test_cli_plot_overlays_runs_and_draws_the_motion(tmp_path):
+    first = save_synthetic(tmp_path / "case1.npz", "planar3", steps=20)
+    second = save_synthetic(tmp_path / "case2.npz", "planar3", steps=15)
+    result = _cli("plot", str(first), str(second), "-o", str(tmp_path / "fig.png"))
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "fig.png").read_bytes().startswith(b"\x89PNG")
+    result = _cli("plot", str(first), "--motion", "-o", str(tmp_path / "motion.svg"))
+    assert result.returncode == 0, result.stderr
+    assert b"<svg" in (tmp_path / "motion.svg").read_bytes()[:1000]
+    bogus = tmp_path / "bogus.npz"
+    bogus.write_text("x")
+    result = _cli("plot", str(bogus), "-o", str(tmp_path / "bad.png"))
+    assert result.returncode == 2
+    assert (
+        result.stderr.startswith("gjmctl: error: ") and "not a gjmctl run record" in result.stderr
+    )
+    assert len(result.stderr.strip().splitlines()) == 1
