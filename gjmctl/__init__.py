@@ -5,7 +5,11 @@ The nouns, each in its own module:
 * :func:`load_robot`, :func:`mount_arm`, :class:`Robot` — the robot model;
 * :class:`State` — one state and its dynamics quantities (GJM, H*, c*, momentum);
 * :mod:`gjmctl.pose_error` — e_L, E_A, e_A, E_X and the saturations;
-* :mod:`gjmctl.reference` — the explicit Umetani–Yoshida formulas.
+* :mod:`gjmctl.reference` — the explicit Umetani–Yoshida formulas;
+* :mod:`gjmctl.control`, :mod:`gjmctl.trajectory`, :mod:`gjmctl.plant` — laws, paths, plants;
+* :func:`run_scenario`, :func:`load_run` — scenarios in, run records out;
+* :mod:`gjmctl.coop` — several robots holding one floating object;
+* :func:`plot_run`, :func:`play` — figures and meshcat playback (loaded lazily).
 """
 
 from gjmctl.dynamics import FramePose, Momentum, SingularityMeasures, State
@@ -18,14 +22,28 @@ from gjmctl.exceptions import (
 )
 from gjmctl.models import ARMS, BUNDLED_MODELS, BaseBody
 from gjmctl.pose import Pose
+from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm
+from gjmctl.scenario import Scenario, load_scenario
+from gjmctl.simulate import DivergenceError, run_scenario
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    """Plotting and playback import matplotlib and meshcat: load them on first use."""
+    if name in ("plot_run", "plot_motion", "play", "export_html"):
+        from gjmctl import viz
+
+        return getattr(viz, name)
+    raise AttributeError(f"module 'gjmctl' has no attribute {name!r}")
+
 
 __all__ = [
     "ARMS",
     "BUNDLED_MODELS",
     "BaseBody",
+    "DivergenceError",
     "FramePose",
     "GjmctlError",
     "ModelError",
@@ -33,11 +51,17 @@ __all__ = [
     "Momentum",
     "Pose",
     "Robot",
+    "RunRecord",
+    "Scenario",
     "SingularityMeasures",
     "State",
     "StateError",
     "UnknownNameError",
     "__version__",
     "load_robot",
+    "load_run",
+    "load_scenario",
     "mount_arm",
+    "run_scenario",
+    "summarize",
 ]
