@@ -18,7 +18,14 @@ def run_cli(*arguments: str) -> subprocess.CompletedProcess:
 def test_info_prints_bodies_joints_frame_and_matrices():
     result = run_cli("info", "sixdof")
     assert result.returncode == 0, result.stderr
-    for expected in ("base", "2000.000 kg", "joint6", "controlled frame end_effector", "GJM J*", "H*"):
+    for expected in (
+        "base",
+        "2000.000 kg",
+        "joint6",
+        "controlled frame end_effector",
+        "GJM J*",
+        "H*",
+    ):
         assert expected in result.stdout
     assert "total mass 2125.000 kg" in result.stdout
 
@@ -39,3 +46,34 @@ def test_a_user_mistake_is_one_line_with_exit_status_2():
         "valid model names: planar3, planar3_arm, sixdof"
     )
     assert "Traceback" not in result.stderr
+
+
+def test_scenarios_lists_every_bundled_scenario_with_its_description():
+    result = run_cli("scenarios")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert any(line.startswith("sixdof_basic ") and "Fig. 3" in line for line in lines)
+    assert any(line.startswith("planar_tracking_velocity ") for line in lines)
+
+
+def test_run_writes_the_record_and_prints_a_summary(tmp_path):
+    output = tmp_path / "run.npz"
+    result = run_cli("run", "planar_case1", "-o", str(output))
+    assert result.returncode == 0, result.stderr
+    assert "planar_case1: complete" in result.stdout
+    assert "final |e_L|" in result.stdout and "x real time" in result.stdout
+    assert "step" in result.stderr  # the progress bar
+    from gjmctl.record import load_run
+
+    record = load_run(output)
+    assert record.complete and record.steps == 1501
+
+
+def test_a_diverging_run_exits_1_and_keeps_the_partial_record(tmp_path):
+    output = tmp_path / "fast.npz"
+    result = run_cli("run", "sixdof_fast_wrist", "-o", str(output), "-q")
+    assert result.returncode == 1
+    assert "diverged at t = 0.160 s" in result.stderr and str(output) in result.stderr
+    from gjmctl.record import load_run
+
+    assert not load_run(output).complete
