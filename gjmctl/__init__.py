@@ -12,6 +12,7 @@ The nouns, each in its own module:
 * :func:`plot_run`, :func:`play` — figures and meshcat playback (loaded lazily).
 """
 
+from gjmctl._version import __version__
 from gjmctl.dynamics import FramePose, Momentum, SingularityMeasures, State
 from gjmctl.exceptions import (
     GjmctlError,
@@ -26,8 +27,6 @@ from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.scenario import Scenario, load_scenario
 from gjmctl.simulate import DivergenceError, run_scenario
-
-__version__ = "0.1.0"
 
 
 def __getattr__(name: str):

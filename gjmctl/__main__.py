@@ -123,7 +123,8 @@ def _run(arguments: argparse.Namespace) -> int:
     summary = summarize(record)
     print(f"{scenario.name}: {record.meta['status']}, record {output}")
     print(
-        f"  final |e_L| {summary.final_position_error:.3e} m, |e_A| {summary.final_orientation_error:.3e}"
+        f"  final |e_L| {summary.final_position_error:.3e} m, "
+        f"|e_A| {summary.final_orientation_error:.3e}"
     )
     print(f"  peak |tau| {np.array2string(summary.peak_torque, precision=2)} N·m")
     print(

@@ -103,13 +103,9 @@ class VelocityServoPlant:
         self.robot = robot
         self.time_constant = time_constant
         self.max_step = max_step
-        self._data = robot.model.createData()
 
     def _zero_momentum_velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
-        mass = pin.crba(self.robot.model, self._data, q)
-        upper = np.triu(mass)
-        base = np.linalg.solve((upper + np.triu(upper, 1).T)[:6, :6], upper[:6, 6:] @ theta_dot)
-        return np.concatenate([-base, theta_dot])
+        return self.robot.state_at(q, theta_dot).v
 
     def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""

@@ -13,6 +13,7 @@ run (Ctrl-C) with ``KeyboardInterrupt``; both carry the partial record
 
 from __future__ import annotations
 
+import inspect
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,7 +23,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.control import TrackingLaw, TransposeLaw, TwoRateConverter
+from gjmctl._version import __version__
+from gjmctl.control import InverseLaw, TrackingLaw, TransposeLaw, TwoRateConverter
 from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.exceptions import GjmctlError
 from gjmctl.models import BaseBody
@@ -171,20 +173,11 @@ def _controller(robot: Robot, spec: dict, trajectory: Trajectory) -> Controller:
     if law == "transpose":
         return TransposeLaw(robot, **_keywords(gains, TransposeLaw))
     if law == "tracking":
-        return TrackingLaw(
-            robot,
-            v_max=trajectory.max_linear_speed,
-            w_max=trajectory.max_angular_speed,
-            **_keywords(gains, TrackingLaw),
-        )
-    from gjmctl.control import InverseLaw
-
+        return TrackingLaw.for_trajectory(robot, trajectory, **_keywords(gains, TrackingLaw))
     return InverseLaw(robot, **_keywords(gains, InverseLaw))
 
 
 def _keywords(gains: dict, law: type) -> dict:
-    import inspect
-
     accepted = set(inspect.signature(law).parameters) - {"robot", "v_max", "w_max"}
     unknown = set(gains) - accepted
     if unknown:
@@ -222,7 +215,7 @@ def simulate(
         **model_meta(robot),
         **setup.meta,
         "duration": setup.duration,
-        "gjmctl_version": _version(),
+        "gjmctl_version": __version__,
         "pinocchio_version": pin.__version__,
     }
     recorder = Recorder(meta)
@@ -339,12 +332,6 @@ def _append(
 
 def _finite(state: PlantState) -> bool:
     return bool(np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v)))
-
-
-def _version() -> str:
-    from gjmctl import __version__
-
-    return __version__
 
 
 def run_scenario(

@@ -117,3 +117,16 @@ def synthetic_record(
 def save_synthetic(path: Path, robot: gjmctl.Robot | str = "sixdof", **options) -> Path:
     """Write :func:`synthetic_record` to ``path`` and return the path."""
     return synthetic_record(robot, **options).save(path)
+
+
+def record_with_edited_model(directory: Path, steps: int = 5) -> tuple[RunRecord, Path]:
+    """A planar3 record whose ``model_source`` file has changed since it was recorded.
+
+    Returns:
+        The record and the edited URDF file (its hash differs from the record's).
+    """
+    run = synthetic_record("planar3", steps=steps)
+    urdf = directory / "planar3.urdf"
+    urdf.write_text(run.meta["model_urdf"].replace("<robot ", "<!-- edited -->\n<robot ", 1))
+    run.meta["model_source"] = str(urdf)
+    return run, urdf

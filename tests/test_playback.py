@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from records import synthetic_record
+from records import record_with_edited_model, synthetic_record
 
 from gjmctl.record import RunRecordError
 from gjmctl.viz import ModelChangedWarning, check_model, export_html, play
@@ -248,10 +248,7 @@ def test_a_file_that_is_not_a_record_is_refused(tmp_path):
 
 
 def test_a_changed_model_warns_with_both_hashes(tmp_path):
-    run = synthetic_record("planar3", steps=5)
-    urdf = tmp_path / "robot.urdf"
-    urdf.write_text(run.meta["model_urdf"].replace("<robot ", "<!-- edited -->\n<robot ", 1))
-    run.meta["model_source"] = str(urdf)
+    run, urdf = record_with_edited_model(tmp_path)
     from gjmctl.models import file_sha256
 
     with pytest.warns(ModelChangedWarning) as caught:

@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
-from records import save_synthetic, synthetic_record
+from records import record_with_edited_model, save_synthetic, synthetic_record
 
 from gjmctl.exceptions import UnknownNameError
 from gjmctl.models import file_sha256
@@ -172,10 +172,7 @@ def test_a_file_that_is_not_a_record_gives_a_clear_error(tmp_path):
 
 
 def test_a_changed_model_warns_naming_both_hashes(tmp_path):
-    run = synthetic_record("planar3", steps=10)
-    urdf = tmp_path / "planar3.urdf"
-    urdf.write_text(run.meta["model_urdf"].replace("<robot ", "<!-- edited -->\n<robot ", 1))
-    run.meta["model_source"] = str(urdf)
+    run, urdf = record_with_edited_model(tmp_path)
     with pytest.warns(ModelChangedWarning) as caught:
         plot_run(run)
     message = str(caught[0].message)

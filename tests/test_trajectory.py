@@ -144,7 +144,16 @@ def test_stationary_target():
 def test_tracking_law_from_trajectory():
     trajectory = line("minimum_jerk")
     law = TrackingLaw.for_trajectory(
-        robot_named("planar3"), trajectory, 5e4, 5e4, 5e3, 5e3, 0.8, 0.8, 0.3, 0.3
+        robot_named("planar3"),
+        trajectory,
+        kL=5e4,
+        kA=5e4,
+        KL=5e3,
+        KA=5e3,
+        alphaL=0.8,
+        alphaA=0.8,
+        gammaL=0.3,
+        gammaA=0.3,
     )
     assert law.v_max == trajectory.max_linear_speed
     assert law.w_max == trajectory.max_angular_speed

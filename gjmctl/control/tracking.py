@@ -84,35 +84,20 @@ class TrackingLaw(TransposeLaw):
 
     @classmethod
     def for_trajectory(
-        cls,
-        robot: Robot,
-        trajectory: Trajectory,
-        kL: float,
-        kA: float,
-        KL: float | np.ndarray,
-        KA: float | np.ndarray,
-        alphaL: float,
-        alphaA: float,
-        gammaL: float,
-        gammaA: float,
-        eL_max: float = np.inf,
-        eA_max: float = np.inf,
+        cls, robot: Robot, trajectory: Trajectory, **gains: float | np.ndarray
     ) -> TrackingLaw:
-        """The law with v_dmax, ω_dmax taken from ``trajectory``'s analytic maxima."""
+        """The law with v_dmax, ω_dmax taken from ``trajectory``'s analytic maxima.
+
+        Args:
+            robot: The robot.
+            trajectory: The desired motion; gives v_dmax and ω_dmax.
+            **gains: The other arguments of :class:`TrackingLaw`, by name.
+        """
         return cls(
             robot,
-            kL,
-            kA,
-            KL,
-            KA,
-            alphaL,
-            alphaA,
-            gammaL,
-            gammaA,
             v_max=trajectory.max_linear_speed,
             w_max=trajectory.max_angular_speed,
-            eL_max=eL_max,
-            eA_max=eA_max,
+            **gains,
         )
 
     def speed_ratios(self, target: Target) -> SpeedRatios:
