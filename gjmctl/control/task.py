@@ -121,7 +121,33 @@ def task_error(
         orientation_limit: e_Amax [-]; ``inf`` disables (35).
     """
     pose = state.frame_pose
-    error = pose_error(pose.rotation, pose.position, target.rotation, target.position)
+    return pose_task_error(
+        pose.rotation, pose.position, target, split, position_limit, orientation_limit
+    )
+
+
+def pose_task_error(
+    rotation: np.ndarray,
+    position: np.ndarray,
+    target: Target,
+    split: TaskSplit,
+    position_limit: float = np.inf,
+    orientation_limit: float = np.inf,
+) -> TaskError:
+    """:func:`task_error` for a controlled-frame pose given directly (no :class:`State`).
+
+    Used where the controlled frame is not a single robot's frame, e.g. the
+    point of interest on a cooperatively held object (method.md §7).
+
+    Args:
+        rotation: A_E, the controlled frame's axes in I, shape (3, 3).
+        position: p_E, shape (3,) [m].
+        target: The desired pose.
+        split: The task's linear and angular rows.
+        position_limit: e_Lmax [m] of eq. (34); ``inf`` disables it.
+        orientation_limit: e_Amax [-] of eq. (35); ``inf`` disables it.
+    """
+    error = pose_error(rotation, position, target.rotation, target.position)
     linear = saturate_position(error.position[as_index(split.linear_axes)], position_limit)
     angular = saturate_orientation(error, orientation_limit)[as_index(split.angular_axes)]
     return TaskError(error, linear, angular)

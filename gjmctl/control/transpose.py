@@ -16,7 +16,7 @@ import numpy as np
 
 from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.control.gains import positive_scalar, saturation_limit, spd_matrix
-from gjmctl.control.task import TaskError, lyapunov, split_task, task_error
+from gjmctl.control.task import TaskError, TaskSplit, lyapunov, split_task, task_error
 from gjmctl.dynamics import State
 from gjmctl.exceptions import GainError
 from gjmctl.robot import Robot
@@ -99,15 +99,9 @@ class TransposeLaw(Controller):
 
     def torque(self, state: State, errors: TaskError, gains: Gains) -> np.ndarray:
         """The torque of eq. (18) with the given (saturated) task errors and gains [N·m]."""
-        split = self.split
         gjm = state.gjm
         twist = gjm @ state.theta_dot  # [v_E; ω_E] on the task rows, eq. (5)(6)
-        linear, angular = split.linear, split.angular
-        wrench = split.stack(
-            gains.position_stiffness * errors.linear - gains.linear_damping @ twist[linear],
-            gains.orientation_stiffness * errors.angular - gains.angular_damping @ twist[angular],
-        )
-        return gjm.T @ wrench
+        return transpose_torque(self.split, gjm, twist, errors, gains)
 
     def lyapunov(self, state: State, errors: TaskError, gains: Gains) -> float:
         """W(k) of method.md eq. (22) with the gains k_L, k_A in use [J] (see :func:`lyapunov`)."""
@@ -141,3 +135,27 @@ class TransposeLaw(Controller):
         scaled = np.linalg.solve(factor, state.gjm.T)  # L⁻¹ J*ᵀ, shape (n, rows)
         symmetric = scaled @ damping @ scaled.T
         return period * float(np.linalg.eigvalsh(0.5 * (symmetric + symmetric.T))[-1])
+
+
+def transpose_torque(
+    split: TaskSplit, gjm: np.ndarray, twist: np.ndarray, errors: TaskError, gains: Gains
+) -> np.ndarray:
+    """τ_d = Jᵀ [k_L ē_L − K_L v; k_A ē_A − K_A ω] (method.md eq. (18)) for a given GJM [N·m].
+
+    The law without a :class:`~gjmctl.State`: any GJM J (J* of one robot, or a
+    robot's distributed Jʰ of eq. (46)) and the controlled frame's twist.
+
+    Args:
+        split: The task's linear and angular rows.
+        gjm: J on the task rows, shape (rows, n).
+        twist: [v; ω] of the controlled frame on the task rows, shape (rows,)
+            [m/s, rad/s] (``J θ̇`` by eq. (5)(6), or a measured twist).
+        errors: The (saturated) task errors ē_L [m], ē_A [-].
+        gains: k_L, k_A, K_L, K_A in use.
+    """
+    linear, angular = split.linear, split.angular
+    wrench = split.stack(
+        gains.position_stiffness * errors.linear - gains.linear_damping @ twist[linear],
+        gains.orientation_stiffness * errors.angular - gains.angular_damping @ twist[angular],
+    )
+    return gjm.T @ wrench
