@@ -8,6 +8,7 @@ The nouns, each in its own module:
 * :mod:`gjmctl.reference` — the explicit Umetani–Yoshida formulas;
 * :mod:`gjmctl.control`, :mod:`gjmctl.trajectory`, :mod:`gjmctl.plant` — laws, paths, plants;
 * :func:`run_scenario`, :func:`load_run` — scenarios in, run records out;
+* :func:`sweep` — many runs on Dask, a results table out;
 * :mod:`gjmctl.coop` — several robots holding one floating object;
 * :func:`plot_run`, :func:`play` — figures and meshcat playback (loaded lazily).
 """
@@ -27,6 +28,7 @@ from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.scenario import Scenario, load_scenario
 from gjmctl.simulate import DivergenceError, run_scenario
+from gjmctl.sweep import SweepTable, load_sweep, plot_sweep, sweep
 
 
 def __getattr__(name: str):
@@ -55,12 +57,16 @@ __all__ = [
     "SingularityMeasures",
     "State",
     "StateError",
+    "SweepTable",
     "UnknownNameError",
     "__version__",
     "load_robot",
     "load_run",
     "load_scenario",
+    "load_sweep",
     "mount_arm",
+    "plot_sweep",
     "run_scenario",
     "summarize",
+    "sweep",
 ]
