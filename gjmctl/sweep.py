@@ -747,8 +747,8 @@ def plot_sweep(
     table = table if isinstance(table, SweepTable) else load_sweep(table)
     done = [row for row in table.rows if row["status"] == "done"]
     columns = {}
-    for name in (x, y):
-        values = table.column(name)
+    values_of = {name: table.column(name) for name in (x, y)}  # unknown names first
+    for name, values in values_of.items():
         if any(not isinstance(value, (int, float)) for value in values):
             raise SweepError(f"column {name!r} is not a number per point; cannot plot it")
         columns[name] = np.array([row[name] for row in done], dtype=float)

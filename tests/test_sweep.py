@@ -1,0 +1,389 @@
+"""Sweeps (gjmctl/sweep.py): same results as single runs, resuming, failures, lost workers.
+
+Every sweep here runs a SHORT planar3 scenario (stationary target, 2 s
+simulated, about 0.1 s of wall time a point) or a LONGER one (8 s, about
+0.5 s a point) where a worker or the sweep must be killed mid-run. Sweeps
+share one 2-worker Dask cluster (``cluster``) except the one that checks the
+embedded default cluster and the one that kills a worker.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gjmctl
+from gjmctl.__main__ import main
+from gjmctl.record import RunRecord
+from gjmctl.sweep import SweepError, expand, metrics, parse_values, settling_time, sweep
+
+SHORT = """
+name = "short"
+[robot]
+model = "planar3"
+[initial]
+theta = [-0.8, 1.5, 0.8]
+[target]
+position = [5.5, 2.6, 0.0]
+[controller]
+law = "transpose"
+kL = 5e4
+kA = 5e4
+KL = [5e3, 5e3]
+KA = 5e3
+[simulation]
+period = 0.01
+duration = 2.0
+plant = "torque"
+"""
+LONGER = SHORT.replace("duration = 2.0", "duration = 8.0").replace('"short"', '"longer"')
+#: Worker and single runs execute the same code on the same binaries; the
+#: records agree bit for bit in practice, this leaves room for BLAS threading.
+RTOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def scenario_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("scenarios")
+    (folder / "short.toml").write_text(SHORT)
+    (folder / "longer.toml").write_text(LONGER)
+    return {"short": folder / "short.toml", "longer": folder / "longer.toml"}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    ) as local:
+        yield local.scheduler_address
+
+
+def _mtimes(directory: Path) -> dict[str, int]:
+    return {path.name: path.stat().st_mtime_ns for path in (directory / "runs").iterdir()}
+
+
+# --- same results as one by one -----------------------------------------------------------------
+
+
+def test_eight_points_match_single_runs(scenario_files, tmp_path: Path) -> None:
+    sets = {
+        "controller.kL": "4e4,8e4",
+        "controller.kA": [4e4, 8e4],
+        "initial.theta": "random:2:seed=3:spread=0.1",
+    }
+    table = sweep(scenario_files["short"], sets, tmp_path, workers=2, progress=False)
+    assert len(table) == table.points == 8
+    assert table.parameters == ("controller.kL", "controller.kA", "initial.theta")
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    points = expand(scenario, sets)
+    assert [row["id"] for row in table] == [point.id for point in points]
+    for row, point in zip(table, points, strict=True):
+        assert row["status"] == "done", row["message"]
+        single = gjmctl.run_scenario(scenario, **point.overrides)
+        expected = metrics(single)._asdict()
+        for name, value in expected.items():
+            assert math.isclose(row[name], value, rel_tol=RTOL), name
+        swept = gjmctl.load_run(tmp_path / row["record"])
+        for channel, values in single.channels.items():
+            np.testing.assert_allclose(swept[channel], values, rtol=RTOL, atol=0, err_msg=channel)
+        assert row["wall_time"] > 0
+        assert row["settling_time"] < 2.0
+    loaded = gjmctl.load_sweep(tmp_path)
+    assert [row["id"] for row in loaded] == [row["id"] for row in table]
+    lines = (tmp_path / "results.csv").read_text().splitlines()
+    assert len(lines) == 9
+    assert lines[0].split(",")[:3] == ["id", "status", "controller.kL"]
+
+
+# --- resuming -----------------------------------------------------------------------------------
+
+
+def test_resume_skips_done_points(scenario_files, cluster, tmp_path: Path) -> None:
+    first = sweep(
+        scenario_files["short"], {"controller.kL": "4e4,6e4"}, tmp_path, scheduler=cluster
+    )
+    before = _mtimes(tmp_path)
+    assert len(before) == 4  # two records, two rows
+    second = sweep(
+        scenario_files["short"],
+        {"controller.kL": "4e4,6e4,8e4,1e5"},
+        tmp_path,
+        scheduler=cluster,
+        progress=False,
+    )
+    assert [row["status"] for row in second] == ["done"] * 4
+    after = _mtimes(tmp_path)
+    assert {name: after[name] for name in before} == before  # not re-run
+    assert len(after) == 8
+    assert second.rows[:2] == first.rows  # the same rows, wall times included
+
+
+def test_killed_sweep_resumes(scenario_files, cluster, tmp_path: Path) -> None:
+    arguments = ["sweep", str(scenario_files["longer"]), "--set", "controller.kL=2e4,3e4,4e4,5e4"]
+    arguments += ["--set", "controller.kA=4e4,6e4", "--scheduler", cluster, "-q", "-o"]
+    command = [sys.executable, "-m", "gjmctl", *arguments, str(tmp_path)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    runs = tmp_path / "runs"
+    while not (runs.exists() and any(runs.glob("*.json"))):
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    before = _mtimes(tmp_path)
+    rows_before = {name for name in before if name.endswith(".json")}
+    assert 1 <= len(rows_before) < 8
+    table = sweep(
+        scenario_files["longer"],
+        {"controller.kL": "2e4,3e4,4e4,5e4", "controller.kA": "4e4,6e4"},
+        tmp_path,
+        scheduler=cluster,
+        progress=False,
+    )
+    assert [row["status"] for row in table] == ["done"] * 8
+    after = _mtimes(tmp_path)
+    assert {name: after[name] for name in rows_before} == {
+        name: before[name] for name in rows_before
+    }
+
+
+# --- failures -----------------------------------------------------------------------------------
+
+
+def test_diverging_point_is_failed_and_others_complete(
+    scenario_files, cluster, tmp_path: Path
+) -> None:
+    table = sweep(
+        scenario_files["short"],
+        {"controller.kL": "5e4,1e9,1e5"},
+        tmp_path,
+        scheduler=cluster,
+        progress=False,
+    )
+    assert [row["status"] for row in table] == ["done", "failed", "done"]
+    failed = table[1]
+    assert "diverged" in failed["message"]
+    assert math.isnan(failed["settling_time"])
+    assert not table.record(1).complete  # the partial record is kept
+    assert (tmp_path / "runs" / f"{failed['id']}.json").exists()  # not retried on resume
+    assert all(row["message"] == "" for row in (table[0], table[2]))
+
+
+def test_gain_rejected_by_the_law_is_failed(scenario_files, cluster, tmp_path: Path) -> None:
+    table = sweep(
+        scenario_files["short"],
+        {"controller.kL": [5e4, -1.0]},
+        tmp_path,
+        scheduler=cluster,
+        progress=False,
+    )
+    assert [row["status"] for row in table] == ["done", "failed"]
+    assert "kL" in table[1]["message"]
+    assert table[1]["record"] == ""
+
+
+def test_killed_worker_loses_no_point(scenario_files, tmp_path: Path) -> None:
+    from dask.distributed import Client, LocalCluster
+
+    killed: dict[str, object] = {}
+    with (
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        ) as local,
+        Client(local) as observer,
+    ):
+        pids = observer.run(os.getpid)
+
+        def kill_a_busy_worker() -> None:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                busy = {
+                    address: keys
+                    for address, keys in observer.processing().items()
+                    if keys and address in pids
+                }
+                if busy and any((tmp_path / "runs").glob("*.json")):
+                    address, keys = next(iter(busy.items()))
+                    os.kill(pids[address], signal.SIGKILL)
+                    killed.update(address=address, keys=list(keys))
+                    return
+                time.sleep(0.01)
+
+        killer = threading.Thread(target=kill_a_busy_worker)
+        killer.start()
+        table = sweep(
+            scenario_files["longer"],
+            {"controller.kL": "2e4,3e4,4e4,5e4", "controller.kA": "4e4,6e4"},
+            tmp_path,
+            scheduler=local.scheduler_address,
+            progress=False,
+        )
+        killer.join()
+    assert killed, "no worker was killed mid-sweep"
+    assert [row["status"] for row in table] == ["done"] * 8
+    assert len(list((tmp_path / "runs").glob("*.npz"))) == 8
+    lost = {key.removeprefix("gjmctl-point-") for key in killed["keys"]}
+    assert lost <= {row["id"] for row in table}
+
+
+# --- fields and values --------------------------------------------------------------------------
+
+
+def test_unknown_field_lists_the_valid_ones(scenario_files, tmp_path: Path) -> None:
+    with pytest.raises(gjmctl.UnknownNameError, match=r"controller\.kp") as caught:
+        sweep(scenario_files["short"], {"controller.kp": "1,2"}, tmp_path, progress=False)
+    assert "controller.kL" in caught.value.valid
+    assert "initial.theta" in str(caught.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("random", "sample count"),
+        ("random:x", "sample count"),
+        ("random:0", "sample count"),
+        ("random:5:seed=one", "not an integer"),
+        ("random:5:sed=1", "unknown option"),
+        ("random:5:seed", "unknown option"),
+        ("random:5:seed=1:seed=2", "twice"),
+        ("random:5:low=1:high=0", "low < high"),
+        ("random:5:spread=0.1:low=0", "not both"),
+    ],
+)
+def test_bad_random_form(scenario_files, tmp_path: Path, text: str, match: str) -> None:
+    with pytest.raises(SweepError, match=match):
+        sweep(scenario_files["short"], {"initial.theta": text}, tmp_path, progress=False)
+
+
+@pytest.mark.parametrize(
+    ("field", "text", "match"),
+    [
+        ("controller.kL", "1e4,,2e4", "empty value"),
+        ("controller.kL", "__import__('os')", "cannot read"),
+        ("controller.kL", "[1,2", "unbalanced"),
+        ("initial.theta", "1,2", "wrong type"),
+        ("controller.kL", "fast", "wrong type"),
+        ("controller.law", "pid", "valid values"),
+        ("robot.model", "random:3", "numeric fields only"),
+    ],
+)
+def test_bad_values(scenario_files, field: str, text: str, match: str) -> None:
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    with pytest.raises(SweepError, match=match):
+        expand(scenario, {field: text})
+
+
+def test_values_are_parsed_as_data(scenario_files) -> None:
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    assert parse_values(scenario, "controller.kL", "1e4, 5e4,100000") == [1e4, 5e4, 1e5]
+    assert parse_values(scenario, "initial.theta", "[0,0,0],[0.1, 0.2, 0.3]") == [
+        [0.0, 0.0, 0.0],
+        [0.1, 0.2, 0.3],
+    ]
+    assert parse_values(scenario, "controller.law", "transpose,inverse") == ["transpose", "inverse"]
+    uniform = parse_values(scenario, "initial.theta", "random:50:seed=1")
+    assert uniform == parse_values(scenario, "initial.theta", "random:50:seed=1")
+    assert uniform != parse_values(scenario, "initial.theta", "random:50:seed=2")
+    samples = np.array(uniform)
+    assert samples.shape == (50, 3)
+    assert np.abs(samples).max() <= np.pi and np.abs(samples).max() > 2.5
+    around = np.array(parse_values(scenario, "initial.theta", "random:50:seed=1:spread=0.05"))
+    assert np.abs(around - [-0.8, 1.5, 0.8]).max() <= 0.05
+    gains = parse_values(scenario, "controller.kL", "random:20:low=1e4:high=2e4")
+    assert all(isinstance(gain, float) and 1e4 <= gain <= 2e4 for gain in gains)
+    assert len(parse_values(scenario, "initial.theta_dot", "random:2:low=-0.1:high=0.1")[0]) == 3
+    grid = expand(scenario, {"controller.kL": "1,2,3", "initial.theta": "random:4"})
+    assert len(grid) == 12 and len({point.id for point in grid}) == 12
+    swapped = expand(scenario, {"initial.theta": "random:4", "controller.kL": "1,2,3"})
+    assert {point.id for point in swapped} == {point.id for point in grid}
+
+
+def test_settling_time() -> None:
+    time_ = np.arange(6) * 0.1
+    norms = np.array([1.0, 0.5, 0.005, 0.02, 0.009, 0.001])
+    error = np.stack([norms, np.zeros(6), np.zeros(6)], axis=1)
+    record = RunRecord({"time": time_, "position_error": error}, {"complete": True})
+    assert settling_time(record) == pytest.approx(0.4)  # band 1 % of 1 m = 0.01 m
+    assert settling_time(record, relative=0.0, absolute=0.05) == pytest.approx(0.2)
+    assert math.isnan(settling_time(record, relative=0.0, absolute=1e-4))
+    assert settling_time(record, relative=2.0) == 0.0
+    record.meta["complete"] = False
+    assert math.isnan(settling_time(record))
+
+
+# --- command line -------------------------------------------------------------------------------
+
+
+def test_cli_sweep_and_plot(scenario_files, cluster, tmp_path: Path, capsys) -> None:
+    directory = tmp_path / "sweep"
+    status = main(
+        [
+            *("sweep", str(scenario_files["short"]), "--set", "controller.kL=5e4,1e9"),
+            *("--scheduler", cluster, "-q", "-o", str(directory)),
+        ]
+    )
+    assert status == 0
+    out = capsys.readouterr().out
+    assert "2 points: 1 done, 1 failed" in out and "diverged" in out
+    rows = json.loads((directory / "results.json").read_text())["rows"]
+    assert [row["status"] for row in rows] == ["done", "failed"]
+    figure = tmp_path / "kL.png"
+    status = main(
+        [
+            *("sweep-plot", str(directory), "--x", "controller.kL"),
+            *("--y", "final_position_error", "-o", str(figure)),
+        ]
+    )
+    assert status == 0
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--set", "controller.kL"], "expected FIELD=VALUES"),
+        (["--set", "controller.kL=1", "--set", "controller.kL=2"], "given twice"),
+        (["--set", "nothing.here=1"], "unknown field"),
+        (["--set", "controller.kL=1", "--workers", "0"], "at least 1"),
+    ],
+)
+def test_cli_mistakes(scenario_files, tmp_path: Path, capsys, arguments, message) -> None:
+    status = main(["sweep", str(scenario_files["short"]), *arguments, "-o", str(tmp_path)])
+    assert status == 2
+    assert message in capsys.readouterr().err
+
+
+def test_plot_needs_numeric_columns(scenario_files, cluster, tmp_path: Path) -> None:
+    table = sweep(
+        scenario_files["short"],
+        {"initial.theta": "[-0.8, 1.5, 0.8]"},
+        tmp_path,
+        scheduler=cluster,
+        progress=False,
+    )
+    with pytest.raises(SweepError, match="not a number"):
+        gjmctl.plot_sweep(table, "initial.theta", "settling_time")
+    with pytest.raises(gjmctl.UnknownNameError, match="settling_time"):
+        gjmctl.plot_sweep(tmp_path, "id", "settle")
