@@ -75,17 +75,35 @@ class TorquePlant:
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
         self._generalized[6:] = torque
-        return pin.aba(self.robot.model, self._data, q, v, self._generalized).copy()
+        return pin.aba(self.robot.model, self._data, q, v, self._generalized)
 
     def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
-        """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
+        """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant.
+
+        The steps are those of :func:`rk4_step`, written out with the same
+        floating-point operations in the same order (so the result is
+        bit-identical), with the held torque set once and without the
+        per-stage closure and tuple.
+        """
         steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
         step = duration / steps
+        half = 0.5 * step
+        sixth = step / 6.0
+        model, data = self.robot.model, self._data
+        generalized = self._generalized
+        generalized[6:] = torque
+        aba, integrate = pin.aba, pin.integrate
         q, v = state
         for _ in range(steps):
-            q, v = rk4_step(
-                self.robot.model, q, v, step, lambda q, v: self.acceleration(q, v, torque)
-            )
+            a1 = aba(model, data, q, v, generalized)
+            v2 = v + half * a1
+            a2 = aba(model, data, integrate(model, q, half * v), v2, generalized)
+            v3 = v + half * a2
+            a3 = aba(model, data, integrate(model, q, half * v2), v3, generalized)
+            v4 = v + step * a3
+            a4 = aba(model, data, integrate(model, q, step * v3), v4, generalized)
+            q = integrate(model, q, sixth * (v + 2.0 * v2 + 2.0 * v3 + v4))
+            v = v + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         return PlantState(q, v)
 
 

@@ -150,20 +150,48 @@ def model_meta(robot: Robot) -> dict[str, Any]:
 
 
 class Recorder:
-    """Collects one row of channels per control step, then builds a :class:`RunRecord`."""
+    """Collects one row of channels per control step, then builds a :class:`RunRecord`.
 
-    def __init__(self, meta: dict[str, Any]) -> None:
-        self._rows: dict[str, list[np.ndarray]] = {}
+    Rows are written into preallocated arrays (one per channel, made on the
+    first :meth:`append` from the shapes it is given); ``capacity`` is the
+    number of rows to allocate at first, and the arrays double when full.
+
+    Args:
+        meta: The record's metadata.
+        capacity: Expected number of steps (a hint; more may be appended).
+    """
+
+    def __init__(self, meta: dict[str, Any], capacity: int = 1024) -> None:
+        self._arrays: dict[str, np.ndarray] = {}
+        self._count = 0
+        self._capacity = max(1, int(capacity))
         self._meta = dict(meta)
 
     def append(self, **row: Any) -> None:
-        """Add one step; every call must give the same channels."""
+        """Add one step; every call must give the same channels with the same shapes."""
+        arrays, count = self._arrays, self._count
+        if not arrays:
+            for name, value in row.items():
+                shape = np.shape(value)
+                arrays[name] = np.empty((self._capacity, *shape), dtype=float)
+        elif count == self._capacity:
+            self._capacity *= 2
+            for name, array in arrays.items():
+                grown = np.empty((self._capacity, *array.shape[1:]), dtype=float)
+                grown[:count] = array[:count]
+                arrays[name] = grown
+        if row.keys() != arrays.keys():
+            raise ValueError(
+                f"step {count} gives channels {sorted(row)}, expected {sorted(arrays)}"
+            )
         for name, value in row.items():
-            self._rows.setdefault(name, []).append(np.asarray(value, dtype=float))
+            arrays[name][count] = value
+        self._count = count + 1
 
     def record(self, complete: bool, status: str) -> RunRecord:
         """The record of the steps appended so far."""
-        channels = {name: np.array(values) for name, values in self._rows.items()}
+        count = self._count
+        channels = {name: array[:count].copy() for name, array in self._arrays.items()}
         return RunRecord(channels, {**self._meta, "complete": complete, "status": status})
 
 

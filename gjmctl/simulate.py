@@ -78,7 +78,14 @@ def build(scenario: Scenario) -> Setup:
     Raises:
         GjmctlError: A model, frame, gain or size in the scenario is invalid
             (the message names the scenario file).
+
+    A scenario with a ``[coop]`` section builds a cooperative run instead
+    (:func:`gjmctl.coop.simulate.build_coop`).
     """
+    if "coop" in scenario.data:
+        from gjmctl.coop.simulate import build_coop  # the coop loop imports this module
+
+        return build_coop(scenario)
     try:
         return _build(scenario)
     except ScenarioError:
@@ -208,6 +215,10 @@ def simulate(
         DivergenceError: The state exploded; ``.record`` is the partial record.
         KeyboardInterrupt: Interrupted; the partial record is saved to ``output``.
     """
+    if not isinstance(setup, Setup):  # a cooperative setup (gjmctl.coop.simulate)
+        from gjmctl.coop.simulate import simulate_coop
+
+        return simulate_coop(setup, output, progress)
     robot, controller, period = setup.robot, setup.controller, setup.period
     steps = round(setup.duration / period)
     meta = {
@@ -218,8 +229,14 @@ def simulate(
         "gjmctl_version": __version__,
         "pinocchio_version": pin.__version__,
     }
-    recorder = Recorder(meta)
+    recorder = Recorder(meta, capacity=steps + 1)
     state = setup.initial
+    two_rate = isinstance(controller, TwoRateConverter)
+    decide = controller.hold if two_rate else controller.command
+    trajectory_target = setup.trajectory.target
+    state_from_qv = robot.state_from_qv
+    margin_of = _margin_function(setup)
+    nan = _nan_vector(robot.n)
     started = time.perf_counter()
 
     def finish(complete: bool, status: str) -> RunRecord:
@@ -232,20 +249,15 @@ def simulate(
     try:
         for step in range(steps + 1):
             t = step * period
-            measured = robot.state_from_qv(state.q, state.v)
-            target = setup.trajectory.target(t)
-            two_rate = isinstance(controller, TwoRateConverter)
-            output_k = (
-                controller.hold(measured, target)
-                if two_rate
-                else controller.command(measured, target)
-            )
-            rate = np.full(robot.n, np.nan)
+            measured = state_from_qv(state.q, state.v)
+            target = trajectory_target(t)
+            output_k = decide(measured, target)
             if step < steps:
-                state, applied, rate = _advance(setup, state, measured, output_k, t)
+                state, applied, rate = _advance(setup, state, measured, output_k, t, nan)
             else:
-                applied = np.full(robot.n, np.nan)
-            margin = _append(recorder, setup, t, measured, target, output_k, applied, rate)
+                applied = rate = nan
+            margin = margin_of(measured)
+            _append(recorder, t, measured, target, output_k, applied, rate, margin)
             if not _finite(state):
                 record = finish(False, f"diverged at t = {t + period:.3f} s: non-finite state")
                 raise DivergenceError(
@@ -267,9 +279,27 @@ def simulate(
     return finish(True, "complete")
 
 
-def _advance(setup: Setup, state: PlantState, measured, output: ControlOutput, t: float):
+def _nan_vector(size: int) -> np.ndarray:
+    """A read-only NaN vector: the "none" value of a torque or rate channel (shared, not copied)."""
+    nan = np.full(size, np.nan)
+    nan.flags.writeable = False
+    return nan
+
+
+def _margin_function(setup: Setup) -> Callable[[Any], float]:
+    """μ(k) of the setup's law at a measured state, or NaN for a law without one."""
+    controller, period = setup.controller, setup.period
+    law = controller.law if isinstance(controller, TwoRateConverter) else controller
+    if not hasattr(law, "damping_margin"):
+        return lambda measured: np.nan
+    damping_margin = law.damping_margin
+    return lambda measured: damping_margin(measured, period)
+
+
+def _advance(
+    setup: Setup, state: PlantState, measured, output: ControlOutput, t: float, nan: np.ndarray
+):
     plant, period = setup.plant, setup.period
-    nan = np.full(setup.robot.n, np.nan)
     if isinstance(plant, TorquePlant):
         return plant.advance(state, output.torque, period), output.torque, nan
     if isinstance(plant, DiscreteModelPlant):
@@ -290,16 +320,20 @@ def _advance(setup: Setup, state: PlantState, measured, output: ControlOutput, t
 
 
 def _append(
-    recorder, setup: Setup, t, measured, target: Target, output: ControlOutput, applied, rate
-):
-    controller = setup.controller
-    law = controller.law if isinstance(controller, TwoRateConverter) else controller
-    margin = (
-        law.damping_margin(measured, setup.period) if hasattr(law, "damping_margin") else np.nan
-    )
+    recorder: Recorder,
+    t: float,
+    measured,
+    target: Target,
+    output: ControlOutput,
+    applied: np.ndarray,
+    rate: np.ndarray,
+    margin: float,
+) -> None:
     singular = measured.singularity
     pose = measured.frame_pose
     base = measured.base_pose
+    momentum = measured.momentum
+    error = output.error
     recorder.append(
         time=t,
         q=measured.q,
@@ -315,22 +349,24 @@ def _append(
         frame_position=pose.position,
         frame_rotation=pose.rotation,
         frame_twist=measured.frame_twist,
-        position_error=output.error.position,
-        orientation_error=output.error.orientation,
+        position_error=error.position,
+        orientation_error=error.orientation,
         lyapunov=output.lyapunov,
         damping_margin=margin,
-        momentum_linear=measured.momentum.linear,
-        momentum_angular=measured.momentum.angular,
+        momentum_linear=momentum.linear,
+        momentum_angular=momentum.angular,
         center_of_mass=measured.center_of_mass,
-        gjm_determinant=[singular.determinant],
-        gjm_min_singular=[singular.smallest_singular_value],
+        gjm_determinant=(singular.determinant,),
+        gjm_min_singular=(singular.smallest_singular_value,),
         base_position=base.translation,
         base_rotation=base.rotation,
     )
-    return margin
 
 
 def _finite(state: PlantState) -> bool:
+    # NaN and ±inf survive a sum; a sum that overflows falls back to the full check.
+    if np.isfinite(state.q.sum() + state.v.sum()):
+        return True
     return bool(np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v)))
 
 
