@@ -56,8 +56,13 @@ class TaskSplit(NamedTuple):
     def block_diag(self, linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
         """diag(K_L, K_A) in task-row order, shape (size, size)."""
         matrix = np.zeros((self.size, self.size))
-        matrix[np.ix_(self.linear_rows, self.linear_rows)] = linear
-        matrix[np.ix_(self.angular_rows, self.angular_rows)] = angular
+        rows, columns = self.linear, self.angular
+        if isinstance(rows, slice) and isinstance(columns, slice):  # both task kinds
+            matrix[rows, rows] = linear
+            matrix[columns, columns] = angular
+        else:
+            matrix[np.ix_(self.linear_rows, self.linear_rows)] = linear
+            matrix[np.ix_(self.angular_rows, self.angular_rows)] = angular
         return matrix
 
 
