@@ -41,6 +41,11 @@ Failures and lost workers
     process workers with one thread each, never in threads: the Pinocchio
     bindings hold the GIL.
 
+Where records are saved
+    A worker that sees the sweep directory (a local cluster, or a shared file
+    system) saves its point's record and row there itself; otherwise the
+    record travels back and this process saves it.
+
 Files in ``SWEEP_DIR``
     ``sweep.json`` (scenario, fields, point ids), ``results.csv`` and
     ``results.json`` (the table, written atomically at the end, also after
@@ -61,6 +66,7 @@ import os
 import re
 import tempfile
 import time
+import uuid
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -428,12 +434,31 @@ def metrics(record: RunRecord | None) -> SweepMetrics:
     )
 
 
-def run_point(scenario: Scenario, point: SweepPoint) -> tuple[dict[str, Any], RunRecord | None]:
+class PointResult(NamedTuple):
+    """What a worker sends back for one point."""
+
+    row: dict[str, Any]
+    """The point's row of the results table."""
+    record: RunRecord | None
+    """Its run record, unless ``saved`` (``None`` also when the run never started)."""
+    saved: bool
+    """Whether the worker saved the record and the row in the sweep directory itself."""
+
+
+def run_point(
+    scenario: Scenario,
+    point: SweepPoint,
+    directory: str | None = None,
+    session: str | None = None,
+) -> PointResult:
     """Run one point (what a worker does) and return its row and run record.
 
     A :class:`~gjmctl.GjmctlError` (divergence included) makes the row
     ``"failed"`` with the message; the record is the partial one of a
-    diverged run, ``None`` if the run never started.
+    diverged run, ``None`` if the run never started. When ``directory``'s
+    ``sweep.json`` names this ``session`` (the worker sees the sweep's own
+    folder: same machine or a shared file system), the worker saves the
+    record and the row there, so they need not travel back.
     """
     started = time.perf_counter()
     record: RunRecord | None
@@ -447,7 +472,26 @@ def run_point(scenario: Scenario, point: SweepPoint) -> tuple[dict[str, Any], Ru
     wall_time = time.perf_counter() - started
     row = _row(point, status, message, metrics(record)._asdict(), wall_time)
     row["record"] = f"runs/{point.id}.npz" if record is not None else ""
-    return row, record
+    if directory is None or not _same_session(Path(directory), session):
+        return PointResult(row, record, False)
+    _save_point(Path(directory), row, record)
+    return PointResult(row, None, True)
+
+
+def _same_session(directory: Path, session: str | None) -> bool:
+    try:
+        return json.loads((directory / "sweep.json").read_text()).get("session") == session
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _save_point(directory: Path, row: dict[str, Any], record: RunRecord | None) -> None:
+    """The record first, then the row: a row file means the point is finished."""
+    if record is not None:
+        record.save(directory / row["record"])
+    _write_atomically(
+        directory / "runs" / f"{row['id']}.json", json.dumps(_jsonable(row), indent=1)
+    )
 
 
 def _row(
@@ -512,11 +556,13 @@ def sweep(
     except OSError as exc:
         raise SweepError(f"cannot create sweep directory {directory}: {exc.strerror}") from exc
     parameters = tuple(points[0].parameters)
+    session = uuid.uuid4().hex
     _write_atomically(
         directory / "sweep.json",
         json.dumps(
             {
                 "format": FORMAT,
+                "session": session,
                 "scenario_name": scenario.name,
                 "scenario_text": scenario.text,
                 "sets": {field: _jsonable(value) for field, value in sets.items()},
@@ -534,7 +580,9 @@ def sweep(
     pending = [point for point in points if point.id not in rows]
     try:
         if pending:
-            _run_pending(scenario, pending, rows, directory, workers, scheduler, progress, retries)
+            _run_pending(
+                scenario, pending, rows, (directory, session), workers, scheduler, progress, retries
+            )
     finally:
         table = SweepTable(
             directory, parameters, tuple(rows[p.id] for p in points if p.id in rows), len(points)
@@ -547,7 +595,7 @@ def _run_pending(
     scenario: Scenario,
     pending: list[SweepPoint],
     rows: dict[str, dict[str, Any]],
-    directory: Path,
+    where: tuple[Path, str],
     workers: int | None,
     scheduler: str | None,
     progress: bool,
@@ -556,6 +604,8 @@ def _run_pending(
     from dask.distributed import as_completed
     from tqdm import tqdm
 
+    directory, session = where
+    folder = str(directory.resolve())
     done = len(rows)
     total = done + len(pending)
     failed = sum(row["status"] != "done" for row in rows.values())
@@ -568,24 +618,27 @@ def _run_pending(
     ):
         futures = {
             client.submit(
-                run_point, scenario, point, key=f"gjmctl-point-{point.id}", retries=retries
+                run_point,
+                scenario,
+                point,
+                folder,
+                session,
+                key=f"gjmctl-point-{point.id}",
+                retries=retries,
             ): point
             for point in pending
         }
         for future in as_completed(futures):
             point = futures.pop(future)
             try:
-                row, record = future.result()
+                row, record, saved = future.result()
             except Exception as exc:  # the cluster's, or a bug in a point: keep the row only
                 message = f"{type(exc).__name__}: {exc} (not saved: re-run the sweep to retry)"
                 nan = dict.fromkeys(SweepMetrics._fields, math.nan)
                 rows[point.id] = _row(point, "failed", message, nan, math.nan)
             else:
-                if record is not None:
-                    record.save(directory / row["record"])
-                _write_atomically(
-                    directory / "runs" / f"{point.id}.json", json.dumps(_jsonable(row), indent=1)
-                )
+                if not saved:
+                    _save_point(directory, row, record)
                 rows[point.id] = row
             failed += rows[point.id]["status"] != "done"
             bar.set_postfix(failed=failed, refresh=False)

@@ -26,7 +26,15 @@ import pytest
 import gjmctl
 from gjmctl.__main__ import main
 from gjmctl.record import RunRecord
-from gjmctl.sweep import SweepError, expand, metrics, parse_values, settling_time, sweep
+from gjmctl.sweep import (
+    SweepError,
+    expand,
+    metrics,
+    parse_values,
+    run_point,
+    settling_time,
+    sweep,
+)
 
 SHORT = """
 name = "short"
@@ -387,3 +395,13 @@ def test_plot_needs_numeric_columns(scenario_files, cluster, tmp_path: Path) -> 
         gjmctl.plot_sweep(table, "initial.theta", "settling_time")
     with pytest.raises(gjmctl.UnknownNameError, match="settling_time"):
         gjmctl.plot_sweep(tmp_path, "id", "settle")
+
+
+def test_record_travels_back_without_a_shared_folder(scenario_files, tmp_path: Path) -> None:
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    (point,) = expand(scenario, {"controller.kL": "5e4"})
+    elsewhere = run_point(scenario, point)  # no folder: as on a remote worker
+    assert not elsewhere.saved and elsewhere.record.complete
+    (tmp_path / "sweep.json").write_text(json.dumps({"session": "another"}))
+    stale = run_point(scenario, point, str(tmp_path), "mine")
+    assert not stale.saved and not (tmp_path / "runs").exists()
