@@ -1,0 +1,170 @@
+"""Sweep throughput on Dask process workers: 2 workers against 1 (issue 6, "Benchmark").
+
+A 16-point sweep (``controller.kL`` × ``controller.kA``, 4 × 4) of a short
+planar3 scenario (stationary target, 6 s simulated, about 0.3 s of wall time
+a point) runs on a local cluster of 1 process worker and on one of 2, one
+thread each. Each cluster is started and warmed up (every worker has imported
+gjmctl and run a point) before it is timed, so the times are those of the
+sweep itself: submitting, simulating, sending records back, saving records
+and the table. Every round writes to a fresh directory (a re-used one would
+be resumed, i.e. skipped).
+
+The last test, :func:`test_ratios`, prints the throughput ratio (2 workers /
+1 worker, target ≥ 1.8× on a 2-core machine) from the medians pytest-benchmark
+measured in this same run, and asserts the target. It also prints the ratio
+of the best rounds and a cross-check from interleaved rounds (1, 2, 1, 2),
+less exposed to the machine's load drifting between one benchmark and the
+next. On a machine shared with other jobs the ratio falls with their load:
+two workers need both cores.
+
+Run: ``python -m pytest benchmarks/bench_sweep.py --benchmark-only``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from gjmctl.simulate import run_scenario
+from gjmctl.sweep import sweep
+
+TARGET_SPEEDUP = 1.8  # at least: 2 workers' throughput over 1 worker's
+POINTS = 16
+ROUNDS = 5
+SCENARIO = """
+name = "bench_sweep"
+[robot]
+model = "planar3"
+[initial]
+theta = [-0.8, 1.5, 0.8]
+[target]
+position = [5.5, 2.6, 0.0]
+[controller]
+law = "transpose"
+kL = 5e4
+kA = 5e4
+KL = [5e3, 5e3]
+KA = 5e3
+[simulation]
+period = 0.01
+duration = 6.0
+plant = "torque"
+"""
+SETS = {"controller.kL": "3e4,4e4,5e4,6e4", "controller.kA": "3e4,4e4,5e4,6e4"}
+
+#: pytest-benchmark fixtures of this run, by worker count; filled by the benchmarks.
+RESULTS: dict[int, object] = {}
+_counter = itertools.count()
+
+
+@pytest.fixture(scope="module")
+def workspace():
+    with tempfile.TemporaryDirectory(prefix="bench_sweep_") as folder:
+        root = Path(folder)
+        (root / "scenario.toml").write_text(SCENARIO)
+        yield root
+
+
+@pytest.fixture(scope="module")
+def clusters(workspace: Path):
+    """Scheduler address by worker count: warmed-up local clusters of 1 and 2 workers."""
+    from dask.distributed import Client, LocalCluster
+
+    started = {}
+    try:
+        for workers in (1, 2):
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            started[workers] = cluster
+            with Client(cluster) as client:  # warm-up: every worker imports gjmctl, runs once
+                client.run(run_scenario, str(workspace / "scenario.toml"), simulation__duration=0.5)
+        yield {workers: cluster.scheduler_address for workers, cluster in started.items()}
+    finally:
+        for cluster in started.values():
+            cluster.close()
+
+
+def _run(workspace: Path, address: str, sets: dict[str, str] = SETS) -> int:
+    directory = workspace / f"sweep{next(_counter)}"
+    table = sweep(workspace / "scenario.toml", sets, directory, scheduler=address, progress=False)
+    assert all(row["status"] == "done" for row in table), [row["message"] for row in table]
+    return len(table)
+
+
+def check_sweep(workspace: Path, address: str) -> None:
+    """The benchmarked sweep has the points it should (else the timings mean nothing)."""
+    assert _run(workspace, address) == POINTS
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.benchmark(group="sweep of 16 points")
+def test_sweep(benchmark, workspace: Path, clusters: dict[int, str], workers: int) -> None:
+    benchmark.extra_info["workers"] = workers
+    benchmark.extra_info["points"] = POINTS
+    benchmark.pedantic(
+        _run, args=(workspace, clusters[workers]), rounds=ROUNDS, iterations=1, warmup_rounds=0
+    )
+    RESULTS[workers] = benchmark
+
+
+def _seconds(fixture: object, statistic: str = "median") -> float | None:
+    stats = getattr(fixture, "stats", None)
+    return None if stats is None else getattr(stats.stats, statistic)
+
+
+def _interleaved_medians(workspace: Path, clusters: dict[int, str], rounds: int = 2):
+    samples: dict[int, list[float]] = {1: [], 2: []}
+    for _ in range(rounds):
+        for workers, address in clusters.items():
+            started = time.perf_counter()
+            _run(workspace, address)
+            samples[workers].append(time.perf_counter() - started)
+    return {workers: statistics.median(values) for workers, values in samples.items()}
+
+
+def _report(title: str, medians: dict[int, float]) -> str:
+    speedup = medians[1] / medians[2]
+    rates = ", ".join(
+        f"{workers} worker{'s' if workers > 1 else ''} {medians[workers]:.2f} s "
+        f"({POINTS / medians[workers]:.2f} points/s)"
+        for workers in (1, 2)
+    )
+    return f"{title}\n  {rates}  |  speedup {speedup:.2f}x (target >= {TARGET_SPEEDUP:g}x)"
+
+
+@pytest.mark.benchmark(group="zz speedup cross-check (interleaved rounds, once)")
+def test_ratios(benchmark, workspace: Path, clusters: dict[int, str], capsys) -> None:
+    """Print and check the 2-worker speedup of this run (run last: the module's final test).
+
+    The ``benchmark`` fixture is what makes ``--benchmark-only`` run this test;
+    it times the interleaved cross-check once, which is shown in its own group.
+    """
+    check_sweep(workspace, clusters[2])
+    cross_check = benchmark.pedantic(
+        _interleaved_medians, args=(workspace, clusters), rounds=1, iterations=1
+    )
+    medians = {workers: _seconds(RESULTS.get(workers)) for workers in (1, 2)}
+    fastest = {workers: _seconds(RESULTS.get(workers), "min") for workers in (1, 2)}
+    with capsys.disabled():
+        print()
+        print(_report("cross-check, interleaved rounds (medians):", cross_check))
+        if None in medians.values():
+            print("pytest-benchmark medians: not all benchmarks ran in this session")
+        else:
+            print(_report("pytest-benchmark medians (primary):", medians))
+            print(_report("pytest-benchmark best rounds (other load only adds time):", fastest))
+    if None in medians.values():
+        pytest.skip("the ratio needs both benchmarks of this module timed in the same run")
+    speedup = medians[1] / medians[2]
+    assert speedup >= TARGET_SPEEDUP, f"2 workers only {speedup:.2f}x the throughput of 1"
