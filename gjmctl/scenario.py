@@ -36,6 +36,16 @@ Sections and keys (units in brackets; ``[]`` = list of numbers):
     the plant of record), ``velocity_servo`` (two-rate (40), needs
     ``rate_period`` T1 [s]) or ``discrete_model`` (7); ``max_step`` [s] of
     the integrator; ``servo_time_constant`` [s] (0 = ideal servo).
+``[coop]`` (optional: a cooperative run, :mod:`gjmctl.coop.simulate`)
+    ``robots`` M copies of ``[robot] model`` hold a disc of
+    ``object_diameter`` [m], ``object_mass`` [kg], ``object_izz`` [kg·m²]
+    (``object_thickness`` [m]) whose CoM starts at ``object_position`` [m],
+    ``object_rpy`` [rad]; robot h grasps the rim at ``grasp_angles[h]``
+    [rad] (default 2πh/M) and starts at ``thetas[h]`` [rad] (default
+    ``[initial] theta``); ``shares`` A_h (default 1/M, must sum to 1);
+    ``damping`` ``"gjm"`` (Jʰθ̇ʰ) or ``"measured"``; ``faults`` a list of
+    ``{robot = h, time = t, mode = "limp" | "lock"}`` (h from 0, t [s]).
+    The controlled point is the object CoM; ``[target]`` needs ``position``.
 """
 
 from __future__ import annotations
@@ -104,6 +114,20 @@ SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool, str]]] = {
         "max_step": (NUMBER, False, "the integrator's largest step in s"),
         "servo_time_constant": (NUMBER, False, "a time constant in s (0 = ideal)"),
     },
+    "coop": {
+        "robots": ((int,), True, "the number of robots M (copies of [robot] model)"),
+        "object_diameter": (NUMBER, True, "the disc diameter in m"),
+        "object_mass": (NUMBER, True, "the object mass in kg"),
+        "object_izz": (NUMBER, True, "the object Izz in kg·m²"),
+        "object_thickness": (NUMBER, False, "the disc thickness in m"),
+        "object_position": ((list,), False, "the object CoM position [x, y, z] in m"),
+        "object_rpy": ((list,), False, "the object roll, pitch, yaw in rad"),
+        "grasp_angles": ((list,), False, "one rim angle per robot in rad"),
+        "shares": ((list,), False, "one share A_h per robot (numbers summing to 1)"),
+        "thetas": ((list,), False, "one list of joint angles per robot in rad"),
+        "damping": ((str,), False, '"gjm" or "measured"'),
+        "faults": ((list,), False, "inline tables {robot = h, time = t, mode = 'limp'}"),
+    },
 }
 REQUIRED_SECTIONS = ("robot", "initial", "target", "controller", "simulation")
 CHOICES = {
@@ -112,6 +136,7 @@ CHOICES = {
     ("target", "orientation"): ("hold", "slerp"),
     ("controller", "law"): ("transpose", "tracking", "inverse"),
     ("simulation", "plant"): ("torque", "velocity_servo", "discrete_model"),
+    ("coop", "damping"): ("gjm", "measured"),
 }
 
 

@@ -29,3 +29,7 @@ class RobotIndexError(GjmctlError, IndexError):
             f"unknown robot index {index!r}; this system has {count} robot(s), "
             f"valid robot indices: {valid}"
         )
+
+
+class FaultError(GjmctlError, ValueError):
+    """A robot breakdown that cannot happen: time outside the run, unknown mode, repeated."""
