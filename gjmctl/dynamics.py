@@ -10,6 +10,15 @@ at most once, from a single kinematics update:
   zero-momentum base twist, the GJM, the reduced inertia and the reduced bias
   all follow.
 
+Speed (docs/performance.md): everything but ``M``, the frame placement, the
+frame Jacobian and ``X`` is computed on first use and cached by a lock-free
+descriptor (:class:`_cached`; ``functools.cached_property`` takes a lock on
+Python 3.11). ``M_bb`` is a spatial inertia (symmetric positive definite: the
+base has positive mass and inertia, ``Robot`` checks it), so ``X`` comes from
+Eigen's Cholesky factorization through eigenpy, which Pinocchio's Python
+bindings are built on: the same exact solve as ``np.linalg.solve`` without its
+~10 µs of Python-side checks.
+
 Conventions: ``q = [p_B, quat_B (x, y, z, w), θ]``; ``v = [v_B, ω_B, θ̇]`` with
 the base twist in the base's LOCAL frame (Pinocchio's free flyer). Controlled
 frame twists are ``[v_E; ω_E]`` with world axes at the frame origin
@@ -23,9 +32,10 @@ transform of the centroidal momentum ``A_g v``. Hence both vanish together and
 
 from __future__ import annotations
 
-from functools import cached_property
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, Generic, NamedTuple, TypeVar
 
+import eigenpy
 import numpy as np
 import pinocchio as pin
 
@@ -33,6 +43,33 @@ import pinocchio as pin
 PLANAR_ROWS = (0, 1, 5)
 #: Rows kept by a spatial task: all six.
 SPATIAL_ROWS = (0, 1, 2, 3, 4, 5)
+
+
+_T = TypeVar("_T")
+
+
+class _cached(Generic[_T]):  # noqa: N801 (used like the decorator it replaces)
+    """A ``functools.cached_property`` without the lock (which Python 3.11 takes on every miss).
+
+    A non-data descriptor: the first access calls the method and stores the
+    result in the instance ``__dict__`` under the same name, so every later
+    access is a plain attribute lookup. Assigning the attribute (as
+    :class:`State` does for a given ``v``) pre-empts the method.
+    """
+
+    def __init__(self, method: Callable[[Any], _T]) -> None:
+        self._method = method
+        self._name = method.__name__
+        self.__doc__ = method.__doc__
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._name = name
+
+    def __get__(self, instance: object, owner: type | None = None) -> Any:
+        if instance is None:
+            return self
+        value = instance.__dict__[self._name] = self._method(instance)
+        return value
 
 
 class Momentum(NamedTuple):
@@ -95,27 +132,41 @@ class State:
     ) -> None:
         self._model = model
         self._data = data
-        self._frame_id = frame_id
         self._rows = rows
         self.q = np.array(q, dtype=float)
-        self.q.flags.writeable = False
+        self.q.setflags(write=False)
         # One pass: mass matrix, joint placements and world joint Jacobians.
         # (The binding returns M with its lower triangle filled in.)
         self.mass_matrix = pin.crba(model, data, self.q, pin.Convention.WORLD).copy()
         """Joint-space mass matrix M(q), shape (nv, nv) [kg, kg·m, kg·m²]."""
-        self.mass_matrix.flags.writeable = False
-        pin.updateFramePlacement(model, data, frame_id)
-        self._placement = data.oMf[frame_id].copy()
+        self.mass_matrix.setflags(write=False)
+        # The binding returns a copy of data.oMf[frame_id], not a reference into data.
+        self._placement = pin.updateFramePlacement(model, data, frame_id)
         self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
-        self.coupling = np.linalg.solve(self.mass_matrix[:6, :6], self.mass_matrix[:6, 6:])
+        base_block = self.mass_matrix[:6, :6]  # M_bb: symmetric positive definite
+        # (eigenpy returns a (6, 1) solution as shape (6,): reshape.)
+        self.coupling = eigenpy.LLT(base_block).solve(self.mass_matrix[:6, 6:]).reshape(6, -1)
         """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
-        if v is None:
-            rates = np.zeros(model.nv - 6) if theta_dot is None else np.asarray(theta_dot, float)
-            v = np.concatenate([-self.coupling @ rates, rates])
-        self.v = np.array(v, dtype=float)
-        self.v.flags.writeable = False
+        if v is not None:
+            self.v = np.array(v, dtype=float)
+            self.v.setflags(write=False)
+        elif theta_dot is not None:
+            self._rates = np.array(theta_dot, dtype=float)  # a copy: v is built later
+        else:
+            self._rates = np.zeros(model.nv - 6)
 
-    @cached_property
+    @_cached
+    def v(self) -> np.ndarray:
+        """Velocity ``[v_B; ω_B; θ̇]``, shape (nv,); built with zero momentum if not given.
+
+        The zero-momentum base twist is ``v_B = −X θ̇`` (method.md eq. (2)).
+        """
+        rates = self._rates
+        velocity = np.concatenate((self.coupling @ -rates, rates))
+        velocity.setflags(write=False)
+        return velocity
+
+    @_cached
     def frame_pose(self) -> FramePose:
         """Pose (A_E, p_E) of the controlled frame in I."""
         return FramePose(self._placement.rotation, self._placement.translation)
@@ -140,7 +191,7 @@ class State:
         """Placement of the base frame in I."""
         return pin.XYZQUATToSE3(self.q[:7])
 
-    @cached_property
+    @_cached
     def gjm(self) -> np.ndarray:
         """Generalized Jacobian Matrix J* = J_j − J_b M_bb⁻¹ M_bj (method.md eq. (4)).
 
@@ -151,7 +202,7 @@ class State:
         full = jac[:, 6:] - jac[:, :6] @ self.coupling
         return full if len(self._rows) == 6 else full[list(self._rows), :]
 
-    @cached_property
+    @_cached
     def reduced_inertia(self) -> np.ndarray:
         """Reduced inertia H* = M_jj − M_jb M_bb⁻¹ M_bj (method.md eq. (3)), shape (n, n).
 
@@ -162,12 +213,12 @@ class State:
         reduced = mass[6:, 6:] - mass[6:, :6] @ self.coupling
         return 0.5 * (reduced + reduced.T)
 
-    @cached_property
+    @_cached
     def nonlinear_effects(self) -> np.ndarray:
         """Full Coriolis/centrifugal vector c(q, v) (zero gravity), shape (nv,) [N, N·m]."""
         return pin.nonLinearEffects(self._model, self._data, self.q, self.v).copy()
 
-    @cached_property
+    @_cached
     def reduced_bias(self) -> np.ndarray:
         """Reduced bias c* = C* θ̇ = c_j − M_jb M_bb⁻¹ c_b (method.md eq. (3)), shape (n,) [N·m].
 
@@ -176,17 +227,17 @@ class State:
         bias = self.nonlinear_effects
         return bias[6:] - self.coupling.T @ bias[:6]
 
-    @cached_property
+    @_cached
     def frame_twist(self) -> np.ndarray:
         """Controlled-frame twist [v_E; ω_E] (world axes at the frame), shape (6,) [m/s, rad/s]."""
         return self._frame_jacobian @ self.v
 
-    @cached_property
+    @_cached
     def center_of_mass(self) -> np.ndarray:
         """System centre of mass in I, shape (3,) [m]."""
         return pin.centerOfMass(self._model, self._data, self.q).copy()
 
-    @cached_property
+    @_cached
     def momentum(self) -> Momentum:
         """Total linear and angular momentum about the inertial origin (method.md eq. (2))."""
         centroidal = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
@@ -201,12 +252,12 @@ class State:
         )
         return Momentum(linear, centroidal.angular + moment)
 
-    @cached_property
+    @_cached
     def kinetic_energy(self) -> float:
         """Kinetic energy ½ vᵀ M v [J]."""
         return 0.5 * float(self.v @ self.mass_matrix @ self.v)
 
-    @cached_property
+    @_cached
     def singularity(self) -> SingularityMeasures:
         """Determinant, smallest singular value and manipulability of J* (method.md §9)."""
         gjm = self.gjm

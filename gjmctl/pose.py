@@ -10,6 +10,8 @@ import pinocchio as pin
 from gjmctl.exceptions import StateError
 
 _ORTHONORMAL_TOLERANCE = 1e-9  # |RᵀR − E| allowed, well above rounding of a stored matrix
+_IDENTITY = np.eye(3)
+_IDENTITY.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -31,9 +33,9 @@ class Pose:
             raise StateError(f"Pose.R must have shape (3, 3), got {rotation.shape}")
         if position.shape != (3,):
             raise StateError(f"Pose.p must have shape (3,), got {position.shape}")
-        if (
-            np.abs(rotation.T @ rotation - np.eye(3)).max() > _ORTHONORMAL_TOLERANCE
-            or np.linalg.det(rotation) < 0
+        if not (
+            np.abs(rotation.T @ rotation - _IDENTITY).max() <= _ORTHONORMAL_TOLERANCE  # NaN fails
+            and _determinant(rotation) > 0.0
         ):
             raise StateError("Pose.R is not a rotation matrix (orthonormal, det +1)")
         object.__setattr__(self, "R", rotation)
@@ -47,3 +49,9 @@ class Pose:
     def to_se3(self) -> pin.SE3:
         """The same placement as a Pinocchio ``SE3``."""
         return pin.SE3(self.R, self.p)
+
+
+def _determinant(matrix: np.ndarray) -> float:
+    """Determinant of a 3×3 matrix by cofactors (without ``np.linalg.det``'s call overhead)."""
+    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)

@@ -9,6 +9,7 @@ Gravity is zero (method.md assumption A3).
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -78,6 +79,7 @@ class Robot:
         self.data = self.model.createData()
         self.n = self.model.nv - 6
         self.joint_names = tuple(self.model.names[2:])
+        self._per_joint = f" (one per arm joint of {name})"  # for length errors
         _check_base(self.model, self.base_link, source)
         frame = frame if frame is not None else _default_frame(robot_element, source)
         self.frame_name = frame
@@ -97,12 +99,23 @@ class Robot:
         Args:
             theta: Joint angles, shape (n,) [rad].
             base_pose: Base placement in I; default: identity.
+
+        Raises:
+            StateError: ``theta`` has the wrong length, or ``theta`` or the
+                base pose is not finite.
         """
-        theta = self._joint_vector(theta, "theta")
+        theta = _sized_vector(theta, self.n, "theta", self._per_joint)
+        q = np.empty(self.model.nq)
         if base_pose is None:
-            return np.concatenate([_IDENTITY_XYZQUAT, theta])
-        quaternion = pin.Quaternion(base_pose.R).coeffs()
-        return np.concatenate([base_pose.p, quaternion, theta])
+            q[:7] = _IDENTITY_XYZQUAT
+        else:
+            q[:3] = base_pose.p
+            q[3:7] = pin.Quaternion(base_pose.R).coeffs()
+        q[7:] = theta
+        if not math.isfinite(q.sum()):  # one check for θ and the pose
+            _check_finite(theta, "theta")
+            _check_finite(q[:7], "the base pose [p_B, quat_B]")
+        return q
 
     def state(
         self,
@@ -160,7 +173,7 @@ class Robot:
         return state.reduced_bias
 
     def _joint_vector(self, values: np.ndarray, name: str) -> np.ndarray:
-        return _finite_vector(values, self.n, name, f" (one per arm joint of {self.name})")
+        return _check_finite(_sized_vector(values, self.n, name, self._per_joint), name)
 
 
 def load_robot(source: str | Path, frame: str | None = None, task: str | None = None) -> Robot:
@@ -235,11 +248,21 @@ def _frame_index(model: pin.Model, frame: str, source: str) -> int:
     return (bodies or matches)[0]
 
 
-def _finite_vector(values: np.ndarray, size: int, name: str, what: str = "") -> np.ndarray:
-    vector = np.asarray(values, dtype=float).reshape(-1)
+def _finite_vector(values: np.ndarray, size: int, name: str) -> np.ndarray:
+    return _check_finite(_sized_vector(values, size, name), name)
+
+
+def _sized_vector(values: np.ndarray, size: int, name: str, what: str = "") -> np.ndarray:
+    """``values`` as a float vector of ``size`` entries (a view when it already is one)."""
+    vector = np.asarray(values, dtype=float).ravel()
     if vector.shape != (size,):
         raise StateError(f"{name} must have {size} entries{what}, got {vector.size}")
-    if not np.isfinite(vector.sum()):  # NaN and ±inf survive the sum
+    return vector
+
+
+def _check_finite(vector: np.ndarray, name: str) -> np.ndarray:
+    """``vector`` itself, after checking that it holds no NaN or ±inf."""
+    if not math.isfinite(vector.sum()):  # NaN and ±inf survive the sum
         raise StateError(f"{name} has non-finite entries: {vector}")
     return vector
 
