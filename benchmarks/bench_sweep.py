@@ -83,7 +83,7 @@ def clusters(workspace: Path):
                 n_workers=workers,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address="127.0.0.1:0",  # no fixed port, local only
                 silence_logs=logging.ERROR,
             )
             started[workers] = cluster

@@ -663,7 +663,7 @@ def _client(workers: int, scheduler: str | None) -> Iterator[Any]:
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:0",  # no fixed port, local only
             silence_logs=logging.ERROR,
         ) as cluster,
         Client(cluster) as client,

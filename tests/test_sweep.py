@@ -77,7 +77,7 @@ def cluster():
         n_workers=2,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",  # no fixed port, local only
         silence_logs=logging.ERROR,
     ) as local:
         yield local.scheduler_address
@@ -217,7 +217,7 @@ def test_killed_worker_loses_no_point(scenario_files, tmp_path: Path) -> None:
             n_workers=2,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:0",  # no fixed port, local only
             silence_logs=logging.CRITICAL,
         ) as local,
         Client(local) as observer,
