@@ -12,10 +12,12 @@ from __future__ import annotations
 from functools import cache
 from typing import NamedTuple
 
+import eigenpy
 import numpy as np
 
 from gjmctl.control.base import Target
 from gjmctl.dynamics import State
+from gjmctl.exceptions import GainError
 from gjmctl.pose_error import PoseError, pose_error, saturate_orientation, saturate_position
 
 
@@ -182,3 +184,34 @@ def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: f
         + 0.5 * kA * orientation
         + float(theta_dot @ state.reduced_inertia @ theta_dot)
     )
+
+
+_EIGENVALUES_ONLY = int(eigenpy.DecompositionOptions.EigenvaluesOnly)
+
+
+def sampled_damping_margin(
+    reduced_inertia: np.ndarray, gjm: np.ndarray, damping: np.ndarray, period: float
+) -> float:
+    """μ = T λ_max(H*⁻¹ J*ᵀ K J*), the sampled damping margin of method.md §10 [-].
+
+    The eigenvalues of H*⁻¹ J*ᵀKJ* are those of the symmetric-definite pencil
+    (J*ᵀKJ*, H*), computed by Eigen's generalized self-adjoint solver (a
+    Cholesky reduction of H*). On a zero-order-hold plant the damping loop is
+    stable only while μ < 2.
+
+    Args:
+        reduced_inertia: H*, symmetric positive definite, shape (n, n) [kg·m²].
+        gjm: J*, shape (rows, n).
+        damping: diag(K_L, K_A) in task-row order, shape (rows, rows).
+        period: Sampling period T > 0 [s].
+
+    Raises:
+        GainError: ``period`` is not a positive finite time.
+    """
+    if not (np.isfinite(period) and period > 0.0):
+        raise GainError(f"period must be a positive finite time [s], got {period!r}")
+    stiffness = gjm.T @ damping @ gjm
+    solver = eigenpy.GeneralizedSelfAdjointEigenSolver(
+        0.5 * (stiffness + stiffness.T), reduced_inertia, _EIGENVALUES_ONLY
+    )
+    return period * float(solver.eigenvalues()[-1])

@@ -16,9 +16,15 @@ import numpy as np
 
 from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.control.gains import positive_scalar, saturation_limit, spd_matrix
-from gjmctl.control.task import TaskError, TaskSplit, lyapunov, split_task, task_error
+from gjmctl.control.task import (
+    TaskError,
+    TaskSplit,
+    lyapunov,
+    sampled_damping_margin,
+    split_task,
+    task_error,
+)
 from gjmctl.dynamics import State
-from gjmctl.exceptions import GainError
 from gjmctl.robot import Robot
 
 
@@ -127,14 +133,9 @@ class TransposeLaw(Controller):
         Returns:
             μ(k) [-].
         """
-        if not (np.isfinite(period) and period > 0.0):
-            raise GainError(f"period must be a positive finite time [s], got {period!r}")
         gains = self.gains if target is None else self.gains_at(target)
         damping = self.split.block_diag(gains.linear_damping, gains.angular_damping)
-        factor = np.linalg.cholesky(state.reduced_inertia)
-        scaled = np.linalg.solve(factor, state.gjm.T)  # L⁻¹ J*ᵀ, shape (n, rows)
-        symmetric = scaled @ damping @ scaled.T
-        return period * float(np.linalg.eigvalsh(0.5 * (symmetric + symmetric.T))[-1])
+        return sampled_damping_margin(state.reduced_inertia, state.gjm, damping, period)
 
 
 def transpose_torque(

@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control.base import Target
-from gjmctl.control.task import TaskError, pose_task_error, split_task
+from gjmctl.control.task import TaskError, pose_task_error, sampled_damping_margin, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
 from gjmctl.coop.assembly import CooperativeSystem, CoopState
 from gjmctl.coop.distributed import (
@@ -210,15 +210,10 @@ class DistributedLaw:
 
         See :meth:`damping_margin`.
         """
-        if not (np.isfinite(period) and period > 0.0):
-            raise GainError(f"period must be a positive finite time [s], got {period!r}")
         law = self.law
         gains = law.gains if target is None else law.gains_at(target)
         damping = law.split.block_diag(gains.linear_damping, gains.angular_damping)
-        factor = np.linalg.cholesky(reduced_inertia)
-        scaled = np.linalg.solve(factor, gjm.T)
-        symmetric = scaled @ damping @ scaled.T
-        return period * float(np.linalg.eigvalsh(0.5 * (symmetric + symmetric.T))[-1])
+        return sampled_damping_margin(reduced_inertia, gjm, damping, period)
 
     def _lyapunov(self, errors: TaskError, kL: float, kA: float) -> float:
         """k_L e_Lᵀe_L + ½ k_A E_AᵀE_A on the task (the error part of eq. (22)) [J]."""
