@@ -104,3 +104,16 @@ def test_unknown_bundled_scenario_lists_them():
 def test_not_toml(tmp_path):
     with pytest.raises(ScenarioError, match="is not valid TOML"):
         load_scenario(write(tmp_path, "[robot\n"))
+
+
+def test_overrides_round_trip_inline_tables():
+    """Overriding one key keeps every other value, inline tables (coop faults) included."""
+    from gjmctl.simulate import _override
+
+    scenario = load_scenario("coop_singular")
+    changed = _override(scenario, {"simulation__duration": 3.0})
+    assert changed.data["simulation"]["duration"] == 3.0
+    assert changed.data["coop"] == scenario.data["coop"]
+    assert {k: v for k, v in changed.data.items() if k != "simulation"} == {
+        k: v for k, v in scenario.data.items() if k != "simulation"
+    }
