@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -34,6 +34,9 @@ from gjmctl.record import FORMAT, Recorder, RunRecord, model_meta
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
+
+if TYPE_CHECKING:
+    from gjmctl.coop.simulate import CoopSetup
 
 #: Joint rates above this [rad/s] mean the run has diverged.
 DIVERGED_RATE = 1e3
@@ -72,7 +75,7 @@ class Setup:
     meta: dict[str, Any]
 
 
-def build(scenario: Scenario) -> Setup:
+def build(scenario: Scenario) -> Setup | CoopSetup:
     """Build robot, controller, trajectory and plant from a validated scenario.
 
     Raises:
@@ -196,7 +199,7 @@ def _keywords(gains: dict, law: type) -> dict:
 
 
 def simulate(
-    setup: Setup,
+    setup: Setup | CoopSetup,
     output: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> RunRecord:
