@@ -375,6 +375,8 @@ def test_cli_sweep_and_plot(scenario_files, cluster, tmp_path: Path, capsys) -> 
         (["--set", "controller.kL=1", "--set", "controller.kL=2"], "given twice"),
         (["--set", "nothing.here=1"], "unknown field"),
         (["--set", "controller.kL=1", "--workers", "0"], "at least 1"),
+        (["--set", "controller.kL=1", "--scheduler", "nonsense"], "cannot connect"),
+        (["--set", "controller.kL=1", "--workers", "2", "--scheduler", "x"], "own"),
     ],
 )
 def test_cli_mistakes(scenario_files, tmp_path: Path, capsys, arguments, message) -> None:
