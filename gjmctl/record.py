@@ -17,8 +17,6 @@ and a ``status`` message.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from gjmctl.exceptions import GjmctlError
+from gjmctl.files import write_atomically
 from gjmctl.robot import Robot
 
 #: Channel name -> (shape after the step axis, unit, meaning). ``n``: arm joints,
@@ -114,18 +113,12 @@ class RunRecord:
 
     def save(self, path: str | Path) -> Path:
         """Write the record atomically to ``path`` (``.npz``) and return the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(
-            dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+        path = write_atomically(
+            Path(path),
+            lambda stream: np.savez_compressed(
+                stream, meta=np.array(json.dumps(self.meta)), **self.channels
+            ),
         )
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                np.savez_compressed(stream, meta=np.array(json.dumps(self.meta)), **self.channels)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
         self.path = path
         return path
 

@@ -64,7 +64,6 @@ import logging
 import math
 import os
 import re
-import tempfile
 import time
 import uuid
 from collections.abc import Iterator, Mapping, Sequence
@@ -76,6 +75,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from gjmctl.exceptions import GjmctlError, UnknownNameError
+from gjmctl.files import write_atomically
 from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.scenario import CHOICES, NUMBER, SCHEMA, Scenario, load_scenario
 from gjmctl.simulate import DivergenceError, run_scenario
@@ -758,14 +758,7 @@ def _from_json(row: dict[str, Any]) -> dict[str, Any]:
 
 
 def _write_atomically(path: Path, text: str) -> None:
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_atomically(path, lambda stream: stream.write(text.encode()))
 
 
 # --- the figure ---------------------------------------------------------------------------------

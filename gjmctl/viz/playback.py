@@ -13,7 +13,8 @@ simulated time. Besides the robot the scene shows
   (``base_position``, grey line);
 * for cooperative records, each robot of ``meta["robots"]`` and, when the
   record has ``object_position`` / ``object_rotation`` channels, the object
-  (a box of ``meta["object"]["size"]`` [m], default 0.5 m).
+  (a disc of ``meta["object"]["radius"]`` [m] when given, else a box of
+  ``meta["object"]["size"]`` [m], default 0.5 m).
 
 :func:`play` serves the scene (the page listens on 127.0.0.1 unless asked
 otherwise); :func:`export_html` writes meshcat's self-contained static page.
@@ -44,8 +45,8 @@ with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (dep
     from pinocchio.visualize import MeshcatVisualizer
 
 from gjmctl.exceptions import GjmctlError
+from gjmctl.files import write_atomically
 from gjmctl.record import RunRecord, load_run
-from gjmctl.viz._files import write_atomically
 from gjmctl.viz.model import check_model, per_robot, recorded_robots, require_channels
 
 #: Most animation frames put in a scene; longer runs are subsampled evenly.
@@ -225,11 +226,7 @@ def build_scene(
     _draw_paths(viewer["paths"], run)
     has_object = "object_position" in run.channels and "object_rotation" in run.channels
     if has_object:
-        size = run.meta.get("object", {}).get("size", [0.5, 0.5, 0.5])
-        viewer["object"].set_object(
-            mg.Box(np.broadcast_to(np.asarray(size, dtype=float), 3).tolist()),
-            mg.MeshPhongMaterial(color=OBJECT_COLOR),
-        )
+        _draw_object(viewer["object"], run.meta.get("object", {}))
     _aim_camera(viewer, run)
 
     animation = Animation(default_framerate=1)
@@ -248,6 +245,21 @@ def build_scene(
                 )
     viewer.set_animation(animation, play=autoplay, repetitions=1)
     return animation
+
+
+def _draw_object(node: object, description: dict) -> None:
+    """The held object: a disc when the record gives its radius, else a box of ``size``."""
+    material = mg.MeshPhongMaterial(color=OBJECT_COLOR)
+    if "radius" in description:
+        thickness = description.get("size", [0.0, 0.0, 0.1])[2]
+        node["disc"].set_object(mg.Cylinder(thickness, description["radius"]), material)
+        # meshcat cylinders lie along y; the disc's axis is the object frame's z.
+        node["disc"].set_transform(mtf.rotation_matrix(np.pi / 2, [1.0, 0.0, 0.0]))
+    else:
+        size = description.get("size", [0.5, 0.5, 0.5])
+        node.set_object(
+            mg.Box(np.broadcast_to(np.asarray(size, dtype=float), 3).tolist()), material
+        )
 
 
 @contextlib.contextmanager

@@ -29,8 +29,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from gjmctl.exceptions import GjmctlError, UnknownNameError
+from gjmctl.files import write_atomically
 from gjmctl.record import RunRecord, load_run
-from gjmctl.viz._files import write_atomically
 from gjmctl.viz.model import (
     RecordedRobot,
     check_model,
@@ -184,10 +184,24 @@ def plot_motion(
         for i in range(points.shape[1]):
             suffix = f" (robot {i})" if points.shape[1] > 1 else ""
             axes.plot(points[:, i, 0], points[:, i, 1], label=label + suffix, **style)
+    radius = run.meta.get("object", {}).get("radius")
     for recorded in recorded_robots(run):
         configurations = recorded.configurations(run)
         for moment, k, colour in (("start", 0, "tab:blue"), ("end", -1, "black")):
             _draw_outline(axes, recorded, configurations[k], colour, f"{moment} outline")
+    if radius is not None and "object_position" in run.channels:
+        for moment, k, colour in (("start", 0, "tab:blue"), ("end", -1, "black")):
+            centre = run["object_position"][k, :2]
+            axes.add_patch(
+                plt.Circle(
+                    centre,
+                    radius,
+                    fill=False,
+                    color=colour,
+                    linestyle=":",
+                    label=f"{moment} object",
+                )
+            )
     axes.set_aspect("equal", adjustable="datalim")
     axes.set_xlabel("x [m]")
     axes.set_ylabel("y [m]")

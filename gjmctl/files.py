@@ -1,4 +1,4 @@
-"""Atomic file writes for the figures and pages gjmctl.viz produces."""
+"""Atomic file writes: records, figures, pages and tables all go through here."""
 
 from __future__ import annotations
 
