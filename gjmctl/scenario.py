@@ -45,6 +45,11 @@ Sections and keys (units in brackets; ``[]`` = list of numbers):
     ``[initial] theta``); ``shares`` A_h (default 1/M, must sum to 1);
     ``damping`` ``"gjm"`` (Jʰθ̇ʰ) or ``"measured"``; ``faults`` a list of
     ``{robot = h, time = t, mode = "limp" | "lock"}`` (h from 0, t [s]).
+    With ``[simulation] plant = "velocity_servo"`` (and ``rate_period``)
+    each robot runs the two-rate model (47)(48) with the disturbance
+    observer (50) of time constant ``observer_time_constant`` [s] (default
+    1.0); ``object_wrench`` (6 numbers [F; τ], world axes, about the object
+    CoM [N, N·m]) applies a constant external wrench to the object (tests).
     The controlled point is the object CoM; ``[target]`` needs ``position``.
 """
 
@@ -127,6 +132,8 @@ SCHEMA: dict[str, dict[str, tuple[tuple[type, ...], bool, str]]] = {
         "thetas": ((list,), False, "one list of joint angles per robot in rad"),
         "damping": ((str,), False, '"gjm" or "measured"'),
         "faults": ((list,), False, "inline tables {robot = h, time = t, mode = 'limp'}"),
+        "observer_time_constant": (NUMBER, False, "the observer time constant Tf in s"),
+        "object_wrench": ((list,), False, "an external wrench [F; τ] on the object in N, N·m"),
     },
 }
 REQUIRED_SECTIONS = ("robot", "initial", "target", "controller", "simulation")
