@@ -7,6 +7,7 @@ rotation matrix ``A = [n s a]`` holds the frame's unit axes as columns
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -85,7 +86,7 @@ def saturate_position(position_error: np.ndarray, limit: float) -> np.ndarray:
     Returns:
         e_L if ‖e_L‖ ≤ e_Lmax, else e_L scaled to length e_Lmax.
     """
-    norm = float(np.linalg.norm(position_error))
+    norm = math.sqrt(float(position_error @ position_error))
     return position_error if norm <= limit else position_error * (limit / norm)
 
 
@@ -99,6 +100,6 @@ def saturate_orientation(error: PoseError, limit: float) -> np.ndarray:
     Returns:
         e_A if ‖E_A‖ ≤ √2 e_Amax, else √2 e_Amax e_A / ‖E_A‖.
     """
-    norm = float(np.linalg.norm(error.axes))
+    norm = math.sqrt(float(error.axes @ error.axes))
     bound = np.sqrt(2.0) * limit
     return error.orientation if norm <= bound else error.orientation * (bound / norm)
