@@ -1,4 +1,4 @@
-"""The cooperative plant: the whole tree under held joint torques (zero-order hold).
+"""The cooperative plants: the whole tree under held joint torques or under velocity servos.
 
 The tree of :class:`~gjmctl.coop.CooperativeSystem` (object root, robots as
 reversed branches, bases as free leaves) integrated like the single-robot
@@ -10,6 +10,12 @@ Locked robots (:mod:`gjmctl.coop.faults`, mode ``"lock"``) are rigid: their
 joint accelerations and rates are zero, and the rest of the tree moves by
 ``M_ff v̇_f = τ_f − c_f`` (f: every other coordinate, root included); their
 joints carry whatever torque that takes.
+
+:class:`CoopVelocityServoPlant` is the velocity-servo counterpart of
+:class:`gjmctl.plant.VelocityServoPlant` for the tree: every joint follows
+its commanded rate (ideal servos) and the object — the root — and with it
+the bases move so that the total momentum is what the external wrench on the
+object has made it (zero without one).
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.coop.assembly import CooperativeSystem
+from gjmctl.exceptions import StateError
 from gjmctl.plant import PlantState, rk4_step
 
 
@@ -109,3 +116,135 @@ class CoopTorquePlant:
         for _ in range(steps):
             q, v = rk4_step(model, q, v, step, lambda q, v: self.acceleration(q, v, torque, locked))
         return PlantState(q, v)
+
+
+class CoopVelocityServoPlant:
+    """The cooperative tree with ideal joint velocity servos (method.md §6, §7).
+
+    Every robot's joints follow the rates commanded for the interval (held
+    over it); the root (object) twist follows from the momentum balance of
+    the whole tree. With ``h_loc`` the total spatial momentum expressed in
+    the object frame at its CoM (the root rows of ``M v``, Pinocchio's
+    coordinates) and ``[P; L] = T h_loc`` the paper's momentum (world axes,
+    L about the inertial origin; ``T`` of :mod:`gjmctl.coop.distributed`),
+
+        M_rr ν_r = h_loc − M_rj θ̇,     h_loc = T⁻¹ [P; L],
+        d/dt [P; L] = [F; τ + r_0 × F],
+
+    where ``[F; τ]`` is the external wrench on the object (world axes, about
+    its CoM, constant; default none, so ``[P; L]`` keeps its initial value —
+    zero for a run that starts at rest, and then ``ν_r = −M_rr⁻¹ M_rj θ̇`` as
+    :class:`~gjmctl.plant.VelocityServoPlant` does for one robot). The
+    configuration and ``[P; L]`` are integrated together by classical RK4
+    (``pin.integrate`` for q) with the rates held.
+
+    Args:
+        system: The cooperative system.
+        max_step: Largest RK4 step [s]; each hold interval is split into equal
+            steps no longer than this.
+        object_wrench: External wrench ``[F; τ]`` on the object, world axes,
+            about its CoM, shape (6,) [N, N·m]; ``None`` for none (A3).
+    """
+
+    def __init__(
+        self,
+        system: CooperativeSystem,
+        max_step: float = 0.001,
+        object_wrench: np.ndarray | None = None,
+    ) -> None:
+        self.system = system
+        self.max_step = max_step
+        wrench = np.zeros(6) if object_wrench is None else np.asarray(object_wrench, dtype=float)
+        if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
+            raise StateError(
+                f"object_wrench must be 6 finite numbers [F; τ] (N, N·m), got {object_wrench!r}"
+            )
+        self.object_wrench = wrench
+        """[F; τ] on the object, world axes, about its CoM [N, N·m]."""
+        self._data = system.model.createData()
+
+    def _root_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M_rr (symmetric) and M_rj: the root rows of the tree's mass matrix."""
+        mass = pin.crba(self.system.model, self._data, q)  # upper triangle filled
+        rr = mass[:6, :6].copy()
+        rr[_LOWER_6] = rr.T[_LOWER_6]
+        return rr, mass[:6, 6:]
+
+    def momentum(self, state: PlantState) -> np.ndarray:
+        """[P; L] of a tree state: world axes, L about the inertial origin [kg·m/s, kg·m²/s].
+
+        ``[P; L] = T h_loc``: ``P = R h_lin``, ``L = r_0 × P + R h_ang``.
+        """
+        rr, rj = self._root_rows(state.q)
+        local = rr @ state.v[:6] + rj @ state.v[6:]
+        rotation = pin.Quaternion(state.q[3:7]).matrix()
+        linear = rotation @ local[:3]
+        return np.concatenate([linear, _cross(state.q[:3], linear) + rotation @ local[3:]])
+
+    def velocity(self, q: np.ndarray, rates: np.ndarray, momentum: np.ndarray) -> np.ndarray:
+        """Tree ``v`` with joint rates ``rates`` (tree order) and momentum ``[P; L]``.
+
+        ``h_loc = T⁻¹ [P; L] = [Rᵀ P; Rᵀ (L − r_0 × P)]``, then
+        ``ν_r = M_rr⁻¹ (h_loc − M_rj θ̇)``.
+        """
+        rr, rj = self._root_rows(q)
+        rotation_t = pin.Quaternion(q[3:7]).matrix().T
+        linear = momentum[:3]
+        local = np.concatenate(
+            [rotation_t @ linear, rotation_t @ (momentum[3:] - _cross(q[:3], linear))]
+        )
+        return np.concatenate([np.linalg.solve(rr, local - rj @ rates), rates])
+
+    def _momentum_rate(self, q: np.ndarray) -> np.ndarray:
+        force, torque = self.object_wrench[:3], self.object_wrench[3:]
+        return np.concatenate([force, torque + _cross(q[:3], force)])
+
+    def advance(self, state: PlantState, rates: np.ndarray, duration: float) -> PlantState:
+        """Integrate over ``duration`` [s] with the joint rates ``rates`` [rad/s] held.
+
+        Args:
+            state: Tree q, v at the start (its momentum is the starting [P; L]).
+            rates: Commanded joint rates, tree order (use
+                :meth:`CooperativeSystem.stack`), shape (Σ n_h,).
+            duration: Hold interval [s].
+        """
+        rates = np.asarray(rates, dtype=float)
+        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        step = duration / steps
+        model = self.system.model
+        q = np.asarray(state.q, dtype=float)
+        momentum = self.momentum(state)
+        wrench_free = not np.any(self.object_wrench)
+        for _ in range(steps):
+            if wrench_free:
+                k1 = self.velocity(q, rates, momentum)
+                k2 = self.velocity(pin.integrate(model, q, 0.5 * step * k1), rates, momentum)
+                k3 = self.velocity(pin.integrate(model, q, 0.5 * step * k2), rates, momentum)
+                k4 = self.velocity(pin.integrate(model, q, step * k3), rates, momentum)
+                q = pin.integrate(model, q, step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+                continue
+            h1 = self._momentum_rate(q)
+            k1 = self.velocity(q, rates, momentum)
+            q2 = pin.integrate(model, q, 0.5 * step * k1)
+            h2 = self._momentum_rate(q2)
+            k2 = self.velocity(q2, rates, momentum + 0.5 * step * h1)
+            q3 = pin.integrate(model, q, 0.5 * step * k2)
+            h3 = self._momentum_rate(q3)
+            k3 = self.velocity(q3, rates, momentum + 0.5 * step * h2)
+            q4 = pin.integrate(model, q, step * k3)
+            h4 = self._momentum_rate(q4)
+            k4 = self.velocity(q4, rates, momentum + step * h3)
+            q = pin.integrate(model, q, step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+            momentum = momentum + step / 6.0 * (h1 + 2 * h2 + 2 * h3 + h4)
+        return PlantState(q, self.velocity(q, rates, momentum))
+
+
+#: Strictly lower triangle of a 6×6 matrix (filled from the upper one).
+_LOWER_6 = np.tril_indices(6, -1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product a × b of 3-vectors (cheaper than ``np.cross`` for one pair)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )

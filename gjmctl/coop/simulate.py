@@ -1,4 +1,4 @@
-"""The cooperative closed loop: M distributed controllers, one held-torque tree plant, a record.
+"""The cooperative closed loop: M distributed controllers, one tree plant, a record.
 
 At every control instant kT each working robot h measures the object pose and
 twist and its own joints (:func:`gjmctl.coop.control.measure`) and computes
@@ -7,6 +7,18 @@ held over [kT, (k+1)T) on :class:`~gjmctl.coop.plant.CoopTorquePlant`.
 Broken robots (:mod:`gjmctl.coop.faults`) get zero torque (``limp``) or are
 held rigid (``lock``) from the first control instant at or after their
 breakdown time.
+
+With ``[simulation] plant = "velocity_servo"`` the joints have ideal
+velocity servos (:class:`~gjmctl.coop.plant.CoopVelocityServoPlant`): each
+robot's τʰ(k) is converted at every T1 = T/n into rate commands by its
+:class:`~gjmctl.coop.two_rate.CoopTwoRateConverter` (two-rate model
+(47)(48) with the disturbance observer (50), time constant ``[coop]
+observer_time_constant``, default 1 s); ``[coop] object_wrench`` applies a
+constant external wrench to the object. Faults are not supported there (a
+limp joint has no rate servo). Such records also hold ``observer_wrench``
+and the rate commands (``rate_command``: the first T1 command of each
+period, NaN at the last instant); ``torque_applied`` is NaN (the servos, not
+the torques, drive the joints).
 
 The record is a :class:`~gjmctl.record.RunRecord` with the single-robot
 channels of :data:`gjmctl.record.CHANNELS` where they make sense — the point
@@ -40,7 +52,8 @@ from gjmctl.coop.assembly import CooperativeSystem, CoopState, ObjectBody, assem
 from gjmctl.coop.control import DistributedLaw, RobotOutput, measure
 from gjmctl.coop.distributed import check_shares
 from gjmctl.coop.faults import Fault, broken, check_faults
-from gjmctl.coop.plant import CoopTorquePlant
+from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
+from gjmctl.coop.two_rate import CoopTwoRateConverter, whole_substeps
 from gjmctl.exceptions import GjmctlError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
@@ -61,6 +74,12 @@ COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
     "robot_lyapunov": ("m", "J", "Wʰ(k) of each robot's law (coop/control.py)"),
     "robot_damping_margin": ("m", "-", "μʰ(k) of each robot (NaN once broken)"),
     "robot_broken": ("m", "-", "1 once robot h has broken down, else 0"),
+    "observer_wrench": (
+        "m x 6",
+        "N, N·m",
+        "each robot's estimate f̂ʰ (50) at kT, world axes, about the object CoM "
+        "(velocity-servo runs only)",
+    ),
 }
 
 
@@ -72,23 +91,26 @@ class CoopSetup:
         system: The cooperative system.
         controllers: One :class:`DistributedLaw` per robot.
         trajectory: Desired pose of the point of interest over time.
-        plant: The held-torque tree plant.
+        plant: The held-torque or the velocity-servo tree plant.
         initial: The initial (zero-momentum) tree state.
         period: Control period T [s].
         duration: Planned run length [s].
         faults: Robot breakdowns (validated).
         meta: Scenario metadata for the record.
+        converters: With the velocity-servo plant, one two-rate converter
+            (47)–(50) per robot (wrapping ``controllers[h]``); else ``None``.
     """
 
     system: CooperativeSystem
     controllers: list[DistributedLaw]
     trajectory: Trajectory
-    plant: CoopTorquePlant
+    plant: CoopTorquePlant | CoopVelocityServoPlant
     initial: PlantState
     period: float
     duration: float
     faults: tuple[Fault, ...] = ()
     meta: dict[str, Any] | None = None
+    converters: list[CoopTwoRateConverter] | None = None
 
 
 def build_coop(scenario: Scenario) -> CoopSetup:
@@ -144,10 +166,11 @@ def _build(scenario: Scenario) -> CoopSetup:
     trajectory = _trajectory(robot, target_spec, start.tree, None)
 
     simulation = scenario.section("simulation")
-    if simulation.get("plant", "torque") != "torque":
+    plant_name = simulation.get("plant", "torque")
+    if plant_name not in ("torque", "velocity_servo"):
         raise ScenarioError(
-            f"[simulation] plant = {simulation['plant']!r}: a [coop] run supports the "
-            "'torque' plant only"
+            f"[simulation] plant = {plant_name!r}: a [coop] run supports the 'torque' and "
+            "'velocity_servo' plants"
         )
     period = float(simulation["period"])
     controllers = [
@@ -160,24 +183,71 @@ def _build(scenario: Scenario) -> CoopSetup:
         )
         for h in range(count)
     ]
+    converters = None
+    if plant_name == "torque":
+        for key in ("observer_time_constant", "object_wrench"):
+            if key in spec:
+                raise ScenarioError(f"[coop] {key} needs [simulation] plant = 'velocity_servo'")
+        plant = CoopTorquePlant(system, max_step=simulation.get("max_step", period))
+    else:
+        converters, plant = _velocity_servo(system, controllers, spec, simulation, faults)
     meta = {
         "scenario_name": scenario.name,
         "scenario_text": scenario.text,
-        "plant": "torque",
+        "plant": plant_name,
         "period": period,
-        "rate_period": None,
+        "rate_period": simulation.get("rate_period") if converters else None,
     }
+    if converters:
+        meta["observer_time_constant"] = float(spec.get("observer_time_constant", 1.0))
+        meta["object_wrench"] = plant.object_wrench.tolist()
     return CoopSetup(
         system,
         controllers,
         trajectory,
-        CoopTorquePlant(system, max_step=simulation.get("max_step", period)),
+        plant,
         PlantState(start.q.copy(), start.v.copy()),
         period,
         duration,
         faults,
         meta,
+        converters,
     )
+
+
+def _velocity_servo(
+    system: CooperativeSystem,
+    controllers: list[DistributedLaw],
+    spec: dict,
+    simulation: dict,
+    faults: tuple[Fault, ...],
+) -> tuple[list[CoopTwoRateConverter], CoopVelocityServoPlant]:
+    """Two-rate converters (47)–(50) and the velocity-servo plant of a [coop] run."""
+    if "rate_period" not in simulation:
+        raise ScenarioError("[simulation] plant = 'velocity_servo' needs rate_period (T1 in s)")
+    if simulation.get("servo_time_constant", 0.0) != 0.0:
+        raise ScenarioError(
+            "[simulation] servo_time_constant: a [coop] velocity-servo run has ideal servos only "
+            "(servo_time_constant = 0)"
+        )
+    if faults:
+        raise ScenarioError(
+            "[coop] faults are not supported with plant = 'velocity_servo' (a broken robot's "
+            "joints have no rate servo); use the 'torque' plant"
+        )
+    period, fast = float(simulation["period"]), float(simulation["rate_period"])
+    whole_substeps(period, fast)  # T1 must divide T
+    time_constant = float(spec.get("observer_time_constant", 1.0))
+    converters = [CoopTwoRateConverter(law, period, fast, time_constant) for law in controllers]
+    wrench = spec.get("object_wrench")
+    if wrench is not None and len(wrench) != 6:
+        raise ScenarioError(
+            f"[coop] object_wrench needs 6 numbers [F; τ] (N, N·m), got {len(wrench)}"
+        )
+    plant = CoopVelocityServoPlant(
+        system, max_step=simulation.get("max_step", fast), object_wrench=wrench
+    )
+    return converters, plant
 
 
 def _law(robot, spec: dict, trajectory: Trajectory) -> TransposeLaw:
@@ -283,14 +353,27 @@ def simulate_coop(
                 locked |= newly
             measured = system.state_from_qv(state.q, state.v)
             target = setup.trajectory.target(t)
-            outputs = [
-                law.command(measure(measured, h), target) for h, law in enumerate(setup.controllers)
-            ]
+            converters = setup.converters
+            deciders = converters if converters else setup.controllers
+            decide = [c.hold if converters else c.command for c in deciders]
+            outputs = [d(measure(measured, h), target) for h, d in enumerate(decide)]
             torques = [
                 np.zeros(system.branch(h).n) if h in status else out.torque
                 for h, out in enumerate(outputs)
             ]
-            if step < steps:
+            servo = None
+            if converters:
+                if step < steps:
+                    state, servo = _advance_servo(setup, state, measured)
+                else:
+                    for h, converter in enumerate(converters):
+                        converter.observe(measure(measured, h))
+                    servo = (
+                        np.full(system.n, np.nan),
+                        np.array([c.estimate for c in converters]),
+                    )
+                applied = [np.full(t_h.shape, np.nan) for t_h in torques]
+            elif step < steps:
                 state = plant.advance(
                     state, system.stack(torques, "torque"), period, plant.locked_indices(locked)
                 )
@@ -305,7 +388,17 @@ def simulate_coop(
                 for h, (law, out) in enumerate(zip(setup.controllers, outputs, strict=True))
             ]
             _append(
-                recorder, setup, t, measured, target, outputs, torques, applied, margins, status
+                recorder,
+                setup,
+                t,
+                measured,
+                target,
+                outputs,
+                torques,
+                applied,
+                margins,
+                status,
+                servo,
             )
             finite = bool(np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v)))
             if not finite or np.abs(state.v[6:]).max() > DIVERGED_RATE:
@@ -324,6 +417,29 @@ def simulate_coop(
         finish(False, f"interrupted at t = {t:.3f} s")
         raise
     return finish(True, "complete")
+
+
+def _advance_servo(
+    setup: CoopSetup, state: PlantState, measured: CoopState
+) -> tuple[PlantState, tuple[np.ndarray, np.ndarray]]:
+    """One control period on the velocity-servo plant: n T1 steps of (48) and (50).
+
+    Returns:
+        The state at (k+1)T and, for the record, the first T1 rate commands
+        (robot 0's joints, then robot 1's, …, each in its θ order) and each
+        robot's observer estimate f̂ʰ(k) after its update at kT, shape (M, 6).
+    """
+    system, converters, plant = setup.system, setup.converters, setup.plant
+    current = measured
+    first = estimates = None
+    for _ in range(converters[0].substeps):
+        rates = [c.rate_command(measure(current, h)) for h, c in enumerate(converters)]
+        if first is None:
+            first = np.concatenate(rates)
+            estimates = np.array([c.estimate for c in converters])
+        state = plant.advance(state, system.stack(rates, "rate command"), converters[0].fast_period)
+        current = system.state_from_qv(state.q, state.v)
+    return state, (first, estimates)
 
 
 def single_robot_states(state: CoopState) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -360,8 +476,11 @@ def _append(
     applied: list[np.ndarray],
     margins: list[float],
     status: dict[int, str],
+    servo: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> None:
+    """One record row; ``servo`` = (rate commands, observer estimates) of a velocity-servo run."""
     system = setup.system
+    extra = {} if servo is None else {"observer_wrench": servo[1]}
     qs, vs = single_robot_states(measured)
     tree = measured.tree
     pose = tree.frame_pose
@@ -378,7 +497,7 @@ def _append(
         theta_dot=measured.theta_dot_c,
         torque_command=np.concatenate(torques),
         torque_applied=np.concatenate(applied),
-        rate_command=np.full(system.n, np.nan),
+        rate_command=np.full(system.n, np.nan) if servo is None else servo[0],
         target_position=target.position,
         target_rotation=target.rotation,
         target_linear_velocity=target.linear_velocity,
@@ -403,6 +522,7 @@ def _append(
         robot_lyapunov=robot_w,
         robot_damping_margin=margins,
         robot_broken=[1.0 if h in status else 0.0 for h in range(system.count)],
+        **extra,
     )
 
 
