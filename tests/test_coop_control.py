@@ -228,9 +228,10 @@ def test_scenario_schema_rejects_unknown_coop_key():
         parse_scenario(text)
 
 
-def test_coop_rejects_velocity_servo_plant_and_inverse_law():
-    with pytest.raises(ScenarioError, match="'torque' plant only"):
-        run_scenario("coop_basic", simulation__plant="velocity_servo")
+def test_coop_rejects_discrete_model_plant_and_inverse_law():
+    # (velocity_servo is supported: tests/test_coop_velocity.py)
+    with pytest.raises(ScenarioError, match="supports the 'torque' and 'velocity_servo' plants"):
+        run_scenario("coop_basic", simulation__plant="discrete_model")
     with pytest.raises(ScenarioError, match="'transpose' \\(18\\) or 'tracking' \\(38\\)"):
         run_scenario("coop_basic", controller__law="inverse")
 

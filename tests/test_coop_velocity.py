@@ -139,8 +139,9 @@ def test_coop_velocity_tracks_like_the_torque_input_case():
     rates = velocity["rate_command"]
     assert np.all(np.isfinite(rates[:-1])) and np.all(np.isnan(rates[-1]))
     assert np.all(np.isnan(velocity["torque_applied"]))
-    # Joint rates follow the commands of the period (ideal servos, held over T1).
-    assert np.abs(velocity["theta_dot"][1:] - rates[:-1]).max() < 0.05
+    # Joint rates follow the commands (ideal servos): the rates at (k+1)T are the
+    # last T1 command of period k, measured within 2.1e-3 rad/s of its first.
+    assert np.abs(velocity["theta_dot"][1:] - rates[:-1]).max() < 1e-2
 
 
 def test_momentum_stays_zero_without_external_wrench():
@@ -150,8 +151,8 @@ def test_momentum_stays_zero_without_external_wrench():
     assert np.abs(record["momentum_linear"]).max() < 1e-8
     assert np.abs(record["momentum_angular"]).max() < 1e-8
     # Without an external wrench the interaction wrenches sum to zero: measured
-    # |Σ_h f̂ʰ| ≤ 0.6 N·m while the single estimates reach ~63 N.
-    assert np.abs(record["observer_wrench"].sum(axis=1)).max() < 2.0
+    # |Σ_h f̂ʰ| ≤ 0.18 while the single estimates reach 63 (N, N·m).
+    assert np.abs(record["observer_wrench"].sum(axis=1)).max() < 1.0
 
 
 @pytest.mark.parametrize(
