@@ -64,9 +64,12 @@ So the filtered mismatch is exactly the object rows of the model residual,
 fʰ = [Hʰ ζ̇ʰ + cʰ]_0, and the estimate is unbiased for any robot inertia.
 The literal alternative — ξ̇_0d = the object part of Hʰ⁻¹([0; τ_d] − cʰ),
 the acceleration (47) predicts *without* f — gives a biased estimate: the
-robot's links and base load the object rows of Hʰ, so the steady-state
-gain is H̄_0ʰ (Hʰ⁻¹)_00 ≠ E (for exp. 5.3.3, the robot's 2.1 t of base and links
-against a 0.4 t share, far from E).
+robot's links and base load the object rows of Hʰ (object block ≈ 2.5 t and
+61 000 kg·m² for exp. 5.3.3 against H̄_0ʰ ≈ 0.4 t and 792 kg·m²). With ideal
+servos its fixed point is ``f̂ = (E − H̄_0 G_00 + H̄_0 H_00⁻¹)⁻¹ H̄_0 H_00⁻¹ f``
+(G = Hʰ⁻¹, H_00 the object block of Hʰ): at the start of exp. 5.3.3 its
+diagonal is 0.77–0.93 on the forces and 0.12 on the yaw moment, with
+off-diagonal terms up to 0.7 — not a usable estimate of f.
 """
 
 from __future__ import annotations
