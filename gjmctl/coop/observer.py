@@ -7,8 +7,11 @@ the object rows (49):
 
     H̄_0ʰ ξ̇_0 = fʰ + H̄_0ʰ ξ̇_0d,        H̄_0ʰ = A_h diag(m_0 E, I_0),
 
-where ξ̇_0d is the object acceleration robot h's own model predicts without
-fʰ (the object rows of (47) with fʰ = 0). The mismatch
+where ξ̇_0d is the object acceleration robot h's own model accounts for. The
+cooperative loop (:mod:`gjmctl.coop.two_rate`, "Observer input") takes it
+from the model residual on the measured motion, which makes the estimate
+unbiased; the literal reading, the acceleration (47) predicts with fʰ = 0,
+is biased by the robot's own inertia loading the object rows (measured there). The mismatch
 ``m = H̄_0ʰ (ξ̇_0 − ξ̇_0d)`` is passed through the first-order low-pass filter
 ``1 / (1 + T_f s)`` (Godler et al. 2002).
 
@@ -106,8 +109,7 @@ class DisturbanceObserver:
             twist: ξ_0(k1), the measured object CoM twist [m/s, rad/s].
             previous_twist: ξ_0(k1−1).
             predicted_acceleration: ξ̇_0d(k1−1), the object acceleration robot h's
-                model predicted for the last period without the disturbance
-                [m/s², rad/s²].
+                model accounts for over the last period [m/s², rad/s²].
         """
         acceleration = (np.asarray(twist) - np.asarray(previous_twist)) / self.fast_period
         mismatch = self.nominal_inertia @ (acceleration - np.asarray(predicted_acceleration))
