@@ -233,13 +233,65 @@ def simulate(
         "pinocchio_version": pin.__version__,
     }
     recorder = Recorder(meta, capacity=steps + 1)
-    state = setup.initial
     two_rate = isinstance(controller, TwoRateConverter)
     decide = controller.hold if two_rate else controller.command
     trajectory_target = setup.trajectory.target
     state_from_qv = robot.state_from_qv
     margin_of = _margin_function(setup)
     nan = _nan_vector(robot.n)
+    state = setup.initial
+
+    def step_once(step: int) -> tuple[PlantState, float]:
+        nonlocal state
+        t = step * period
+        measured = state_from_qv(state.q, state.v)
+        target = trajectory_target(t)
+        output_k = decide(measured, target)
+        if step < steps:
+            state, applied, rate = _advance(setup, state, measured, output_k, t, nan)
+        else:
+            applied = rate = nan
+        margin = margin_of(measured)
+        _append(recorder, t, measured, target, output_k, applied, rate, margin)
+        return state, margin
+
+    return drive(step_once, steps, period, recorder, setup.meta["scenario_name"], output, progress)
+
+
+def drive(
+    step_once: Callable[[int], tuple[PlantState, float]],
+    steps: int,
+    period: float,
+    recorder: Recorder,
+    name: str,
+    output: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> RunRecord:
+    """Run control steps 0..steps and keep what they computed, however the run ends.
+
+    The one loop driver of the single-robot and the cooperative simulations.
+    ``step_once(k)`` records step k, advances the plant to (k+1)T and returns
+    the new plant state and the step's sampled damping margin μ(k) (NaN when
+    there is none). After each step the state is checked: non-finite, or
+    joint rates above :data:`DIVERGED_RATE`, ends the run.
+
+    Args:
+        step_once: One control step.
+        steps: Number of periods T to simulate.
+        period: T [s].
+        recorder: Where ``step_once`` appends its rows.
+        name: Scenario name, for messages.
+        output: Where to save the record (atomically), also when the run
+            fails part-way.
+        progress: Called as ``progress(step, steps)`` after each control step.
+
+    Returns:
+        The complete run record (``meta["wall_time"]`` set).
+
+    Raises:
+        DivergenceError: The state exploded; ``.record`` is the partial record.
+        KeyboardInterrupt: Interrupted; the partial record is saved to ``output``.
+    """
     started = time.perf_counter()
 
     def finish(complete: bool, status: str) -> RunRecord:
@@ -249,37 +301,31 @@ def simulate(
             record.save(output)
         return record
 
+    step = 0
     try:
         for step in range(steps + 1):
-            t = step * period
-            measured = state_from_qv(state.q, state.v)
-            target = trajectory_target(t)
-            output_k = decide(measured, target)
-            if step < steps:
-                state, applied, rate = _advance(setup, state, measured, output_k, t, nan)
-            else:
-                applied = rate = nan
-            margin = margin_of(measured)
-            _append(recorder, t, measured, target, output_k, applied, rate, margin)
-            if not _finite(state):
-                record = finish(False, f"diverged at t = {t + period:.3f} s: non-finite state")
-                raise DivergenceError(
-                    f"{setup.meta['scenario_name']}: {record.meta['status']}", record
-                )
-            if np.abs(state.v[6:]).max() > DIVERGED_RATE:
-                status = (
-                    f"diverged at t = {t + period:.3f} s: joint rates above "
-                    f"{DIVERGED_RATE:g} rad/s "
-                    f"(sampled damping margin μ = {margin:.2f})"
-                )
-                record = finish(False, status)
-                raise DivergenceError(f"{setup.meta['scenario_name']}: {status}", record)
+            state, margin = step_once(step)
+            cause = _divergence(state, margin)
+            if cause is not None:
+                message = f"diverged at t = {(step + 1) * period:.3f} s: {cause}"
+                raise DivergenceError(f"{name}: {message}", finish(False, message))
             if progress is not None:
                 progress(step, steps)
     except KeyboardInterrupt:
-        finish(False, f"interrupted at t = {t:.3f} s")
+        finish(False, f"interrupted at t = {step * period:.3f} s")
         raise
     return finish(True, "complete")
+
+
+def _divergence(state: PlantState, margin: float) -> str | None:
+    """Why the state counts as diverged, or ``None`` while it does not."""
+    if not _finite(state):
+        return "non-finite state"
+    if np.abs(state.v[6:]).max() > DIVERGED_RATE:
+        return (
+            f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {margin:.2f})"
+        )
+    return None
 
 
 def _nan_vector(size: int) -> np.ndarray:

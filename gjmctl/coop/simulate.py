@@ -37,7 +37,6 @@ Scenarios with a ``[coop]`` section are built by :func:`build_coop` and run by
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,7 +59,7 @@ from gjmctl.pose import Pose
 from gjmctl.record import FORMAT, Recorder, RunRecord, model_meta
 from gjmctl.robot import load_robot
 from gjmctl.scenario import Scenario, ScenarioError
-from gjmctl.simulate import DIVERGED_RATE, DivergenceError, _keywords, _trajectory
+from gjmctl.simulate import _keywords, _trajectory, drive
 from gjmctl.trajectory import Trajectory
 
 #: Channels of a cooperative record beyond :data:`gjmctl.record.CHANNELS`
@@ -331,92 +330,58 @@ def simulate_coop(
     steps = round(setup.duration / period)
     name = (setup.meta or {}).get("scenario_name", "coop")
     recorder = Recorder(record_meta(setup))
+    converters = setup.converters
+    deciders = converters if converters else setup.controllers
+    decide = [c.hold if converters else c.command for c in deciders]
     state = setup.initial
     locked: set[int] = set()
-    started = time.perf_counter()
 
-    def finish(complete: bool, status: str) -> RunRecord:
-        record = recorder.record(complete, status)
-        record.meta["wall_time"] = time.perf_counter() - started
-        if output is not None:
-            record.save(output)
-        return record
-
-    t = 0.0
-    try:
-        for step in range(steps + 1):
-            t = step * period
-            status = broken(setup.faults, t)
-            newly = {h for h, mode in status.items() if mode == "lock"} - locked
-            if newly:
-                state = plant.lock(state, newly)
-                locked |= newly
-            measured = system.state_from_qv(state.q, state.v)
-            target = setup.trajectory.target(t)
-            converters = setup.converters
-            deciders = converters if converters else setup.controllers
-            decide = [c.hold if converters else c.command for c in deciders]
-            outputs = [d(measure(measured, h), target) for h, d in enumerate(decide)]
-            torques = [
-                np.zeros(system.branch(h).n) if h in status else out.torque
-                for h, out in enumerate(outputs)
-            ]
-            servo = None
-            if converters:
-                if step < steps:
-                    state, servo = _advance_servo(setup, state, measured)
-                else:
-                    for h, converter in enumerate(converters):
-                        converter.observe(measure(measured, h))
-                    servo = (
-                        np.full(system.n, np.nan),
-                        np.array([c.estimate for c in converters]),
-                    )
-                applied = [np.full(t_h.shape, np.nan) for t_h in torques]
-            elif step < steps:
-                state = plant.advance(
-                    state, system.stack(torques, "torque"), period, plant.locked_indices(locked)
-                )
-                applied = [
-                    np.full(t_h.shape, np.nan) if h in locked else t_h
-                    for h, t_h in enumerate(torques)
-                ]
+    def step_once(step: int) -> tuple[PlantState, float]:
+        nonlocal state, locked
+        t = step * period
+        status = broken(setup.faults, t)
+        newly = {h for h, mode in status.items() if mode == "lock"} - locked
+        if newly:
+            state = plant.lock(state, newly)
+            locked |= newly
+        measured = system.state_from_qv(state.q, state.v)
+        target = setup.trajectory.target(t)
+        outputs = [d(measure(measured, h), target) for h, d in enumerate(decide)]
+        torques = [
+            np.zeros(system.branch(h).n) if h in status else out.torque
+            for h, out in enumerate(outputs)
+        ]
+        servo = None
+        if converters:
+            if step < steps:
+                state, servo = _advance_servo(setup, state, measured)
             else:
-                applied = [np.full(t_h.shape, np.nan) for t_h in torques]
-            margins = [
-                np.nan if h in status else law.margin(out.gjm.gjm, out.reduced_inertia, period)
-                for h, (law, out) in enumerate(zip(setup.controllers, outputs, strict=True))
-            ]
-            _append(
-                recorder,
-                setup,
-                t,
-                measured,
-                target,
-                outputs,
-                torques,
-                applied,
-                margins,
-                status,
-                servo,
-            )
-            finite = bool(np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v)))
-            if not finite or np.abs(state.v[6:]).max() > DIVERGED_RATE:
-                cause = (
-                    "non-finite state"
-                    if not finite
-                    else f"joint rates above {DIVERGED_RATE:g} rad/s "
-                    f"(peak sampled damping margin μ = {_peak(margins):.2f})"
+                for h, converter in enumerate(converters):
+                    converter.observe(measure(measured, h))
+                servo = (
+                    np.full(system.n, np.nan),
+                    np.array([c.estimate for c in converters]),
                 )
-                message = f"diverged at t = {t + period:.3f} s: {cause}"
-                record = finish(False, message)
-                raise DivergenceError(f"{name}: {message}", record)
-            if progress is not None:
-                progress(step, steps)
-    except KeyboardInterrupt:
-        finish(False, f"interrupted at t = {t:.3f} s")
-        raise
-    return finish(True, "complete")
+            applied = [np.full(t_h.shape, np.nan) for t_h in torques]
+        elif step < steps:
+            state = plant.advance(
+                state, system.stack(torques, "torque"), period, plant.locked_indices(locked)
+            )
+            applied = [
+                np.full(t_h.shape, np.nan) if h in locked else t_h for h, t_h in enumerate(torques)
+            ]
+        else:
+            applied = [np.full(t_h.shape, np.nan) for t_h in torques]
+        margins = [
+            np.nan if h in status else law.margin(out.gjm.gjm, out.reduced_inertia, period)
+            for h, (law, out) in enumerate(zip(setup.controllers, outputs, strict=True))
+        ]
+        _append(
+            recorder, setup, t, measured, target, outputs, torques, applied, margins, status, servo
+        )
+        return state, _peak(margins)
+
+    return drive(step_once, steps, period, recorder, name, output, progress)
 
 
 def _advance_servo(
