@@ -28,12 +28,12 @@ from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.scenario import Scenario, load_scenario
 from gjmctl.simulate import DivergenceError, run_scenario
-from gjmctl.sweep import SweepTable, load_sweep, plot_sweep, sweep
+from gjmctl.sweep import SweepTable, load_sweep, sweep
 
 
 def __getattr__(name: str):
     """Plotting and playback import matplotlib and meshcat: load them on first use."""
-    if name in ("plot_run", "plot_motion", "play", "export_html"):
+    if name in ("plot_run", "plot_motion", "plot_sweep", "play", "export_html"):
         from gjmctl import viz
 
         return getattr(viz, name)

@@ -185,7 +185,7 @@ def _sweep(arguments: argparse.Namespace) -> int:
 
 
 def _sweep_plot(arguments: argparse.Namespace) -> int:
-    from gjmctl.sweep import plot_sweep
+    from gjmctl.viz import plot_sweep
 
     plot_sweep(arguments.sweep_dir, arguments.x, arguments.y, arguments.output)
     print(arguments.output)

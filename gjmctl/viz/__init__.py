@@ -4,6 +4,7 @@
   (:mod:`gjmctl.viz.playback`);
 * :func:`plot_run`, :func:`plot_motion` — time histories and the top-view
   motion figure (:mod:`gjmctl.viz.plots`);
+* :func:`plot_sweep` — a metric against a swept field (:mod:`gjmctl.viz.sweep_plot`);
 * :func:`load_run` — read a record (:func:`gjmctl.record.load_run`).
 
 meshcat and matplotlib are imported on first use of the functions that need them.
@@ -20,6 +21,7 @@ from gjmctl.viz.model import ModelChangedWarning, check_model
 if TYPE_CHECKING:
     from gjmctl.viz.playback import Playback, PlaybackError, export_html, play
     from gjmctl.viz.plots import plot_motion, plot_run, save_figure
+    from gjmctl.viz.sweep_plot import plot_sweep
 
 _LAZY = {
     "Playback": "gjmctl.viz.playback",
@@ -29,6 +31,7 @@ _LAZY = {
     "plot_motion": "gjmctl.viz.plots",
     "plot_run": "gjmctl.viz.plots",
     "save_figure": "gjmctl.viz.plots",
+    "plot_sweep": "gjmctl.viz.sweep_plot",
 }
 
 __all__ = [
@@ -43,6 +46,7 @@ __all__ = [
     "play",
     "plot_motion",
     "plot_run",
+    "plot_sweep",
     "save_figure",
 ]
 
