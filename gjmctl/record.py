@@ -23,7 +23,9 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
+from gjmctl._version import __version__
 from gjmctl.exceptions import GjmctlError
 from gjmctl.files import write_atomically
 from gjmctl.robot import Robot
@@ -149,6 +151,9 @@ class Recorder:
     first :meth:`append` from the shapes it is given); ``capacity`` is the
     number of rows to allocate at first, and the arrays double when full.
 
+    Every record it builds is stamped with the format and the gjmctl and
+    Pinocchio versions.
+
     Args:
         meta: The record's metadata.
         capacity: Expected number of steps (a hint; more may be appended).
@@ -158,7 +163,12 @@ class Recorder:
         self._arrays: dict[str, np.ndarray] = {}
         self._count = 0
         self._capacity = max(1, int(capacity))
-        self._meta = dict(meta)
+        self._meta = {
+            "format": FORMAT,
+            **meta,
+            "gjmctl_version": __version__,
+            "pinocchio_version": pin.__version__,
+        }
 
     def append(self, **row: Any) -> None:
         """Add one step; every call must give the same channels with the same shapes."""

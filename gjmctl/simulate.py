@@ -21,16 +21,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
-from gjmctl._version import __version__
 from gjmctl.control import InverseLaw, TrackingLaw, TransposeLaw, TwoRateConverter
 from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.exceptions import GjmctlError
 from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
-from gjmctl.record import FORMAT, Recorder, RunRecord, model_meta
+from gjmctl.record import Recorder, RunRecord, model_meta
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
@@ -225,12 +223,9 @@ def simulate(
     robot, controller, period = setup.robot, setup.controller, setup.period
     steps = round(setup.duration / period)
     meta = {
-        "format": FORMAT,
         **model_meta(robot),
         **setup.meta,
         "duration": setup.duration,
-        "gjmctl_version": __version__,
-        "pinocchio_version": pin.__version__,
     }
     recorder = Recorder(meta, capacity=steps + 1)
     two_rate = isinstance(controller, TwoRateConverter)

@@ -45,7 +45,6 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from gjmctl._version import __version__
 from gjmctl.control import TrackingLaw, TransposeLaw
 from gjmctl.coop.assembly import CooperativeSystem, CoopState, ObjectBody, assemble, rim_grasp
 from gjmctl.coop.control import DistributedLaw, RobotOutput, measure
@@ -56,7 +55,7 @@ from gjmctl.coop.two_rate import CoopTwoRateConverter, whole_substeps
 from gjmctl.exceptions import GjmctlError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
-from gjmctl.record import FORMAT, Recorder, RunRecord, model_meta
+from gjmctl.record import Recorder, RunRecord, model_meta
 from gjmctl.robot import load_robot
 from gjmctl.scenario import Scenario, ScenarioError
 from gjmctl.simulate import _keywords, _trajectory, drive
@@ -288,7 +287,6 @@ def record_meta(setup: CoopSetup) -> dict[str, Any]:
         task=system.task,
     )
     return {
-        "format": FORMAT,
         **top,
         **(setup.meta or {}),
         "duration": setup.duration,
@@ -301,8 +299,6 @@ def record_meta(setup: CoopSetup) -> dict[str, Any]:
             "size": [2 * obj.radius, 2 * obj.radius, max(obj.thickness, 1e-3)],
         },
         "faults": [fault._asdict() for fault in setup.faults],
-        "gjmctl_version": __version__,
-        "pinocchio_version": pin.__version__,
     }
 
 
