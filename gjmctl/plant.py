@@ -24,7 +24,9 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from gjmctl._rk4 import PINOCCHIO_VERSION, HeldForceRK4
 from gjmctl.dynamics import State
+from gjmctl.exceptions import ModelError
 from gjmctl.robot import Robot
 
 
@@ -60,50 +62,54 @@ def rk4_step(
 class TorquePlant:
     """Floating-base dynamics under joint torques held over each period (zero-order hold).
 
+    The RK4 steps are those of :func:`rk4_step` with Pinocchio's ABA, run by
+    the compiled loop ``gjmctl._rk4`` (Pinocchio's own ``aba`` and
+    ``integrate`` from C++, no NumPy between the stages). At construction its
+    acceleration is checked against ``pin.aba`` on this model, so a Pinocchio
+    built differently from the one gjmctl was compiled against is caught
+    there, not in the results.
+
     Args:
         robot: The robot.
         max_step: Largest RK4 step [s]; each hold interval is split into equal
             steps no longer than this.
+
+    Raises:
+        ModelError: The compiled loop disagrees with ``pin.aba`` on this model.
     """
 
     def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
         self.robot = robot
         self.max_step = max_step
-        self._data = robot.model.createData()
+        self._loop = HeldForceRK4(robot.model.saveToString())
         self._generalized = np.zeros(robot.model.nv)
+        self._check_against_pinocchio()
+
+    def _check_against_pinocchio(self) -> None:
+        model = self.robot.model
+        rng = np.random.default_rng(0)
+        q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
+        v, force = rng.uniform(-1.0, 1.0, (2, model.nv))
+        ours = self._loop.acceleration(q, v, force)
+        theirs = pin.aba(model, model.createData(), q, v, force)
+        if not np.allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max()):
+            raise ModelError(
+                f"the compiled plant (built against Pinocchio {PINOCCHIO_VERSION}) disagrees "
+                f"with pin.aba (Pinocchio {pin.__version__}) on {self.robot.name!r} by "
+                f"{np.abs(ours - theirs).max():.3g}; reinstall gjmctl against this Pinocchio "
+                "(pip install --force-reinstall --no-deps gjmctl)"
+            )
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
         self._generalized[6:] = torque
-        return pin.aba(self.robot.model, self._data, q, v, self._generalized)
+        return self._loop.acceleration(q, v, self._generalized)
 
     def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
-        """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant.
-
-        The steps are those of :func:`rk4_step`, written out with the same
-        floating-point operations in the same order (so the result is
-        bit-identical), with the held torque set once and without the
-        per-stage closure and tuple.
-        """
+        """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
         steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
-        step = duration / steps
-        half = 0.5 * step
-        sixth = step / 6.0
-        model, data = self.robot.model, self._data
-        generalized = self._generalized
-        generalized[6:] = torque
-        aba, integrate = pin.aba, pin.integrate
-        q, v = state
-        for _ in range(steps):
-            a1 = aba(model, data, q, v, generalized)
-            v2 = v + half * a1
-            a2 = aba(model, data, integrate(model, q, half * v), v2, generalized)
-            v3 = v + half * a2
-            a3 = aba(model, data, integrate(model, q, half * v2), v3, generalized)
-            v4 = v + step * a3
-            a4 = aba(model, data, integrate(model, q, step * v3), v4, generalized)
-            q = integrate(model, q, sixth * (v + 2.0 * v2 + 2.0 * v3 + v4))
-            v = v + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        self._generalized[6:] = torque
+        q, v = self._loop.advance(state.q, state.v, self._generalized, duration / steps, steps)
         return PlantState(q, v)
 
 

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from conftest import robot_named
 
-from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant
+import gjmctl.plant
+from gjmctl._rk4 import HeldForceRK4
+from gjmctl.exceptions import ModelError
+from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, rk4_step
 from gjmctl.scenario import parse_scenario
 from gjmctl.simulate import run_scenario
 
@@ -89,3 +93,51 @@ def test_the_full_plant_agrees_with_itself_at_half_the_step():
     second = np.abs(fine.v - finer.v).max()
     assert first < 1e-8
     assert 10 < first / second < 22
+
+
+@pytest.mark.parametrize("name", ["sixdof", "planar3", "panda"])
+def test_the_compiled_loop_is_rk4_step_on_pin_aba(name):
+    """TorquePlant's compiled loop against plant.rk4_step driving pin.aba from Python.
+
+    The same stages in the same order; the only difference is that the C++ ABA
+    is compiled here and pin's in libpinocchio (measured after 8 steps: 2e-16
+    to 1.5e-14 relative, panda the largest). 1e-12 relative leaves room for that
+    rounding on other compilers; any real difference in the stages would be
+    O(step) = 1e-3.
+    """
+    robot = robot_named(name)
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(7)
+    q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
+    v = rng.uniform(-1.0, 1.0, model.nv)
+    torque = rng.uniform(-5.0, 5.0, robot.n)
+    force = np.concatenate([np.zeros(6), torque])
+    compiled = TorquePlant(robot, max_step=0.0025).advance(PlantState(q, v), torque, 0.02)
+    python = PlantState(q, v)
+    for _ in range(8):
+        python = rk4_step(model, *python, 0.0025, lambda q, v: pin.aba(model, data, q, v, force))
+    scale = np.abs(python.v).max()
+    assert np.abs(compiled.v - python.v).max() < 1e-12 * scale
+    assert np.abs(pin.difference(model, compiled.q, python.q)).max() < 1e-12
+    assert np.abs(compiled.v - v).max() > 1e-3 * scale  # the state did move
+
+
+def test_the_compiled_loop_checks_sizes():
+    plant = TorquePlant(robot_named("planar3"))
+    state = plant.robot.state(np.array([-0.8, 1.5, 0.8]))
+    with pytest.raises(ValueError, match="v has 5 entries, expected 9"):
+        plant._loop.advance(state.q, state.v[:5], np.zeros(9), 0.01, 1)
+    with pytest.raises(ValueError, match="steps must be at least 1"):
+        plant._loop.advance(state.q, state.v, np.zeros(9), 0.01, 0)
+
+
+def test_a_compiled_loop_that_disagrees_with_pinocchio_is_refused(monkeypatch):
+    """What a gjmctl built against another Pinocchio would do: a clear ModelError at once."""
+
+    class Skewed(HeldForceRK4):
+        def acceleration(self, q, v, force):
+            return super().acceleration(q, v, force) * (1.0 + 1e-6)
+
+    monkeypatch.setattr(gjmctl.plant, "HeldForceRK4", Skewed)
+    with pytest.raises(ModelError, match=r"disagrees with pin\.aba .* 'planar3'.*reinstall"):
+        TorquePlant(robot_named("planar3"))
