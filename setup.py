@@ -36,7 +36,7 @@ setup(
             # Installed (not editable), the library sits in site-packages/cmeel.prefix/lib.
             runtime_library_dirs=["$ORIGIN/../cmeel.prefix/lib"],
             define_macros=PINOCCHIO_DEFINITIONS,
-            extra_compile_args=["-O2", "-g0"],
+            extra_compile_args=["-O2", "-g0", "-Wno-deprecated-declarations"],  # Pinocchio's own
             cxx_std=17,
         )
     ]

@@ -18,13 +18,14 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from gjmctl._rk4 import PINOCCHIO_VERSION, HeldForceRK4
+from gjmctl._rk4 import PINOCCHIO_VERSION, HeldTorqueRK4
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
 from gjmctl.robot import Robot
@@ -81,8 +82,7 @@ class TorquePlant:
     def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
         self.robot = robot
         self.max_step = max_step
-        self._loop = HeldForceRK4(robot.model.saveToString())
-        self._generalized = np.zeros(robot.model.nv)
+        self._loop = HeldTorqueRK4(robot.model.saveToString())
         self._check_against_pinocchio()
 
     def _check_against_pinocchio(self) -> None:
@@ -90,7 +90,8 @@ class TorquePlant:
         rng = np.random.default_rng(0)
         q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
         v, force = rng.uniform(-1.0, 1.0, (2, model.nv))
-        ours = self._loop.acceleration(q, v, force)
+        force[:6] = 0.0
+        ours = self._loop.acceleration(q, v, force[6:])
         theirs = pin.aba(model, model.createData(), q, v, force)
         if not np.allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max()):
             raise ModelError(
@@ -102,15 +103,12 @@ class TorquePlant:
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
-        self._generalized[6:] = torque
-        return self._loop.acceleration(q, v, self._generalized)
+        return self._loop.acceleration(q, v, torque)
 
     def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
-        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
-        self._generalized[6:] = torque
-        q, v = self._loop.advance(state.q, state.v, self._generalized, duration / steps, steps)
-        return PlantState(q, v)
+        steps = max(1, math.ceil(duration / self.max_step - 1e-9))
+        return PlantState(*self._loop.advance(state.q, state.v, torque, duration / steps, steps))
 
 
 class VelocityServoPlant:

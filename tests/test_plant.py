@@ -8,7 +8,7 @@ import pytest
 from conftest import robot_named
 
 import gjmctl.plant
-from gjmctl._rk4 import HeldForceRK4
+from gjmctl._rk4 import HeldTorqueRK4
 from gjmctl.exceptions import ModelError
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, rk4_step
 from gjmctl.scenario import parse_scenario
@@ -126,18 +126,20 @@ def test_the_compiled_loop_checks_sizes():
     plant = TorquePlant(robot_named("planar3"))
     state = plant.robot.state(np.array([-0.8, 1.5, 0.8]))
     with pytest.raises(ValueError, match="v has 5 entries, expected 9"):
-        plant._loop.advance(state.q, state.v[:5], np.zeros(9), 0.01, 1)
+        plant._loop.advance(state.q, state.v[:5], np.zeros(3), 0.01, 1)
+    with pytest.raises(ValueError, match="torque has 9 entries, expected 3"):
+        plant._loop.advance(state.q, state.v, np.zeros(9), 0.01, 1)
     with pytest.raises(ValueError, match="steps must be at least 1"):
-        plant._loop.advance(state.q, state.v, np.zeros(9), 0.01, 0)
+        plant._loop.advance(state.q, state.v, np.zeros(3), 0.01, 0)
 
 
 def test_a_compiled_loop_that_disagrees_with_pinocchio_is_refused(monkeypatch):
     """What a gjmctl built against another Pinocchio would do: a clear ModelError at once."""
 
-    class Skewed(HeldForceRK4):
-        def acceleration(self, q, v, force):
-            return super().acceleration(q, v, force) * (1.0 + 1e-6)
+    class Skewed(HeldTorqueRK4):
+        def acceleration(self, q, v, torque):
+            return super().acceleration(q, v, torque) * (1.0 + 1e-6)
 
-    monkeypatch.setattr(gjmctl.plant, "HeldForceRK4", Skewed)
+    monkeypatch.setattr(gjmctl.plant, "HeldTorqueRK4", Skewed)
     with pytest.raises(ModelError, match=r"disagrees with pin\.aba .* 'planar3'.*reinstall"):
         TorquePlant(robot_named("planar3"))
