@@ -36,7 +36,8 @@ setup(
             # Installed (not editable), the library sits in site-packages/cmeel.prefix/lib.
             runtime_library_dirs=["$ORIGIN/../cmeel.prefix/lib"],
             define_macros=PINOCCHIO_DEFINITIONS,
-            extra_compile_args=["-O2", "-g0", "-Wno-deprecated-declarations"],  # Pinocchio's own
+            # No debug info (halves the build); the deprecations are inside Pinocchio's headers.
+            extra_compile_args=["-O2", "-g0", "-Wno-deprecated-declarations"],
             cxx_std=17,
         )
     ]
