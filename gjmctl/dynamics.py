@@ -32,6 +32,8 @@ transform of the centroidal momentum ``A_g v``. Hence both vanish together and
 
 from __future__ import annotations
 
+import math
+import threading
 from collections.abc import Callable
 from typing import Any, Generic, NamedTuple, TypeVar
 
@@ -44,8 +46,27 @@ PLANAR_ROWS = (0, 1, 5)
 #: Rows kept by a spatial task: all six.
 SPATIAL_ROWS = (0, 1, 2, 3, 4, 5)
 
+# Looked up once: each attribute access on a Pinocchio enum costs a Python call.
+_WORLD = pin.Convention.WORLD
+_LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
+
 
 _T = TypeVar("_T")
+
+_SCRATCH = threading.local()
+
+
+def _base_solver() -> eigenpy.LLT:
+    """This thread's 6×6 Cholesky solver for M_bb, reused (refactorized) by every State.
+
+    Reuse saves the solver's allocation (~1.7 µs a state); one per thread keeps
+    the factorize-then-solve pair of one State from being interleaved with another's.
+    """
+    try:
+        return _SCRATCH.solver
+    except AttributeError:
+        _SCRATCH.solver = eigenpy.LLT(6)
+        return _SCRATCH.solver
 
 
 class _cached(Generic[_T]):  # noqa: N801 (used like the decorator it replaces)
@@ -93,6 +114,13 @@ class SingularityMeasures(NamedTuple):
     J* has more rows than columns) [task units]."""
 
 
+class _Centroidal(NamedTuple):
+    """What one centroidal-momentum pass gives: the CoM and the momentum about the origin."""
+
+    center_of_mass: np.ndarray
+    momentum: Momentum
+
+
 class FramePose(NamedTuple):
     """Placement of the controlled frame in the inertial frame."""
 
@@ -133,19 +161,19 @@ class State:
         self._model = model
         self._data = data
         self._rows = rows
-        self.q = np.array(q, dtype=float)
-        self.q.setflags(write=False)
+        self.q = q = np.array(q, dtype=float)
+        q.setflags(write=False)
         # One pass: mass matrix, joint placements and world joint Jacobians.
         # (The binding returns M with its lower triangle filled in.)
-        self.mass_matrix = pin.crba(model, data, self.q, pin.Convention.WORLD).copy()
+        self.mass_matrix = mass = pin.crba(model, data, q, _WORLD).copy()
         """Joint-space mass matrix M(q), shape (nv, nv) [kg, kg·m, kg·m²]."""
-        self.mass_matrix.setflags(write=False)
+        mass.setflags(write=False)
         # The binding returns a copy of data.oMf[frame_id], not a reference into data.
         self._placement = pin.updateFramePlacement(model, data, frame_id)
-        self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
-        base_block = self.mass_matrix[:6, :6]  # M_bb: symmetric positive definite
-        # (eigenpy returns a (6, 1) solution as shape (6,): reshape.)
-        self.coupling = eigenpy.LLT(base_block).solve(self.mass_matrix[:6, 6:]).reshape(6, -1)
+        self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, _LOCAL_WORLD_ALIGNED)
+        # M_bb is symmetric positive definite. (eigenpy returns a (6, 1) solution as shape (6,).)
+        coupling = _base_solver().compute(mass[:6, :6]).solve(mass[:6, 6:])
+        self.coupling = coupling if coupling.ndim == 2 else coupling.reshape(6, 1)
         """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
         if v is not None:
             self.v = np.array(v, dtype=float)
@@ -176,7 +204,7 @@ class State:
         """Joint angles θ, shape (n,) [rad]."""
         return self.q[7:]
 
-    @property
+    @_cached
     def theta_dot(self) -> np.ndarray:
         """Joint rates θ̇, shape (n,) [rad/s]."""
         return self.v[6:]
@@ -199,7 +227,7 @@ class State:
         ``ξ_E = J* θ̇``. Shape (6, n) for a spatial task, (3, n) for a planar one.
         """
         jac = self._frame_jacobian
-        full = jac[:, 6:] - jac[:, :6] @ self.coupling
+        full = jac[:, 6:] - jac[:, :6].dot(self.coupling)
         return full if len(self._rows) == 6 else full[list(self._rows), :]
 
     @_cached
@@ -210,7 +238,7 @@ class State:
         [kg·m²].
         """
         mass = self.mass_matrix
-        reduced = mass[6:, 6:] - mass[6:, :6] @ self.coupling
+        reduced = mass[6:, 6:] - mass[6:, :6].dot(self.coupling)
         return 0.5 * (reduced + reduced.T)
 
     @_cached
@@ -230,27 +258,33 @@ class State:
     @_cached
     def frame_twist(self) -> np.ndarray:
         """Controlled-frame twist [v_E; ω_E] (world axes at the frame), shape (6,) [m/s, rad/s]."""
-        return self._frame_jacobian @ self.v
+        return self._frame_jacobian.dot(self.v)
 
     @_cached
     def center_of_mass(self) -> np.ndarray:
         """System centre of mass in I, shape (3,) [m]."""
-        return pin.centerOfMass(self._model, self._data, self.q).copy()
+        return self._centroidal.center_of_mass
 
     @_cached
     def momentum(self) -> Momentum:
         """Total linear and angular momentum about the inertial origin (method.md eq. (2))."""
+        return self._centroidal.momentum
+
+    @_cached
+    def _centroidal(self) -> _Centroidal:
+        """CoM and momentum from one kinematics pass (``pin.computeCentroidalMomentum``).
+
+        Pinocchio gives the momentum about the CoM, which it computes on the
+        way (``data.com[0]``, the value ``pin.centerOfMass`` returns); the
+        moment c × P moves it to the inertial origin.
+        """
         centroidal = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
+        # Copies: both are views, of the returned Force and of data.
         linear = centroidal.linear.copy()
-        x, y, z = self._data.com[0]
-        moment = np.array(
-            [
-                y * linear[2] - z * linear[1],
-                z * linear[0] - x * linear[2],
-                x * linear[1] - y * linear[0],
-            ]
-        )
-        return Momentum(linear, centroidal.angular + moment)
+        com = self._data.com[0].copy()
+        (x, y, z), (px, py, pz) = com.tolist(), linear.tolist()
+        moment = np.array([y * pz - z * py, z * px - x * pz, x * py - y * px])
+        return _Centroidal(com, Momentum(linear, centroidal.angular + moment))
 
     @_cached
     def kinetic_energy(self) -> float:
@@ -259,12 +293,18 @@ class State:
 
     @_cached
     def singularity(self) -> SingularityMeasures:
-        """Determinant, smallest singular value and manipulability of J* (method.md §9)."""
+        """Determinant, smallest singular value and manipulability of J* (method.md §9).
+
+        The singular values come from Eigen's SVD and the determinant from its
+        partial-pivoting LU (through eigenpy): the same factorizations as
+        ``np.linalg.svd`` and ``np.linalg.det``, without their Python-side
+        checks (agreement to rounding, ~1e-15 relative).
+        """
         gjm = self.gjm
-        singular_values = np.linalg.svd(gjm, compute_uv=False)
+        singular_values = eigenpy.BDCSVD(gjm).singularValues().tolist()
         square = gjm.shape[0] == gjm.shape[1]
         return SingularityMeasures(
-            determinant=float(np.linalg.det(gjm)) if square else float("nan"),
-            smallest_singular_value=float(singular_values[-1]),
-            manipulability=float(np.prod(singular_values)),
+            determinant=eigenpy.PartialPivLU(gjm).determinant() if square else float("nan"),
+            smallest_singular_value=singular_values[-1],
+            manipulability=math.prod(singular_values),
         )

@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+_SQRT2 = math.sqrt(2.0)
+
 
 class PoseError(NamedTuple):
     """Pose error of the controlled frame against a target (method.md eq. (8)(13)(16))."""
@@ -63,43 +65,52 @@ def pose_error(
     Returns:
         e_L, E_A and e_A. The identity e_A = −½ E_Xᵀ E_A (eq. (17)) holds.
     """
-    axes = (np.asarray(target_rotation) - np.asarray(rotation)).T.reshape(9)
-    # Σ_i a_i × b_i = vee(B Aᵀ − A Bᵀ) for the columns a_i of A_E and b_i of A_T.
-    product = target_rotation @ rotation.T
-    orientation = 0.5 * np.array(
-        [
-            product[2, 1] - product[1, 2],
-            product[0, 2] - product[2, 0],
-            product[1, 0] - product[0, 1],
-        ]
-    )
-    return PoseError(np.asarray(target_position) - np.asarray(position), axes, orientation)
+    rotation = np.asarray(rotation)
+    target_rotation = np.asarray(target_rotation)
+    # Column-major flattening stacks the columns: [n_T − n_E; s_T − s_E; a_T − a_E].
+    axes = (target_rotation - rotation).ravel(order="F")
+    # Σ_i a_i × b_i = vee(B Aᵀ − A Bᵀ) for the columns a_i of A_E and b_i of A_T; the
+    # entries of B Aᵀ as Python floats: three scalar differences cost less than NumPy's.
+    (_, p01, p02), (p10, _, p12), (p20, p21, _) = target_rotation.dot(rotation.T).tolist()
+    orientation = np.array([0.5 * (p21 - p12), 0.5 * (p02 - p20), 0.5 * (p10 - p01)])
+    return PoseError(np.subtract(target_position, position), axes, orientation)
 
 
-def saturate_position(position_error: np.ndarray, limit: float) -> np.ndarray:
+def squared_norm(vector: np.ndarray) -> float:
+    """xᵀx of a vector, as a Python float."""
+    return float(vector.dot(vector))
+
+
+def saturate_position(
+    position_error: np.ndarray, limit: float, squared: float | None = None
+) -> np.ndarray:
     """Position-error saturation ē_L (method.md eq. (34)).
 
     Args:
         position_error: e_L, shape (3,) [m].
         limit: e_Lmax > 0 [m]; ``inf`` disables the saturation.
+        squared: e_Lᵀe_L when the caller has it already [m²].
 
     Returns:
         e_L if ‖e_L‖ ≤ e_Lmax, else e_L scaled to length e_Lmax.
     """
-    norm = math.sqrt(float(position_error @ position_error))
-    return position_error if norm <= limit else position_error * (limit / norm)
+    length = math.sqrt(squared_norm(position_error) if squared is None else squared)
+    return position_error if length <= limit else position_error * (limit / length)
 
 
-def saturate_orientation(error: PoseError, limit: float) -> np.ndarray:
+def saturate_orientation(
+    error: PoseError, limit: float, axes_squared: float | None = None
+) -> np.ndarray:
     """Orientation-error saturation ē_A (method.md eq. (35)).
 
     Args:
         error: The pose error (uses E_A and e_A).
         limit: e_Amax > 0 [-]; ``inf`` disables the saturation.
+        axes_squared: E_AᵀE_A when the caller has it already [-].
 
     Returns:
         e_A if ‖E_A‖ ≤ √2 e_Amax, else √2 e_Amax e_A / ‖E_A‖.
     """
-    norm = math.sqrt(float(error.axes @ error.axes))
-    bound = np.sqrt(2.0) * limit
-    return error.orientation if norm <= bound else error.orientation * (bound / norm)
+    length = math.sqrt(squared_norm(error.axes) if axes_squared is None else axes_squared)
+    bound = _SQRT2 * limit
+    return error.orientation if length <= bound else error.orientation * (bound / length)

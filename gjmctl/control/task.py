@@ -9,6 +9,7 @@ last, and the laws use the x, y components of e_L and the z component of e_A.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 from typing import NamedTuple
 
@@ -18,7 +19,13 @@ import numpy as np
 from gjmctl.control.base import Target
 from gjmctl.dynamics import State
 from gjmctl.exceptions import GainError
-from gjmctl.pose_error import PoseError, pose_error, saturate_orientation, saturate_position
+from gjmctl.pose_error import (
+    PoseError,
+    pose_error,
+    saturate_orientation,
+    saturate_position,
+    squared_norm,
+)
 
 
 class TaskSplit(NamedTuple):
@@ -50,6 +57,8 @@ class TaskSplit(NamedTuple):
 
     def stack(self, linear: np.ndarray, angular: np.ndarray) -> np.ndarray:
         """Place a linear and an angular part in task-row order, shape (size,)."""
+        if linear_first(self.linear_rows, self.angular_rows):  # both task kinds
+            return np.concatenate((linear, angular))
         vector = np.empty(self.size)
         vector[self.linear] = linear
         vector[self.angular] = angular
@@ -78,6 +87,12 @@ def as_index(positions: tuple[int, ...]) -> slice | np.ndarray:
     return index
 
 
+@cache
+def linear_first(linear_rows: tuple[int, ...], angular_rows: tuple[int, ...]) -> bool:
+    """Whether the task rows are the linear ones, then the angular ones (as for both task kinds)."""
+    return linear_rows + angular_rows == tuple(range(len(linear_rows) + len(angular_rows)))
+
+
 def split_task(rows: tuple[int, ...]) -> TaskSplit:
     """Split task rows (``Robot.rows``) into their linear and angular parts.
 
@@ -104,6 +119,10 @@ class TaskError(NamedTuple):
     """ē_L on the task's linear axes, shape (len(linear_axes),) [m] (eq. (34))."""
     angular: np.ndarray
     """ē_A on the task's angular axes, shape (len(angular_axes),) [-] (eq. (35))."""
+    position_squared: float
+    """e_Lᵀe_L on the task's linear axes, unsaturated (‖e_L‖ is what (34) limits) [m²]."""
+    axes_squared: float
+    """E_AᵀE_A, all nine components (‖E_A‖ is what (35) compares with √2 e_Amax) [-]."""
 
 
 def task_error(
@@ -155,9 +174,13 @@ def pose_task_error(
         orientation_limit: e_Amax [-] of eq. (35); ``inf`` disables it.
     """
     error = pose_error(rotation, position, target.rotation, target.position)
-    linear = saturate_position(error.position[as_index(split.linear_axes)], position_limit)
-    angular = saturate_orientation(error, orientation_limit)[as_index(split.angular_axes)]
-    return TaskError(error, linear, angular)
+    task_position = error.position[as_index(split.linear_axes)]
+    position_squared, axes_squared = squared_norm(task_position), squared_norm(error.axes)
+    linear = saturate_position(task_position, position_limit, position_squared)
+    angular = saturate_orientation(error, orientation_limit, axes_squared)
+    return TaskError(
+        error, linear, angular[as_index(split.angular_axes)], position_squared, axes_squared
+    )
 
 
 def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: float) -> float:
@@ -175,15 +198,25 @@ def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: f
         kL: Position stiffness k_L [N/m].
         kA: Orientation stiffness k_A [N·m].
     """
-    error = errors.error
-    position = error.position[as_index(split.linear_axes)]
-    orientation = float(error.axes @ error.axes) if split.angular_rows else 0.0
     theta_dot = state.theta_dot
-    return (
-        kL * float(position @ position)
-        + 0.5 * kA * orientation
-        + float(theta_dot @ state.reduced_inertia @ theta_dot)
-    )
+    kinetic = theta_dot.dot(state.reduced_inertia).dot(theta_dot)
+    return pose_energy(errors, split, kL, kA) + float(kinetic)
+
+
+def pose_energy(errors: TaskError, split: TaskSplit, kL: float, kA: float) -> float:
+    """k_L e_Lᵀe_L + ½ k_A E_AᵀE_A, the pose part of W(k) (method.md eq. (22)) [J].
+
+    With the unsaturated errors of :func:`lyapunov` (e_L on the task's linear
+    axes, the full E_A; no orientation term without angular rows).
+
+    Args:
+        errors: The task errors of :func:`task_error` or :func:`pose_task_error`.
+        split: The task's linear and angular rows.
+        kL: Position stiffness k_L [N/m].
+        kA: Orientation stiffness k_A [N·m].
+    """
+    orientation = errors.axes_squared if split.angular_rows else 0.0
+    return kL * errors.position_squared + 0.5 * kA * orientation
 
 
 _EIGENVALUES_ONLY = int(eigenpy.DecompositionOptions.EigenvaluesOnly)
@@ -208,9 +241,9 @@ def sampled_damping_margin(
     Raises:
         GainError: ``period`` is not a positive finite time.
     """
-    if not (np.isfinite(period) and period > 0.0):
+    if not (math.isfinite(period) and period > 0.0):
         raise GainError(f"period must be a positive finite time [s], got {period!r}")
-    stiffness = gjm.T @ damping @ gjm
+    stiffness = gjm.T.dot(damping).dot(gjm)
     solver = eigenpy.GeneralizedSelfAdjointEigenSolver(
         0.5 * (stiffness + stiffness.T), reduced_inertia, _EIGENVALUES_ONLY
     )

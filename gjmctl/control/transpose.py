@@ -41,6 +41,28 @@ class Gains(NamedTuple):
     """Angular damping K_A, shape (angular rows, angular rows) [N·m·s/rad]."""
 
 
+class TaskGains(NamedTuple):
+    """The gains of law (18) as the matrices that give the task wrench (task-row order)."""
+
+    wrench: np.ndarray
+    """[K_e  −K_d], shape (rows, 2 rows): the wrench of eq. (18) is this matrix times
+    [ē_L; ē_A; ξ], with K_e placing k_L ē_L and k_A ē_A on their rows and K_d = diag(K_L, K_A)
+    [N/m, N·m; N·s/m, N·m·s/rad]."""
+    damping: np.ndarray
+    """K_d = diag(K_L, K_A), shape (rows, rows) [N·s/m, N·m·s/rad]."""
+
+
+def task_gains(split: TaskSplit, gains: Gains) -> TaskGains:
+    """``gains`` as the wrench matrix [K_e  −K_d] and the block-diagonal damping K_d."""
+    size = split.size
+    damping = split.block_diag(gains.linear_damping, gains.angular_damping)
+    wrench = np.zeros((size, 2 * size))
+    wrench[split.linear_rows, range(len(split.linear_rows))] = gains.position_stiffness
+    wrench[split.angular_rows, range(len(split.linear_rows), size)] = gains.orientation_stiffness
+    wrench[:, size:] = -damping
+    return TaskGains(wrench, damping)
+
+
 class TransposeLaw(Controller):
     """Basic transpose-GJM law (method.md eq. (18)), saturations (34)(35) optional.
 
@@ -83,10 +105,15 @@ class TransposeLaw(Controller):
         """e_Lmax of eq. (34) [m]."""
         self.eA_max = saturation_limit(eA_max, "eA_max")
         """e_Amax of eq. (35) [-]."""
+        self._task_gains = task_gains(self.split, self.gains)
 
     def gains_at(self, target: Target) -> Gains:
         """The gains used against ``target``: the constant ones for law (18)."""
         return self.gains
+
+    def task_gains(self, gains: Gains) -> TaskGains:
+        """``gains`` in task-row order (:func:`task_gains`; made once for the constant gains)."""
+        return self._task_gains if gains is self.gains else task_gains(self.split, gains)
 
     def command(self, state: State, target: Target) -> ControlOutput:
         """τ_d(k) of eq. (18) for the measured ``state`` and the ``target`` at kT.
@@ -106,8 +133,8 @@ class TransposeLaw(Controller):
     def torque(self, state: State, errors: TaskError, gains: Gains) -> np.ndarray:
         """The torque of eq. (18) with the given (saturated) task errors and gains [N·m]."""
         gjm = state.gjm
-        twist = gjm @ state.theta_dot  # [v_E; ω_E] on the task rows, eq. (5)(6)
-        return transpose_torque(self.split, gjm, twist, errors, gains)
+        twist = gjm.dot(state.theta_dot)  # [v_E; ω_E] on the task rows, eq. (5)(6)
+        return transpose_torque(gjm, twist, errors, self.task_gains(gains))
 
     def lyapunov(self, state: State, errors: TaskError, gains: Gains) -> float:
         """W(k) of method.md eq. (22) with the gains k_L, k_A in use [J] (see :func:`lyapunov`)."""
@@ -134,12 +161,12 @@ class TransposeLaw(Controller):
             μ(k) [-].
         """
         gains = self.gains if target is None else self.gains_at(target)
-        damping = self.split.block_diag(gains.linear_damping, gains.angular_damping)
+        damping = self.task_gains(gains).damping
         return sampled_damping_margin(state.reduced_inertia, state.gjm, damping, period)
 
 
 def transpose_torque(
-    split: TaskSplit, gjm: np.ndarray, twist: np.ndarray, errors: TaskError, gains: Gains
+    gjm: np.ndarray, twist: np.ndarray, errors: TaskError, gains: TaskGains
 ) -> np.ndarray:
     """τ_d = Jᵀ [k_L ē_L − K_L v; k_A ē_A − K_A ω] (method.md eq. (18)) for a given GJM [N·m].
 
@@ -147,16 +174,11 @@ def transpose_torque(
     robot's distributed Jʰ of eq. (46)) and the controlled frame's twist.
 
     Args:
-        split: The task's linear and angular rows.
         gjm: J on the task rows, shape (rows, n).
         twist: [v; ω] of the controlled frame on the task rows, shape (rows,)
             [m/s, rad/s] (``J θ̇`` by eq. (5)(6), or a measured twist).
         errors: The (saturated) task errors ē_L [m], ē_A [-].
-        gains: k_L, k_A, K_L, K_A in use.
+        gains: k_L, k_A, K_L, K_A in use, in task-row order (:func:`task_gains`).
     """
-    linear, angular = split.linear, split.angular
-    wrench = split.stack(
-        gains.position_stiffness * errors.linear - gains.linear_damping @ twist[linear],
-        gains.orientation_stiffness * errors.angular - gains.angular_damping @ twist[angular],
-    )
-    return gjm.T @ wrench
+    wrench = gains.wrench.dot(np.concatenate((errors.linear, errors.angular, twist)))
+    return wrench.dot(gjm)  # Jᵀ w

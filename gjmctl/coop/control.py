@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control.base import Target
-from gjmctl.control.task import TaskError, pose_task_error, sampled_damping_margin, split_task
+from gjmctl.control.task import pose_energy, pose_task_error, sampled_damping_margin, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
 from gjmctl.coop.assembly import CooperativeSystem, CoopState
 from gjmctl.coop.distributed import (
@@ -163,9 +163,9 @@ class DistributedLaw:
             twist = (poi_matrix(self.system, measurement.object_pose) @ measurement.object_twist)[
                 list(self.system.rows)
             ]
-        torque = transpose_torque(split, gjm.gjm, twist, errors, gains)
+        torque = transpose_torque(gjm.gjm, twist, errors, law.task_gains(gains))
         inertia = self.reduced_inertia(measurement)
-        value = self._lyapunov(errors, gains.position_stiffness, gains.orientation_stiffness)
+        value = pose_energy(errors, split, gains.position_stiffness, gains.orientation_stiffness)
         value += float(measurement.theta_dot @ inertia @ measurement.theta_dot)
         return RobotOutput(torque, errors.error, value, gjm, twist, inertia)
 
@@ -212,13 +212,5 @@ class DistributedLaw:
         """
         law = self.law
         gains = law.gains if target is None else law.gains_at(target)
-        damping = law.split.block_diag(gains.linear_damping, gains.angular_damping)
+        damping = law.task_gains(gains).damping
         return sampled_damping_margin(reduced_inertia, gjm, damping, period)
-
-    def _lyapunov(self, errors: TaskError, kL: float, kA: float) -> float:
-        """k_L e_Lᵀe_L + ½ k_A E_AᵀE_A on the task (the error part of eq. (22)) [J]."""
-        split = self.law.split
-        error = errors.error
-        position = error.position[list(split.linear_axes)]
-        orientation = float(error.axes @ error.axes) if split.angular_rows else 0.0
-        return kL * float(position @ position) + 0.5 * kA * orientation
