@@ -53,20 +53,25 @@ _LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 
 _T = TypeVar("_T")
 
-_SCRATCH = threading.local()
 
+class _Solvers(threading.local):
+    """Eigen factorizations (through eigenpy) that every :class:`State` reuses as scratch.
 
-def _base_solver() -> eigenpy.LLT:
-    """This thread's 6×6 Cholesky solver for M_bb, reused (refactorized) by every State.
-
-    Reuse saves the solver's allocation (~1.7 µs a state); one per thread keeps
-    the factorize-then-solve pair of one State from being interleaved with another's.
+    Refactorizing one object costs less than making a new one (~2 µs each);
+    one set per thread keeps a factorize-then-read pair from being interleaved
+    with another State's.
     """
-    try:
-        return _SCRATCH.solver
-    except AttributeError:
-        _SCRATCH.solver = eigenpy.LLT(6)
-        return _SCRATCH.solver
+
+    def __init__(self) -> None:
+        self.base = eigenpy.LLT(6)
+        """Cholesky factorization of M_bb."""
+        self.svd = eigenpy.BDCSVD(6, 6, 0)
+        """Singular values only of J* (Eigen resizes it to J*'s shape)."""
+        self.lu = eigenpy.PartialPivLU(6)
+        """Partial-pivoting LU of a square J*."""
+
+
+_SOLVERS = _Solvers()
 
 
 class _cached(Generic[_T]):  # noqa: N801 (used like the decorator it replaces)
@@ -172,7 +177,7 @@ class State:
         self._placement = pin.updateFramePlacement(model, data, frame_id)
         self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, _LOCAL_WORLD_ALIGNED)
         # M_bb is symmetric positive definite. (eigenpy returns a (6, 1) solution as shape (6,).)
-        coupling = _base_solver().compute(mass[:6, :6]).solve(mass[:6, 6:])
+        coupling = _SOLVERS.base.compute(mass[:6, :6]).solve(mass[:6, 6:])
         self.coupling = coupling if coupling.ndim == 2 else coupling.reshape(6, 1)
         """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
         if v is not None:
@@ -279,12 +284,11 @@ class State:
         moment c × P moves it to the inertial origin.
         """
         centroidal = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
-        # Copies: both are views, of the returned Force and of data.
-        linear = centroidal.linear.copy()
-        com = self._data.com[0].copy()
-        (x, y, z), (px, py, pz) = com.tolist(), linear.tolist()
-        moment = np.array([y * pz - z * py, z * px - x * pz, x * py - y * px])
-        return _Centroidal(com, Momentum(linear, centroidal.angular + moment))
+        # As Python floats at once: both arrays are views, of the returned Force and of data.
+        px, py, pz, lx, ly, lz = centroidal.vector.tolist()
+        x, y, z = self._data.com[0].tolist()
+        angular = [lx + (y * pz - z * py), ly + (z * px - x * pz), lz + (x * py - y * px)]
+        return _Centroidal(np.array([x, y, z]), Momentum(np.array([px, py, pz]), np.array(angular)))
 
     @_cached
     def kinetic_energy(self) -> float:
@@ -301,10 +305,10 @@ class State:
         checks (agreement to rounding, ~1e-15 relative).
         """
         gjm = self.gjm
-        singular_values = eigenpy.BDCSVD(gjm).singularValues().tolist()
+        singular_values = _SOLVERS.svd.compute(gjm).singularValues().tolist()
         square = gjm.shape[0] == gjm.shape[1]
         return SingularityMeasures(
-            determinant=eigenpy.PartialPivLU(gjm).determinant() if square else float("nan"),
+            determinant=_SOLVERS.lu.compute(gjm).determinant() if square else float("nan"),
             smallest_singular_value=singular_values[-1],
             manipulability=math.prod(singular_values),
         )

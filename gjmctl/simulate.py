@@ -14,6 +14,7 @@ run (Ctrl-C) with ``KeyboardInterrupt``; both carry the partial record
 from __future__ import annotations
 
 import inspect
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -316,7 +317,7 @@ def _divergence(state: PlantState, margin: float) -> str | None:
     """Why the state counts as diverged, or ``None`` while it does not."""
     if not _finite(state):
         return "non-finite state"
-    if np.abs(state.v[6:]).max() > DIVERGED_RATE:
+    if max(map(abs, state.v[6:].tolist())) > DIVERGED_RATE:
         return (
             f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {margin:.2f})"
         )
@@ -408,8 +409,9 @@ def _append(
 
 
 def _finite(state: PlantState) -> bool:
-    # NaN and ±inf survive a sum; a sum that overflows falls back to the full check.
-    if np.isfinite(state.q.sum() + state.v.sum()):
+    # NaN and ±inf survive a sum (Python's, of the floats: cheaper than NumPy's for
+    # these short vectors); a sum that overflows falls back to the full check.
+    if math.isfinite(sum(state.q.tolist()) + sum(state.v.tolist())):
         return True
     return bool(np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v)))
 

@@ -10,6 +10,7 @@ last, and the laws use the x, y components of e_L and the z component of e_A.
 from __future__ import annotations
 
 import math
+import threading
 from functools import cache
 from typing import NamedTuple
 
@@ -222,6 +223,16 @@ def pose_energy(errors: TaskError, split: TaskSplit, kL: float, kA: float) -> fl
 _EIGENVALUES_ONLY = int(eigenpy.DecompositionOptions.EigenvaluesOnly)
 
 
+class _Solver(threading.local):
+    """The generalized eigensolver, reused as scratch (one per thread): cheaper than a new one."""
+
+    def __init__(self) -> None:
+        self.pencil = eigenpy.GeneralizedSelfAdjointEigenSolver(6)
+
+
+_SOLVER = _Solver()
+
+
 def sampled_damping_margin(
     reduced_inertia: np.ndarray, gjm: np.ndarray, damping: np.ndarray, period: float
 ) -> float:
@@ -244,7 +255,7 @@ def sampled_damping_margin(
     if not (math.isfinite(period) and period > 0.0):
         raise GainError(f"period must be a positive finite time [s], got {period!r}")
     stiffness = gjm.T.dot(damping).dot(gjm)
-    solver = eigenpy.GeneralizedSelfAdjointEigenSolver(
+    solver = _SOLVER.pencil.compute(
         0.5 * (stiffness + stiffness.T), reduced_inertia, _EIGENVALUES_ONLY
     )
     return period * float(solver.eigenvalues()[-1])
