@@ -14,6 +14,7 @@ are not.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -103,8 +104,8 @@ class TrackingLaw(TransposeLaw):
     def speed_ratios(self, target: Target) -> SpeedRatios:
         """ρ_L, ρ_A of eq. (38) for the desired velocities of ``target``."""
         return SpeedRatios(
-            linear=_ratio(float(np.linalg.norm(target.linear_velocity)), self.v_max),
-            angular=_ratio(float(np.linalg.norm(target.angular_velocity)), self.w_max),
+            linear=_ratio(_length(target.linear_velocity), self.v_max),
+            angular=_ratio(_length(target.angular_velocity), self.w_max),
         )
 
     def gains_at(self, target: Target) -> Gains:
@@ -117,6 +118,12 @@ class TrackingLaw(TransposeLaw):
             linear_damping=nominal.linear_damping * (1.0 - self.gammaL * rho.linear),
             angular_damping=nominal.angular_damping * (1.0 - self.gammaA * rho.angular),
         )
+
+
+def _length(vector: np.ndarray) -> float:
+    """‖v‖ as ``np.linalg.norm`` computes it (√(vᵀv)), without its Python-side dispatch."""
+    vector = np.asarray(vector, dtype=float)
+    return math.sqrt(vector.dot(vector))
 
 
 def _ratio(speed: float, maximum: float) -> float:

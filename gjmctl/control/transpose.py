@@ -19,6 +19,7 @@ from gjmctl.control.gains import positive_scalar, saturation_limit, spd_matrix
 from gjmctl.control.task import (
     TaskError,
     TaskSplit,
+    linear_first,
     lyapunov,
     sampled_damping_margin,
     split_task,
@@ -54,13 +55,15 @@ class TaskGains(NamedTuple):
 
 def task_gains(split: TaskSplit, gains: Gains) -> TaskGains:
     """``gains`` as the wrench matrix [K_e  −K_d] and the block-diagonal damping K_d."""
-    size = split.size
     damping = split.block_diag(gains.linear_damping, gains.angular_damping)
-    wrench = np.zeros((size, 2 * size))
-    wrench[split.linear_rows, range(len(split.linear_rows))] = gains.position_stiffness
-    wrench[split.angular_rows, range(len(split.linear_rows), size)] = gains.orientation_stiffness
-    wrench[:, size:] = -damping
-    return TaskGains(wrench, damping)
+    stiffness = np.empty(split.size)  # on the rows of [ē_L; ē_A], which are in task order
+    stiffness[: len(split.linear_rows)] = gains.position_stiffness
+    stiffness[len(split.linear_rows) :] = gains.orientation_stiffness
+    placed = np.diag(stiffness)  # K_e: row order[c] of column c carries stiffness c
+    order = split.linear_rows + split.angular_rows
+    if not linear_first(split.linear_rows, split.angular_rows):
+        placed = placed[np.argsort(order)]
+    return TaskGains(np.concatenate((placed, -damping), axis=1), damping)
 
 
 class TransposeLaw(Controller):
