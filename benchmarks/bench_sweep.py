@@ -1,9 +1,13 @@
 """Sweep throughput on Dask process workers: 2 workers against 1 (issue 6, "Benchmark").
 
 A 16-point sweep (``controller.kL`` × ``controller.kA``, 4 × 4) of a short
-planar3 scenario (stationary target, 6 s simulated, about 0.3 s of wall time
+planar3 scenario (stationary target, 12 s simulated, about 0.3 s of wall time
 a point) runs on a local cluster of 1 process worker and on one of 2, one
-thread each. Each cluster is started and warmed up (every worker has imported
+thread each. (The points simulated 6 s until the plant's RK4 loop was
+compiled; that halved their cost to 0.15 s, and the fixed cost of a point,
+≈ 30 ms — the compressed record save ≈ 14 ms and Dask's round trip — then
+held the 2-worker speedup to 1.5–1.7×. 12 s restores the 0.3 s points.)
+Each cluster is started and warmed up (every worker has imported
 gjmctl and run a point) before it is timed, so the times are those of the
 sweep itself: submitting, simulating, sending records back, saving records
 and the table. Every round writes to a fresh directory (a re-used one would
@@ -53,7 +57,7 @@ KL = [5e3, 5e3]
 KA = 5e3
 [simulation]
 period = 0.01
-duration = 6.0
+duration = 12.0
 plant = "torque"
 """
 SETS = {"controller.kL": "3e4,4e4,5e4,6e4", "controller.kA": "3e4,4e4,5e4,6e4"}
