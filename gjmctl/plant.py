@@ -101,6 +101,10 @@ class TorquePlant:
                 "(pip install --force-reinstall --no-deps gjmctl)"
             )
 
+    def __reduce__(self) -> tuple[type, tuple[Robot, float]]:
+        """Pickled as its robot and step: the compiled loop is rebuilt where it is unpickled."""
+        return TorquePlant, (self.robot, self.max_step)
+
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
         return self._loop.acceleration(q, v, torque)

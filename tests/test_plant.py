@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -143,3 +145,16 @@ def test_a_compiled_loop_that_disagrees_with_pinocchio_is_refused(monkeypatch):
     monkeypatch.setattr(gjmctl.plant, "HeldTorqueRK4", Skewed)
     with pytest.raises(ModelError, match=r"disagrees with pin\.aba .* 'planar3'.*reinstall"):
         TorquePlant(robot_named("planar3"))
+
+
+def test_a_torque_plant_pickles():
+    """For process pools and Dask workers: the copy rebuilds its compiled loop, steps the same."""
+    plant = TorquePlant(robot_named("planar3"), max_step=0.0025)
+    copy = pickle.loads(pickle.dumps(plant))
+    start = plant.robot.state(np.array([-0.8, 1.5, 0.8]), np.array([0.1, -0.2, 0.3]))
+    state = PlantState(start.q, start.v)
+    torque = np.array([1.0, -2.0, 0.5])
+    assert copy.max_step == plant.max_step
+    np.testing.assert_array_equal(
+        copy.advance(state, torque, 0.01).v, plant.advance(state, torque, 0.01).v
+    )
