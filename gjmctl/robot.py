@@ -112,7 +112,7 @@ class Robot:
             q[:3] = base_pose.p
             q[3:7] = pin.Quaternion(base_pose.R).coeffs()
         q[7:] = theta
-        if not _finite(q):  # one check for θ and the pose
+        if not all_finite(q):  # one check for θ and the pose
             _check_finite(theta, "theta")
             _check_finite(q[:7], "the base pose [p_B, quat_B]")
         return q
@@ -262,18 +262,19 @@ def _sized_vector(values: np.ndarray, size: int, name: str, what: str = "") -> n
 
 def _check_finite(vector: np.ndarray, name: str) -> np.ndarray:
     """``vector`` itself, after checking that it holds no NaN or ±inf."""
-    if not _finite(vector):
+    if not all_finite(vector):
         raise StateError(f"{name} has non-finite entries: {vector}")
     return vector
 
 
-def _finite(vector: np.ndarray) -> bool:
-    """Whether a float vector holds no NaN or ±inf (a sum overflowing to inf counts as not).
+def all_finite(vector: np.ndarray) -> bool:
+    """Whether a float vector holds no NaN or ±inf.
 
-    NaN and ±inf survive a sum; Python's ``sum`` of the floats costs a third of
-    NumPy's for the short vectors of a state.
+    NaN and ±inf survive a sum, and Python's ``sum`` of the floats costs a
+    third of NumPy's for the short vectors of a state; a sum that overflows
+    falls back to the entry-by-entry check.
     """
-    return math.isfinite(sum(vector.tolist()))
+    return math.isfinite(sum(vector.tolist())) or bool(np.isfinite(vector).all())
 
 
 def _parse_xml(urdf_xml: str, source: str) -> ET.Element:

@@ -14,7 +14,6 @@ run (Ctrl-C) with ``KeyboardInterrupt``; both carry the partial record
 from __future__ import annotations
 
 import inspect
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
 from gjmctl.record import Recorder, RunRecord, model_meta
-from gjmctl.robot import Robot, load_robot, mount_arm
+from gjmctl.robot import Robot, all_finite, load_robot, mount_arm
 from gjmctl.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
 
@@ -315,7 +314,7 @@ def drive(
 
 def _divergence(state: PlantState, margin: float) -> str | None:
     """Why the state counts as diverged, or ``None`` while it does not."""
-    if not _finite(state):
+    if not (all_finite(state.q) and all_finite(state.v)):
         return "non-finite state"
     if max(map(abs, state.v[6:].tolist())) > DIVERGED_RATE:
         return (
@@ -406,14 +405,6 @@ def _append(
         base_position=base.translation,
         base_rotation=base.rotation,
     )
-
-
-def _finite(state: PlantState) -> bool:
-    # NaN and ±inf survive a sum (Python's, of the floats: cheaper than NumPy's for
-    # these short vectors); a sum that overflows falls back to the full check.
-    if math.isfinite(sum(state.q.tolist()) + sum(state.v.tolist())):
-        return True
-    return bool(np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v)))
 
 
 def run_scenario(
