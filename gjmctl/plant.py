@@ -60,15 +60,50 @@ def rk4_step(
     return PlantState(q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
 
+def compiled_rk4(model: pin.Model, name: str) -> HeldTorqueRK4:
+    """The compiled held-torque RK4 loop (``gjmctl._rk4``) of a free-flyer-rooted model.
+
+    It runs the steps of :func:`rk4_step` with Pinocchio's ABA, the joint
+    torques held and the root force-free: Pinocchio's own ``aba`` and
+    ``integrate`` from C++, no NumPy between the stages. Its acceleration is
+    checked here against ``pin.aba`` at a random state, so a Pinocchio built
+    differently from the one gjmctl was compiled against is caught at once,
+    not in the results.
+
+    Args:
+        model: The Pinocchio model (first joint a free flyer).
+        name: What the model is, for the error message.
+
+    Raises:
+        ModelError: The compiled loop disagrees with ``pin.aba`` on this model.
+    """
+    loop = HeldTorqueRK4(model.saveToString())
+    rng = np.random.default_rng(0)
+    q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
+    v, force = rng.uniform(-1.0, 1.0, (2, model.nv))
+    force[:6] = 0.0
+    ours = loop.acceleration(q, v, force[6:])
+    theirs = pin.aba(model, model.createData(), q, v, force)
+    if not np.allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max()):
+        raise ModelError(
+            f"the compiled plant (built against Pinocchio {PINOCCHIO_VERSION}) disagrees "
+            f"with pin.aba (Pinocchio {pin.__version__}) on {name} by "
+            f"{np.abs(ours - theirs).max():.3g}; reinstall gjmctl against this Pinocchio "
+            "(pip install --force-reinstall --no-deps gjmctl)"
+        )
+    return loop
+
+
+def rk4_steps(duration: float, max_step: float) -> int:
+    """How many equal RK4 steps, none longer than ``max_step``, make up ``duration``."""
+    return max(1, math.ceil(duration / max_step - 1e-9))
+
+
 class TorquePlant:
     """Floating-base dynamics under joint torques held over each period (zero-order hold).
 
     The RK4 steps are those of :func:`rk4_step` with Pinocchio's ABA, run by
-    the compiled loop ``gjmctl._rk4`` (Pinocchio's own ``aba`` and
-    ``integrate`` from C++, no NumPy between the stages). At construction its
-    acceleration is checked against ``pin.aba`` on this model, so a Pinocchio
-    built differently from the one gjmctl was compiled against is caught
-    there, not in the results.
+    the compiled loop of :func:`compiled_rk4`.
 
     Args:
         robot: The robot.
@@ -82,24 +117,7 @@ class TorquePlant:
     def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
         self.robot = robot
         self.max_step = max_step
-        self._loop = HeldTorqueRK4(robot.model.saveToString())
-        self._check_against_pinocchio()
-
-    def _check_against_pinocchio(self) -> None:
-        model = self.robot.model
-        rng = np.random.default_rng(0)
-        q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
-        v, force = rng.uniform(-1.0, 1.0, (2, model.nv))
-        force[:6] = 0.0
-        ours = self._loop.acceleration(q, v, force[6:])
-        theirs = pin.aba(model, model.createData(), q, v, force)
-        if not np.allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max()):
-            raise ModelError(
-                f"the compiled plant (built against Pinocchio {PINOCCHIO_VERSION}) disagrees "
-                f"with pin.aba (Pinocchio {pin.__version__}) on {self.robot.name!r} by "
-                f"{np.abs(ours - theirs).max():.3g}; reinstall gjmctl against this Pinocchio "
-                "(pip install --force-reinstall --no-deps gjmctl)"
-            )
+        self._loop = compiled_rk4(robot.model, f"robot {robot.name!r}")
 
     def __reduce__(self) -> tuple[type, tuple[Robot, float]]:
         """Pickled as its robot and step: the compiled loop is rebuilt where it is unpickled."""
@@ -111,7 +129,7 @@ class TorquePlant:
 
     def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
-        steps = max(1, math.ceil(duration / self.max_step - 1e-9))
+        steps = rk4_steps(duration, self.max_step)
         return PlantState(*self._loop.advance(state.q, state.v, torque, duration / steps, steps))
 
 
@@ -135,7 +153,7 @@ class VelocityServoPlant:
 
     def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""
-        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        steps = rk4_steps(duration, self.max_step)
         step = duration / steps
         q = state.q
         theta_dot = state.v[6:].copy()

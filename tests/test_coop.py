@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import pickle
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +27,8 @@ from gjmctl.coop import (
     rim_grasp,
     ring_of_robots,
 )
+from gjmctl.coop.plant import CoopTorquePlant
+from gjmctl.plant import PlantState
 
 THETA0 = np.array([-0.8, 1.5, 0.8])
 SIXDOF_THETA0 = np.array([-0.5, -1.0, 2.0, 0.0, np.pi / 2 - 1.0, 0.0])
@@ -226,6 +229,38 @@ def test_tree_matches_constrained_formulation(system, baumgarte, drift_tolerance
     scale = np.sqrt(2 * end.tree.kinetic_energy * system.total_mass)
     assert np.abs(np.concatenate(end.tree.momentum)).max() < 1e-8 * scale
     assert np.abs(constrained.momentum(qc, vc)).max() < 1e-8 * scale
+
+
+def test_coop_torque_plant_runs_rk4_on_pin_aba_compiled(system):
+    """Without locked robots the coop plant steps the tree in the compiled loop (gjmctl._rk4).
+
+    Against this module's own RK4 driving pin.aba from Python, 10 steps of 2 ms:
+    the same stages, only the ABA compiled elsewhere (rounding, measured ≤ 5e-16
+    relative; asserted 1e-12). A pickled copy rebuilds the loop and steps the same.
+    """
+    rng = np.random.default_rng(11)
+    _, start = random_state(system, rng, spread=0.3, rate=0.1)
+    torque = system.stack(_torques(system, 0.3))
+    plant = CoopTorquePlant(system, max_step=0.002)
+    compiled = plant.advance(PlantState(start.q, start.v), torque, 0.02)
+    generalized = np.concatenate([np.zeros(6), torque])
+    q, v = start.q, start.v
+    for _ in range(10):
+        q, v = _rk4(
+            system.model,
+            q,
+            v,
+            0.0,
+            0.002,
+            lambda q, v, t: pin.aba(system.model, system.data, q, v, generalized),
+        )
+    scale = np.abs(v).max()
+    assert np.abs(compiled.v - v).max() < 1e-12 * scale
+    assert np.abs(pin.difference(system.model, compiled.q, q)).max() < 1e-12
+    assert np.abs(v - start.v).max() > 1e-3 * scale  # the torques did act
+    copy = pickle.loads(pickle.dumps(plant))
+    again = copy.advance(PlantState(start.q, start.v), torque, 0.02)
+    np.testing.assert_array_equal(again.v, compiled.v)
 
 
 # --- item 2: GJMs ----------------------------------------------------------------------------

@@ -4,7 +4,9 @@ The tree of :class:`~gjmctl.coop.CooperativeSystem` (object root, robots as
 reversed branches, bases as free leaves) integrated like the single-robot
 :class:`~gjmctl.plant.TorquePlant`: no external wrench (A3), joint torques
 held over each control period, classical RK4 on the configuration manifold
-(:func:`gjmctl.plant.rk4_step`), accelerations from Pinocchio's ABA.
+(:func:`gjmctl.plant.rk4_step`), accelerations from Pinocchio's ABA; with no
+robot locked, the same compiled loop as the single-robot plant
+(:func:`gjmctl.plant.compiled_rk4`).
 
 Locked robots (:mod:`gjmctl.coop.faults`, mode ``"lock"``) are rigid: their
 joint accelerations and rates are zero, and the rest of the tree moves by
@@ -27,7 +29,7 @@ import pinocchio as pin
 
 from gjmctl.coop.assembly import CooperativeSystem
 from gjmctl.exceptions import StateError
-from gjmctl.plant import PlantState, rk4_step
+from gjmctl.plant import PlantState, compiled_rk4, rk4_step, rk4_steps
 
 
 class CoopTorquePlant:
@@ -37,6 +39,9 @@ class CoopTorquePlant:
         system: The cooperative system.
         max_step: Largest RK4 step [s]; each hold interval is split into equal
             steps no longer than this.
+
+    Raises:
+        ModelError: The compiled loop disagrees with ``pin.aba`` on the tree.
     """
 
     def __init__(self, system: CooperativeSystem, max_step: float = 0.01) -> None:
@@ -44,6 +49,11 @@ class CoopTorquePlant:
         self.max_step = max_step
         self._data = system.model.createData()
         self._generalized = np.zeros(system.model.nv)
+        self._loop = compiled_rk4(system.model, "the cooperative tree")
+
+    def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float]]:
+        """Pickled as its system and step: the compiled loop is rebuilt where it is unpickled."""
+        return CoopTorquePlant, (self.system, self.max_step)
 
     def locked_indices(self, robots: Iterable[int]) -> np.ndarray:
         """Indices in the tree's ``v`` of the joints of ``robots``."""
@@ -108,9 +118,11 @@ class CoopTorquePlant:
             locked: Indices into v of locked joints (:meth:`locked_indices`);
                 their rates must already be zero (:meth:`lock`).
         """
-        locked = np.zeros(0, dtype=int) if locked is None else np.asarray(locked, dtype=int)
-        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        steps = rk4_steps(duration, self.max_step)
         step = duration / steps
+        if locked is None or len(locked) == 0:
+            return PlantState(*self._loop.advance(state.q, state.v, torque, step, steps))
+        locked = np.asarray(locked, dtype=int)
         q, v = state
         model = self.system.model
         for _ in range(steps):
@@ -209,7 +221,7 @@ class CoopVelocityServoPlant:
             duration: Hold interval [s].
         """
         rates = np.asarray(rates, dtype=float)
-        steps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        steps = rk4_steps(duration, self.max_step)
         step = duration / steps
         model = self.system.model
         q = np.asarray(state.q, dtype=float)
