@@ -1,9 +1,13 @@
-"""README stays true: its Quick start matches .ci/run and it names every bundled scenario."""
+"""README stays true: its Quick start matches .ci/run, it names every bundled scenario, and its
+Python examples run as written."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
+
+import matplotlib
+import pytest
 
 from gjmctl.scenario import bundled_scenarios
 
@@ -26,3 +30,35 @@ def test_every_bundled_scenario_is_in_the_readme():
     for name in bundled_scenarios():
         base = re.sub(r"\d+$", "", name)  # planar_case1..3 appear as one row
         assert f"`{name}`" in README or f"`{base}" in README, name
+
+
+PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
+
+
+def test_the_readme_has_its_three_python_examples():
+    assert len(PYTHON_EXAMPLES) == 3
+
+
+@pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))
+def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
+    """Each ```python block, executed as a script (``__name__ == "__main__"``) in a fresh folder.
+
+    Measured: the core example < 1 s, the run example (40 s + 80 s of sixdof_basic) ≈ 4 s, the
+    60-point sweep on 2 workers ≈ 20 s.
+    """
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    namespace = {"__name__": "__main__"}
+    exec(
+        compile(PYTHON_EXAMPLES[index], f"README.md python example {index + 1}", "exec"), namespace
+    )
+    if index == 0:  # the core quantities
+        assert namespace["J"].shape == (6, 6) and namespace["H"].shape == (6, 6)
+        assert namespace["ur5"].n == 6
+    elif index == 1:  # a run, saved and loaded back, and a longer one
+        assert namespace["record"].complete and (tmp_path / "basic.npz").is_file()
+        assert namespace["longer"]["time"][-1] == pytest.approx(80.0)
+    else:  # the sweep: 3 gains × 20 random starts, and its figure
+        table = namespace["table"]
+        assert len(table) == 60 and all(row["status"] == "done" for row in table)
+        assert len(namespace["times"]) == 60 and (tmp_path / "gains.png").is_file()
