@@ -67,10 +67,10 @@ class CoopTorquePlant:
 
         Joints in ``locked`` (indices into v) are held: their v̇ is zero.
         """
+        if locked.size == 0:  # what advance integrates then: the compiled loop's ABA
+            return self._loop.acceleration(q, v, torque)
         model, data = self.system.model, self._data
         self._generalized[6:] = torque
-        if locked.size == 0:
-            return pin.aba(model, data, q, v, self._generalized).copy()
         free = np.setdiff1d(np.arange(model.nv), locked)
         mass = pin.crba(model, data, q)
         upper = np.triu(mass)
