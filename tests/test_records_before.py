@@ -1,0 +1,69 @@
+"""Every bundled scenario still reproduces the records pinned before the one-pipeline redesign.
+
+The fixture (``tests/fixtures/before``, written by ``tests/fixtures/pin_records.py``
+on main before the redesign) keeps each channel's rows at 101 evenly spaced
+control steps and the channel's largest magnitude over the run. Tolerance: every
+sampled value within 1e-9 of that largest magnitude. A 1e-14 perturbation of the
+start moves the channels by at most 3e-11 of their maxima, so 1e-9 leaves room
+for reordered floating-point arithmetic and nothing else. The channels that are
+rounding noise by design keep absolute bounds instead: total momentum below
+1e-8, and the centre-of-mass drift below ten times its pinned value (or 1e-10 m).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gjmctl
+
+FIXTURES = Path(__file__).parent / "fixtures" / "before"
+SCENARIOS = sorted(path.stem for path in FIXTURES.glob("*.npz"))
+#: Relative tolerance against each channel's largest magnitude (see the module docstring).
+RELATIVE = 1e-9
+#: Channels compared by an absolute bound rather than against the pinned rows.
+NOISE = {"momentum_linear", "momentum_angular", "center_of_mass"}
+MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
+
+
+def _run(name: str) -> gjmctl.RunRecord:
+    try:
+        return gjmctl.run_scenario(name)
+    except gjmctl.DivergenceError as exc:  # singularity_inverse diverges by design
+        return exc.record
+
+
+def test_every_bundled_scenario_is_pinned() -> None:
+    from gjmctl.scenario import bundled_scenarios
+
+    assert set(SCENARIOS) == set(bundled_scenarios())
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_record_matches_the_pinned_one(name: str) -> None:
+    with np.load(FIXTURES / f"{name}.npz") as pinned:
+        fixture = {key: pinned[key] for key in pinned.files}
+    record = _run(name)
+    assert record.steps == int(fixture["steps"])
+    assert record.complete == bool(fixture["complete"])
+    index = fixture["index"]
+    channels = sorted(key.removeprefix("rows/") for key in fixture if key.startswith("rows/"))
+    assert channels, "empty fixture"
+    for channel in channels:
+        actual = np.asarray(record[channel], dtype=float)[index]
+        expected = fixture[f"rows/{channel}"]
+        assert actual.shape == expected.shape, channel
+        if channel in NOISE:
+            continue
+        scale = float(fixture[f"scale/{channel}"])
+        assert np.array_equal(np.isnan(actual), np.isnan(expected)), channel
+        finite = ~np.isnan(expected)
+        deviation = np.abs(actual[finite] - expected[finite]).max(initial=0.0)
+        assert deviation <= RELATIVE * max(scale, 1e-300), (channel, deviation, scale)
+    for channel in ("momentum_linear", "momentum_angular"):
+        assert np.abs(record[channel]).max() < MOMENTUM_BOUND, channel
+    com = np.asarray(record["center_of_mass"])
+    drift = np.abs(com - com[0]).max()
+    assert drift <= max(10.0 * float(fixture["com_drift"]), 1e-10)
