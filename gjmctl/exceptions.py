@@ -6,6 +6,31 @@ choices, lists them. Pinocchio's own exceptions never reach the user for a
 user mistake: they are caught and re-raised as one of these, ``from`` the
 original so the cause stays visible in a traceback.
 
+Every exception class of the package is defined here; the modules that raise
+them import them from here (and the old import paths, such as
+``gjmctl.record.RunRecordError``, keep working). The hierarchy, with the
+built-in class each one also derives from where it has one::
+
+    GjmctlError (Exception)
+    ├── ModelFileError          a robot description file is missing or malformed
+    ├── ModelError              a readable description that is not a valid robot
+    │   └── GraspError          a grasp that does not put a hand on the object
+    ├── UnknownNameError        (KeyError) a name that is not one of the valid ones
+    ├── StateError              (ValueError) a state vector of the wrong size or values
+    ├── GainError               (ValueError) an invalid controller parameter
+    ├── ControllerError         (RuntimeError) a law that cannot compute a command
+    ├── TrajectoryError         (ValueError) invalid trajectory parameters
+    ├── ScenarioError           a scenario file's key, type or value
+    ├── DivergenceError         a run that exploded; .record holds the partial record
+    ├── RunRecordError          a file that is not a gjmctl run record
+    ├── SweepError              a sweep's fields, values, directory or cluster
+    ├── PlaybackError           the meshcat server could not be started or reached
+    ├── MissingDependencyError  (ImportError) an optional package that is not installed
+    ├── ShareError              (ValueError) object shares A_h that are not valid
+    ├── RobotIndexError         (IndexError) a robot index outside 0, …, M − 1
+    ├── FaultError              (ValueError) a robot breakdown that cannot happen
+    └── ObserverError           (ValueError) an invalid observer parameter
+
 The word *error* is kept for pose errors in the control sense (e_L, e_A);
 Python errors are called *exceptions* in this package's documentation.
 """
@@ -13,6 +38,10 @@ Python errors are called *exceptions* in this package's documentation.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the record module imports this one
+    from gjmctl.record import RunRecord
 
 
 class GjmctlError(Exception):
@@ -66,3 +95,69 @@ class ControllerError(GjmctlError, RuntimeError):
 
 class TrajectoryError(GjmctlError, ValueError):
     """A desired trajectory's parameters are invalid (shape, duration, rotation)."""
+
+
+class ScenarioError(GjmctlError):
+    """A scenario file is missing, not TOML, or has a wrong key or value."""
+
+
+class DivergenceError(GjmctlError):
+    """The simulated state became non-finite or exploded; ``record`` holds the steps so far.
+
+    Attributes:
+        record: The partial run record (``complete: false``).
+    """
+
+    def __init__(self, message: str, record: RunRecord) -> None:
+        super().__init__(message)
+        self.record = record
+
+
+class RunRecordError(GjmctlError):
+    """A file is not a readable gjmctl run record."""
+
+
+class SweepError(GjmctlError):
+    """A sweep's fields, values, directory or cluster are not usable."""
+
+
+class MissingDependencyError(GjmctlError, ImportError):
+    """An optional package a feature needs is not installed; the message says what to install."""
+
+
+class PlaybackError(GjmctlError):
+    """The meshcat server could not be started or reached."""
+
+
+class GraspError(ModelError):
+    """A grasp pose does not put the robot's hand on the object (or there is one per robot)."""
+
+
+class ShareError(GjmctlError, ValueError):
+    """Object shares A_h (eq. (44)–(46)) that are not diagonal or do not sum to E."""
+
+
+class RobotIndexError(GjmctlError, IndexError):
+    """A robot index that is not one of the cooperative system's robots.
+
+    Attributes:
+        index: The index asked for.
+        count: Number of robots M; the valid indices are 0, …, M − 1.
+    """
+
+    def __init__(self, index: object, count: int) -> None:
+        self.index = index
+        self.count = count
+        valid = ", ".join(str(h) for h in range(count))
+        super().__init__(
+            f"unknown robot index {index!r}; this system has {count} robot(s), "
+            f"valid robot indices: {valid}"
+        )
+
+
+class FaultError(GjmctlError, ValueError):
+    """A robot breakdown that cannot happen: time outside the run, unknown mode, repeated."""
+
+
+class ObserverError(GjmctlError, ValueError):
+    """An observer parameter is invalid."""

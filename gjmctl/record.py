@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl._version import __version__
-from gjmctl.exceptions import GjmctlError
+from gjmctl.exceptions import RunRecordError
 from gjmctl.files import write_atomically
 from gjmctl.robot import Robot
 
@@ -80,10 +80,6 @@ META_KEYS = (
     "pinocchio_version",
 )
 FORMAT = "gjmctl-run-1"
-
-
-class RunRecordError(GjmctlError):
-    """A file is not a readable gjmctl run record."""
 
 
 @dataclass

@@ -61,7 +61,7 @@ from typing import Any
 
 import tomllib
 
-from gjmctl.exceptions import GjmctlError, UnknownNameError
+from gjmctl.exceptions import ScenarioError, UnknownNameError
 from gjmctl.models import bundled_dir
 
 NUMBER = (int, float)
@@ -145,10 +145,6 @@ CHOICES = {
     ("simulation", "plant"): ("torque", "velocity_servo", "discrete_model"),
     ("coop", "damping"): ("gjm", "measured"),
 }
-
-
-class ScenarioError(GjmctlError):
-    """A scenario file is missing, not TOML, or has a wrong key or value."""
 
 
 @dataclass(frozen=True)

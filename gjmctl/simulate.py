@@ -24,7 +24,7 @@ import numpy as np
 
 from gjmctl.control import InverseLaw, TrackingLaw, TransposeLaw, TwoRateConverter
 from gjmctl.control.base import Controller, ControlOutput, Target
-from gjmctl.exceptions import GjmctlError
+from gjmctl.exceptions import DivergenceError, GjmctlError
 from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
@@ -38,14 +38,6 @@ if TYPE_CHECKING:
 
 #: Joint rates above this [rad/s] mean the run has diverged.
 DIVERGED_RATE = 1e3
-
-
-class DivergenceError(GjmctlError):
-    """The simulated state became non-finite or exploded; ``record`` holds the steps so far."""
-
-    def __init__(self, message: str, record: RunRecord) -> None:
-        super().__init__(message)
-        self.record = record
 
 
 @dataclass

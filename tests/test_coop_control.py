@@ -16,9 +16,9 @@ import gjmctl
 from gjmctl.control import TransposeLaw
 from gjmctl.coop import OBJECT_531, GraspError, RobotIndexError, ShareError, assemble, rim_grasp
 from gjmctl.coop.control import DistributedLaw, measure
-from gjmctl.coop.exceptions import FaultError
 from gjmctl.coop.faults import Fault, check_faults
 from gjmctl.coop.plant import CoopTorquePlant
+from gjmctl.exceptions import FaultError
 from gjmctl.plant import PlantState
 from gjmctl.scenario import ScenarioError, load_scenario, parse_scenario
 from gjmctl.simulate import run_scenario

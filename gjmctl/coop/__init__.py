@@ -36,7 +36,7 @@ from gjmctl.coop.distributed import (
     object_momentum_coefficient,
     poi_matrix,
 )
-from gjmctl.coop.exceptions import GraspError, RobotIndexError, ShareError
+from gjmctl.exceptions import GraspError, RobotIndexError, ShareError
 
 __all__ = [
     "OBJECT_531",

@@ -46,9 +46,8 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.coop.exceptions import GraspError, RobotIndexError
 from gjmctl.dynamics import PLANAR_ROWS, SPATIAL_ROWS, State
-from gjmctl.exceptions import ModelError, StateError, UnknownNameError
+from gjmctl.exceptions import GraspError, ModelError, RobotIndexError, StateError, UnknownNameError
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot
 

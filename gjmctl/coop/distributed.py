@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.coop.assembly import CooperativeSystem, CoopState
-from gjmctl.coop.exceptions import ShareError
+from gjmctl.exceptions import ShareError
 
 #: Tolerance on Σ A_h = E and on the off-diagonal entries of A_h.
 SHARE_TOLERANCE = 1e-9

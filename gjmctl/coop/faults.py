@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gjmctl.coop.assembly import CooperativeSystem
-from gjmctl.coop.exceptions import FaultError
+from gjmctl.exceptions import FaultError
 
 #: The ways a robot can break down.
 FAULT_MODES = ("limp", "lock")

@@ -40,11 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gjmctl.exceptions import GjmctlError
-
-
-class ObserverError(GjmctlError, ValueError):
-    """An observer parameter is invalid."""
+from gjmctl.exceptions import ObserverError
 
 
 def nominal_share_inertia(share: np.ndarray, mass: float, inertia: np.ndarray) -> np.ndarray:

@@ -44,7 +44,7 @@ with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (dep
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
 
-from gjmctl.exceptions import GjmctlError
+from gjmctl.exceptions import PlaybackError
 from gjmctl.files import write_atomically
 from gjmctl.record import RunRecord, load_run
 from gjmctl.viz.model import check_model, per_robot, recorded_robots, require_channels
@@ -60,10 +60,6 @@ BASE_COLOR = 0x777777
 OBJECT_COLOR = 0xCC8833
 
 _CHANNELS = ("time", "q", "target_position", "target_rotation", "frame_position", "base_position")
-
-
-class PlaybackError(GjmctlError):
-    """The meshcat server could not be started or reached."""
 
 
 class Playback(str):
