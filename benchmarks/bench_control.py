@@ -1,4 +1,4 @@
-"""Speed of the control laws, the plant and the whole ``sixdof_basic`` run (issue 3, "Speed").
+"""Speed of the control laws, the plant and the whole ``sixdof_basic`` run.
 
 All on robot A (``sixdof``), at one measured state: the ``sixdof_basic``
 scenario run closed-loop for :data:`WARMUP_STEPS` control periods from its
@@ -45,8 +45,8 @@ from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 from gjmctl.pose_error import pose_error, saturate_orientation, saturate_position
 from gjmctl.reference import ExplicitModel
-from gjmctl.scenario import load_scenario
-from gjmctl.simulate import build, run_scenario
+from gjmctl.sim.spec import load_scenario
+from gjmctl.sim import build, run_scenario
 from gjmctl.trajectory import StraightLine
 
 TARGET_EXPLICIT_OVER_LAW = 20.0  # at least
@@ -103,7 +103,7 @@ TRACKING = TrackingLaw.for_trajectory(
 )
 INVERSE = InverseLaw(ROBOT, kL=1.0, kA=1.0, KL=2.0, KA=2.0, eL_max=0.2, eA_max=0.2)
 TWO_RATE = TwoRateConverter(TRANSPOSE, PERIOD, PERIOD / 10)
-TWO_RATE.hold(ROBOT.state_from_qv(Q, V), TARGET)
+TWO_RATE.command(ROBOT.state_from_qv(Q, V), TARGET)
 
 EXPLICIT = ExplicitModel(ROBOT.urdf_xml, ROBOT.frame_name, ROBOT.joint_names)
 

@@ -2,7 +2,7 @@
 
 For each M in :data:`COUNTS`, a generated ring of M ``planar3_arm`` robots
 around the 3.0 m, 100 kg disc of experiment 5.3.1
-(:func:`gjmctl.coop.assembly.ring_of_robots`), at one zero-momentum state
+(:func:`benchmarks.ring.ring_of_robots`), at one zero-momentum state
 with random non-zero joint rates (seed :data:`SEED`). Two benchmark groups:
 
 * ``coop step``: one control step of all M distributed controllers, what
@@ -38,9 +38,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from benchmarks.ring import ring_of_robots
 from gjmctl.control import TransposeLaw
 from gjmctl.control.base import Target
-from gjmctl.coop.assembly import CooperativeSystem, ring_of_robots
+from gjmctl.coop import CooperativeSystem
 from gjmctl.coop.control import DistributedLaw, RobotOutput, measure
 from gjmctl.coop.distributed import centralized_gjm_from_parts, distributed_gjm
 

@@ -1,4 +1,4 @@
-"""Speed of the core dynamics quantities for robot A (issue 2, "Speed").
+"""Speed of the core dynamics quantities for robot A.
 
 Three routes, at one fixed random zero-momentum state of ``sixdof`` (random θ,
 non-zero θ̇, non-identity base pose), in two benchmark groups:

@@ -1,4 +1,4 @@
-"""Sweep throughput on Dask process workers: 2 workers against 1 (issue 6, "Benchmark").
+"""Sweep throughput on Dask process workers: 2 workers against 1.
 
 A 16-point sweep (``controller.kL`` × ``controller.kA``, 4 × 4) of a short
 planar3 scenario (stationary target, 12 s simulated, about 0.3 s of wall time
@@ -35,7 +35,7 @@ from pathlib import Path
 
 import pytest
 
-from gjmctl.simulate import run_scenario
+from gjmctl.sim import run_scenario
 from gjmctl.sweep import sweep
 
 TARGET_SPEEDUP = 1.8  # at least: 2 workers' throughput over 1 worker's

@@ -50,7 +50,7 @@ CHANNELS: dict[str, tuple[str, str, str]] = {
     "position_error": ("3", "m", "e_L(k) = p_T − p_E (eq. (8))"),
     "orientation_error": ("3", "-", "e_A(k) (eq. (16))"),
     "lyapunov": ("", "J", "W(k) of eq. (22)"),
-    "damping_margin": ("", "-", "sampled damping margin μ(k) of method.md §10"),
+    "damping_margin": ("", "-", "sampled damping margin μ(k), docs/theory.md#damping-margin"),
     "momentum_linear": ("3", "kg·m/s", "total linear momentum"),
     "momentum_angular": ("3", "kg·m²/s", "total angular momentum about the inertial origin"),
     "center_of_mass": ("3", "m", "system centre of mass"),

@@ -1,4 +1,4 @@
-"""Umetani & Yoshida's formulas, written out in plain NumPy (method.md eq. (1)(2)(4)).
+"""Umetani & Yoshida's formulas, written out in plain NumPy (eqs. (1)(2)(4)).
 
 This is the independent reference for the Pinocchio route in
 :mod:`gjmctl.dynamics`, and the baseline of the benchmarks. It shares nothing

@@ -1,10 +1,10 @@
-"""Desired trajectories of the controlled frame (method.md §5, eq. (36)(37)).
+"""Desired trajectories of the controlled frame (§tracking, eqs. (36)(37)).
 
 A :class:`Trajectory` gives, at any time t, the desired pose (A_T, p_T) and
 twist (v_d, ω_d) of the controlled frame as a :class:`~gjmctl.control.Target`,
 and the analytic maxima v_dmax, ω_dmax that the tracking law (38) divides by.
 
-* :class:`StationaryTarget` — a fixed pose (the regulation problem of §4);
+* :class:`StationaryTarget` — a fixed pose (the regulation problem of §basic-law);
 * :class:`StraightLine` — the controlled point moves along a straight segment
   with a smooth speed profile (:class:`MinimumJerk` or :class:`Trapezoidal`),
   the orientation held or interpolated by slerp on SO(3).
@@ -140,7 +140,7 @@ class Trajectory(ABC):
 
 
 class StationaryTarget(Trajectory):
-    """A target that never moves (method.md §4).
+    """A target that never moves (§basic-law).
 
     Args:
         rotation: A_T, shape (3, 3), a rotation matrix.

@@ -1,4 +1,4 @@
-"""Tests of gjmctl.control: laws (18), (38), (40), the inverse baseline and the margin of §10.
+"""Tests of gjmctl.control: laws (18), (38), (40), the inverse baseline and μ (§damping-margin).
 
 Each law is compared with an independent re-computation written here from J*,
 H*, c* and the frame pose (NumPy only, no gjmctl.pose_error), to 1e-12
@@ -31,7 +31,7 @@ from gjmctl.exceptions import ControllerError, GainError, GjmctlError
 LAW_TOLERANCE = 1e-12
 #: States per robot in the law tests (kept small: the tests must stay fast).
 COUNT = 12
-#: Paper's gains of experiment 3.1 (method.md §8).
+#: Paper's gains of experiment 3.1 (§experiments).
 SIXDOF_GAINS = {
     "kL": 150.0,
     "kA": 150.0,
@@ -290,7 +290,7 @@ def test_tracking_speed_ratios_and_gains():
     assert still.speed_ratios(target) == (1.0, 0.0)
 
 
-# --- damping margin (§10) --------------------------------------------------------------------
+# --- damping margin (§damping-margin) --------------------------------------------------------
 
 
 @pytest.mark.parametrize("name", ["sixdof", "planar3"])
@@ -317,7 +317,7 @@ def test_two_rate_equals_eq40():
     assert converter.substeps == 10
     rng = np.random.default_rng(4)
     states = [state for _, state in random_states(robot, seed=21, count=4)]
-    output = converter.hold(states[0], random_target(rng, states[0]))
+    output = converter.command(states[0], random_target(rng, states[0]))
     assert np.array_equal(converter.torque, output.torque)
     H_k = states[0].reduced_inertia
     for measured in states[1:]:  # the states at later T1 instants k1 − 1
@@ -340,11 +340,11 @@ def test_two_rate_needs_a_hold_first():
     robot = robot_named("planar3")
     converter = TwoRateConverter(TransposeLaw(robot, **PLANAR_GAINS), 0.01, 0.0025)
     assert converter.substeps == 4
-    with pytest.raises(ControllerError, match="hold"):
+    with pytest.raises(ControllerError, match="held torque"):
         converter.rate_command(robot.state(np.zeros(3)))
 
 
-# --- the inverse baseline (§9) ---------------------------------------------------------------
+# --- the inverse baseline (§inverse-law) -----------------------------------------------------
 
 INVERSE_GAINS = {"kL": 4.0, "kA": 4.0, "KL": 4.0, "KA": 4.0}
 

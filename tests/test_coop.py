@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 import gjmctl
+from benchmarks.ring import Ring, ring_of_robots
 from gjmctl.coop import (
     OBJECT_531,
     ConstrainedSystem,
@@ -25,8 +26,8 @@ from gjmctl.coop import (
     momentum_coefficients,
     object_momentum_coefficient,
     rim_grasp,
-    ring_of_robots,
 )
+from gjmctl.coop.drawing import visual_model
 from gjmctl.coop.plant import CoopTorquePlant
 from gjmctl.plant import PlantState
 
@@ -35,7 +36,7 @@ SIXDOF_THETA0 = np.array([-0.5, -1.0, 2.0, 0.0, np.pi / 2 - 1.0, 0.0])
 
 
 @functools.cache
-def planar_ring(count: int = 3) -> gjmctl.coop.Ring:
+def planar_ring(count: int = 3) -> Ring:
     return ring_of_robots(count)
 
 
@@ -92,7 +93,7 @@ def test_tree_layout():
 
 def test_visual_model_places_every_robot_visual():
     system = planar_ring(3).system
-    visuals = system.visual_model()
+    visuals = visual_model(system)
     robot = system.robots[0]
     single = pin.buildGeomFromUrdfString(robot.model, robot.urdf_xml, pin.GeometryType.VISUAL)
     assert len(visuals.geometryObjects) == 1 + 3 * len(single.geometryObjects)

@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 
 import gjmctl
+from benchmarks.ring import ring_of_robots
 from gjmctl.control import TransposeLaw
 from gjmctl.coop import OBJECT_531, GraspError, RobotIndexError, ShareError, assemble, rim_grasp
 from gjmctl.coop.control import DistributedLaw, measure
@@ -50,7 +51,7 @@ FAULT = 'faults = [{ robot = 2, time = 2.5, mode = "limp" }]'
 
 @functools.cache
 def ring() -> gjmctl.coop.CooperativeSystem:
-    return gjmctl.coop.ring_of_robots(3).system
+    return ring_of_robots(3).system
 
 
 def test_coop_singular_passes_singularity_and_reaches_target():

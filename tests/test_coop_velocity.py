@@ -13,8 +13,9 @@ import pinocchio as pin
 import pytest
 
 import gjmctl
+from benchmarks.ring import ring_of_robots
 from gjmctl.control import TransposeLaw
-from gjmctl.coop import OBJECT_532, ring_of_robots
+from gjmctl.coop import OBJECT_532
 from gjmctl.coop.control import DistributedLaw, measure
 from gjmctl.coop.two_rate import share_model
 from gjmctl.exceptions import GjmctlError

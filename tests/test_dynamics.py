@@ -83,7 +83,7 @@ def test_built_state_has_zero_momentum_and_a_still_centre_of_mass(robot):
 
 
 def test_base_generalized_momentum_vanishes_with_the_centroidal_momentum(robot):
-    """A_b⁻¹ A_m = M_bb⁻¹ M_bj, and M[:6] v = 0 ⇔ A_g v = 0 (method.md §2)."""
+    """A_b⁻¹ A_m = M_bb⁻¹ M_bj, and M[:6] v = 0 ⇔ A_g v = 0 (§pinocchio-route)."""
     for _, state in random_states(robot, count=10):
         centroidal = pin.computeCentroidalMap(robot.model, robot.data, state.q)
         coupling = np.linalg.solve(centroidal[:, :6], centroidal[:, 6:])

@@ -1,4 +1,4 @@
-"""The discrete disturbance observer (method.md (49)(50)) on a floating body with known forcing."""
+"""The discrete disturbance observer (eqs. (49)(50)) on a floating body with known forcing."""
 
 from __future__ import annotations
 

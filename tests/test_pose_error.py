@@ -1,4 +1,4 @@
-"""Pose errors (method.md §3): identities (14)(17), e_A = 0 ⇔ E_A = 0, saturations."""
+"""Pose errors (§pose-errors): identities (14)(17), e_A = 0 ⇔ E_A = 0, saturations."""
 
 from __future__ import annotations
 

@@ -2,13 +2,13 @@
 
 One law per module, one interface (:class:`Controller`, in ``base.py``):
 
-* :class:`TransposeLaw` — the basic transpose-GJM law (method.md eq. (18)),
-  saturations (34)(35), and the sampled damping margin μ(k) of §10;
+* :class:`TransposeLaw` — the basic transpose-GJM law (eq. (18)),
+  saturations (34)(35), and the sampled damping margin μ(k) (§damping-margin);
 * :class:`TrackingLaw` — the variable-gain law (38);
 * :class:`TwoRateConverter` — joint-rate commands at T1 = T/n from either
   law, for velocity-servo joints (40);
 * :class:`InverseLaw` — the baseline through the inverse of the GJM, with a
-  damped-least-squares variant (§9).
+  damped-least-squares variant (§inverse-law).
 """
 
 from gjmctl.control.base import Controller, ControlOutput, Target

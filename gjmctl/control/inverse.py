@@ -1,4 +1,4 @@
-"""Baseline: computed-torque control through the inverse of the GJM (method.md §9).
+"""Baseline: computed-torque control through the inverse of the GJM (§inverse-law).
 
 The law the transpose law (18) is compared against. It asks for a task
 acceleration, maps it to joint accelerations through the inverse of J*, and
@@ -35,7 +35,7 @@ from gjmctl.robot import Robot
 
 
 class InverseLaw(Controller):
-    """Computed-torque law through J*⁻¹, or its damped-least-squares variant (method.md §9).
+    """Computed-torque law through J*⁻¹, or its damped-least-squares variant (§inverse-law).
 
     Args:
         robot: The robot; its task rows fix the sizes of K_L and K_A.
@@ -121,7 +121,7 @@ class InverseLaw(Controller):
         )
 
     def damping_margin(self, state: State, period: float, target: Target | None = None) -> float:
-        """Sampled damping margin of this law: T λ_max(diag(K_L, K_A)) [-] (cf. method.md §10).
+        """Sampled damping margin of this law: T λ_max(diag(K_L, K_A)) [-] (cf. §damping-margin).
 
         Away from singularities the law makes the task velocity obey
         ``ė = −K ė``; sampled with a held torque this is stable while the

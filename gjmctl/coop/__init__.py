@@ -1,28 +1,18 @@
-"""Cooperative manipulation: M robots rigidly holding one floating object (method.md §7).
+"""Cooperative manipulation: M robots rigidly holding one floating object (§cooperative).
 
-* :mod:`gjmctl.coop.assembly` — :func:`assemble` builds one Pinocchio tree
-  rooted at the object with every robot's chain reversed
-  (:class:`CooperativeSystem`, :class:`CoopState`); :func:`ring_of_robots`
-  generates M robots around one disc;
+* :mod:`gjmctl.coop.grasp` — the object (:class:`ObjectBody`) and the grasps
+  on its rim (:func:`rim_grasp`, :func:`check_grasp`);
+* :mod:`gjmctl.coop.tree` — one Pinocchio tree rooted at the object with every
+  robot's chain reversed (:class:`Branch`);
+* :mod:`gjmctl.coop.system` — :func:`assemble` builds the
+  :class:`CooperativeSystem` on that tree; :mod:`gjmctl.coop.state` its
+  states (:class:`CoopState`); :mod:`gjmctl.coop.drawing` its visual geometry;
 * :mod:`gjmctl.coop.constrained` — the same system as separate free bodies
   with 6-D grasp constraints (:class:`ConstrainedSystem`), an independent check;
 * :mod:`gjmctl.coop.distributed` — the centralized GJM (42) and each robot's
   distributed GJM (45)(46) with object shares A_h.
 """
 
-from gjmctl.coop.assembly import (
-    OBJECT_531,
-    OBJECT_532,
-    Branch,
-    CooperativeSystem,
-    CoopState,
-    ObjectBody,
-    Ring,
-    assemble,
-    check_grasp,
-    rim_grasp,
-    ring_of_robots,
-)
 from gjmctl.coop.constrained import ConstrainedSystem, RobotSlot
 from gjmctl.coop.distributed import (
     DistributedGjm,
@@ -36,6 +26,10 @@ from gjmctl.coop.distributed import (
     object_momentum_coefficient,
     poi_matrix,
 )
+from gjmctl.coop.grasp import OBJECT_531, OBJECT_532, ObjectBody, check_grasp, rim_grasp
+from gjmctl.coop.state import CoopState
+from gjmctl.coop.system import CooperativeSystem, assemble
+from gjmctl.coop.tree import Branch
 from gjmctl.exceptions import GraspError, RobotIndexError, ShareError
 
 __all__ = [
@@ -49,7 +43,6 @@ __all__ = [
     "GraspError",
     "MomentumCoefficients",
     "ObjectBody",
-    "Ring",
     "RobotIndexError",
     "RobotSlot",
     "ShareError",
@@ -64,5 +57,4 @@ __all__ = [
     "object_momentum_coefficient",
     "poi_matrix",
     "rim_grasp",
-    "ring_of_robots",
 ]

@@ -1,6 +1,6 @@
 """The cooperative system as separate free bodies joined by rigid grasp constraints.
 
-An independent check of the tree of :mod:`gjmctl.coop.assembly` (issue 4,
+An independent check of the tree of :mod:`gjmctl.coop.tree` (issue 4,
 item 1): the object and every robot keep their own free-flyer root, exactly as
 loaded (no reversal), all in one ``pin.Model``; each grasp is a
 ``pin.RigidConstraintModel`` of type ``CONTACT_6D`` between the robot's hand
@@ -23,7 +23,8 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.coop.assembly import CooperativeSystem, CoopState
+from gjmctl.coop.state import CoopState
+from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
 
 #: Default Baumgarte gains (K_p [1/s²], K_d [1/s]) of the grasp constraints.

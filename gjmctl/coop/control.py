@@ -38,7 +38,6 @@ import pinocchio as pin
 from gjmctl.control.base import Target
 from gjmctl.control.task import pose_energy, pose_task_error, sampled_damping_margin, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
-from gjmctl.coop.assembly import CooperativeSystem, CoopState
 from gjmctl.coop.distributed import (
     DistributedGjm,
     _share_matrix,
@@ -47,6 +46,8 @@ from gjmctl.coop.distributed import (
     object_momentum_coefficient,
     poi_matrix,
 )
+from gjmctl.coop.state import CoopState
+from gjmctl.coop.system import CooperativeSystem
 from gjmctl.dynamics import FramePose
 from gjmctl.exceptions import GainError, UnknownNameError
 from gjmctl.pose_error import PoseError

@@ -32,7 +32,8 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.coop.assembly import CooperativeSystem, CoopState
+from gjmctl.coop.state import CoopState
+from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import ShareError
 
 #: Tolerance on Σ A_h = E and on the off-diagonal entries of A_h.

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gjmctl.coop.assembly import CooperativeSystem
+from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import FaultError
 
 #: The ways a robot can break down.

@@ -1,4 +1,4 @@
-"""Discrete disturbance observer of the wrench on a robot's object share (method.md (49)(50)).
+"""Discrete disturbance observer of the wrench on a robot's object share (eqs. (49)(50)).
 
 Robot h's two-rate model (47) has state ζʰ = [ξ_0; θ̇ʰ] and input uʰ = [fʰ; τʰ],
 where fʰ is the wrench the *other* robots exert on robot h's share of the
@@ -44,7 +44,7 @@ from gjmctl.exceptions import ObserverError
 
 
 def nominal_share_inertia(share: np.ndarray, mass: float, inertia: np.ndarray) -> np.ndarray:
-    """H̄_0ʰ = A_h diag(m_0 E, I_0) (method.md (49)), shape (6, 6) [kg, kg·m²].
+    """H̄_0ʰ = A_h diag(m_0 E, I_0) (eq. (49)), shape (6, 6) [kg, kg·m²].
 
     Args:
         share: A_h, a diagonal 6×6 matrix (or its 6 diagonal entries).
@@ -60,7 +60,7 @@ def nominal_share_inertia(share: np.ndarray, mass: float, inertia: np.ndarray) -
 
 
 class DisturbanceObserver:
-    """First-order low-pass disturbance observer, discretized at T1 (method.md (49)(50)).
+    """First-order low-pass disturbance observer, discretized at T1 (eqs. (49)(50)).
 
     Args:
         nominal_inertia: H̄_0ʰ, shape (6, 6) [kg, kg·m²] (see :func:`nominal_share_inertia`).

@@ -27,7 +27,7 @@ from collections.abc import Iterable
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.coop.assembly import CooperativeSystem
+from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
 from gjmctl.plant import PlantState, compiled_rk4, rk4_step, rk4_steps
 

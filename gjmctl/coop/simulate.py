@@ -46,11 +46,13 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control import TrackingLaw, TransposeLaw
-from gjmctl.coop.assembly import CooperativeSystem, CoopState, ObjectBody, assemble, rim_grasp
 from gjmctl.coop.control import DistributedLaw, RobotOutput, measure
 from gjmctl.coop.distributed import check_shares
 from gjmctl.coop.faults import Fault, broken, check_faults
+from gjmctl.coop.grasp import ObjectBody, rim_grasp
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
+from gjmctl.coop.state import CoopState
+from gjmctl.coop.system import CooperativeSystem, assemble
 from gjmctl.coop.two_rate import CoopTwoRateConverter, whole_substeps
 from gjmctl.exceptions import GjmctlError
 from gjmctl.plant import PlantState
