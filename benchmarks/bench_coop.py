@@ -1,4 +1,4 @@
-"""Speed of the cooperative controllers against the number of robots M (issue 4, "Speed").
+"""Speed of the cooperative controllers against the number of robots M.
 
 For each M in :data:`COUNTS`, a generated ring of M ``planar3_arm`` robots
 around the 3.0 m, 100 kg disc of experiment 5.3.1

@@ -1,4 +1,4 @@
-"""Cooperative systems (issue 4, items 1–2): tree assembly, constrained check, GJMs (42)–(46)."""
+"""Cooperative systems: tree assembly, constrained check, GJMs (42)–(46)."""
 
 from __future__ import annotations
 
@@ -268,7 +268,7 @@ def test_coop_torque_plant_runs_rk4_on_pin_aba_compiled(system):
 
 
 def test_centralized_gjm_matches_forward_kinematics(system):
-    """ξ_int = J_c θ̇_c equals the poi twist from FK at zero momentum (method.md (41)(42))."""
+    """ξ_int = J_c θ̇_c equals the poi twist from FK at zero momentum (eqs. (41)(42))."""
     rng = np.random.default_rng(6)
     for _ in range(10):
         _, state = random_state(system, rng)

@@ -1,7 +1,7 @@
 """The cooperative system as separate free bodies joined by rigid grasp constraints.
 
-An independent check of the tree of :mod:`gjmctl.coop.tree` (issue 4,
-item 1): the object and every robot keep their own free-flyer root, exactly as
+An independent check of the tree of :mod:`gjmctl.coop.tree`:
+the object and every robot keep their own free-flyer root, exactly as
 loaded (no reversal), all in one ``pin.Model``; each grasp is a
 ``pin.RigidConstraintModel`` of type ``CONTACT_6D`` between the robot's hand
 (its last arm joint, at the hand's frame placement F) and the object (its root
@@ -10,7 +10,7 @@ accelerations come from ``pin.constraintDynamics`` (KKT system of the
 constrained Lagrangian dynamics), with optional Baumgarte stabilization of
 the constraint drift, ``ä_c = −K_p e − K_d ė`` (e: the 6-D placement error).
 
-Layout: ``q = [q_object (7), q_robot0 (7 + n_0), q_robot1, …]`` and ``v``
+Layout: ``q = [q_object (7 numbers), q_robot0 (7 + n_0), q_robot1, …]`` and ``v``
 likewise (each free flyer's twist in its LOCAL frame, then that robot's joint
 rates in its own order).
 """
@@ -39,9 +39,9 @@ class RobotSlot(NamedTuple):
     arm_joints: tuple[int, ...]
     """Joint indices of its arm joints, robot order."""
     q_slice: slice
-    """Its block of ``q``: base pose (7) then θʰ."""
+    """Its block of ``q``: base pose (7 numbers) then θʰ."""
     v_slice: slice
-    """Its block of ``v``: base twist (6) then θ̇ʰ."""
+    """Its block of ``v``: base twist (6 numbers) then θ̇ʰ."""
     hand_frame_id: int
     """Frame of its hand."""
 

@@ -1,4 +1,4 @@
-"""Centralized and distributed GJMs of a cooperative system (method.md §7, (41)–(46)).
+"""Centralized and distributed GJMs of a cooperative system (eqs. (41)–(46)).
 
 Coordinates of the paper: the object velocity is ξ_0 = [v_0; ω_0] (CoM
 velocity and angular velocity, world axes); momentum is [P; L] with L about
@@ -41,7 +41,7 @@ SHARE_TOLERANCE = 1e-9
 
 
 class MomentumCoefficients(NamedTuple):
-    """Robot h's momentum coefficients (method.md (43)), paper coordinates."""
+    """Robot h's momentum coefficients (eq. (43)), paper coordinates."""
 
     H_hs: np.ndarray
     """Momentum [P; L] per unit object twist ξ_0, shape (6, 6)."""
@@ -50,7 +50,7 @@ class MomentumCoefficients(NamedTuple):
 
 
 class DistributedGjm(NamedTuple):
-    """Robot h's distributed GJM (method.md (46)) and its singularity measures."""
+    """Robot h's distributed GJM (eq. (46)) and its singularity measures."""
 
     index: int
     """Robot index h."""
@@ -59,9 +59,9 @@ class DistributedGjm(NamedTuple):
     full: np.ndarray
     """Jʰ with all six rows, shape (6, n_h)."""
     H_tilde: np.ndarray
-    """H̃_hs = H_hs + A_h H_0s, shape (6, 6) (method.md (45))."""
+    """H̃_hs = H_hs + A_h H_0s, shape (6, 6) (eq. (45))."""
     H_hm: np.ndarray
-    """H_hm, shape (6, n_h) (method.md (43))."""
+    """H_hm, shape (6, n_h) (eq. (43))."""
     determinant: float
     """det Jʰ when square, else NaN."""
     smallest_singular_value: float
@@ -82,7 +82,7 @@ def _transforms(pose: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
 
 
 def object_momentum_coefficient(system: CooperativeSystem, object_pose: pin.SE3) -> np.ndarray:
-    """H_0s = [[m_0 E, 0], [m_0 r_0~, R I_0 Rᵀ]] (method.md (43)), shape (6, 6)."""
+    """H_0s = [[m_0 E, 0], [m_0 r_0~, R I_0 Rᵀ]] (eq. (43)), shape (6, 6)."""
     rotation, position = object_pose.rotation, object_pose.translation
     mass = system.obj.mass
     return np.block(
@@ -94,7 +94,7 @@ def object_momentum_coefficient(system: CooperativeSystem, object_pose: pin.SE3)
 
 
 def poi_matrix(system: CooperativeSystem, object_pose: pin.SE3) -> np.ndarray:
-    """J_cs = [[E, −(p_int − r_0)~], [0, E]] (method.md (42)): ξ_int = J_cs ξ_0, shape (6, 6)."""
+    """J_cs = [[E, −(p_int − r_0)~], [0, E]] (eq. (42)): ξ_int = J_cs ξ_0, shape (6, 6)."""
     offset = object_pose.rotation @ system.poi.p
     return np.block([[np.eye(3), -_cross(offset)], [np.zeros((3, 3)), np.eye(3)]])
 
@@ -102,7 +102,7 @@ def poi_matrix(system: CooperativeSystem, object_pose: pin.SE3) -> np.ndarray:
 def momentum_coefficients(
     system: CooperativeSystem, h: int, object_pose: pin.SE3, theta: np.ndarray
 ) -> MomentumCoefficients:
-    """H_hs and H_hm of robot h (method.md (43)) from robot h's branch alone.
+    """H_hs and H_hm of robot h (eq. (43)) from robot h's branch alone.
 
     Args:
         system: The cooperative system.
@@ -144,7 +144,7 @@ def check_shares(system: CooperativeSystem, shares: Sequence[object] | None) -> 
     total = np.diag(sum(matrices))
     if np.abs(total - 1.0).max() > SHARE_TOLERANCE:
         raise ShareError(
-            f"shares must sum to E (method.md (44)): the diagonal of Σ A_h is {total.tolist()}"
+            f"shares must sum to E (eq. (44)): the diagonal of Σ A_h is {total.tolist()}"
         )
     return matrices
 
@@ -166,7 +166,7 @@ def _share_matrix(share: object, h: int) -> np.ndarray:
     if not np.all(np.isfinite(matrix)):
         raise ShareError(f"share A_{h} has non-finite entries")
     if np.abs(matrix - np.diag(np.diag(matrix))).max() > SHARE_TOLERANCE:
-        raise ShareError(f"share A_{h} must be diagonal (method.md (44)), got {matrix.tolist()}")
+        raise ShareError(f"share A_{h} must be diagonal (eq. (44)), got {matrix.tolist()}")
     return matrix
 
 
@@ -183,7 +183,7 @@ def distributed_gjm(
     theta: np.ndarray,
     share: object = None,
 ) -> DistributedGjm:
-    """Robot h's distributed GJM Jʰ = −J_cs H̃_hs⁻¹ H_hm (method.md (45)(46)).
+    """Robot h's distributed GJM Jʰ = −J_cs H̃_hs⁻¹ H_hm (eqs. (45)(46)).
 
     Uses robot h's own links and its share of the object only: the cost does
     not depend on the number of robots M.
@@ -210,7 +210,7 @@ def distributed_gjm(
 def distributed_gjms(
     state: CoopState, shares: Sequence[object] | None = None
 ) -> list[DistributedGjm]:
-    """Every robot's distributed GJM at a cooperative state (method.md (46)).
+    """Every robot's distributed GJM at a cooperative state (eq. (46)).
 
     Raises:
         ShareError: See :func:`check_shares`.
@@ -224,7 +224,7 @@ def distributed_gjms(
 
 
 def centralized_gjm_from_parts(state: CoopState) -> np.ndarray:
-    """J_c = −J_cs H_cs⁻¹ H_cm assembled from the per-body parts (method.md (42)(43)).
+    """J_c = −J_cs H_cs⁻¹ H_cm assembled from the per-body parts (eqs. (42)(43)).
 
     An independent route to :attr:`CoopState.centralized_gjm`; columns in
     θ̇_c order, task rows.

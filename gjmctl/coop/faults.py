@@ -1,4 +1,4 @@
-"""Robot breakdowns in a cooperative run (issue 4, item 4; experiment 5.3.1).
+"""Robot breakdowns in a cooperative run (experiment 5.3.1).
 
 From its breakdown time on, a broken robot's controller is out of the loop:
 
