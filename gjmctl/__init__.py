@@ -7,15 +7,19 @@ The nouns, each in its own module:
 * :mod:`gjmctl.pose_error` — e_L, E_A, e_A, E_X and the saturations;
 * :mod:`gjmctl.reference` — the explicit Umetani–Yoshida formulas;
 * :mod:`gjmctl.control`, :mod:`gjmctl.trajectory`, :mod:`gjmctl.plant` — laws, paths, plants;
-* :func:`run_scenario`, :func:`load_run` — scenarios in, run records out;
+* :func:`run_scenario`, :func:`load_run` — scenarios in, run records out
+  (:mod:`gjmctl.sim`: the typed scenario, :func:`build`, one loop :func:`run`);
+* :class:`Controller`, :class:`ControlOutput`, :class:`Target` — write your own law;
 * :func:`sweep` — many runs on Dask, a results table out;
 * :mod:`gjmctl.coop` — several robots holding one floating object;
 * :func:`plot_run`, :func:`play` — figures and meshcat playback (loaded lazily).
 """
 
 from gjmctl._version import __version__
+from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.dynamics import FramePose, Momentum, SingularityMeasures, State
 from gjmctl.exceptions import (
+    DivergenceError,
     GjmctlError,
     ModelError,
     ModelFileError,
@@ -26,8 +30,8 @@ from gjmctl.models import ARMS, BUNDLED_MODELS, BaseBody
 from gjmctl.pose import Pose
 from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm
-from gjmctl.scenario import Scenario, load_scenario
-from gjmctl.simulate import DivergenceError, run_scenario
+from gjmctl.sim import Setup, build, run, run_scenario
+from gjmctl.sim.spec import Scenario, load_scenario
 from gjmctl.sweep import SweepTable, load_sweep, sweep
 
 
@@ -44,6 +48,8 @@ __all__ = [
     "ARMS",
     "BUNDLED_MODELS",
     "BaseBody",
+    "ControlOutput",
+    "Controller",
     "DivergenceError",
     "FramePose",
     "GjmctlError",
@@ -54,18 +60,22 @@ __all__ = [
     "Robot",
     "RunRecord",
     "Scenario",
+    "Setup",
     "SingularityMeasures",
     "State",
     "StateError",
     "SweepTable",
+    "Target",
     "UnknownNameError",
     "__version__",
+    "build",
     "load_robot",
     "load_run",
     "load_scenario",
     "load_sweep",
     "mount_arm",
     "plot_sweep",
+    "run",
     "run_scenario",
     "summarize",
     "sweep",

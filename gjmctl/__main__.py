@@ -105,9 +105,9 @@ def _add_plot_command(commands: argparse._SubParsersAction) -> None:
 def _run(arguments: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from gjmctl.exceptions import DivergenceError
     from gjmctl.record import summarize
-    from gjmctl.scenario import load_scenario
-    from gjmctl.simulate import DivergenceError, build, simulate
+    from gjmctl.sim import build, load_scenario, run
 
     scenario = load_scenario(arguments.scenario)
     setup = build(scenario)
@@ -115,7 +115,7 @@ def _run(arguments: argparse.Namespace) -> int:
     steps = round(setup.duration / setup.period)
     with tqdm(total=steps, desc=scenario.name, unit="step", disable=arguments.quiet) as bar:
         try:
-            record = simulate(setup, output, progress=lambda step, _: bar.update(1))
+            record = run(setup, output, progress=lambda step, _: bar.update(1))
         except DivergenceError as exc:
             bar.close()
             print(f"gjmctl: error: {exc}; partial record kept in {output}", file=sys.stderr)
@@ -136,10 +136,10 @@ def _run(arguments: argparse.Namespace) -> int:
 
 
 def _scenarios(arguments: argparse.Namespace) -> int:
-    from gjmctl.scenario import bundled_scenarios, load_scenario
+    from gjmctl.sim import bundled_scenarios, load_scenario
 
     for name in bundled_scenarios():
-        print(f"{name:<28} {load_scenario(name).data.get('description', '')}")
+        print(f"{name:<28} {load_scenario(name).description or ''}")
     return 0
 
 

@@ -13,14 +13,14 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
   bandwidth ``1/time_constant``.
 * :class:`DiscreteModelPlant` — the paper's analysis model (7): backward Euler
   on the reduced dynamics, with the torque of step k depending on θ̇(k). It is
-  stable for any positive gains, unlike the held-torque plant (method.md §10).
+  stable for any positive gains, unlike the held-torque plant (§damping-margin).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +29,23 @@ from gjmctl._rk4 import PINOCCHIO_VERSION, HeldTorqueRK4
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
 from gjmctl.robot import Robot
+
+
+class Plant(Protocol):
+    """What every plant offers the simulation loop.
+
+    ``advance(state, command, duration)`` integrates from ``state`` over
+    ``duration`` [s] with ``command`` held: joint torques [N·m] for torque
+    plants, joint-rate commands [rad/s] for velocity-servo plants. A plant
+    with ``implicit = True`` (the discrete model (7), whose torque at k
+    depends on the rates at k) takes instead a function from the measured
+    state to the torque, and reports the torque it used as ``last_torque``.
+    """
+
+    implicit: bool
+
+    def advance(self, state: PlantState, command: Any, duration: float) -> PlantState:
+        """The state after ``duration`` [s] with ``command`` held."""
 
 
 class PlantState(NamedTuple):
@@ -114,6 +131,8 @@ class TorquePlant:
         ModelError: The compiled loop disagrees with ``pin.aba`` on this model.
     """
 
+    implicit = False
+
     def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
         self.robot = robot
         self.max_step = max_step
@@ -142,6 +161,8 @@ class VelocityServoPlant:
             (θ̇ = command at once).
         max_step: Largest RK4 step [s] of the base/joint kinematics.
     """
+
+    implicit = False
 
     def __init__(self, robot: Robot, time_constant: float = 0.0, max_step: float = 0.001) -> None:
         self.robot = robot
@@ -200,13 +221,17 @@ class DiscreteModelPlant:
         self.tolerance = tolerance
         self.max_iterations = max_iterations
 
+    #: The loop passes this plant the law itself (τ(k) depends on θ̇(k)), not a torque.
+    implicit = True
+
     def advance(
         self, state: PlantState, torque_of: Callable[[State], np.ndarray], period: float
-    ) -> tuple[PlantState, np.ndarray]:
+    ) -> PlantState:
         """One step of (7); ``torque_of`` maps the measured state at k to τ(k) [N·m].
 
         Returns:
-            The zero-momentum state at k and the torque τ(k) it was reached with.
+            The zero-momentum state at k; the torque τ(k) it was reached with is
+            :attr:`last_torque` afterwards.
         """
         robot = self.robot
         start = robot.state_from_qv(state.q, state.v)
@@ -236,4 +261,6 @@ class DiscreteModelPlant:
                 jacobian[:, column] = (residual(probe)[0] - value) / scale
             theta_dot = theta_dot - np.linalg.solve(jacobian, value)
             value, new, torque = residual(theta_dot)
-        return PlantState(new.q, new.v), torque
+        self.last_torque = torque
+        """τ(k) of the last :meth:`advance` [N·m]."""
+        return PlantState(new.q, new.v)

@@ -432,7 +432,7 @@ def test_damping_margin_through_the_interface():
     law = TransposeLaw(robot, **PLANAR_GAINS)
     state = robot.state(np.array([0.5, 1.0, 0.5]))
     converter = TwoRateConverter(law, 0.01, 0.001)
-    assert converter.damping_margin(state) == law.damping_margin(state, 0.01)
+    assert converter.damping_margin(state, 0.01) == law.damping_margin(state, 0.01)
 
     class Silent(Controller):
         def command(self, state, target):

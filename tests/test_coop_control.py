@@ -1,4 +1,4 @@
-"""Cooperative control (issue 4, items 3, 4, 6): distributed laws, faults, coop scenarios.
+"""Cooperative control: distributed laws, faults, coop scenarios.
 
 Measured values (T = 0.01 s, held-torque RK4 plant) are stated next to each
 tolerance.
@@ -21,8 +21,9 @@ from gjmctl.coop.faults import Fault, check_faults
 from gjmctl.coop.plant import CoopTorquePlant
 from gjmctl.exceptions import FaultError
 from gjmctl.plant import PlantState
-from gjmctl.scenario import ScenarioError, load_scenario, parse_scenario
-from gjmctl.simulate import run_scenario
+from gjmctl.exceptions import ScenarioError
+from gjmctl.sim.spec import load_scenario, parse_scenario
+from gjmctl.sim import run_scenario
 from gjmctl.trajectory import StationaryTarget
 
 GAINS = dict(kL=3e4, kA=3e4, KL=[2e3, 2e3], KA=2e3)
@@ -160,10 +161,10 @@ def test_lock_holds_joints_and_keeps_momentum():
     stopped = system.state_from_qv(state.q, state.v).tree.momentum
     # The impulse is internal: measured |h| ≈ 1e-12 right after the lock.
     np.testing.assert_allclose(np.concatenate([stopped.linear, stopped.angular]), 0, atol=1e-9)
-    locked = plant.locked_indices([1])
+    np.testing.assert_array_equal(plant.locked, plant.locked_indices([1]))
     torque = system.stack([np.array([50.0, -20.0, 5.0]), np.zeros(3), np.array([-10.0, 4.0, 1.0])])
     for _ in range(50):
-        state = plant.advance(state, torque, 0.01, locked)
+        state = plant.advance(state, torque, 0.01)
     after = system.state_from_qv(state.q, state.v)
     np.testing.assert_array_equal(after.theta_dots[1], 0.0)
     np.testing.assert_allclose(after.thetas[1], start.thetas[1], atol=1e-12)
@@ -239,7 +240,7 @@ def test_coop_rejects_discrete_model_plant_and_inverse_law():
 
 def test_divergence_keeps_partial_record(tmp_path):
     path = tmp_path / "diverged.npz"
-    with pytest.raises(gjmctl.simulate.DivergenceError) as caught:
+    with pytest.raises(gjmctl.DivergenceError) as caught:
         run_scenario(
             "coop_basic",
             output=path,

@@ -1,4 +1,4 @@
-"""Cooperative velocity servos (issue 4, item 5; method.md (47)–(50), experiment 5.3.3).
+"""Cooperative velocity servos (eqs. (47)–(50), experiment 5.3.3).
 
 Measured values (T = 0.01 s, T1 = 0.001 s, ideal servos, RK4 at T1) are
 stated next to each tolerance.
@@ -20,8 +20,8 @@ from gjmctl.coop.control import DistributedLaw, measure
 from gjmctl.coop.two_rate import share_model
 from gjmctl.exceptions import GjmctlError
 from gjmctl.pose import Pose
-from gjmctl.scenario import load_scenario, parse_scenario
-from gjmctl.simulate import build, run_scenario
+from gjmctl.sim.spec import load_scenario, parse_scenario
+from gjmctl.sim import build, run_scenario
 
 WRENCH = np.array([30.0, -20.0, 0.0, 0.0, 0.0, 15.0])  # [F; τ] on the object [N, N·m]
 PLANAR = [0, 1, 5]
@@ -87,7 +87,7 @@ def test_share_models_add_up_to_the_tree():
         rows = [*range(6), *range(6 + 3 * h, 9 + 3 * h)]
         summed[np.ix_(rows, rows)] += model.inertia
         assert model.bias[6:] == pytest.approx(tree_bias[rows[6:]], abs=1e-9)
-        assert model.zeta[:6] == pytest.approx(state.object_twist, abs=1e-12)
+        assert model.velocity[:6] == pytest.approx(state.object_twist, abs=1e-12)
     # Measured: 6e-11 on entries up to 1.8e5.
     assert np.abs(summed - tree_inertia).max() < 1e-8
     assert sum(m.bias[:6] for m in models) == pytest.approx(tree_bias[:6], abs=1e-9)

@@ -68,13 +68,12 @@ def test_no_module_but_exceptions_defines_an_exception() -> None:
 def test_old_import_paths_still_work() -> None:
     from gjmctl.coop.observer import ObserverError
     from gjmctl.record import RunRecordError
-    from gjmctl.scenario import ScenarioError
-    from gjmctl.simulate import DivergenceError
+    from gjmctl.sim.spec import ScenarioError
 
     assert ObserverError is exceptions.ObserverError
     assert RunRecordError is exceptions.RunRecordError
     assert ScenarioError is exceptions.ScenarioError
-    assert DivergenceError is exceptions.DivergenceError
+    assert gjmctl.DivergenceError is exceptions.DivergenceError
     assert gjmctl.coop.GraspError is exceptions.GraspError
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gjmctl.simulate import run_scenario
+from gjmctl.sim import run_scenario
 
 SCENARIOS = ("planar_case1", "planar_case2", "planar_case3", "planar_tracking")
 

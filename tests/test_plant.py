@@ -13,8 +13,8 @@ import gjmctl.plant
 from gjmctl._rk4 import HeldTorqueRK4
 from gjmctl.exceptions import ModelError
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, rk4_step
-from gjmctl.scenario import parse_scenario
-from gjmctl.simulate import run_scenario
+from gjmctl.sim.spec import parse_scenario
+from gjmctl.sim import run_scenario
 
 THEOREM_1 = """
 [robot]
@@ -75,7 +75,7 @@ def torque_plant_step(max_step: float):
 
 def discrete_model_step(state, torque, period):
     plant = DiscreteModelPlant(robot_named("planar3"))
-    return plant.advance(state, lambda _: torque, period)[0]
+    return plant.advance(state, lambda _: torque, period)
 
 
 def test_the_discrete_model_agrees_with_the_full_plant_to_first_order_in_t():

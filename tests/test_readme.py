@@ -9,7 +9,7 @@ from pathlib import Path
 import matplotlib
 import pytest
 
-from gjmctl.scenario import bundled_scenarios
+from gjmctl.sim.spec import bundled_scenarios
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()

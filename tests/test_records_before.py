@@ -36,7 +36,7 @@ def _run(name: str) -> gjmctl.RunRecord:
 
 
 def test_every_bundled_scenario_is_pinned() -> None:
-    from gjmctl.scenario import bundled_scenarios
+    from gjmctl.sim.spec import bundled_scenarios
 
     assert set(SCENARIOS) == set(bundled_scenarios())
 

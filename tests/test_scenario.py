@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 import gjmctl
-from gjmctl.scenario import ScenarioError, bundled_scenarios, load_scenario, parse_scenario
-from gjmctl.simulate import build
+from gjmctl.exceptions import ScenarioError
+from gjmctl.sim.spec import bundled_scenarios, load_scenario, parse_scenario
+from gjmctl.sim import build
 
 MINIMAL = """
 [robot]
@@ -108,12 +111,23 @@ def test_not_toml(tmp_path):
 
 def test_overrides_round_trip_inline_tables():
     """Overriding one key keeps every other value, inline tables (coop faults) included."""
-    from gjmctl.simulate import _override
-
     scenario = load_scenario("coop_singular")
-    changed = _override(scenario, {"simulation__duration": 3.0})
-    assert changed.data["simulation"]["duration"] == 3.0
-    assert changed.data["coop"] == scenario.data["coop"]
-    assert {k: v for k, v in changed.data.items() if k != "simulation"} == {
-        k: v for k, v in scenario.data.items() if k != "simulation"
+    changed = scenario.with_overrides({"simulation.duration": 3.0})
+    assert changed.simulation.duration == 3.0
+    assert changed.coop == scenario.coop
+    assert changed.coop.faults  # the inline tables survived
+    before, after = scenario.to_dict(), changed.to_dict()
+    assert {k: v for k, v in after.items() if k != "simulation"} == {
+        k: v for k, v in before.items() if k != "simulation"
     }
+    # The record keeps the new text; it parses back to the same spec.
+    assert parse_scenario(changed.text).to_dict() == {**after, "name": changed.name}
+
+
+@pytest.mark.parametrize("name", sorted(bundled_scenarios()))
+def test_spec_round_trips_through_toml(name):
+    """Every bundled scenario -> TOML (tomli-w) -> spec gives the same spec."""
+    scenario = load_scenario(name)
+    again = parse_scenario(scenario.to_toml(), scenario.path)
+    assert again.to_dict() == scenario.to_dict()
+    assert dataclasses.replace(again, text="") == dataclasses.replace(scenario, text="")

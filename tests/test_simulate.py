@@ -1,4 +1,4 @@
-"""Closed-loop runs of the single-robot experiments (method.md §8, issue 3).
+"""Closed-loop runs of the single-robot experiments (§experiments).
 
 Each run is made once per session (module-scoped fixtures) and checked
 against the paper's reported behaviour and conservation laws.
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from gjmctl.record import load_run
-from gjmctl.simulate import DivergenceError, run_scenario
+from gjmctl.exceptions import DivergenceError
+from gjmctl.sim import run_scenario
 
 
 def norms(array):

@@ -1,4 +1,4 @@
-"""Singularity pair (method.md §9): one path from a singular configuration of the GJM.
+"""Singularity pair (§inverse-law): one path from a singular configuration of the GJM.
 
 ``singularity_transpose`` and ``singularity_inverse`` start robot B (planar3,
 task x, y, yaw of the disc centre) at a root of det J* (σ_min(J*) ≈ 2e-16) and
@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from gjmctl.exceptions import GjmctlError
-from gjmctl.simulate import DivergenceError, run_scenario
+from gjmctl.exceptions import DivergenceError
+from gjmctl.sim import run_scenario
 
 TRANSPOSE_TORQUE_BOUND = 2.0e3  # N·m, peak |τ| of the transpose law
 FINAL_POSITION_ERROR = 1e-4  # m

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gjmctl.simulate import run_scenario
+from gjmctl.sim import run_scenario
 
 FINAL_POSITION_ERROR = 1e-6  # m
 FINAL_ORIENTATION_ERROR = 1e-6  # -

@@ -12,7 +12,7 @@ from gjmctl.pose_error import PoseError
 
 
 class Target(NamedTuple):
-    """Desired pose and twist of the controlled frame at one instant (method.md eq. (36)(37))."""
+    """Desired pose and twist of the controlled frame at one instant (eq. (36)(37))."""
 
     rotation: np.ndarray
     """A_T(k), shape (3, 3): the target frame's axes in I."""
@@ -25,22 +25,29 @@ class Target(NamedTuple):
 
 
 class ControlOutput(NamedTuple):
-    """What a controller computes at one control instant kT."""
+    """What a controller computes at one control instant kT.
+
+    Only the torque is required: the simulation loop computes the pose error
+    and the frame twist it records from the measurement itself.
+    """
 
     torque: np.ndarray
     """Joint torque command τ_d(k), shape (n,) [N·m]."""
-    error: PoseError
-    """Unsaturated pose error e_L, E_A, e_A against the target."""
-    lyapunov: float
-    """W(k) = k_L e_Lᵀe_L + ½ k_A E_AᵀE_A + θ̇ᵀH*θ̇ (eq. (22)) with this law's gains [J]."""
+    error: PoseError | None = None
+    """The pose error the law used (unsaturated e_L, E_A, e_A), if it has one."""
+    lyapunov: float = float("nan")
+    """W(k) = k_L e_Lᵀe_L + ½ k_A E_AᵀE_A + θ̇ᵀH*θ̇ (eq. (22)) with this law's gains [J];
+    NaN for a law that defines none."""
 
 
 class Controller(ABC):
     """A joint-torque control law evaluated at the sampling instants kT.
 
-    A controller sees only measured quantities: the :class:`~gjmctl.State`
-    built from the measured q and v, and the target. It keeps no hidden copy
-    of the plant.
+    A controller sees only measured quantities: for one robot the
+    :class:`~gjmctl.State` built from the measured q and v (for robot h of a
+    cooperative system its :class:`~gjmctl.coop.control.RobotMeasurement`),
+    and the target. It keeps no hidden copy of the plant. Subclass it and
+    write :meth:`command` to run your own law through :func:`gjmctl.run_scenario`.
     """
 
     @abstractmethod
@@ -48,7 +55,7 @@ class Controller(ABC):
         """The torque command for the measured ``state`` and the ``target`` at kT."""
 
     def damping_margin(self, state: State, period: float, target: Target | None = None) -> float:
-        """Sampled damping margin μ(k) of method.md §10 at ``state`` for period T [s].
+        """Sampled damping margin μ(k) (§damping-margin) at ``state`` for period T [s].
 
         The held-torque loop of this law is expected to be stable while μ < 2.
         Laws that cannot state one return NaN (this default).

@@ -1,29 +1,28 @@
-"""Two-rate conversion of a torque law into joint-velocity commands (method.md §6, eq. (40)).
+"""Two-rate conversion of a torque law into joint-velocity commands (eq. (39)(40), (47)(48)).
 
 Joints with velocity servos take rate commands. The torque law still runs at
-period T; at the faster period T1 = T/n its torque τ(k), held over T, is
-turned into rates by integrating the reduced dynamics ``H* θ̈ + c* = τ`` over
-one T1 step (backward Euler, eq. (39)):
+period T; at the faster period T1 = T/n its torque, held over T, is turned
+into rates by integrating a reduced model ``H ζ̇ + c = u`` over one T1 step
+(backward Euler, eq. (39)), with H frozen at the last T instant and c taken
+at the last T1 instant:
 
-    θ̇(k1) = θ̇(k1−1) − T1 H*⁻¹(k1){c*(k1) − τ(k1)}.
+    ζ_d(k1) = ζ(k1−1) − T1 H⁻¹(k){c(k1−1) − u(k)},
 
-Two approximations make this computable at instant k1−1, before θ̇(k1) is
-known:
+whose joint-rate rows are the command θ̇_d(k1) held over T1. Two models use it:
 
-* H*(k1) ≈ H*(k): the reduced inertia of the last T instant, which changes
-  little over one T (it depends on θ only);
-* c*(k1) ≈ c*(k1−1): the reduced bias measured at the last T1 instant. c* is
-  quadratic in θ̇ and changes by O(T1) over one T1 step, so the error it adds
-  to θ̇_d(k1) is O(T1²) per step.
-
-This gives eq. (40):
-
-    θ̇_d(k1) = θ̇(k1−1) − T1 H*⁻¹(k){c*(k1−1) − τ(k)},
-
-with θ̇(k1−1) and c*(k1−1) from the state measured at (k1−1)T1.
+* one robot (eq. (40)): ζ = θ̇, H = H*, c = c*, u = τ (:func:`robot_model`).
+  H*(k1) ≈ H*(k) because H* depends on θ only and changes little over T;
+  c*(k1) ≈ c*(k1−1) adds O(T1²) per step because c* is quadratic in θ̇;
+* robot h of a cooperative system (eqs. (47)(48)): ζ = [ξ_0; θ̇ʰ], H and c
+  of robot h plus its share of the object, u = [f̂ʰ; τʰ] with f̂ʰ from the
+  disturbance observer (50) (:func:`gjmctl.coop.two_rate.share_model`,
+  :class:`gjmctl.coop.two_rate.ShareObserver`).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -36,40 +35,87 @@ from gjmctl.exceptions import ControllerError, GainError
 WHOLE_RATIO_TOLERANCE = 1e-9
 
 
-class TwoRateConverter:
-    """Velocity commands at T1 from a torque law run at T (method.md eq. (40)).
+class ReducedModel(NamedTuple):
+    """The model ``H ζ̇ + c = u`` a converter integrates, at one measured state."""
 
-    Use it in the loop as::
+    inertia: np.ndarray
+    """H, shape (m, m), symmetric positive definite."""
+    bias: np.ndarray
+    """c, shape (m,)."""
+    velocity: np.ndarray
+    """ζ, shape (m,); its last n entries are the joint rates θ̇ [rad/s]."""
 
-        at every T instant k:     output = converter.hold(state, target)
-        at every T1 instant k1:   theta_dot_d = converter.rate_command(state_at_k1_minus_1)
+
+class DisturbanceEstimator(Protocol):
+    """Estimates the leading rows of u that the law does not give (e.g. f̂ʰ of eq. (50))."""
+
+    estimate: np.ndarray
+
+    def observe(self, model: ReducedModel) -> None:
+        """Update with the model at the current T1 instant."""
+
+
+def robot_model(state: State) -> ReducedModel:
+    """H*, c*, θ̇ of one robot (eq. (3)): the model of eq. (40)."""
+    return ReducedModel(state.reduced_inertia, state.reduced_bias, state.theta_dot)
+
+
+def whole_substeps(period: float, fast_period: float) -> int:
+    """The number of servo steps n = T/T1 per control period (T1 must divide T).
+
+    Raises:
+        GainError: A period is not positive, or T/T1 is not a whole number
+            (within :data:`WHOLE_RATIO_TOLERANCE`).
+    """
+    period = positive_scalar(period, "period T", "s")
+    fast_period = positive_scalar(fast_period, "rate_period T1", "s")
+    ratio = period / fast_period
+    substeps = round(ratio)
+    if substeps < 1 or abs(ratio - substeps) > WHOLE_RATIO_TOLERANCE:
+        raise GainError(
+            f"rate_period T1 = {fast_period!r} s must divide period T = {period!r} s a whole "
+            f"number of times (T/T1 = {ratio!r}); choose T1 = T/n for a whole number n >= 1"
+        )
+    return int(substeps)
+
+
+class TwoRateConverter(Controller):
+    """Velocity commands at T1 from a torque law run at T (module doc).
+
+    In the loop: at every T instant, :meth:`command` runs the law and keeps
+    its torque and the factored H(k); at every T1 instant,
+    :meth:`rate_command` gives θ̇_d(k1) from the state measured at (k1−1)T1.
 
     Args:
-        law: The torque law (e.g. :class:`~gjmctl.control.TransposeLaw` or
-            :class:`~gjmctl.control.TrackingLaw`), evaluated at period T.
+        law: The torque law, evaluated at period T.
         period: Control period T > 0 [s].
-        fast_period: Servo period T1 > 0 [s]; T/T1 must be a whole number n
-            (within 1e-9).
+        fast_period: Servo period T1 > 0 [s]; T/T1 must be a whole number.
+        model: The reduced model at a measurement (default: one robot's
+            H*, c*, θ̇, :func:`robot_model`).
+        estimator: Supplies the rows of u before the torque (a cooperative
+            robot's observer); ``None``: u = τ.
 
     Raises:
         GainError: A period is not positive, or T/T1 is not a whole number.
     """
 
-    def __init__(self, law: Controller, period: float, fast_period: float) -> None:
+    def __init__(
+        self,
+        law: Any,
+        period: float,
+        fast_period: float,
+        model: Callable[[Any], ReducedModel] = robot_model,
+        estimator: DisturbanceEstimator | None = None,
+    ) -> None:
         self.law = law
-        self.period = positive_scalar(period, "period T", "s")
-        """T [s]."""
-        self.fast_period = positive_scalar(fast_period, "fast_period T1", "s")
-        """T1 [s]."""
-        ratio = self.period / self.fast_period
-        substeps = round(ratio)
-        if substeps < 1 or abs(ratio - substeps) > WHOLE_RATIO_TOLERANCE:
-            raise GainError(
-                f"fast_period T1 = {fast_period!r} s must divide period T = {period!r} s a whole "
-                f"number of times (T/T1 = {ratio!r}); choose T1 = T/n for a whole number n >= 1"
-            )
-        self.substeps = int(substeps)
+        self.substeps = whole_substeps(period, fast_period)
         """n = T/T1, the number of T1 steps per T step."""
+        self.period = float(period)
+        """T [s]."""
+        self.fast_period = float(fast_period)
+        """T1 [s]."""
+        self.model = model
+        self.estimator = estimator
         self._torque: np.ndarray | None = None
         self._factor: np.ndarray | None = None
 
@@ -78,43 +124,48 @@ class TwoRateConverter:
         """τ(k), the torque held since the last T instant [N·m]; ``None`` before the first."""
         return self._torque
 
-    def hold(self, state: State, target: Target) -> ControlOutput:
-        """At a T instant k: evaluate the wrapped law and keep τ(k) and H*(k).
+    @property
+    def estimate(self) -> np.ndarray | None:
+        """The estimator's latest estimate (f̂ʰ [N, N·m]), or ``None`` without one."""
+        return None if self.estimator is None else self.estimator.estimate
 
-        Args:
-            state: The state measured at kT.
-            target: The target at kT.
-
-        Returns:
-            The wrapped law's output at kT (its torque is τ(k)).
-        """
-        output = self.law.command(state, target)
+    def command(self, measurement: Any, target: Target) -> ControlOutput:
+        """At a T instant k: evaluate the law, keep τ(k) and factor H(k) = LLᵀ."""
+        output = self.law.command(measurement, target)
         self._torque = np.array(output.torque, dtype=float)
-        self._factor = np.linalg.cholesky(state.reduced_inertia)  # H*(k) = LLᵀ
+        self._factor = np.linalg.cholesky(self.model(measurement).inertia)
         return output
 
-    def rate_command(self, state: State) -> np.ndarray:
-        """At a T1 instant: the rate command θ̇_d(k1) of eq. (40) [rad/s].
+    def observe(self, measurement: Any) -> ReducedModel:
+        """Feed the estimator the model at this T1 instant (a no-op without one)."""
+        model = self.model(measurement)
+        if self.estimator is not None:
+            self.estimator.observe(model)
+        return model
 
-        Args:
-            state: The state measured at the last T1 instant, (k1−1)T1 (its
-                θ̇ and c* are used).
-
-        Returns:
-            θ̇_d(k1) = θ̇(k1−1) − T1 H*⁻¹(k){c*(k1−1) − τ(k)}, shape (n,) [rad/s].
+    def rate_command(self, measurement: Any) -> np.ndarray:
+        """θ̇_d(k1) from the measurement at (k1−1)T1 (eq. (40) or (48)) [rad/s].
 
         Raises:
-            ControllerError: :meth:`hold` has not been called yet.
+            ControllerError: :meth:`command` has not been called yet.
         """
         if self._torque is None or self._factor is None:
             raise ControllerError(
-                "rate_command() needs a held torque: call hold() at the T instant first"
+                "rate_command() needs a held torque: call command() at the T instant first"
             )
-        rhs = state.reduced_bias - self._torque
+        model = self.observe(measurement)
+        u = (
+            self._torque
+            if self.estimator is None
+            else np.concatenate([self.estimator.estimate, self._torque])
+        )
         factor = self._factor
-        step = np.linalg.solve(factor.T, np.linalg.solve(factor, rhs))  # H*⁻¹(k) rhs
-        return state.theta_dot - self.fast_period * step
+        step = np.linalg.solve(factor.T, np.linalg.solve(factor, model.bias - u))  # H⁻¹(k)(c − u)
+        n = self._torque.size
+        return model.velocity[-n:] - self.fast_period * step[-n:]
 
-    def damping_margin(self, state: State, target: Target | None = None) -> float:
-        """μ(k) of the wrapped law at period T (method.md §10)."""
-        return self.law.damping_margin(state, self.period, target)
+    def damping_margin(
+        self, measurement: Any, period: float, target: Target | None = None
+    ) -> float:
+        """μ(k) of the wrapped law at period T."""
+        return self.law.damping_margin(measurement, period, target)

@@ -1,4 +1,4 @@
-"""Per-robot control of a cooperatively held object (method.md §7, (46) with (18) or (38)).
+"""Per-robot control of a cooperatively held object (eq. (46) with law (18) or (38)).
 
 Robot h runs the single-robot law — the basic law (18) or the tracking law
 (38), with the same gains and saturations — with its own distributed GJM
@@ -17,7 +17,7 @@ read any other robot's state.
 
 Damping margin μ and W (the choice)
 -----------------------------------
-The single-robot μ(k) = T λ_max(H*⁻¹ J*ᵀ K J*) (method.md §10) and W (22)
+The single-robot μ(k) = T λ_max(H*⁻¹ J*ᵀ K J*) (§damping-margin) and W (22)
 need a reduced inertia. Robot h's controller knows robot h plus its share
 A_h of the object, "as if alone" (the model behind Jʰ): its reduced inertia
 is ``H*ʰ = M_jj − M_jr (M_rr + A_h M_0)⁻¹ M_rj`` with ``M`` the mass matrix
@@ -35,7 +35,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.control.base import Target
+from gjmctl.control.base import Controller, Target
 from gjmctl.control.task import pose_energy, pose_task_error, sampled_damping_margin, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
 from gjmctl.coop.distributed import (
@@ -98,8 +98,8 @@ class RobotOutput(NamedTuple):
     """H*ʰ of robot h plus its share of the object (module doc), shape (n_h, n_h)."""
 
 
-class DistributedLaw:
-    """Robot h's controller: law (18) or (38) with its distributed GJM Jʰ (method.md (46)).
+class DistributedLaw(Controller):
+    """Robot h's controller: law (18) or (38) with its distributed GJM Jʰ (eq. (46)).
 
     Args:
         system: The cooperative system (robot h's branch, the object and the
@@ -141,6 +141,7 @@ class DistributedLaw:
         if damping not in DAMPING_TWISTS:
             raise UnknownNameError("damping twist", damping, DAMPING_TWISTS)
         self.damping = damping
+        self._last: tuple[RobotMeasurement, RobotOutput] | None = None
 
     def poi_pose(self, measurement: RobotMeasurement) -> FramePose:
         """Pose (A_E, p_E) of the point of interest from the measured object pose."""
@@ -168,7 +169,9 @@ class DistributedLaw:
         inertia = self.reduced_inertia(measurement)
         value = pose_energy(errors, split, gains.position_stiffness, gains.orientation_stiffness)
         value += float(measurement.theta_dot @ inertia @ measurement.theta_dot)
-        return RobotOutput(torque, errors.error, value, gjm, twist, inertia)
+        output = RobotOutput(torque, errors.error, value, gjm, twist, inertia)
+        self._last = (measurement, output)
+        return output
 
     def reduced_inertia(self, measurement: RobotMeasurement) -> np.ndarray:
         """H*ʰ of robot h plus its share A_h of the object (module doc), shape (n_h, n_h)."""
@@ -187,7 +190,7 @@ class DistributedLaw:
     def damping_margin(
         self, measurement: RobotMeasurement, period: float, target: Target | None = None
     ) -> float:
-        """μʰ(k) = T λ_max(H*ʰ⁻¹ Jʰᵀ diag(K_L, K_A) Jʰ) (method.md §10, module doc) [-].
+        """μʰ(k) = T λ_max(H*ʰ⁻¹ Jʰᵀ diag(K_L, K_A) Jʰ) (§share-reduced-inertia, module doc) [-].
 
         Args:
             measurement: Robot h's measurement.
@@ -195,6 +198,9 @@ class DistributedLaw:
             target: With a target, the damping scheduled for it (eq. (38));
                 without, the nominal K_L, K_A.
         """
+        last = self._last
+        if last is not None and last[0] is measurement:  # Jʰ, H*ʰ of this very measurement
+            return self.margin(last[1].gjm.gjm, last[1].reduced_inertia, period, target)
         gjm = distributed_gjm(
             self.system, self.index, measurement.object_pose, measurement.theta, self.share
         ).gjm

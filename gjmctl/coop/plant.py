@@ -44,12 +44,16 @@ class CoopTorquePlant:
         ModelError: The compiled loop disagrees with ``pin.aba`` on the tree.
     """
 
+    implicit = False
+
     def __init__(self, system: CooperativeSystem, max_step: float = 0.01) -> None:
         self.system = system
         self.max_step = max_step
         self._data = system.model.createData()
         self._generalized = np.zeros(system.model.nv)
         self._loop = compiled_rk4(system.model, "the cooperative tree")
+        self.locked = np.zeros(0, dtype=int)
+        """Indices into v of the joints held rigid (:meth:`lock`)."""
 
     def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float]]:
         """Pickled as its system and step: the compiled loop is rebuilt where it is unpickled."""
@@ -86,9 +90,10 @@ class CoopTorquePlant:
         The generalized momentum of every other coordinate is kept,
         ``M_ff v_f⁺ = M_ff v_f + M_fl v_l``, ``v_l⁺ = 0``: the impulse acts on
         the locked joints only, so the total momentum (the root's rows) is
-        unchanged.
+        unchanged. From then on :meth:`advance` keeps them rigid.
         """
         locked = self.locked_indices(robots)
+        self.locked = np.union1d(self.locked, locked).astype(int)
         if locked.size == 0:
             return state
         model = self.system.model
@@ -101,28 +106,26 @@ class CoopTorquePlant:
         v[locked] = 0.0
         return PlantState(np.array(state.q, dtype=float), v)
 
-    def advance(
-        self,
-        state: PlantState,
-        torque: np.ndarray,
-        duration: float,
-        locked: np.ndarray | None = None,
-    ) -> PlantState:
+    def release(self) -> None:
+        """Unlock every joint (the start of a run)."""
+        self.locked = np.zeros(0, dtype=int)
+
+    def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with ``torque`` [N·m] (tree v order) held.
+
+        Joints locked by :meth:`lock` stay rigid (their rates are zero).
 
         Args:
             state: Tree q, v at the start.
             torque: Joint torques, shape (Σ n_h,), tree order (use
                 :meth:`CooperativeSystem.stack`).
             duration: Hold interval [s].
-            locked: Indices into v of locked joints (:meth:`locked_indices`);
-                their rates must already be zero (:meth:`lock`).
         """
         steps = rk4_steps(duration, self.max_step)
         step = duration / steps
-        if locked is None or len(locked) == 0:
+        locked = self.locked
+        if locked.size == 0:
             return PlantState(*self._loop.advance(state.q, state.v, torque, step, steps))
-        locked = np.asarray(locked, dtype=int)
         q, v = state
         model = self.system.model
         for _ in range(steps):
@@ -131,7 +134,7 @@ class CoopTorquePlant:
 
 
 class CoopVelocityServoPlant:
-    """The cooperative tree with ideal joint velocity servos (method.md §6, §7).
+    """The cooperative tree with ideal joint velocity servos (§velocity-servo-plant).
 
     Every robot's joints follow the rates commanded for the interval (held
     over it); the root (object) twist follows from the momentum balance of
@@ -157,6 +160,8 @@ class CoopVelocityServoPlant:
         object_wrench: External wrench ``[F; τ]`` on the object, world axes,
             about its CoM, shape (6,) [N, N·m]; ``None`` for none (A3).
     """
+
+    implicit = False
 
     def __init__(
         self,

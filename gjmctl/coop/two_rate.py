@@ -1,4 +1,4 @@
-"""Cooperative two-rate model (47)(48) with the disturbance observer (49)(50) (method.md §7).
+"""Cooperative two-rate model (47)(48) with the disturbance observer (49)(50).
 
 Robot h's model: robot h plus its share of the object
 ----------------------------------------------------------
@@ -74,32 +74,18 @@ off-diagonal terms up to 0.7 — not a usable estimate of f.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.control.base import Target
-from gjmctl.control.gains import positive_scalar
-from gjmctl.control.two_rate import WHOLE_RATIO_TOLERANCE
-from gjmctl.coop.control import DistributedLaw, RobotMeasurement, RobotOutput
+from gjmctl.control.two_rate import ReducedModel, TwoRateConverter
+from gjmctl.coop.control import DistributedLaw, RobotMeasurement
 from gjmctl.coop.observer import DisturbanceObserver, nominal_share_inertia
 from gjmctl.coop.plant import _cross
-from gjmctl.exceptions import ControllerError, GainError
 
 
-class ShareModel(NamedTuple):
-    """Robot h's two-rate model at one state (module doc), ζ = [ξ_0; θ̇ʰ] coordinates."""
-
-    inertia: np.ndarray
-    """Hʰ, shape (6 + n_h, 6 + n_h) [kg, kg·m, kg·m²]."""
-    bias: np.ndarray
-    """cʰ, shape (6 + n_h,) [N, N·m]."""
-    zeta: np.ndarray
-    """ζʰ = [ξ_0; θ̇ʰ], shape (6 + n_h,) [m/s, rad/s]."""
-
-
-def share_model(law: DistributedLaw, measurement: RobotMeasurement) -> ShareModel:
+def share_model(law: DistributedLaw, measurement: RobotMeasurement) -> ReducedModel:
     """Hʰ, cʰ and ζʰ of robot h plus its share A_h of the object (module doc, (47)).
 
     Args:
@@ -135,37 +121,61 @@ def share_model(law: DistributedLaw, measurement: RobotMeasurement) -> ShareMode
     inertia[:6, :6] += share @ body
     omega = twist[3:]
     bias[3:6] += np.diag(share)[3:] * _cross(omega, world_inertia @ omega)  # A_h diagonal
-    return ShareModel(0.5 * (inertia + inertia.T), bias, np.concatenate([twist, theta_dot]))
+    return ReducedModel(0.5 * (inertia + inertia.T), bias, np.concatenate([twist, theta_dot]))
 
 
-def whole_substeps(period: float, fast_period: float) -> int:
-    """The number of servo steps n = T/T1 per control period (T1 must divide T).
+class ShareObserver:
+    """Robot h's disturbance observer (50), fed with its share model (module doc).
+
+    Args:
+        law: Robot h's distributed law (its system and share A_h are used).
+        fast_period: Servo period T1 > 0 [s], the observer's step.
+        time_constant: Observer time constant T_f > 0 [s] (the paper: 1 s).
 
     Raises:
-        GainError: A period is not positive, or T/T1 is not a whole number
-            (within 1e-9).
+        ObserverError: A period or time constant is not a positive time.
     """
-    period = positive_scalar(period, "period T", "s")
-    fast_period = positive_scalar(fast_period, "rate_period T1", "s")
-    ratio = period / fast_period
-    substeps = round(ratio)
-    if substeps < 1 or abs(ratio - substeps) > WHOLE_RATIO_TOLERANCE:
-        raise GainError(
-            f"rate_period T1 = {fast_period!r} s must divide period T = {period!r} s a whole "
-            f"number of times (T/T1 = {ratio!r}); choose T1 = T/n for a whole number n >= 1"
+
+    def __init__(self, law: DistributedLaw, fast_period: float, time_constant: float) -> None:
+        system = law.system
+        self.fast_period = float(fast_period)
+        self.nominal_inertia = nominal_share_inertia(
+            law.share, system.obj.mass, system.obj.inertia_tensor
         )
-    return int(substeps)
+        """H̄_0ʰ = A_h diag(m_0 E, I_0) (49) [kg, kg·m²]."""
+        self.observer = DisturbanceObserver(
+            self.nominal_inertia, fast_period, time_constant, rows=tuple(system.rows)
+        )
+        self._last: ReducedModel | None = None
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """f̂ʰ, the latest estimate [N, N·m] (world axes, about the object CoM)."""
+        return self.observer.estimate
+
+    def observe(self, model: ReducedModel) -> None:
+        """One T1 step (50) with the share model at this T1 instant.
+
+        Uses the mean of Hʰ, cʰ at the previous and at this T1 instant and the
+        backward difference of ζʰ (module doc); the first call only stores the
+        model.
+        """
+        last = self._last
+        if last is not None:
+            rate = (model.velocity - last.velocity) / self.fast_period
+            inertia = 0.5 * (model.inertia[:6] + last.inertia[:6])
+            residual = inertia @ rate + 0.5 * (model.bias[:6] + last.bias[:6])  # fʰ (module doc)
+            hand = rate[:6] - np.linalg.solve(self.nominal_inertia, residual)
+            self.observer.update(model.velocity[:6], last.velocity[:6], hand)
+        self._last = model
 
 
-class CoopTwoRateConverter:
-    """Robot h's velocity commands at T1 from its distributed law at T (method.md (47)–(50)).
+class CoopTwoRateConverter(TwoRateConverter):
+    """Robot h's velocity commands at T1 from its distributed law at T (eqs. (47)–(50)).
 
-    Use it in the loop as::
-
-        at every T instant k:    output = converter.hold(measurement_k, target)
-        at every T1 instant:     theta_dot_d = converter.rate_command(measurement)
-
-    (:meth:`rate_command` first updates the observer with the new measurement.)
+    The two-rate converter on robot h's share model, with u = [f̂ʰ; τʰ] and
+    f̂ʰ from :class:`ShareObserver` (updated at every T1 instant, first thing
+    in :meth:`rate_command`).
 
     Args:
         law: Robot h's distributed law (18)/(38), evaluated at period T.
@@ -179,76 +189,11 @@ class CoopTwoRateConverter:
     """
 
     def __init__(
-        self,
-        law: DistributedLaw,
-        period: float,
-        fast_period: float,
-        time_constant: float = 1.0,
+        self, law: DistributedLaw, period: float, fast_period: float, time_constant: float = 1.0
     ) -> None:
-        self.law = law
-        self.substeps = whole_substeps(period, fast_period)
-        """n = T/T1."""
-        self.period = float(period)
-        self.fast_period = float(fast_period)
-        system = law.system
-        self.nominal_inertia = nominal_share_inertia(
-            law.share, system.obj.mass, system.obj.inertia_tensor
-        )
-        """H̄_0ʰ = A_h diag(m_0 E, I_0) (49) [kg, kg·m²]."""
-        self.observer = DisturbanceObserver(
-            self.nominal_inertia, fast_period, time_constant, rows=tuple(system.rows)
-        )
-        self._torque: np.ndarray | None = None
-        self._factor: np.ndarray | None = None
-        self._last: ShareModel | None = None
-
-    @property
-    def estimate(self) -> np.ndarray:
-        """f̂ʰ, the latest observer estimate [N, N·m] (world axes, about the object CoM)."""
-        return self.observer.estimate
-
-    @property
-    def torque(self) -> np.ndarray | None:
-        """τ_dʰ(k) held since the last T instant [N·m]; ``None`` before the first."""
-        return self._torque
-
-    def hold(self, measurement: RobotMeasurement, target: Target) -> RobotOutput:
-        """At a T instant k: run the law, keep τ_dʰ(k) and factor Hʰ(k)."""
-        output = self.law.command(measurement, target)
-        self._torque = np.array(output.torque, dtype=float)
-        self._factor = np.linalg.cholesky(share_model(self.law, measurement).inertia)
-        return output
-
-    def observe(self, measurement: RobotMeasurement) -> ShareModel:
-        """One T1 observer step (50) with the measurement at this T1 instant.
-
-        Uses the mean of the model Hʰ, cʰ at the previous and at this T1
-        instant and the backward difference of ζʰ (module doc); the first call
-        only stores the model. Returns the model at this instant.
-        """
-        model = share_model(self.law, measurement)
-        last = self._last
-        if last is not None:
-            rate = (model.zeta - last.zeta) / self.fast_period
-            inertia = 0.5 * (model.inertia[:6] + last.inertia[:6])
-            residual = inertia @ rate + 0.5 * (model.bias[:6] + last.bias[:6])  # fʰ (module doc)
-            hand = rate[:6] - np.linalg.solve(self.nominal_inertia, residual)
-            self.observer.update(model.zeta[:6], last.zeta[:6], hand)
-        self._last = model
-        return model
-
-    def rate_command(self, measurement: RobotMeasurement) -> np.ndarray:
-        """θ̇_dʰ(k1) of (48) from the measurement at (k1−1)T1 [rad/s], robot h's order.
-
-        Raises:
-            ControllerError: :meth:`hold` has not been called yet.
-        """
-        if self._torque is None or self._factor is None:
-            raise ControllerError(
-                "rate_command() needs a held torque: call hold() at the T instant first"
-            )
-        model = self.observe(measurement)
-        command = np.concatenate([self.observer.estimate, self._torque])
-        factor = self._factor
-        step = np.linalg.solve(factor.T, np.linalg.solve(factor, model.bias - command))
-        return model.zeta[6:] - self.fast_period * step[6:]
+        observer = ShareObserver(law, fast_period, time_constant)
+        super().__init__(law, period, fast_period, partial(share_model, law), observer)
+        self.observer = observer.observer
+        """The disturbance observer (50) itself."""
+        self.nominal_inertia = observer.nominal_inertia
+        """H̄_0ʰ (49) [kg, kg·m²]."""

@@ -1,0 +1,225 @@
+"""From a validated scenario to a :class:`~gjmctl.sim.loop.Setup`: system, controllers, plant.
+
+The spec (:mod:`gjmctl.sim.spec`) has already checked every key on its own;
+what needs a model — frame names, joint counts, grasps on the object, shares,
+breakdowns — is checked here, and any :class:`~gjmctl.GjmctlError` raised
+while building is re-raised as a :class:`~gjmctl.exceptions.ScenarioError`
+that names the scenario file. Laws come from :data:`gjmctl.sim.registry.LAWS`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from gjmctl.control.base import Controller
+from gjmctl.control.two_rate import TwoRateConverter, whole_substeps
+from gjmctl.coop import ObjectBody, assemble, check_shares, rim_grasp
+from gjmctl.coop.control import DistributedLaw
+from gjmctl.coop.faults import check_faults
+from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
+from gjmctl.coop.two_rate import CoopTwoRateConverter
+from gjmctl.exceptions import GjmctlError, ScenarioError
+from gjmctl.models import BaseBody
+from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
+from gjmctl.pose import Pose
+from gjmctl.robot import Robot, load_robot, mount_arm
+from gjmctl.sim.loop import Setup
+from gjmctl.sim.registry import LAWS, PLANTS
+from gjmctl.sim.spec import Scenario, TargetSpec
+from gjmctl.sim.system import CoopRobotsSystem, RobotSystem
+from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
+
+#: The satellite body an arm is mounted on when ``[robot]`` gives no base (robot A's).
+DEFAULT_BASE = BaseBody(mass=2000.0, inertia=(1933.0, 1936.0, 2537.0), size=(3.5, 3.5, 3.5))
+
+
+def build(scenario: Scenario) -> Setup:
+    """Build robot(s), controllers, trajectory and plant from a validated scenario.
+
+    A scenario with a ``[coop]`` section builds a cooperative run.
+
+    Raises:
+        ScenarioError: A model, frame, gain or size in the scenario is invalid
+            (the message names the scenario file).
+    """
+    try:
+        return _cooperative(scenario) if scenario.coop is not None else _single(scenario)
+    except ScenarioError:
+        raise
+    except GjmctlError as exc:
+        raise ScenarioError(f"{scenario.where}: {exc}") from exc
+
+
+def scenario_meta(scenario: Scenario) -> dict[str, Any]:
+    """The scenario's entries of a record's ``meta`` (its text is what replays it)."""
+    simulation = scenario.simulation
+    rate = PLANTS[simulation.plant].needs_rate_period
+    return {
+        "scenario_name": scenario.name,
+        "scenario_text": scenario.text,
+        "plant": simulation.plant,
+        "period": simulation.period,
+        "rate_period": simulation.rate_period if rate else None,
+    }
+
+
+def _robot(scenario: Scenario) -> Robot:
+    spec = scenario.robot
+    if spec.arm is not None:
+        base = BaseBody(
+            mass=spec.base_mass if spec.base_mass is not None else DEFAULT_BASE.mass,
+            inertia=spec.base_inertia or DEFAULT_BASE.inertia,
+            size=spec.base_size or DEFAULT_BASE.size,
+        )
+        return mount_arm(spec.arm, base, frame=spec.frame)
+    return load_robot(scenario.resolve(spec.model), frame=spec.frame)
+
+
+def _single(scenario: Scenario) -> Setup:
+    robot = _robot(scenario)
+    initial = scenario.initial
+    base_pose = Pose.from_rpy(
+        initial.base_rpy or (0.0, 0.0, 0.0), initial.base_position or (0, 0, 0)
+    )
+    start = robot.state(initial.theta, initial.theta_dot, base_pose=base_pose)
+    trajectory = _trajectory(robot, scenario.target, start.frame_pose, base_pose)
+    simulation = scenario.simulation
+    period = simulation.period
+    law = _law(scenario, robot, trajectory)
+    rate_period = None
+    if simulation.plant == "torque":
+        plant: Any = TorquePlant(robot, max_step=simulation.max_step or period)
+    elif simulation.plant == "discrete_model":
+        plant = DiscreteModelPlant(robot)
+    else:
+        rate_period = simulation.rate_period
+        law = TwoRateConverter(law, period, rate_period)
+        plant = VelocityServoPlant(
+            robot,
+            time_constant=simulation.servo_time_constant,
+            max_step=simulation.max_step or rate_period,
+        )
+    return Setup(
+        RobotSystem(robot),
+        [law],
+        trajectory,
+        plant,
+        PlantState(start.q.copy(), start.v.copy()),
+        period,
+        simulation.duration,
+        scenario_meta(scenario),
+        rate_period,
+    )
+
+
+def _law(scenario: Scenario, robot: Robot, trajectory: Trajectory) -> Controller:
+    spec = scenario.controller
+    return LAWS[spec.law].make(robot, trajectory, **spec.gains())
+
+
+def _trajectory(
+    robot: Robot, spec: TargetSpec, start_pose: Any, base_pose: Pose | None
+) -> Trajectory:
+    if spec.theta is not None:
+        goal = robot.state(spec.theta, base_pose=base_pose).frame_pose
+        rotation, position = goal.rotation, goal.position
+    else:
+        target_pose = Pose.from_rpy(spec.rpy or (0.0, 0.0, 0.0), spec.position)
+        rotation, position = target_pose.R, target_pose.p
+    if spec.motion == "stationary":
+        return StationaryTarget(rotation, position)
+    return StraightLine(
+        start_position=start_pose.position,
+        end_position=position,
+        start_rotation=start_pose.rotation,
+        end_rotation=rotation if spec.orientation == "slerp" else None,
+        start_time=spec.start_time,
+        duration=spec.duration,
+        profile=spec.profile,
+    )
+
+
+def _cooperative(scenario: Scenario) -> Setup:
+    spec, simulation = scenario.coop, scenario.simulation
+    count = spec.robots
+    robot = _robot(scenario)
+    obj = ObjectBody.disc(
+        mass=spec.object_mass,
+        izz=spec.object_izz,
+        diameter=spec.object_diameter,
+        thickness=spec.object_thickness,
+    )
+    angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
+    if len(angles) != count:
+        raise ScenarioError(
+            f"{scenario.where}: [coop] grasp_angles needs {count} angles [rad], got {len(angles)}"
+        )
+    system = assemble([robot] * count, obj, [rim_grasp(angle, obj.radius) for angle in angles])
+    shares = check_shares(system, spec.shares)
+    faults = check_faults(system, spec.faults, simulation.duration)
+    thetas = spec.thetas or [scenario.initial.theta] * count
+    object_pose = Pose.from_rpy(
+        spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0)
+    )
+    start = system.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
+    trajectory = _trajectory(robot, scenario.target, start.tree.frame_pose, None)
+    period = simulation.period
+    laws = [
+        DistributedLaw(
+            system, h, _law(scenario, robot, trajectory), shares[h], damping=spec.damping
+        )
+        for h in range(count)
+    ]
+    meta = scenario_meta(scenario)
+    if simulation.plant == "torque":
+        for key in ("observer_time_constant", "object_wrench"):
+            if getattr(spec, key) is not None:
+                raise ScenarioError(
+                    f"{scenario.where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
+                )
+        plant: Any = CoopTorquePlant(system, max_step=simulation.max_step or period)
+        controllers: list[Controller] = list(laws)
+    else:
+        controllers, plant = _velocity_servo(scenario, system, laws, bool(faults))
+        meta["observer_time_constant"] = spec.observer_time_constant or 1.0
+        meta["object_wrench"] = plant.object_wrench.tolist()
+    return Setup(
+        CoopRobotsSystem(system, shares, faults),
+        controllers,
+        trajectory,
+        plant,
+        PlantState(start.q.copy(), start.v.copy()),
+        period,
+        simulation.duration,
+        meta,
+        simulation.rate_period if simulation.plant == "velocity_servo" else None,
+    )
+
+
+def _velocity_servo(
+    scenario: Scenario, system: Any, laws: list[DistributedLaw], faulty: bool
+) -> tuple[list[Controller], CoopVelocityServoPlant]:
+    """Two-rate converters (47)–(50) and the velocity-servo plant of a [coop] run."""
+    spec, simulation = scenario.coop, scenario.simulation
+    if simulation.servo_time_constant != 0.0:
+        raise ScenarioError(
+            f"{scenario.where}: [simulation] servo_time_constant: a [coop] velocity-servo run "
+            "has ideal servos only (servo_time_constant = 0)"
+        )
+    if faulty:
+        raise ScenarioError(
+            f"{scenario.where}: [coop] faults are not supported with plant = 'velocity_servo' "
+            "(a broken robot's joints have no rate servo); use the 'torque' plant"
+        )
+    period, fast = simulation.period, simulation.rate_period
+    whole_substeps(period, fast)
+    time_constant = spec.observer_time_constant or 1.0
+    converters: list[Controller] = [
+        CoopTwoRateConverter(law, period, fast, time_constant) for law in laws
+    ]
+    plant = CoopVelocityServoPlant(
+        system, max_step=simulation.max_step or fast, object_wrench=spec.object_wrench
+    )
+    return converters, plant

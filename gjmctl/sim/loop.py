@@ -1,0 +1,252 @@
+"""The one simulation loop: controllers at T (and T1), a plant, a run record.
+
+:func:`run` runs any :class:`Setup` — one robot or several holding an object,
+any law (a bundled one or your own :class:`~gjmctl.control.Controller`), any
+plant — and returns a :class:`~gjmctl.record.RunRecord`. At every control
+instant kT each controller sees only its measurement built from the plant's
+q and v, and the target at kT:
+
+1. the system prepares the state (a cooperative robot that breaks down at kT
+   is locked or goes limp);
+2. every controller computes its command; a broken robot's torque is zero;
+3. the plant advances to (k+1)T with the torques held — or, with velocity
+   servos, the two-rate converters give rate commands at every T1 and the
+   plant advances T1 by T1; the implicit discrete model (7) takes the law;
+4. the system writes the record row: what it measured, the pose error and
+   twist it computes itself, and the controllers' commands, W and μ.
+
+A run that diverges (a non-finite state, or joint rates above
+:data:`DIVERGED_RATE`) stops with :class:`~gjmctl.exceptions.DivergenceError`,
+an interrupted one (Ctrl-C) with ``KeyboardInterrupt``; both carry or save
+the partial record (``complete: false``), saved first to the output path if
+one was given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gjmctl.control.base import Controller
+from gjmctl.exceptions import DivergenceError
+from gjmctl.plant import Plant, PlantState
+from gjmctl.record import Recorder, RunRecord
+from gjmctl.robot import all_finite
+from gjmctl.sim.system import StepValues, peak
+from gjmctl.trajectory import Trajectory
+
+#: Joint rates above this [rad/s] mean the run has diverged.
+DIVERGED_RATE = 1e3
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything a run needs (:func:`gjmctl.sim.build.build` makes one from a scenario).
+
+    Attributes:
+        system: What is simulated (:class:`~gjmctl.sim.system.RobotSystem` or
+            :class:`~gjmctl.sim.system.CoopRobotsSystem`).
+        controllers: One controller per robot (wrapped in a two-rate
+            converter for velocity servos).
+        trajectory: The desired pose of the controlled frame over time.
+        plant: The plant (:class:`~gjmctl.plant.Plant`).
+        initial: The initial (zero-momentum) plant state.
+        period: Control period T [s].
+        duration: Planned run length [s].
+        meta: Scenario entries of the record's ``meta``.
+        rate_period: T1 [s] of velocity servos, ``None`` for torque plants.
+    """
+
+    system: Any
+    controllers: Sequence[Controller]
+    trajectory: Trajectory
+    plant: Plant
+    initial: PlantState
+    period: float
+    duration: float
+    meta: dict[str, Any]
+    rate_period: float | None = None
+
+    @property
+    def robot(self) -> Any:
+        """The robot of a single-robot setup."""
+        return self.system.robot
+
+    @property
+    def controller(self) -> Controller:
+        """The controller of a single-robot setup."""
+        return self.controllers[0]
+
+    def with_controller(self, controller: Controller) -> Setup:
+        """The same run with the single robot's controller replaced (e.g. your own law)."""
+        meta = {**self.meta, "controller": type(controller).__name__}
+        return dataclasses.replace(self, controllers=[controller], meta=meta)
+
+
+def run(
+    setup: Setup,
+    output: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> RunRecord:
+    """Run the closed loop for the setup's duration (module doc).
+
+    Args:
+        setup: What to run.
+        output: Where to save the record (atomically), also when the run
+            fails part-way.
+        progress: Called as ``progress(step, steps)`` after each control step.
+
+    Returns:
+        The complete run record (``meta["wall_time"]`` set).
+
+    Raises:
+        DivergenceError: The state exploded; ``.record`` is the partial record.
+        KeyboardInterrupt: Interrupted; the partial record is saved to ``output``.
+    """
+    system, plant, period = setup.system, setup.plant, setup.period
+    steps = round(setup.duration / period)
+    recorder = Recorder(
+        {**system.meta(), **setup.meta, "duration": setup.duration}, capacity=steps + 1
+    )
+    system.begin(plant)
+    step_once = _stepper(setup, recorder, steps)
+    started = time.perf_counter()
+    name = setup.meta.get("scenario_name", "run")
+
+    def finish(complete: bool, status: str) -> RunRecord:
+        record = recorder.record(complete, status)
+        record.meta["wall_time"] = time.perf_counter() - started
+        if output is not None:
+            record.save(output)
+        return record
+
+    step = 0
+    try:
+        for step in range(steps + 1):
+            state, margin = step_once(step)
+            cause = _divergence(state, margin)
+            if cause is not None:
+                message = f"diverged at t = {(step + 1) * period:.3f} s: {cause}"
+                raise DivergenceError(f"{name}: {message}", finish(False, message))
+            if progress is not None:
+                progress(step, steps)
+    except KeyboardInterrupt:
+        finish(False, f"interrupted at t = {step * period:.3f} s")
+        raise
+    return finish(True, "complete")
+
+
+def _stepper(
+    setup: Setup, recorder: Recorder, steps: int
+) -> Callable[[int], tuple[PlantState, float]]:
+    """One control step k: record it, advance the plant to (k+1)T, return (state, μ(k))."""
+    system, plant, controllers, period = (
+        setup.system,
+        setup.plant,
+        setup.controllers,
+        setup.period,
+    )
+    target_at = setup.trajectory.target
+    none = np.full(system.n, np.nan)
+    none.flags.writeable = False  # the "no torque / no rate" row, shared, never copied
+    state = setup.initial
+
+    def step_once(step: int) -> tuple[PlantState, float]:
+        nonlocal state
+        t = step * period
+        state = system.prepare(state, t, plant)
+        measured = system.measure(state)
+        target = target_at(t)
+        measurements = system.measurements(measured)
+        outputs = [c.command(m, target) for c, m in zip(controllers, measurements, strict=True)]
+        broken = system.broken(t)
+        torques = [
+            np.zeros_like(out.torque) if h in broken else out.torque
+            for h, out in enumerate(outputs)
+        ]
+        applied, rates, estimates = none, none, None
+        if step < steps:
+            if setup.rate_period is not None:
+                state, rates, estimates = _servo_period(setup, state, measurements)
+            elif plant.implicit:
+                target_next = target_at(t + period)
+                law = controllers[0]
+                state = plant.advance(state, lambda s: law.command(s, target_next).torque, period)
+                applied = plant.last_torque
+            else:
+                state = plant.advance(state, system.stack(torques), period)
+                applied = _applied(system, torques, none)
+        elif setup.rate_period is not None:  # the last instant: observers still see it
+            for controller, measurement in zip(controllers, measurements, strict=True):
+                controller.observe(measurement)
+            estimates = _estimates(controllers)
+        margins = [
+            np.nan if h in broken else _margin(c, m, period)
+            for h, (c, m) in enumerate(zip(controllers, measurements, strict=True))
+        ]
+        values = StepValues(outputs, torques, applied, rates, margins, estimates)
+        recorder.append(**system.row(t, measured, target, values))
+        return state, peak(margins)
+
+    return step_once
+
+
+def _servo_period(
+    setup: Setup, state: PlantState, measurements: list
+) -> tuple[PlantState, np.ndarray, np.ndarray | None]:
+    """One period T on velocity servos: n = T/T1 rate commands (eq. (40)/(48)) and plant steps.
+
+    Returns:
+        The state at (k+1)T, the first T1 rate commands of the period
+        (stacked robot by robot, each in its own θ order) and the observers'
+        estimates right after their update at kT (``None`` without observers).
+    """
+    system, controllers, plant = setup.system, setup.controllers, setup.plant
+    first = estimates = None
+    for _ in range(controllers[0].substeps):
+        rates = [c.rate_command(m) for c, m in zip(controllers, measurements, strict=True)]
+        if first is None:
+            first, estimates = np.concatenate(rates), _estimates(controllers)
+        state = plant.advance(state, system.stack(rates), setup.rate_period)
+        measurements = system.measurements(system.measure(state))
+    return state, first, estimates
+
+
+def _estimates(controllers: Sequence[Any]) -> np.ndarray | None:
+    """Each converter's observer estimate f̂ʰ, shape (m, 6), or ``None`` without observers."""
+    if controllers[0].estimate is None:
+        return None
+    return np.array([c.estimate for c in controllers])
+
+
+def _applied(system: Any, torques: list[np.ndarray], none: np.ndarray) -> np.ndarray:
+    """The torque the plant received: NaN on the joints of locked robots."""
+    locked = getattr(system, "locked", ())
+    if not locked:
+        return torques[0] if len(torques) == 1 else np.concatenate(torques)
+    return np.concatenate(
+        [np.full(t_h.shape, np.nan) if h in locked else t_h for h, t_h in enumerate(torques)]
+    )
+
+
+def _margin(controller: Controller, measurement: Any, period: float) -> float:
+    """μ(k) of a controller at its measurement, NaN for one that states none."""
+    damping_margin = getattr(controller, "damping_margin", None)
+    return np.nan if damping_margin is None else float(damping_margin(measurement, period))
+
+
+def _divergence(state: PlantState, margin: float) -> str | None:
+    """Why the state counts as diverged, or ``None`` while it does not."""
+    if not (all_finite(state.q) and all_finite(state.v)):
+        return "non-finite state"
+    if np.abs(state.v[6:]).max(initial=0.0) > DIVERGED_RATE:
+        return (
+            f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {margin:.2f})"
+        )
+    return None

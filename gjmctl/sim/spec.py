@@ -1,0 +1,554 @@
+"""The typed scenario: one frozen dataclass per TOML section, validated once when parsed.
+
+A scenario file (TOML) has the sections of :class:`Scenario`; each section's
+keys are the fields of its dataclass below, with their units in the field
+docstrings. :func:`parse_scenario` checks everything a scenario can get wrong
+on its own — unknown sections and keys (the valid ones are listed), types and
+sizes, allowed words, positive times, the controller keys that the chosen law
+takes — and raises :class:`~gjmctl.exceptions.ScenarioError` naming the file
+and the key. What needs a model to check (frame names, joint counts, grasps)
+is checked when the scenario is built (:mod:`gjmctl.sim.build`).
+
+Overrides (``run_scenario(..., simulation__duration=80.0)``, sweep points) are
+applied to the spec with :meth:`Scenario.with_overrides`, which validates the
+new values the same way; :meth:`Scenario.to_toml` writes the spec back as TOML
+(with ``tomli-w``), the text every run record keeps for replay.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+import tomllib
+
+from gjmctl.exceptions import ScenarioError, UnknownNameError
+from gjmctl.models import bundled_dir
+from gjmctl.sim.registry import LAWS, PLANTS
+
+
+def _key(
+    doc: str, *, choices: tuple[str, ...] = (), size: int | None = None, positive: bool = False
+) -> dict[str, Any]:
+    """Field metadata: what the value means (for messages) and its constraints."""
+    return {"doc": doc, "choices": choices, "size": size, "positive": positive}
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """``[robot]``: a URDF model, or an example-robot-data arm mounted on a satellite body."""
+
+    model: str | None = field(default=None, metadata=_key("a bundled model name or URDF path"))
+    """Bundled model name or URDF path (relative to the scenario file)."""
+    arm: str | None = field(default=None, metadata=_key("an example-robot-data arm name"))
+    """Arm to mount on a box-shaped base (instead of ``model``)."""
+    frame: str | None = field(default=None, metadata=_key("a frame name"))
+    """Controlled frame (default: the model's end effector)."""
+    base_mass: float | None = field(default=None, metadata=_key("a mass in kg", positive=True))
+    """Mounted arm's base mass [kg] (default 2000)."""
+    base_inertia: tuple[float, ...] | None = field(
+        default=None, metadata=_key("three principal moments in kg·m²", size=3)
+    )
+    """Mounted arm's base principal moments [kg·m²] (default 1933, 1936, 2537)."""
+    base_size: tuple[float, ...] | None = field(
+        default=None, metadata=_key("three box edges in m", size=3)
+    )
+    """Mounted arm's base box edges [m] (default 3.5 each)."""
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """``[initial]``: the start state (zero total momentum)."""
+
+    theta: tuple[float, ...] = field(metadata=_key("a list of joint angles in rad"))
+    """Joint angles θ(0) [rad]."""
+    theta_dot: tuple[float, ...] | None = field(
+        default=None, metadata=_key("a list of joint rates in rad/s")
+    )
+    """Joint rates θ̇(0) [rad/s] (default 0)."""
+    base_position: tuple[float, ...] | None = field(
+        default=None, metadata=_key("a position [x, y, z] in m", size=3)
+    )
+    """Base position [m] (default the origin)."""
+    base_rpy: tuple[float, ...] | None = field(
+        default=None, metadata=_key("roll, pitch, yaw in rad", size=3)
+    )
+    """Base roll, pitch, yaw [rad] (default identity)."""
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    """``[target]``: a pose (or the frame pose at angles ``theta``), reached or tracked."""
+
+    theta: tuple[float, ...] | None = field(
+        default=None, metadata=_key("joint angles in rad whose frame pose is the target")
+    )
+    """Joint angles whose controlled-frame pose (base at its initial pose) is the target."""
+    position: tuple[float, ...] | None = field(
+        default=None, metadata=_key("a position [x, y, z] in m", size=3)
+    )
+    """Target position p_T [m]."""
+    rpy: tuple[float, ...] | None = field(
+        default=None, metadata=_key("roll, pitch, yaw in rad", size=3)
+    )
+    """Target orientation as roll, pitch, yaw [rad] (default identity)."""
+    motion: str = field(
+        default="stationary", metadata=_key("the motion", choices=("stationary", "straight_line"))
+    )
+    """``stationary`` (jump to the target at t = 0) or ``straight_line``."""
+    profile: str = field(
+        default="minimum_jerk",
+        metadata=_key("the path profile", choices=("minimum_jerk", "trapezoidal")),
+    )
+    """Time law of the straight line."""
+    orientation: str = field(
+        default="hold", metadata=_key("the orientation rule", choices=("hold", "slerp"))
+    )
+    """Hold the initial orientation along the line, or slerp to the target's."""
+    start_time: float = field(default=0.0, metadata=_key("a time in s"))
+    """Start of the straight line [s]."""
+    duration: float = field(default=10.0, metadata=_key("a duration in s", positive=True))
+    """Duration of the straight line [s]."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``[controller]``: the law and its gains; which gains apply depends on the law."""
+
+    law: str = field(metadata=_key("the control law", choices=tuple(LAWS)))
+    """A name of :data:`gjmctl.sim.registry.LAWS`."""
+    kL: float | None = field(default=None, metadata=_key("a positive number"))
+    """Position stiffness k_L [N/m]."""
+    kA: float | None = field(default=None, metadata=_key("a positive number"))
+    """Orientation stiffness k_A [N·m]."""
+    KL: Any = field(default=None, metadata=_key("a number, a diagonal or a matrix"))
+    """Linear damping K_L [N·s/m] (scalar, diagonal list or matrix)."""
+    KA: Any = field(default=None, metadata=_key("a number, a diagonal or a matrix"))
+    """Angular damping K_A [N·m·s/rad] (scalar, diagonal list or matrix)."""
+    eL_max: float | None = field(default=None, metadata=_key("a positive length in m"))
+    """Position error saturation e_Lmax [m], eq. (34)."""
+    eA_max: float | None = field(default=None, metadata=_key("a positive number"))
+    """Orientation error saturation e_Amax [-], eq. (35)."""
+    alphaL: float | None = field(default=None, metadata=_key("a number ≥ 0"))
+    """Tracking law (38): linear gain-schedule exponent."""
+    alphaA: float | None = field(default=None, metadata=_key("a number ≥ 0"))
+    """Tracking law (38): angular gain-schedule exponent."""
+    gammaL: float | None = field(default=None, metadata=_key("a number in [0, 1)"))
+    """Tracking law (38): linear gain-schedule floor."""
+    gammaA: float | None = field(default=None, metadata=_key("a number in [0, 1)"))
+    """Tracking law (38): angular gain-schedule floor."""
+    damping: float | None = field(default=None, metadata=_key("a damping λ ≥ 0"))
+    """Inverse law: damped least-squares λ."""
+
+    def gains(self) -> dict[str, Any]:
+        """The keys given in the scenario other than ``law``, as keyword arguments of the law."""
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name != "law" and getattr(self, f.name) is not None
+        }
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """``[simulation]``: periods, length and the plant."""
+
+    period: float = field(metadata=_key("the control period T in s", positive=True))
+    """Control period T [s]."""
+    duration: float = field(metadata=_key("the run length in s", positive=True))
+    """Run length [s]."""
+    plant: str = field(default="torque", metadata=_key("the plant", choices=tuple(PLANTS)))
+    """A name of :data:`gjmctl.sim.registry.PLANTS`."""
+    rate_period: float | None = field(
+        default=None, metadata=_key("the servo period T1 in s", positive=True)
+    )
+    """Servo period T1 [s] of the velocity-servo plant (T/T1 a whole number)."""
+    max_step: float | None = field(
+        default=None, metadata=_key("the integrator's largest step in s", positive=True)
+    )
+    """Largest integrator step [s] (default T, or T1 with velocity servos)."""
+    servo_time_constant: float = field(
+        default=0.0, metadata=_key("a time constant in s (0 = ideal)")
+    )
+    """First-order servo time constant [s]; 0 is an ideal servo."""
+
+
+@dataclass(frozen=True)
+class CoopSpec:
+    """``[coop]``: M robots holding a disc-shaped object (the robots are ``[robot]`` copies)."""
+
+    robots: int = field(metadata=_key("the number of robots M", positive=True))
+    """Number of robots M."""
+    object_diameter: float = field(metadata=_key("the disc diameter in m", positive=True))
+    """Disc diameter [m]."""
+    object_mass: float = field(metadata=_key("the object mass in kg", positive=True))
+    """Object mass [kg]."""
+    object_izz: float = field(metadata=_key("the object Izz in kg·m²", positive=True))
+    """Object moment of inertia about its axis [kg·m²]."""
+    object_thickness: float = field(default=0.1, metadata=_key("the disc thickness in m"))
+    """Disc thickness [m]."""
+    object_position: tuple[float, ...] | None = field(
+        default=None, metadata=_key("the object CoM position [x, y, z] in m", size=3)
+    )
+    """Object CoM start position [m]."""
+    object_rpy: tuple[float, ...] | None = field(
+        default=None, metadata=_key("the object roll, pitch, yaw in rad", size=3)
+    )
+    """Object start orientation [rad]."""
+    grasp_angles: tuple[float, ...] | None = field(
+        default=None, metadata=_key("one rim angle per robot in rad")
+    )
+    """Robot h grasps the rim at angle ``grasp_angles[h]`` [rad] (default 2πh/M)."""
+    shares: tuple[Any, ...] | None = field(
+        default=None, metadata=_key("one share A_h per robot (numbers summing to 1)")
+    )
+    """Shares A_h of the object (default 1/M each)."""
+    thetas: tuple[tuple[float, ...], ...] | None = field(
+        default=None, metadata=_key("one list of joint angles per robot in rad")
+    )
+    """Start angles of each robot [rad] (default ``[initial] theta``)."""
+    damping: str = field(
+        default="gjm", metadata=_key("the damped twist", choices=("gjm", "measured"))
+    )
+    """Damp robot h's estimate Jʰθ̇ʰ (``gjm``) or the measured object twist."""
+    faults: tuple[dict[str, Any], ...] = field(
+        default=(), metadata=_key("inline tables {robot = h, time = t, mode = 'limp'}")
+    )
+    """Breakdowns ``{robot = h, time = t [s], mode = "limp" | "lock"}``."""
+    observer_time_constant: float | None = field(
+        default=None, metadata=_key("the observer time constant Tf in s", positive=True)
+    )
+    """Disturbance observer (50) time constant T_f [s] (velocity servos; default 1)."""
+    object_wrench: tuple[float, ...] | None = field(
+        default=None, metadata=_key("an external wrench [F; τ] on the object in N, N·m", size=6)
+    )
+    """Constant external wrench on the object, world axes, about its CoM [N, N·m]."""
+
+
+#: Section name -> its dataclass, in file order.
+SECTIONS: dict[str, type] = {
+    "robot": RobotSpec,
+    "initial": InitialSpec,
+    "target": TargetSpec,
+    "controller": ControllerSpec,
+    "simulation": SimulationSpec,
+    "coop": CoopSpec,
+}
+#: Keys at the top level of a scenario file.
+TOP_LEVEL = ("name", "description")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario (see the module docstring).
+
+    Attributes:
+        name: Scenario name (the file stem unless ``name`` is given).
+        text: The TOML text it was read from, or :meth:`to_toml` after overrides.
+        path: The file, or ``None`` when built from text.
+        robot, initial, target, controller, simulation: The sections.
+        coop: The ``[coop]`` section of a cooperative scenario, else ``None``.
+        description: Free text.
+    """
+
+    name: str
+    text: str
+    path: Path | None
+    robot: RobotSpec
+    initial: InitialSpec
+    target: TargetSpec
+    controller: ControllerSpec
+    simulation: SimulationSpec
+    coop: CoopSpec | None = None
+    description: str | None = None
+
+    @property
+    def where(self) -> str:
+        """The scenario's file (or name), for messages."""
+        return str(self.path) if self.path is not None else self.name
+
+    def resolve(self, relative: str) -> str:
+        """A path written in the scenario, taken relative to the scenario's folder."""
+        if self.path is None or Path(relative).is_absolute():
+            return relative
+        candidate = self.path.parent / relative
+        return str(candidate) if candidate.exists() else relative
+
+    def section(self, name: str) -> dict[str, Any]:
+        """One section as its TOML table (keys left at ``None`` omitted; empty if absent)."""
+        spec = getattr(self, name, None) if name in SECTIONS else None
+        return {} if spec is None else _table(spec)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as TOML-ready tables (keys left at their defaults are omitted)."""
+        data: dict[str, Any] = {"name": self.name}
+        if self.description is not None:
+            data["description"] = self.description
+        for section in SECTIONS:
+            spec = getattr(self, section)
+            if spec is not None:
+                data[section] = _table(spec)
+        return data
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text; :func:`parse_scenario` reads it back to an equal spec."""
+        return tomli_w.dumps(self.to_dict())
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
+        """A copy with ``{"section.key": value}`` replaced, validated like a file.
+
+        Raises:
+            ScenarioError: An unknown field or a bad value (named).
+        """
+        data = self.to_dict()
+        for name, value in overrides.items():
+            section, _, key = name.partition(".")
+            if not key:
+                section, key = "", section
+            if section and section not in SECTIONS:
+                raise ScenarioError(
+                    f"{self.where}: override {name!r}: unknown section [{section}]; "
+                    f"valid sections: {', '.join(SECTIONS)}"
+                )
+            table = data.setdefault(section, {}) if section else data
+            table[key] = _plain(value)
+        spec = from_dict(data, self.path, f"{self.where} (with overrides)")
+        return dataclasses.replace(spec, text=spec.to_toml())
+
+
+def fields() -> dict[str, str]:
+    """Every ``section.key`` a scenario (and so a sweep) can set -> what its value is."""
+    return {
+        f"{section}.{f.name}": f.metadata["doc"]
+        for section, cls in SECTIONS.items()
+        for f in dataclasses.fields(cls)
+    }
+
+
+def field_type(name: str) -> Any:
+    """The declared type of field ``section.key`` (e.g. ``int``, ``float``, ``str``).
+
+    Raises:
+        UnknownNameError: Not a scenario field (the valid ones are listed).
+    """
+    section, _, key = name.partition(".")
+    cls = SECTIONS.get(section)
+    hints = typing.get_type_hints(cls) if cls is not None else {}
+    if key not in hints:
+        raise UnknownNameError("scenario field", name, fields())
+    return _declared(hints[key])
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    """Bundled scenario name -> file."""
+    return {path.stem: path for path in sorted(bundled_dir("scenarios").glob("*.toml"))}
+
+
+def load_scenario(source: str | Path) -> Scenario:
+    """Load and validate a scenario from a bundled name or a TOML file.
+
+    Raises:
+        UnknownNameError: Not a file and not a bundled scenario (lists them).
+        ScenarioError: The file cannot be read, is not TOML, or fails validation.
+    """
+    bundled = bundled_scenarios()
+    text_source = str(source)
+    if text_source in bundled:
+        path = bundled[text_source]
+    else:
+        path = Path(text_source)
+        if not path.exists() and path.suffix != ".toml":
+            raise UnknownNameError("scenario", text_source, bundled)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"scenario {path} is not UTF-8 text: {exc.reason}") from exc
+    return parse_scenario(text, path)
+
+
+def parse_scenario(text: str, path: Path | None = None) -> Scenario:
+    """Validate scenario TOML text (``path`` is used in messages and for relative paths)."""
+    where = str(path) if path is not None else "<scenario text>"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where} is not valid TOML: {exc}") from exc
+    return dataclasses.replace(from_dict(data, path, where), text=text)
+
+
+def from_dict(data: dict[str, Any], path: Path | None, where: str) -> Scenario:
+    """Validate parsed TOML tables into a :class:`Scenario` (``text`` = its TOML)."""
+    sections: dict[str, Any] = {}
+    for key, value in data.items():
+        if key in SECTIONS:
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where}: {key} must be a [{key}] table")
+            sections[key] = _section(where, key, value)
+        elif key in TOP_LEVEL:
+            if not isinstance(value, str):
+                raise ScenarioError(f"{where}: top-level {key} = {value!r}; expected a string")
+        elif isinstance(value, dict):
+            raise ScenarioError(
+                f"{where}: unknown section [{key}]; valid sections: {', '.join(SECTIONS)}"
+            )
+        else:
+            raise ScenarioError(
+                f"{where}: unknown key {key!r} at top level; valid keys: {', '.join(TOP_LEVEL)}"
+            )
+    for name in ("robot", "initial", "target", "controller", "simulation"):
+        if name not in sections:
+            raise ScenarioError(f"{where}: missing section [{name}]")
+    _check_combinations(where, sections)
+    name = data.get("name", path.stem if path is not None else "scenario")
+    spec = Scenario(name, "", path, description=data.get("description"), **sections)
+    return dataclasses.replace(spec, text=spec.to_toml())
+
+
+def _check_combinations(where: str, sections: dict[str, Any]) -> None:
+    """The rules that tie keys together (exactly one of two keys, the law's own gains)."""
+    robot, target = sections["robot"], sections["target"]
+    if (robot.model is None) == (robot.arm is None):
+        raise ScenarioError(f"{where}: [robot] needs exactly one of 'model' or 'arm'")
+    if (target.theta is None) == (target.position is None):
+        raise ScenarioError(f"{where}: [target] needs exactly one of 'theta' or 'position'")
+    controller, simulation = sections["controller"], sections["simulation"]
+    if "coop" in sections:
+        _check_cooperative(where, sections)
+    accepted = LAWS[controller.law].gain_keys
+    unknown = sorted(set(controller.gains()) - set(accepted))
+    if unknown:
+        raise ScenarioError(
+            f"{where}: [controller] keys {unknown} do not apply to law = {controller.law!r}; "
+            f"it takes: {', '.join(accepted)}"
+        )
+    if PLANTS[simulation.plant].needs_rate_period and simulation.rate_period is None:
+        raise ScenarioError(
+            f"{where}: [simulation] plant = {simulation.plant!r} needs rate_period (T1 in s)"
+        )
+
+
+def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
+    """What a ``[coop]`` scenario needs of the other sections."""
+    simulation, controller = sections["simulation"], sections["controller"]
+    if not PLANTS[simulation.plant].cooperative:
+        valid = [repr(name) for name, entry in PLANTS.items() if entry.cooperative]
+        raise ScenarioError(
+            f"{where}: [simulation] plant = {simulation.plant!r}: a [coop] run "
+            f"supports the {' and '.join(valid)} plants"
+        )
+    if not LAWS[controller.law].cooperative:
+        valid = [entry.label(name) for name, entry in LAWS.items() if entry.cooperative]
+        raise ScenarioError(
+            f"{where}: [controller] law = {controller.law!r}: a [coop] run "
+            f"takes {' or '.join(valid)}"
+        )
+    if sections["target"].theta is not None:
+        raise ScenarioError(
+            f"{where}: [target] of a [coop] scenario needs position (and rpy), not theta"
+        )
+    if sections["robot"].model is None:
+        raise ScenarioError(f"{where}: [coop] needs [robot] model (every robot is a copy of it)")
+
+
+def _section(where: str, section: str, table: dict[str, Any]) -> Any:
+    cls = SECTIONS[section]
+    specs = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for key, value in table.items():
+        if key not in specs:
+            raise ScenarioError(
+                f"{where}: unknown key {key!r} in [{section}]; valid keys: {', '.join(specs)}"
+            )
+        label = f"[{section}] {key} = {value!r}"
+        values[key] = _value(where, label, _declared(hints[key]), specs[key].metadata, value)
+    for key, spec in specs.items():
+        if key not in values and spec.default is dataclasses.MISSING:
+            raise ScenarioError(f"{where}: [{section}] is missing {key!r} ({spec.metadata['doc']})")
+    return cls(**values)
+
+
+def _declared(hint: Any) -> Any:
+    """``X | None`` -> ``X``: the type of a given value."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        members = [arg for arg in typing.get_args(hint) if arg is not type(None)]
+        return members[0] if len(members) == 1 else hint
+    return hint
+
+
+def _value(where: str, label: str, kind: Any, meta: dict[str, Any], value: Any) -> Any:
+    expected = meta["doc"]
+    wrong = ScenarioError(f"{where}: {label} has the wrong type; expected {expected}")
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise wrong
+        value = float(value)
+        if math.isnan(value) or (meta["positive"] and not 0.0 < value < math.inf):
+            raise ScenarioError(f"{where}: {label}; expected {expected} (positive and finite)")
+    elif kind is int:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise wrong
+        if not float(value).is_integer() or (meta["positive"] and value < 1):
+            raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number ≥ 1)")
+        value = int(value)
+    elif kind is str:
+        if not isinstance(value, str):
+            raise wrong
+        if meta["choices"] and value not in meta["choices"]:
+            raise ScenarioError(f"{where}: {label}; valid values: {', '.join(meta['choices'])}")
+    elif typing.get_origin(kind) is tuple:
+        value = _sequence(where, label, kind, meta, value, wrong)
+    elif isinstance(value, bool) or not isinstance(value, int | float | list):
+        raise wrong  # a gain: a number, a diagonal or a matrix
+    return value
+
+
+def _sequence(where: str, label: str, kind: Any, meta: dict, value: Any, wrong: Exception) -> Any:
+    if not isinstance(value, list | tuple):
+        raise wrong
+    item = typing.get_args(kind)[0]
+    if item is float:
+        if not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+            raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (numbers)")
+        if meta["size"] is not None and len(value) != meta["size"]:
+            raise ScenarioError(
+                f"{where}: {label}; expected {meta['doc']} ({meta['size']} numbers, "
+                f"got {len(value)})"
+            )
+        return tuple(float(x) for x in value)
+    if item is dict[str, Any] or typing.get_origin(item) is dict:
+        if not all(isinstance(x, dict) for x in value):
+            raise ScenarioError(f"{where}: {label}; expected {meta['doc']}")
+        return tuple(dict(x) for x in value)
+    if typing.get_origin(item) is tuple:
+        return tuple(_sequence(where, label, item, {**meta, "size": None}, x, wrong) for x in value)
+    return tuple(value)
+
+
+def _table(spec: Any) -> dict[str, Any]:
+    """A section dataclass as a TOML table, without the keys left at ``None``."""
+    table = {}
+    for f in dataclasses.fields(spec):
+        value = getattr(spec, f.name)
+        if value is not None and not (f.name == "faults" and value == ()):
+            table[f.name] = _plain(value)
+    return table
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists and NumPy scalars as Python numbers, as TOML writers want them."""
+    if isinstance(value, tuple | list):
+        return [_plain(item) for item in value]
+    if isinstance(value, dict):
+        return {key: _plain(item) for key, item in value.items()}
+    if hasattr(value, "item") and not isinstance(value, str):
+        return value.item()
+    return value
