@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pytest
 
 from gjmctl.sim.spec import bundled_scenarios
@@ -35,8 +36,8 @@ def test_every_bundled_scenario_is_in_the_readme():
 PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
 
 
-def test_the_readme_has_its_three_python_examples():
-    assert len(PYTHON_EXAMPLES) == 3
+def test_the_readme_has_its_four_python_examples():
+    assert len(PYTHON_EXAMPLES) == 4
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))
@@ -58,6 +59,15 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
     elif index == 1:  # a run, saved and loaded back, and a longer one
         assert namespace["record"].complete and (tmp_path / "basic.npz").is_file()
         assert namespace["longer"]["time"][-1] == pytest.approx(80.0)
+    elif index == 2:  # the user's joint PD through the same loop, saved, plotted, played back
+        record = namespace["record"]
+        assert record.complete and record.meta["controller"] == "JointPD"
+        # Critically damped at ω = 1 rad/s for 20 s, D varying with θ: measured 2.1e-4 rad.
+        assert np.abs(record["q"][-1][7:] - namespace["pd"].goal).max() < 1e-3
+        assert np.isnan(record["damping_margin"]).all()  # the PD states no μ
+        assert namespace["summary"].momentum_drift < 1e-8  # the plant, not the law, keeps it
+        assert (tmp_path / "pd.npz").is_file() and (tmp_path / "pd.html").is_file()
+        assert "meshcat" in (tmp_path / "pd.html").read_text().lower()
     else:  # the sweep: 3 gains × 20 random starts, and its figure
         table = namespace["table"]
         assert len(table) == 60 and all(row["status"] == "done" for row in table)
