@@ -38,10 +38,7 @@ Python errors are called *exceptions* in this package's documentation.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:  # the record module imports this one
-    from gjmctl.record import RunRecord
+from typing import Any
 
 
 class GjmctlError(Exception):
@@ -108,7 +105,7 @@ class DivergenceError(GjmctlError):
         record: The partial run record (``complete: false``).
     """
 
-    def __init__(self, message: str, record: RunRecord) -> None:
+    def __init__(self, message: str, record: Any) -> None:  # a gjmctl.record.RunRecord
         super().__init__(message)
         self.record = record
 

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from gjmctl.dynamics import State
-
-if TYPE_CHECKING:  # the system module builds states
-    from gjmctl.coop.system import CooperativeSystem
 
 
 class CoopState:
@@ -26,7 +23,7 @@ class CoopState:
             controlled frame = point of interest): mass matrix, momentum, ...
     """
 
-    def __init__(self, system: CooperativeSystem, tree: State) -> None:
+    def __init__(self, system: Any, tree: State) -> None:  # a CooperativeSystem
         self.system = system
         self.tree = tree
 

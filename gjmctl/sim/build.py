@@ -27,7 +27,8 @@ from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import LAWS, PLANTS
-from gjmctl.sim.spec import Scenario, TargetSpec
+from gjmctl.sim.sections import TargetSpec
+from gjmctl.sim.spec import Scenario
 from gjmctl.sim.system import CoopRobotsSystem, RobotSystem
 from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
 
@@ -144,7 +145,15 @@ def _trajectory(
 def _cooperative(scenario: Scenario) -> Setup:
     spec, simulation = scenario.coop, scenario.simulation
     count = spec.robots
-    robot = _robot(scenario)
+    first = _robot(scenario)  # [robot] model: its task rows are every robot's
+    models = spec.models or [scenario.robot.model] * count
+    loaded = {
+        model: first
+        if model == scenario.robot.model
+        else load_robot(scenario.resolve(model), frame=scenario.robot.frame, task=first.task)
+        for model in dict.fromkeys(models)
+    }
+    robots = [loaded[model] for model in models]
     obj = ObjectBody.disc(
         mass=spec.object_mass,
         izz=spec.object_izz,
@@ -156,19 +165,25 @@ def _cooperative(scenario: Scenario) -> Setup:
         raise ScenarioError(
             f"{scenario.where}: [coop] grasp_angles needs {count} angles [rad], got {len(angles)}"
         )
-    system = assemble([robot] * count, obj, [rim_grasp(angle, obj.radius) for angle in angles])
+    system = assemble(robots, obj, [rim_grasp(angle, obj.radius) for angle in angles])
     shares = check_shares(system, spec.shares)
     faults = check_faults(system, spec.faults, simulation.duration)
     thetas = spec.thetas or [scenario.initial.theta] * count
+    for h, (robot_h, theta) in enumerate(zip(robots, thetas, strict=True)):
+        if len(theta) != robot_h.n:
+            raise ScenarioError(
+                f"{scenario.where}: robot {h} ({robot_h.name}) has {robot_h.n} joints but its "
+                f"start angles ([coop] thetas or [initial] theta) have {len(theta)}"
+            )
     object_pose = Pose.from_rpy(
         spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0)
     )
     start = system.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
-    trajectory = _trajectory(robot, scenario.target, start.tree.frame_pose, None)
+    trajectory = _trajectory(robots[0], scenario.target, start.tree.frame_pose, None)
     period = simulation.period
     laws = [
         DistributedLaw(
-            system, h, _law(scenario, robot, trajectory), shares[h], damping=spec.damping
+            system, h, _law(scenario, robots[h], trajectory), shares[h], damping=spec.damping
         )
         for h in range(count)
     ]

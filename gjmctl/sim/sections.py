@@ -1,0 +1,230 @@
+"""The sections of a scenario file: one frozen dataclass per TOML table.
+
+Each field is a key of its section, with the meaning and unit in its
+docstring and, in its metadata, what :mod:`gjmctl.sim.spec` checks: a
+description for messages, the allowed words, a fixed length, positivity.
+``None`` means "not given" (the builder then uses the documented default).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from gjmctl.sim.registry import LAWS, PLANTS
+
+
+def _key(
+    doc: str, *, choices: tuple[str, ...] = (), size: int | None = None, positive: bool = False
+) -> dict[str, Any]:
+    """Field metadata: what the value means (for messages) and its constraints."""
+    return {"doc": doc, "choices": choices, "size": size, "positive": positive}
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """``[robot]``: a URDF model, or an example-robot-data arm mounted on a satellite body."""
+
+    model: str | None = field(default=None, metadata=_key("a bundled model name or URDF path"))
+    """Bundled model name or URDF path (relative to the scenario file)."""
+    arm: str | None = field(default=None, metadata=_key("an example-robot-data arm name"))
+    """Arm to mount on a box-shaped base (instead of ``model``)."""
+    frame: str | None = field(default=None, metadata=_key("a frame name"))
+    """Controlled frame (default: the model's end effector)."""
+    base_mass: float | None = field(default=None, metadata=_key("a mass in kg", positive=True))
+    """Mounted arm's base mass [kg] (default 2000)."""
+    base_inertia: tuple[float, ...] | None = field(
+        default=None, metadata=_key("three principal moments in kg·m²", size=3)
+    )
+    """Mounted arm's base principal moments [kg·m²] (default 1933, 1936, 2537)."""
+    base_size: tuple[float, ...] | None = field(
+        default=None, metadata=_key("three box edges in m", size=3)
+    )
+    """Mounted arm's base box edges [m] (default 3.5 each)."""
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """``[initial]``: the start state (zero total momentum)."""
+
+    theta: tuple[float, ...] = field(metadata=_key("a list of joint angles in rad"))
+    """Joint angles θ(0) [rad]."""
+    theta_dot: tuple[float, ...] | None = field(
+        default=None, metadata=_key("a list of joint rates in rad/s")
+    )
+    """Joint rates θ̇(0) [rad/s] (default 0)."""
+    base_position: tuple[float, ...] | None = field(
+        default=None, metadata=_key("a position [x, y, z] in m", size=3)
+    )
+    """Base position [m] (default the origin)."""
+    base_rpy: tuple[float, ...] | None = field(
+        default=None, metadata=_key("roll, pitch, yaw in rad", size=3)
+    )
+    """Base roll, pitch, yaw [rad] (default identity)."""
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    """``[target]``: a pose (or the frame pose at angles ``theta``), reached or tracked."""
+
+    theta: tuple[float, ...] | None = field(
+        default=None, metadata=_key("joint angles in rad whose frame pose is the target")
+    )
+    """Joint angles whose controlled-frame pose (base at its initial pose) is the target."""
+    position: tuple[float, ...] | None = field(
+        default=None, metadata=_key("a position [x, y, z] in m", size=3)
+    )
+    """Target position p_T [m]."""
+    rpy: tuple[float, ...] | None = field(
+        default=None, metadata=_key("roll, pitch, yaw in rad", size=3)
+    )
+    """Target orientation as roll, pitch, yaw [rad] (default identity)."""
+    motion: str = field(
+        default="stationary", metadata=_key("the motion", choices=("stationary", "straight_line"))
+    )
+    """``stationary`` (jump to the target at t = 0) or ``straight_line``."""
+    profile: str = field(
+        default="minimum_jerk",
+        metadata=_key("the path profile", choices=("minimum_jerk", "trapezoidal")),
+    )
+    """Time law of the straight line."""
+    orientation: str = field(
+        default="hold", metadata=_key("the orientation rule", choices=("hold", "slerp"))
+    )
+    """Hold the initial orientation along the line, or slerp to the target's."""
+    start_time: float = field(default=0.0, metadata=_key("a time in s"))
+    """Start of the straight line [s]."""
+    duration: float = field(default=10.0, metadata=_key("a duration in s", positive=True))
+    """Duration of the straight line [s]."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``[controller]``: the law and its gains; which gains apply depends on the law."""
+
+    law: str = field(metadata=_key("the control law", choices=tuple(LAWS)))
+    """A name of :data:`gjmctl.sim.registry.LAWS`."""
+    kL: float | None = field(default=None, metadata=_key("a positive number"))
+    """Position stiffness k_L [N/m]."""
+    kA: float | None = field(default=None, metadata=_key("a positive number"))
+    """Orientation stiffness k_A [N·m]."""
+    KL: Any = field(default=None, metadata=_key("a number, a diagonal or a matrix"))
+    """Linear damping K_L [N·s/m] (scalar, diagonal list or matrix)."""
+    KA: Any = field(default=None, metadata=_key("a number, a diagonal or a matrix"))
+    """Angular damping K_A [N·m·s/rad] (scalar, diagonal list or matrix)."""
+    eL_max: float | None = field(default=None, metadata=_key("a positive length in m"))
+    """Position error saturation e_Lmax [m], eq. (34)."""
+    eA_max: float | None = field(default=None, metadata=_key("a positive number"))
+    """Orientation error saturation e_Amax [-], eq. (35)."""
+    alphaL: float | None = field(default=None, metadata=_key("a number ≥ 0"))
+    """Tracking law (38): linear gain-schedule exponent."""
+    alphaA: float | None = field(default=None, metadata=_key("a number ≥ 0"))
+    """Tracking law (38): angular gain-schedule exponent."""
+    gammaL: float | None = field(default=None, metadata=_key("a number in [0, 1)"))
+    """Tracking law (38): linear gain-schedule floor."""
+    gammaA: float | None = field(default=None, metadata=_key("a number in [0, 1)"))
+    """Tracking law (38): angular gain-schedule floor."""
+    damping: float | None = field(default=None, metadata=_key("a damping λ ≥ 0"))
+    """Inverse law: damped least-squares λ."""
+
+    def gains(self) -> dict[str, Any]:
+        """The keys given in the scenario other than ``law``, as keyword arguments of the law."""
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name != "law" and getattr(self, f.name) is not None
+        }
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """``[simulation]``: periods, length and the plant."""
+
+    period: float = field(metadata=_key("the control period T in s", positive=True))
+    """Control period T [s]."""
+    duration: float = field(metadata=_key("the run length in s", positive=True))
+    """Run length [s]."""
+    plant: str = field(default="torque", metadata=_key("the plant", choices=tuple(PLANTS)))
+    """A name of :data:`gjmctl.sim.registry.PLANTS`."""
+    rate_period: float | None = field(
+        default=None, metadata=_key("the servo period T1 in s", positive=True)
+    )
+    """Servo period T1 [s] of the velocity-servo plant (T/T1 a whole number)."""
+    max_step: float | None = field(
+        default=None, metadata=_key("the integrator's largest step in s", positive=True)
+    )
+    """Largest integrator step [s] (default T, or T1 with velocity servos)."""
+    servo_time_constant: float = field(
+        default=0.0, metadata=_key("a time constant in s (0 = ideal)")
+    )
+    """First-order servo time constant [s]; 0 is an ideal servo."""
+
+
+@dataclass(frozen=True)
+class CoopSpec:
+    """``[coop]``: M robots holding a disc-shaped object (the robots are ``[robot]`` copies)."""
+
+    robots: int = field(metadata=_key("the number of robots M", positive=True))
+    """Number of robots M."""
+    object_diameter: float = field(metadata=_key("the disc diameter in m", positive=True))
+    """Disc diameter [m]."""
+    object_mass: float = field(metadata=_key("the object mass in kg", positive=True))
+    """Object mass [kg]."""
+    object_izz: float = field(metadata=_key("the object Izz in kg·m²", positive=True))
+    """Object moment of inertia about its axis [kg·m²]."""
+    models: tuple[str, ...] | None = field(
+        default=None, metadata=_key("one bundled model name or URDF path per robot")
+    )
+    """Robot h's model (default: copies of ``[robot] model``, whose task rows all use)."""
+    object_thickness: float = field(default=0.1, metadata=_key("the disc thickness in m"))
+    """Disc thickness [m]."""
+    object_position: tuple[float, ...] | None = field(
+        default=None, metadata=_key("the object CoM position [x, y, z] in m", size=3)
+    )
+    """Object CoM start position [m]."""
+    object_rpy: tuple[float, ...] | None = field(
+        default=None, metadata=_key("the object roll, pitch, yaw in rad", size=3)
+    )
+    """Object start orientation [rad]."""
+    grasp_angles: tuple[float, ...] | None = field(
+        default=None, metadata=_key("one rim angle per robot in rad")
+    )
+    """Robot h grasps the rim at angle ``grasp_angles[h]`` [rad] (default 2πh/M)."""
+    shares: tuple[Any, ...] | None = field(
+        default=None, metadata=_key("one share A_h per robot (numbers summing to 1)")
+    )
+    """Shares A_h of the object (default 1/M each)."""
+    thetas: tuple[tuple[float, ...], ...] | None = field(
+        default=None, metadata=_key("one list of joint angles per robot in rad")
+    )
+    """Start angles of each robot [rad] (default ``[initial] theta``)."""
+    damping: str = field(
+        default="gjm", metadata=_key("the damped twist", choices=("gjm", "measured"))
+    )
+    """Damp robot h's estimate Jʰθ̇ʰ (``gjm``) or the measured object twist."""
+    faults: tuple[dict[str, Any], ...] = field(
+        default=(), metadata=_key("inline tables {robot = h, time = t, mode = 'limp'}")
+    )
+    """Breakdowns ``{robot = h, time = t [s], mode = "limp" | "lock"}``."""
+    observer_time_constant: float | None = field(
+        default=None, metadata=_key("the observer time constant Tf in s", positive=True)
+    )
+    """Disturbance observer (50) time constant T_f [s] (velocity servos; default 1)."""
+    object_wrench: tuple[float, ...] | None = field(
+        default=None, metadata=_key("an external wrench [F; τ] on the object in N, N·m", size=6)
+    )
+    """Constant external wrench on the object, world axes, about its CoM [N, N·m]."""
+
+
+#: Section name -> its dataclass, in file order.
+SECTIONS: dict[str, type] = {
+    "robot": RobotSpec,
+    "initial": InitialSpec,
+    "target": TargetSpec,
+    "controller": ControllerSpec,
+    "simulation": SimulationSpec,
+    "coop": CoopSpec,
+}
+#: Keys at the top level of a scenario file.
+TOP_LEVEL = ("name", "description")
