@@ -17,7 +17,7 @@ def test_no_law_takes_kp_so_the_spec_rejects_it():
 
 
 def test_gains_of_another_law_are_rejected_before_building():
-    with pytest.raises(ScenarioError, match="do not apply to law = 'transpose'.*takes: kL"):
+    with pytest.raises(ScenarioError, match=r"do not apply to law = 'transpose'.*takes: kL"):
         gjmctl.run_scenario("sixdof_basic", controller__alphaL=1.0)
 
 
@@ -37,7 +37,7 @@ def test_field_types_come_from_the_spec():
     assert field_type("simulation.period") is float
     assert field_type("controller.law") is str
     assert "coop.models" in fields() and "controller.Kp" not in fields()
-    with pytest.raises(gjmctl.UnknownNameError, match="simulation.period"):
+    with pytest.raises(gjmctl.UnknownNameError, match=r"simulation\.period"):
         field_type("simulation.periode")
 
 
@@ -86,5 +86,5 @@ def test_coop_robots_may_differ(tmp_path):
 def test_coop_models_must_match_the_robot_count_and_the_angles():
     with pytest.raises(ScenarioError, match="names 2 models for robots = 3"):
         gjmctl.run_scenario("coop_basic", coop__models=["planar3_arm"] * 2)
-    with pytest.raises(ScenarioError, match="robot 1 .* has 3 joints"):
+    with pytest.raises(ScenarioError, match=r"robot 1 .* has 3 joints"):
         gjmctl.run_scenario("coop_basic", coop__thetas=[[0.1, 0.2, 0.3], [0.1], [0.1, 0.2, 0.3]])
