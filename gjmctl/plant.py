@@ -18,17 +18,24 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
 
 from __future__ import annotations
 
+import functools
 import math
+import warnings
 from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from gjmctl._rk4 import PINOCCHIO_VERSION, HeldTorqueRK4
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
 from gjmctl.robot import Robot
+
+try:  # the compiled RK4 loop (native/, built by pip install): optional
+    from gjmctl._rk4 import PINOCCHIO_VERSION, HeldTorqueRK4
+except ImportError as _missing:
+    HeldTorqueRK4 = None
+    _COMPILED_MISSING = f"{type(_missing).__name__}: {_missing}"
 
 
 class Plant(Protocol):
@@ -77,30 +84,121 @@ def rk4_step(
     return PlantState(q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
 
-def compiled_rk4(model: pin.Model, name: str) -> HeldTorqueRK4:
-    """The compiled held-torque RK4 loop (``gjmctl._rk4``) of a free-flyer-rooted model.
+class CompiledLoopWarning(RuntimeWarning):
+    """The compiled RK4 loop ``gjmctl._rk4`` is missing: the torque plants step in Python."""
 
-    It runs the steps of :func:`rk4_step` with Pinocchio's ABA, the joint
-    torques held and the root force-free: Pinocchio's own ``aba`` and
-    ``integrate`` from C++, no NumPy between the stages. Its acceleration is
-    checked here against ``pin.aba`` at a random state, so a Pinocchio built
-    differently from the one gjmctl was compiled against is caught at once,
-    not in the results.
+
+@functools.cache  # once per process
+def _warn_python_loop() -> None:
+    warnings.warn(
+        f"gjmctl._rk4 is not available ({_COMPILED_MISSING}); the torque plants run "
+        "the same RK4 steps in Python on pin.aba, several times slower. Reinstall gjmctl "
+        "with a C++17 compiler to build it (README, Install).",
+        CompiledLoopWarning,
+        stacklevel=4,
+    )
+
+
+class PythonHeldTorqueRK4:
+    """The held-torque RK4 loop in Python: :func:`rk4_step` on ``pin.aba``.
+
+    What the torque plants use when ``gjmctl._rk4`` is not built: the methods
+    of its ``HeldTorqueRK4``, the same stages in the same order, the same ABA
+    (WORLD convention), the joint torques held and the root force-free.
+
+    Args:
+        model: The Pinocchio model (first joint a free flyer).
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self.model = model
+        self._data = model.createData()
+        self._force = np.zeros(model.nv)
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        """v̇ = ABA(q, v, [0; torque]) [m/s², rad/s²]."""
+        self._force[6:] = torque
+        return pin.aba(self.model, self._data, q, v, self._force, pin.Convention.WORLD)
+
+    def advance(
+        self, q: np.ndarray, v: np.ndarray, torque: np.ndarray, step: float, steps: int
+    ) -> PlantState:
+        """``steps`` RK4 steps of ``step`` [s] with ``torque`` [N·m] held."""
+        self._force[6:] = torque
+        model, data, force, world = self.model, self._data, self._force, pin.Convention.WORLD
+        state = PlantState(q, v)
+        for _ in range(steps):
+            state = rk4_step(
+                model, *state, step, lambda q, v: pin.aba(model, data, q, v, force, world)
+            )
+        return state
+
+
+def model_arrays(model: pin.Model) -> dict[str, Any]:
+    """Joints 1.. of ``model`` as the arrays the compiled loop rebuilds it from.
+
+    Joint kinds (``shortname()``), parents, axes (of unaligned revolute
+    joints; zero otherwise), placements (homogeneous 4×4), body inertias
+    (mass [kg], centre of mass [m], rotational inertia [kg·m²] in the joint
+    frame), armature and gravity: every model quantity ABA reads.
+    """
+    joints = range(1, model.njoints)
+    kinds = [model.joints[i].shortname() for i in joints]
+    return {
+        "kinds": kinds,
+        "parents": [model.parents[i] for i in joints],
+        "axes": [
+            model.joints[i].extract().axis if kind == "JointModelRevoluteUnaligned" else np.zeros(3)
+            for i, kind in zip(joints, kinds, strict=True)
+        ],
+        "placements": [model.jointPlacements[i].homogeneous for i in joints],
+        "masses": [model.inertias[i].mass for i in joints],
+        "levers": [model.inertias[i].lever for i in joints],
+        "inertias": [model.inertias[i].inertia for i in joints],
+        "armature": model.armature,
+        "gravity": model.gravity.vector,
+    }
+
+
+def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldTorqueRK4:
+    """The held-torque RK4 loop of a free-flyer-rooted model: compiled if built, else Python.
+
+    Both run the steps of :func:`rk4_step` with Pinocchio's ABA, the joint
+    torques held and the root force-free; the compiled one (``gjmctl._rk4``)
+    calls Pinocchio's own ``aba`` and ``integrate`` from C++, no NumPy between
+    the stages. Without it, :class:`PythonHeldTorqueRK4` (one
+    :class:`CompiledLoopWarning` per process). The compiled loop's acceleration
+    is checked here against ``pin.aba`` at a random state, so a Pinocchio
+    built differently from the one gjmctl was compiled against is caught at
+    once, not in the results.
 
     Args:
         model: The Pinocchio model (first joint a free flyer).
         name: What the model is, for the error message.
 
     Raises:
-        ModelError: The compiled loop disagrees with ``pin.aba`` on this model.
+        ModelError: ``pin.aba`` gives non-finite accelerations on this model,
+            or the compiled loop disagrees with it.
     """
-    loop = HeldTorqueRK4(model.saveToString())
     rng = np.random.default_rng(0)
     q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
     v, force = rng.uniform(-1.0, 1.0, (2, model.nv))
     force[:6] = 0.0
-    ours = loop.acceleration(q, v, force[6:])
     theirs = pin.aba(model, model.createData(), q, v, force)
+    if not np.isfinite(theirs).all():
+        raise ModelError(
+            f"pin.aba gives non-finite accelerations on {name} at a random state: "
+            "check its masses and inertias (every body needs a positive mass and a "
+            "positive-definite inertia)"
+        )
+    if HeldTorqueRK4 is None:
+        _warn_python_loop()
+        return PythonHeldTorqueRK4(model)
+    try:
+        loop = HeldTorqueRK4(**model_arrays(model))
+    except ValueError as error:
+        raise ModelError(f"the compiled plant cannot hold {name}: {error}") from error
+    ours = loop.acceleration(q, v, force[6:])
     if not np.allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max()):
         raise ModelError(
             f"the compiled plant (built against Pinocchio {PINOCCHIO_VERSION}) disagrees "
@@ -120,7 +218,7 @@ class TorquePlant:
     """Floating-base dynamics under joint torques held over each period (zero-order hold).
 
     The RK4 steps are those of :func:`rk4_step` with Pinocchio's ABA, run by
-    the compiled loop of :func:`compiled_rk4`.
+    the loop of :func:`held_torque_loop` (compiled if built).
 
     Args:
         robot: The robot.
@@ -128,7 +226,8 @@ class TorquePlant:
             steps no longer than this.
 
     Raises:
-        ModelError: The compiled loop disagrees with ``pin.aba`` on this model.
+        ModelError: ``pin.aba`` is not finite on this model, or the compiled
+            loop disagrees with it.
     """
 
     implicit = False
@@ -136,7 +235,7 @@ class TorquePlant:
     def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
         self.robot = robot
         self.max_step = max_step
-        self._loop = compiled_rk4(robot.model, f"robot {robot.name!r}")
+        self._loop = held_torque_loop(robot.model, f"robot {robot.name!r}")
 
     def __reduce__(self) -> tuple[type, tuple[Robot, float]]:
         """Pickled as its robot and step: the compiled loop is rebuilt where it is unpickled."""

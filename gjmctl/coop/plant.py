@@ -6,7 +6,7 @@ reversed branches, bases as free leaves) integrated like the single-robot
 held over each control period, classical RK4 on the configuration manifold
 (:func:`gjmctl.plant.rk4_step`), accelerations from Pinocchio's ABA; with no
 robot locked, the same compiled loop as the single-robot plant
-(:func:`gjmctl.plant.compiled_rk4`).
+(:func:`gjmctl.plant.held_torque_loop`).
 
 Locked robots (:mod:`gjmctl.coop.faults`, mode ``"lock"``) are rigid: their
 joint accelerations and rates are zero, and the rest of the tree moves by
@@ -29,7 +29,7 @@ import pinocchio as pin
 
 from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
-from gjmctl.plant import PlantState, compiled_rk4, rk4_step, rk4_steps
+from gjmctl.plant import PlantState, held_torque_loop, rk4_step, rk4_steps
 
 
 class CoopTorquePlant:
@@ -51,7 +51,7 @@ class CoopTorquePlant:
         self.max_step = max_step
         self._data = system.model.createData()
         self._generalized = np.zeros(system.model.nv)
-        self._loop = compiled_rk4(system.model, "the cooperative tree")
+        self._loop = held_torque_loop(system.model, "the cooperative tree")
         self.locked = np.zeros(0, dtype=int)
         """Indices into v of the joints held rigid (:meth:`lock`)."""
 

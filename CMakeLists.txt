@@ -1,0 +1,49 @@
+# gjmctl's one compiled module, gjmctl._rk4 (the held-torque plant's RK4 loop),
+# built by scikit-build-core (pyproject.toml). It is optional: without it
+# gjmctl.plant runs the same RK4 steps in Python.
+cmake_minimum_required(VERSION 3.18)
+project(gjmctl_rk4 LANGUAGES CXX)
+
+find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
+
+# The pin wheel of the build environment ships Pinocchio's CMake package, and
+# those of Eigen, Boost and coal it depends on, in its cmeel prefix
+# (<site-packages>/cmeel.prefix); cmeel names that prefix.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
+  OUTPUT_VARIABLE CMEEL_PREFIX_PATH OUTPUT_STRIP_TRAILING_WHITESPACE
+  ERROR_QUIET COMMAND_ERROR_IS_FATAL ANY)
+string(REPLACE ":" ";" CMEEL_PREFIX_PATH "${CMEEL_PREFIX_PATH}")
+list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIX_PATH})
+find_package(pinocchio REQUIRED CONFIG)
+
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import pybind11; print(pybind11.get_cmake_dir())"
+  OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+find_package(pybind11 REQUIRED CONFIG)
+
+# Two translation units, compiled in parallel: the Pinocchio side and the
+# pybind11 bindings (see native/held_torque_rk4.hpp).
+pybind11_add_module(_rk4 native/module.cpp native/held_torque_rk4.cpp)
+target_compile_features(_rk4 PRIVATE cxx_std_17)
+# libpinocchio_default holds the aba/integrate instantiations the module calls
+# (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the
+# module instantiates none of Pinocchio's algorithms itself.
+target_link_libraries(_rk4 PRIVATE pinocchio::pinocchio_default)
+# The deprecation warnings come from inside Pinocchio's headers.
+target_compile_options(_rk4 PRIVATE -Wno-deprecated-declarations)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  # Depend only on the libraries used (libpinocchio_default), not on every
+  # library the Pinocchio targets list (Boost.Serialization...).
+  target_link_options(_rk4 PRIVATE "LINKER:--as-needed")
+endif()
+# Installed, the module sits in <site-packages>/gjmctl, the pin wheel's
+# libraries in <site-packages>/cmeel.prefix/lib (`import pinocchio`, done by
+# gjmctl.plant first, has loaded them already).
+if(APPLE)
+  set_target_properties(_rk4 PROPERTIES INSTALL_RPATH "@loader_path/../cmeel.prefix/lib")
+else()
+  set_target_properties(_rk4 PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
+endif()
+
+install(TARGETS _rk4 LIBRARY DESTINATION gjmctl)
