@@ -32,11 +32,6 @@ target_compile_features(_rk4 PRIVATE cxx_std_17)
 target_link_libraries(_rk4 PRIVATE pinocchio::pinocchio_default)
 # The deprecation warnings come from inside Pinocchio's headers.
 target_compile_options(_rk4 PRIVATE -Wno-deprecated-declarations)
-if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  # Depend only on the libraries used (libpinocchio_default), not on every
-  # library the Pinocchio targets list (Boost.Serialization...).
-  target_link_options(_rk4 PRIVATE "LINKER:--as-needed")
-endif()
 # Installed, the module sits in <site-packages>/gjmctl, the pin wheel's
 # libraries in <site-packages>/cmeel.prefix/lib (`import pinocchio`, done by
 # gjmctl.plant first, has loaded them already).

@@ -1,0 +1,128 @@
+"""The torque plants' two RK4 backends: the compiled loop (gjmctl._rk4) and Python.
+
+Each scenario runs once in a fresh interpreter where the compiled module is
+unavailable (``sys.modules["gjmctl._rk4"] = None`` before ``import gjmctl``):
+it completes, with exactly one :class:`~gjmctl.plant.CompiledLoopWarning`
+naming the cause. Its record is then compared with the same scenario run here
+on the compiled loop.
+
+Tolerance: every channel within 1e-9 of its largest magnitude. Both backends
+make the same stages in the same order from the same Pinocchio library
+(``pin.aba`` in the WORLD convention and ``pin.integrate`` from Python,
+``pinocchio::aba``/``integrate`` of libpinocchio_default from C++) and the same
+element-wise vector arithmetic, so on x86-64 the records are bit-identical
+(measured: 0 in every channel of both scenarios). 1e-9 leaves room for a
+compiler that fuses the C++ multiply-adds (FMA), the only place where the two
+round differently: a 1e-14 perturbation of the start moves the channels by at
+most 3e-11 of their maxima. The channels that are rounding noise by design
+(total momentum, centre-of-mass drift) are held to absolute bounds instead,
+as everywhere else in the suite.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import gjmctl
+import gjmctl.plant
+from gjmctl.exceptions import ModelError
+from gjmctl.plant import PythonHeldTorqueRK4, held_torque_loop
+
+#: Relative tolerance against each channel's largest magnitude (module docstring).
+RELATIVE = 1e-9
+#: Channels that are rounding noise by design, held to absolute bounds.
+NOISE = {"momentum_linear", "momentum_angular", "center_of_mass"}
+MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
+COM_BOUND = 1e-8  # [m]
+#: A whole bundled scenario and a shortened cooperative one, with their overrides.
+SCENARIOS = {"sixdof_basic": {}, "coop_basic": {"simulation__duration": 0.5}}
+
+#: Run in a fresh interpreter without the compiled module; "always" shows every warn() call.
+WITHOUT_COMPILED = """
+import json, sys, warnings
+sys.modules["gjmctl._rk4"] = None
+warnings.simplefilter("always")
+import gjmctl
+name, output, overrides = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+gjmctl.run_scenario(name, output=output, **overrides)
+"""
+
+
+def _python_backend_run(name: str, overrides: dict, output: Path) -> tuple[gjmctl.RunRecord, str]:
+    """The scenario's record on the Python backend, and the interpreter's stderr."""
+    done = subprocess.run(
+        [sys.executable, "-c", WITHOUT_COMPILED, name, str(output), json.dumps(overrides)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    return gjmctl.load_run(output), done.stderr
+
+
+@pytest.fixture(scope="module", params=sorted(SCENARIOS))
+def python_run(request, tmp_path_factory) -> tuple[str, gjmctl.RunRecord, str]:
+    name = request.param
+    output = tmp_path_factory.mktemp("python_backend") / f"{name}.npz"
+    return (name, *_python_backend_run(name, SCENARIOS[name], output))
+
+
+def test_a_scenario_runs_without_the_compiled_module(python_run):
+    _, record, stderr = python_run
+    assert record.complete, record.meta["status"]
+    assert stderr.count("CompiledLoopWarning") == 1, stderr
+    cause = "ModuleNotFoundError: import of gjmctl._rk4 halted; None in sys.modules"
+    assert f"gjmctl._rk4 is not available ({cause})" in stderr
+
+
+def test_both_backends_record_the_same_run(python_run):
+    pytest.importorskip("gjmctl._rk4")
+    name, python, _ = python_run
+    compiled = gjmctl.run_scenario(name, **SCENARIOS[name])
+    assert compiled.steps == python.steps
+    assert set(compiled.channels) == set(python.channels)
+    for channel, expected in compiled.channels.items():
+        actual = python[channel]
+        assert actual.shape == expected.shape, channel
+        if channel in NOISE:
+            continue
+        assert np.array_equal(np.isnan(actual), np.isnan(expected)), channel
+        finite = ~np.isnan(expected)
+        scale = np.abs(expected[finite]).max(initial=0.0)
+        deviation = np.abs(actual[finite] - expected[finite]).max(initial=0.0)
+        assert deviation <= RELATIVE * max(scale, 1e-300), (channel, deviation, scale)
+    for record in (python, compiled):
+        for channel in ("momentum_linear", "momentum_angular"):
+            assert np.abs(record[channel]).max() < MOMENTUM_BOUND, channel
+        com = record["center_of_mass"]
+        assert np.abs(com - com[0]).max() < COM_BOUND
+
+
+def test_without_the_module_the_loop_is_python_and_warns_once(monkeypatch):
+    monkeypatch.setattr(gjmctl.plant, "HeldTorqueRK4", None)
+    monkeypatch.setattr(gjmctl.plant, "_COMPILED_MISSING", "ImportError: test", raising=False)
+    gjmctl.plant._warn_python_loop.cache_clear()
+    model = gjmctl.load_robot("planar3").model
+    with pytest.warns(gjmctl.plant.CompiledLoopWarning, match=r"ImportError: test") as caught:
+        loops = [held_torque_loop(model, "planar3") for _ in range(3)]
+    assert len(caught) == 1
+    assert all(isinstance(loop, PythonHeldTorqueRK4) for loop in loops)
+    gjmctl.plant._warn_python_loop.cache_clear()
+
+
+def test_a_model_with_non_finite_dynamics_is_a_model_error():
+    """pin.aba itself non-finite (a massless leaf body): the model is at fault, not the build."""
+    robot = gjmctl.load_robot("planar3")
+    model = robot.model.copy()
+    model.inertias[model.njoints - 1] = pin.Inertia.Zero()
+    with pytest.raises(ModelError, match="non-finite accelerations") as caught:
+        held_torque_loop(model, "a massless planar3")
+    assert "reinstall" not in str(caught.value)
