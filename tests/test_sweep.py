@@ -1,4 +1,5 @@
-"""Sweeps (gjmctl/sweep.py): same results as single runs, resuming, failures, lost workers.
+"""Running sweeps (gjmctl/sweep/runner.py): same results as single runs, resuming, failures,
+lost workers, the command line.
 
 Every sweep here runs a SHORT planar3 scenario (stationary target, 2 s
 simulated, about 0.1 s of wall time a point) or a LONGER one (8 s, about
@@ -25,16 +26,7 @@ import pytest
 
 import gjmctl
 from gjmctl.__main__ import main
-from gjmctl.record import RunRecord
-from gjmctl.sweep import (
-    SweepError,
-    expand,
-    metrics,
-    parse_values,
-    run_point,
-    settling_time,
-    sweep,
-)
+from gjmctl.sweep import SweepError, expand, metrics, run_point, sweep
 
 SHORT = """
 name = "short"
@@ -254,91 +246,6 @@ def test_killed_worker_loses_no_point(scenario_files, tmp_path: Path) -> None:
     assert len(list((tmp_path / "runs").glob("*.npz"))) == 8
     lost = {key.removeprefix("gjmctl-point-") for key in killed["keys"]}
     assert lost <= {row["id"] for row in table}
-
-
-# --- fields and values --------------------------------------------------------------------------
-
-
-def test_unknown_field_lists_the_valid_ones(scenario_files, tmp_path: Path) -> None:
-    with pytest.raises(gjmctl.UnknownNameError, match=r"controller\.kp") as caught:
-        sweep(scenario_files["short"], {"controller.kp": "1,2"}, tmp_path, progress=False)
-    assert "controller.kL" in caught.value.valid
-    assert "initial.theta" in str(caught.value)
-
-
-@pytest.mark.parametrize(
-    ("text", "match"),
-    [
-        ("random", "sample count"),
-        ("random:x", "sample count"),
-        ("random:0", "sample count"),
-        ("random:5:seed=one", "not an integer"),
-        ("random:5:sed=1", "unknown option"),
-        ("random:5:seed", "unknown option"),
-        ("random:5:seed=1:seed=2", "twice"),
-        ("random:5:low=1:high=0", "low < high"),
-        ("random:5:spread=0.1:low=0", "not both"),
-    ],
-)
-def test_bad_random_form(scenario_files, tmp_path: Path, text: str, match: str) -> None:
-    with pytest.raises(SweepError, match=match):
-        sweep(scenario_files["short"], {"initial.theta": text}, tmp_path, progress=False)
-
-
-@pytest.mark.parametrize(
-    ("field", "text", "match"),
-    [
-        ("controller.kL", "1e4,,2e4", "empty value"),
-        ("controller.kL", "__import__('os')", "cannot read"),
-        ("controller.kL", "[1,2", "unbalanced"),
-        ("initial.theta", "1,2", "wrong type"),
-        ("controller.kL", "fast", "wrong type"),
-        ("controller.law", "pid", "valid values"),
-        ("robot.model", "random:3", "numeric fields only"),
-    ],
-)
-def test_bad_values(scenario_files, field: str, text: str, match: str) -> None:
-    scenario = gjmctl.load_scenario(scenario_files["short"])
-    with pytest.raises(SweepError, match=match):
-        expand(scenario, {field: text})
-
-
-def test_values_are_parsed_as_data(scenario_files) -> None:
-    scenario = gjmctl.load_scenario(scenario_files["short"])
-    assert parse_values(scenario, "controller.kL", "1e4, 5e4,100000") == [1e4, 5e4, 1e5]
-    assert parse_values(scenario, "initial.theta", "[0,0,0],[0.1, 0.2, 0.3]") == [
-        [0.0, 0.0, 0.0],
-        [0.1, 0.2, 0.3],
-    ]
-    assert parse_values(scenario, "controller.law", "transpose,inverse") == ["transpose", "inverse"]
-    uniform = parse_values(scenario, "initial.theta", "random:50:seed=1")
-    assert uniform == parse_values(scenario, "initial.theta", "random:50:seed=1")
-    assert uniform != parse_values(scenario, "initial.theta", "random:50:seed=2")
-    samples = np.array(uniform)
-    assert samples.shape == (50, 3)
-    assert np.abs(samples).max() <= np.pi and np.abs(samples).max() > 2.5
-    around = np.array(parse_values(scenario, "initial.theta", "random:50:seed=1:spread=0.05"))
-    assert np.abs(around - [-0.8, 1.5, 0.8]).max() <= 0.05
-    gains = parse_values(scenario, "controller.kL", "random:20:low=1e4:high=2e4")
-    assert all(isinstance(gain, float) and 1e4 <= gain <= 2e4 for gain in gains)
-    assert len(parse_values(scenario, "initial.theta_dot", "random:2:low=-0.1:high=0.1")[0]) == 3
-    grid = expand(scenario, {"controller.kL": "1,2,3", "initial.theta": "random:4"})
-    assert len(grid) == 12 and len({point.id for point in grid}) == 12
-    swapped = expand(scenario, {"initial.theta": "random:4", "controller.kL": "1,2,3"})
-    assert {point.id for point in swapped} == {point.id for point in grid}
-
-
-def test_settling_time() -> None:
-    time_ = np.arange(6) * 0.1
-    norms = np.array([1.0, 0.5, 0.005, 0.02, 0.009, 0.001])
-    error = np.stack([norms, np.zeros(6), np.zeros(6)], axis=1)
-    record = RunRecord({"time": time_, "position_error": error}, {"complete": True})
-    assert settling_time(record) == pytest.approx(0.4)  # band 1 % of 1 m = 0.01 m
-    assert settling_time(record, relative=0.0, absolute=0.05) == pytest.approx(0.2)
-    assert math.isnan(settling_time(record, relative=0.0, absolute=1e-4))
-    assert settling_time(record, relative=2.0) == 0.0
-    record.meta["complete"] = False
-    assert math.isnan(settling_time(record))
 
 
 # --- command line -------------------------------------------------------------------------------

@@ -1,0 +1,55 @@
+"""Sweeps: many independent runs of one scenario, on Dask distributed.
+
+:func:`sweep` expands a grid over scenario fields, runs every point as its own
+simulation (:func:`gjmctl.run_scenario` with ``section__key``
+overrides) on Dask process workers, and writes a results table with one row
+per point. ``gjmctl sweep`` is the same from the command line.
+
+One module per concern:
+
+* :mod:`gjmctl.sweep.values` — the fields a sweep may set and the value
+  language (numbers, lists, words, ``random:``), each field keeping its type;
+* :mod:`gjmctl.sweep.metrics` — the headline numbers of a point's record;
+* :mod:`gjmctl.sweep.runner` — points and their ids, one point on a worker,
+  the Dask orchestration, resuming and failures;
+* :mod:`gjmctl.sweep.table` — the results table (also as a pandas DataFrame)
+  and the files of a sweep folder.
+"""
+
+from gjmctl.exceptions import SweepError
+from gjmctl.sweep.metrics import (
+    METRICS,
+    SETTLING_ABSOLUTE,
+    SETTLING_RELATIVE,
+    SweepMetrics,
+    metrics,
+    settling_time,
+)
+from gjmctl.sweep.runner import PointResult, SweepPoint, expand, point_id, run_point, sweep
+from gjmctl.sweep.table import FORMAT, STATUSES, SweepTable, load_sweep
+from gjmctl.sweep.values import RANDOM_KEYS, FieldKind, field_kind, fields, parse_values
+
+__all__ = [
+    "FORMAT",
+    "METRICS",
+    "RANDOM_KEYS",
+    "SETTLING_ABSOLUTE",
+    "SETTLING_RELATIVE",
+    "STATUSES",
+    "FieldKind",
+    "PointResult",
+    "SweepError",
+    "SweepMetrics",
+    "SweepPoint",
+    "SweepTable",
+    "expand",
+    "field_kind",
+    "fields",
+    "load_sweep",
+    "metrics",
+    "parse_values",
+    "point_id",
+    "run_point",
+    "settling_time",
+    "sweep",
+]

@@ -1,0 +1,150 @@
+"""Sweep tables and folders (gjmctl/sweep/table.py): pandas, folders written before the split.
+
+``fixtures/legacy/sweep_v1`` was written by ``gjmctl sweep sixdof_fast_wrist
+--set controller.kL=1e4,2e4,4e4 --set simulation.duration=0.3 --workers 1``
+before the package was split: kL = 1e4 diverged (failed), the other two are
+done, and all three left a row file and a (partial or whole) record. The
+tests work on a copy of it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gjmctl
+from gjmctl.exceptions import MissingDependencyError
+from gjmctl.sweep import METRICS, SweepTable, load_sweep, metrics, sweep
+
+LEGACY = Path(__file__).parent / "fixtures" / "legacy" / "sweep_v1"
+LEGACY_SETS = {"controller.kL": "1e4,2e4,4e4", "simulation.duration": "0.3"}
+#: kL = 1e4 (diverged), 2e4, 4e4, in grid order.
+LEGACY_IDS = ("c9ec8e0857c71b55", "241c3c944f7c4059", "2ca563815c331340")
+#: A re-run point against the row main wrote (same code path, reordered arithmetic allowed).
+RTOL = 1e-9
+
+
+@pytest.fixture
+def legacy(tmp_path: Path) -> Path:
+    """A copy of the legacy sweep folder (the fixture itself is never written)."""
+    return Path(shutil.copytree(LEGACY, tmp_path / "sweep_v1"))
+
+
+def _mtimes(directory: Path) -> dict[str, int]:
+    return {path.name: path.stat().st_mtime_ns for path in (directory / "runs").iterdir()}
+
+
+def test_legacy_folder_loads(legacy: Path) -> None:
+    table = load_sweep(legacy)
+    assert table.points == len(table) == 3
+    assert table.parameters == ("controller.kL", "simulation.duration")
+    assert table.columns == (
+        "id",
+        "status",
+        "controller.kL",
+        "simulation.duration",
+        *METRICS,
+        "message",
+        "record",
+    )
+    assert tuple(table.column("id")) == LEGACY_IDS
+    assert table.column("status") == ["failed", "done", "done"]
+    assert table.column("controller.kL") == [1e4, 2e4, 4e4]
+    assert "diverged" in table[0]["message"]
+    assert all(math.isnan(value) for value in table.column("settling_time"))  # JSON null
+    for index, row in enumerate(table):
+        record = table.record(index)
+        assert record.complete == (row["status"] == "done")
+        again = metrics(record)._asdict()
+        for name in ("final_position_error", "peak_torque", "simulated_time"):
+            assert again[name] == row[name], name
+
+
+def test_legacy_folder_plots(legacy: Path, tmp_path: Path) -> None:
+    figure = gjmctl.plot_sweep(legacy, "controller.kL", "final_position_error", tmp_path / "kL.png")
+    assert (tmp_path / "kL.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (axes,) = figure.axes
+    assert axes.get_title() == "sweep_v1: 2 done, 1 failed (not shown)"
+    xs, ys = axes.lines[0].get_data()
+    np.testing.assert_array_equal(xs, [2e4, 4e4])
+    np.testing.assert_array_equal(ys, load_sweep(legacy).column("final_position_error")[1:])
+
+
+def test_legacy_folder_resumes(legacy: Path, tmp_path: Path) -> None:
+    # The scenario text the folder was swept with (sweep.json keeps it): ids hash it.
+    scenario = tmp_path / "sixdof_fast_wrist.toml"
+    scenario.write_text(json.loads((legacy / "sweep.json").read_text())["scenario_text"])
+    before = load_sweep(legacy)
+    files = _mtimes(legacy)
+    resumed = sweep(scenario, LEGACY_SETS, legacy, workers=1, progress=False)
+    assert _mtimes(legacy) == files  # every point has its row: nothing ran
+    assert resumed.rows == before.rows
+    assert json.loads((legacy / "sweep.json").read_text())["points"] == list(LEGACY_IDS)
+
+    gone = LEGACY_IDS[1]
+    (legacy / "runs" / f"{gone}.json").unlink()
+    rerun = sweep(scenario, LEGACY_SETS, legacy, workers=1, progress=False)
+    after = _mtimes(legacy)
+    changed = {name for name in files if after.get(name) != files[name]}
+    assert changed == {f"{gone}.json", f"{gone}.npz"}  # exactly that point ran again
+    assert [row["id"] for row in rerun] == list(LEGACY_IDS)
+    old, new = before[1], rerun[1]
+    assert new["status"] == "done" and new["message"] == ""
+    assert new["controller.kL"] == old["controller.kL"] == 2e4
+    assert new["simulated_time"] == old["simulated_time"]
+    for name in ("final_position_error", "final_orientation_error"):
+        assert math.isclose(new[name], old[name], rel_tol=RTOL), name
+    assert rerun[0] == before[0] and rerun[2] == before[2]
+
+
+def test_to_pandas(legacy: Path) -> None:
+    table = load_sweep(legacy)
+    frame = table.to_pandas()
+    assert list(frame.columns) == list(table.columns)
+    assert len(frame) == 3
+    assert list(frame["id"]) == list(LEGACY_IDS)
+    assert frame["controller.kL"].dtype == np.float64
+    assert frame["settling_time"].dtype == np.float64 and frame["settling_time"].isna().all()
+    assert frame.loc[frame["status"] == "done", "controller.kL"].tolist() == [2e4, 4e4]
+    np.testing.assert_array_equal(
+        frame["final_position_error"], table.column("final_position_error")
+    )
+
+
+def test_to_pandas_keeps_parameter_types(tmp_path: Path) -> None:
+    rows = tuple(
+        {
+            "id": f"{robots}",
+            "status": "done",
+            "coop.robots": robots,
+            "initial.theta": [0.1 * robots, 0.0],
+            "controller.law": "transpose",
+            **dict.fromkeys(METRICS, 1.0),
+            "settling_time": math.nan,
+            "message": "",
+            "record": "",
+        }
+        for robots in (2, 3)
+    )
+    table = SweepTable(tmp_path, ("coop.robots", "initial.theta", "controller.law"), rows, 2)
+    frame = table.to_pandas()
+    assert frame["coop.robots"].dtype == np.int64
+    assert frame["initial.theta"].tolist() == [[0.2, 0.0], [0.30000000000000004, 0.0]]
+    assert frame["controller.law"].tolist() == ["transpose", "transpose"]
+    assert all(frame[name].dtype == np.float64 for name in METRICS)
+    empty = SweepTable(tmp_path, ("coop.robots",), (), 2).to_pandas()
+    assert list(empty.columns) == ["id", "status", "coop.robots", *METRICS, "message", "record"]
+    assert len(empty) == 0
+
+
+def test_to_pandas_without_pandas(legacy: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas raises ImportError
+    with pytest.raises(MissingDependencyError, match=r"pip install pandas.*gjmctl\[pandas\]"):
+        load_sweep(legacy).to_pandas()
+    assert issubclass(MissingDependencyError, gjmctl.GjmctlError)
