@@ -20,6 +20,7 @@ import pytest
 
 import gjmctl
 from gjmctl.exceptions import MissingDependencyError
+from gjmctl.sim.spec import load_scenario
 from gjmctl.sweep import METRICS, SweepTable, load_sweep, metrics, sweep
 
 LEGACY = Path(__file__).parent / "fixtures" / "legacy" / "sweep_v1"
@@ -77,9 +78,11 @@ def test_legacy_folder_plots(legacy: Path, tmp_path: Path) -> None:
 
 
 def test_legacy_folder_resumes(legacy: Path, tmp_path: Path) -> None:
-    # The scenario text the folder was swept with (sweep.json keeps it): ids hash it.
-    scenario = tmp_path / "sixdof_fast_wrist.toml"
-    scenario.write_text(json.loads((legacy / "sweep.json").read_text())["scenario_text"])
+    # Today's bundled scenario: its description was reworded since the folder was written
+    # (ids hash the text), so resuming maps it to the text sweep.json keeps.
+    scenario = "sixdof_fast_wrist"
+    stored = json.loads((legacy / "sweep.json").read_text())["scenario_text"]
+    assert load_scenario(scenario).text != stored
     before = load_sweep(legacy)
     files = _mtimes(legacy)
     resumed = sweep(scenario, LEGACY_SETS, legacy, workers=1, progress=False)
@@ -148,3 +151,13 @@ def test_to_pandas_without_pandas(legacy: Path, monkeypatch: pytest.MonkeyPatch)
     with pytest.raises(MissingDependencyError, match=r"pip install pandas.*gjmctl\[pandas\]"):
         load_sweep(legacy).to_pandas()
     assert issubclass(MissingDependencyError, gjmctl.GjmctlError)
+
+
+def test_resuming_maps_only_a_reworded_scenario(legacy: Path) -> None:
+    from gjmctl.sweep.runner import resumed_scenario
+
+    stored = json.loads((legacy / "sweep.json").read_text())["scenario_text"]
+    reworded = load_scenario("sixdof_fast_wrist")
+    assert resumed_scenario(legacy, reworded).text == stored
+    changed = reworded.with_overrides({"simulation.period": 0.005})
+    assert resumed_scenario(legacy, changed) is changed  # another spec: new ids, new runs

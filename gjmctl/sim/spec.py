@@ -23,7 +23,7 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import tomli_w
 import tomllib
@@ -130,18 +130,41 @@ def fields() -> dict[str, str]:
     }
 
 
-def field_type(name: str) -> Any:
-    """The declared type of field ``section.key`` (e.g. ``int``, ``float``, ``str``).
+class FieldInfo(NamedTuple):
+    """What one scenario field ``section.key`` takes."""
+
+    kind: Any
+    """Its declared type: ``float``, ``int``, ``str``, a ``tuple[...]`` or ``Any`` (a gain)."""
+    description: str
+    """The expected value in words, for messages."""
+    choices: tuple[str, ...]
+    """The valid words of a string field with a fixed set of them (else empty)."""
+
+
+def field_info(name: str) -> FieldInfo:
+    """The declared type, description and choices of field ``section.key``.
 
     Raises:
         UnknownNameError: Not a scenario field (the valid ones are listed).
     """
     section, _, key = name.partition(".")
     cls = SECTIONS.get(section)
-    hints = typing.get_type_hints(cls) if cls is not None else {}
-    if key not in hints:
+    specs = {f.name: f for f in dataclasses.fields(cls)} if cls is not None else {}
+    if key not in specs:
         raise UnknownNameError("scenario field", name, fields())
-    return _declared(hints[key])
+    meta = specs[key].metadata
+    return FieldInfo(
+        _declared(typing.get_type_hints(cls)[key]), meta["doc"], tuple(meta["choices"])
+    )
+
+
+def field_type(name: str) -> Any:
+    """The declared type of field ``section.key`` (e.g. ``int``, ``float``, ``str``).
+
+    Raises:
+        UnknownNameError: Not a scenario field (the valid ones are listed).
+    """
+    return field_info(name).kind
 
 
 def bundled_scenarios() -> dict[str, Path]:

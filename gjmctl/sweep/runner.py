@@ -30,6 +30,7 @@ Where records are saved
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -47,7 +48,7 @@ from typing import Any, NamedTuple
 from gjmctl.exceptions import DivergenceError, GjmctlError, SweepError
 from gjmctl.record import RunRecord
 from gjmctl.sim import run_scenario
-from gjmctl.sim.spec import Scenario, load_scenario
+from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
 from gjmctl.sweep.metrics import SweepMetrics, metrics
 from gjmctl.sweep.table import FORMAT, SweepTable, jsonable, read_row, write_table, write_text
 from gjmctl.sweep.values import axis_values
@@ -93,6 +94,26 @@ def expand(scenario: Scenario, sets: Mapping[str, Sequence[Any] | str | float]) 
         point = SweepPoint(point_id(parameters, text_hash), parameters)
         points.setdefault(point.id, point)
     return list(points.values())
+
+
+def resumed_scenario(directory: Path, scenario: Scenario) -> Scenario:
+    """The scenario with the text of an earlier sweep in ``directory`` when only words differ.
+
+    Point ids hash the scenario text. When the folder holds a sweep of a
+    scenario whose text differs from ``scenario``'s only in comments and its
+    ``description`` (the same spec otherwise), that sweep's text is kept, so
+    its points keep their ids and resume instead of running again.
+    """
+    try:
+        stored = json.loads((directory / "sweep.json").read_text(encoding="utf-8"))
+        text = stored["scenario_text"]
+        earlier = parse_scenario(text, scenario.path)
+    except (OSError, ValueError, KeyError, TypeError, GjmctlError):
+        return scenario
+    if text == scenario.text:
+        return scenario
+    same = {**earlier.to_dict(), "description": None} == {**scenario.to_dict(), "description": None}
+    return dataclasses.replace(scenario, text=text) if same else scenario
 
 
 def point_id(parameters: Mapping[str, Any], scenario_hash: str = "") -> str:
@@ -210,6 +231,7 @@ def sweep(
             directory or an unreachable scheduler.
     """
     scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    scenario = resumed_scenario(Path(output_dir), scenario)
     points = expand(scenario, sets)
     if workers is not None and scheduler is not None:
         raise SweepError("workers applies to the local cluster; with a scheduler, it has its own")

@@ -27,13 +27,15 @@ from __future__ import annotations
 import json
 import math
 import re
+import typing
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from gjmctl.exceptions import SweepError, UnknownNameError
-from gjmctl.scenario import CHOICES, NUMBER, SCHEMA, Scenario
+from gjmctl.sim.spec import Scenario, field_info
+from gjmctl.sim.spec import fields as spec_fields
 
 RANDOM_KEYS = ("seed", "low", "high", "spread")
 _RANDOM_FORM = "random:N[:seed=S][:low=A:high=B | :spread=D]"
@@ -56,22 +58,36 @@ class FieldKind(NamedTuple):
         return int in self.types and float not in self.types
 
 
+NUMBER = (int, float)
+
+
 def fields() -> list[str]:
-    """Every field a sweep can set, as ``section.key``."""
-    return [f"{section}.{key}" for section, keys in SCHEMA.items() if section for key in keys]
+    """Every field a sweep can set, as ``section.key``: the scenario spec's fields."""
+    return list(spec_fields())
 
 
 def field_kind(field: str) -> FieldKind:
-    """The types, description and choices of a ``section.key`` field of the scenario schema.
+    """The Python types, description and choices of a ``section.key`` field of the spec.
 
     Raises:
         UnknownNameError: Not one of :func:`fields` (lists the valid ones).
     """
-    section, _, key = field.partition(".")
-    if not section or key not in SCHEMA.get(section, {}):
-        raise UnknownNameError("field", field, fields(), "the sweep")
-    types, _, description = SCHEMA[section][key]
-    return FieldKind(tuple(types), description, tuple(CHOICES.get((section, key), ())))
+    try:
+        info = field_info(field)
+    except UnknownNameError:
+        raise UnknownNameError("field", field, fields(), "the sweep") from None
+    return FieldKind(_python_types(info.kind), info.description, info.choices)
+
+
+def _python_types(kind: Any) -> tuple[type, ...]:
+    """The types a sweep value of a field of declared type ``kind`` may have."""
+    if kind is float:
+        return NUMBER
+    if kind in (int, str):
+        return (kind,)
+    if typing.get_origin(kind) is tuple:
+        return (list,)
+    return (*NUMBER, list)  # a gain: a number, a diagonal or a matrix
 
 
 def axis_values(scenario: Scenario, field: str, spec: Sequence[Any] | str | float) -> list[Any]:
