@@ -45,8 +45,8 @@ from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 from gjmctl.pose_error import pose_error, saturate_orientation, saturate_position
 from gjmctl.reference import ExplicitModel
-from gjmctl.sim.spec import load_scenario
 from gjmctl.sim import build, run_scenario
+from gjmctl.sim.spec import load_scenario
 from gjmctl.trajectory import StraightLine
 
 TARGET_EXPLICIT_OVER_LAW = 20.0  # at least

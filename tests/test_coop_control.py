@@ -19,11 +19,10 @@ from gjmctl.coop import OBJECT_531, GraspError, RobotIndexError, ShareError, ass
 from gjmctl.coop.control import DistributedLaw, measure
 from gjmctl.coop.faults import Fault, check_faults
 from gjmctl.coop.plant import CoopTorquePlant
-from gjmctl.exceptions import FaultError
+from gjmctl.exceptions import FaultError, ScenarioError
 from gjmctl.plant import PlantState
-from gjmctl.exceptions import ScenarioError
-from gjmctl.sim.spec import load_scenario, parse_scenario
 from gjmctl.sim import run_scenario
+from gjmctl.sim.spec import load_scenario, parse_scenario
 from gjmctl.trajectory import StationaryTarget
 
 GAINS = dict(kL=3e4, kA=3e4, KL=[2e3, 2e3], KA=2e3)

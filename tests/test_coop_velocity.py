@@ -20,8 +20,8 @@ from gjmctl.coop.control import DistributedLaw, measure
 from gjmctl.coop.two_rate import share_model
 from gjmctl.exceptions import GjmctlError
 from gjmctl.pose import Pose
-from gjmctl.sim.spec import load_scenario, parse_scenario
 from gjmctl.sim import build, run_scenario
+from gjmctl.sim.spec import load_scenario, parse_scenario
 
 WRENCH = np.array([30.0, -20.0, 0.0, 0.0, 0.0, 15.0])  # [F; τ] on the object [N, N·m]
 PLANAR = [0, 1, 5]
@@ -160,15 +160,15 @@ def test_momentum_stays_zero_without_external_wrench():
     ("replacement", "message"),
     [
         (("rate_period = 0.001", "rate_period = 0.003"), "must divide period T"),
-        (("rate_period = 0.001", "rate_period = 0.0"), "rate_period T1"),
+        (("rate_period = 0.001", "rate_period = 0.0"), r"rate_period = 0\.0; expected the servo"),
         (("rate_period = 0.001\n", ""), "needs rate_period"),
         (
             ("observer_time_constant = 1.0", "observer_time_constant = 0.0"),
-            "time_constant Tf must be a positive",
+            r"observer time constant Tf in s \(positive and finite\)",
         ),
         (
             ("observer_time_constant = 1.0", "object_wrench = [1.0, 2.0]"),
-            "object_wrench needs 6 numbers",
+            r"object_wrench = \[1\.0, 2\.0\]; .*\(6 numbers, got 2\)",
         ),
         (
             ("observer_time_constant = 1.0", 'faults = [{ robot = 2, time = 2.5, mode = "limp" }]'),
@@ -185,6 +185,5 @@ def test_momentum_stays_zero_without_external_wrench():
     ],
 )
 def test_bad_velocity_servo_settings(replacement, message):
-    scenario = variant_text("coop_velocity", replacement)
-    with pytest.raises(GjmctlError, match=message):
-        build(scenario)
+    with pytest.raises(GjmctlError, match=message):  # when read, or else when built
+        build(variant_text("coop_velocity", replacement))

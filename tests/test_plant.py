@@ -13,8 +13,8 @@ import gjmctl.plant
 from gjmctl._rk4 import HeldTorqueRK4
 from gjmctl.exceptions import ModelError
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, rk4_step
-from gjmctl.sim.spec import parse_scenario
 from gjmctl.sim import run_scenario
+from gjmctl.sim.spec import parse_scenario
 
 THEOREM_1 = """
 [robot]

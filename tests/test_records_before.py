@@ -7,7 +7,8 @@ sampled value within 1e-9 of that largest magnitude. A 1e-14 perturbation of the
 start moves the channels by at most 3e-11 of their maxima, so 1e-9 leaves room
 for reordered floating-point arithmetic and nothing else. The channels that are
 rounding noise by design keep absolute bounds instead: total momentum below
-1e-8, and the centre-of-mass drift below ten times its pinned value (or 1e-10 m).
+1e-8 (where the pinned run kept it there), and the centre-of-mass drift below
+ten times its pinned value (or 1e-10 m).
 """
 
 from __future__ import annotations
@@ -23,8 +24,10 @@ FIXTURES = Path(__file__).parent / "fixtures" / "before"
 SCENARIOS = sorted(path.stem for path in FIXTURES.glob("*.npz"))
 #: Relative tolerance against each channel's largest magnitude (see the module docstring).
 RELATIVE = 1e-9
-#: Channels compared by an absolute bound rather than against the pinned rows.
-NOISE = {"momentum_linear", "momentum_angular", "center_of_mass"}
+#: Total momentum: rounding noise (an absolute bound) where the pinned run kept it below
+#: MOMENTUM_BOUND; where it did not (integration error of fast or diverging motion:
+#: singularity_transpose, coop_singular, sixdof_fast_wrist) it is compared like any channel.
+MOMENTUM = {"momentum_linear", "momentum_angular"}
 MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
 
 
@@ -55,15 +58,16 @@ def test_record_matches_the_pinned_one(name: str) -> None:
         actual = np.asarray(record[channel], dtype=float)[index]
         expected = fixture[f"rows/{channel}"]
         assert actual.shape == expected.shape, channel
-        if channel in NOISE:
+        if channel == "center_of_mass":
+            continue
+        if channel in MOMENTUM and float(fixture[f"scale/{channel}"]) < MOMENTUM_BOUND:
+            assert np.abs(record[channel]).max() < MOMENTUM_BOUND, channel
             continue
         scale = float(fixture[f"scale/{channel}"])
         assert np.array_equal(np.isnan(actual), np.isnan(expected)), channel
         finite = ~np.isnan(expected)
         deviation = np.abs(actual[finite] - expected[finite]).max(initial=0.0)
         assert deviation <= RELATIVE * max(scale, 1e-300), (channel, deviation, scale)
-    for channel in ("momentum_linear", "momentum_angular"):
-        assert np.abs(record[channel]).max() < MOMENTUM_BOUND, channel
     com = np.asarray(record["center_of_mass"])
     drift = np.abs(com - com[0]).max()
     assert drift <= max(10.0 * float(fixture["com_drift"]), 1e-10)

@@ -8,8 +8,8 @@ import pytest
 
 import gjmctl
 from gjmctl.exceptions import ScenarioError
-from gjmctl.sim.spec import bundled_scenarios, load_scenario, parse_scenario
 from gjmctl.sim import build
+from gjmctl.sim.spec import bundled_scenarios, load_scenario, parse_scenario
 
 MINIMAL = """
 [robot]

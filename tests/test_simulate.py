@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gjmctl.record import load_run
 from gjmctl.exceptions import DivergenceError
+from gjmctl.record import load_run
 from gjmctl.sim import run_scenario
 
 

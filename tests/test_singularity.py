@@ -19,8 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gjmctl.exceptions import GjmctlError
-from gjmctl.exceptions import DivergenceError
+from gjmctl.exceptions import DivergenceError, GjmctlError
 from gjmctl.sim import run_scenario
 
 TRANSPOSE_TORQUE_BOUND = 2.0e3  # N·m, peak |τ| of the transpose law
