@@ -23,7 +23,10 @@ execute_process(
 find_package(pybind11 REQUIRED CONFIG)
 
 # Two translation units, compiled in parallel: the Pinocchio side and the
-# pybind11 bindings (see native/held_torque_rk4.hpp).
+# pybind11 bindings (see native/held_torque_rk4.hpp). No link-time
+# optimization and -O2: the arithmetic that matters is in libpinocchio, and
+# both would only lengthen the build (measured: same RK4 step time).
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_rk4 native/module.cpp native/held_torque_rk4.cpp)
 target_compile_features(_rk4 PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
@@ -31,7 +34,7 @@ target_compile_features(_rk4 PRIVATE cxx_std_17)
 # module instantiates none of Pinocchio's algorithms itself.
 target_link_libraries(_rk4 PRIVATE pinocchio::pinocchio_default)
 # The deprecation warnings come from inside Pinocchio's headers.
-target_compile_options(_rk4 PRIVATE -Wno-deprecated-declarations)
+target_compile_options(_rk4 PRIVATE -O2 -Wno-deprecated-declarations)
 # Installed, the module sits in <site-packages>/gjmctl, the pin wheel's
 # libraries in <site-packages>/cmeel.prefix/lib (`import pinocchio`, done by
 # gjmctl.plant first, has loaded them already).
