@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tomllib
 import types
 import typing
 from dataclasses import dataclass
@@ -26,7 +27,6 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import tomli_w
-import tomllib
 
 from gjmctl.exceptions import ScenarioError, UnknownNameError
 from gjmctl.models import bundled_dir
