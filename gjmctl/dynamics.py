@@ -1,4 +1,4 @@
-"""Dynamics quantities of a free-floating robot at one state (method.md §2).
+"""Dynamics quantities of a free-floating robot at one state (docs/theory.md#pinocchio-route).
 
 A :class:`State` is one configuration ``q`` and velocity ``v`` of the Pinocchio
 model (free-flyer base first, then the arm joints). It computes each quantity
@@ -10,14 +10,8 @@ at most once, from a single kinematics update:
   zero-momentum base twist, the GJM, the reduced inertia and the reduced bias
   all follow.
 
-Speed (docs/performance.md): everything but ``M``, the frame placement, the
-frame Jacobian and ``X`` is computed on first use and cached by a lock-free
-descriptor (:class:`_cached`; ``functools.cached_property`` takes a lock on
-Python 3.11). ``M_bb`` is a spatial inertia (symmetric positive definite: the
-base has positive mass and inertia, ``Robot`` checks it), so ``X`` comes from
-Eigen's Cholesky factorization through eigenpy, which Pinocchio's Python
-bindings are built on: the same exact solve as ``np.linalg.solve`` without its
-~10 µs of Python-side checks.
+Everything but ``M``, the frame pose, the frame Jacobian and ``X`` is
+computed on first use (``functools.cached_property``).
 
 Conventions: ``q = [p_B, quat_B (x, y, z, w), θ]``; ``v = [v_B, ω_B, θ̇]`` with
 the base twist in the base's LOCAL frame (Pinocchio's free flyer). Controlled
@@ -32,10 +26,8 @@ transform of the centroidal momentum ``A_g v``. Hence both vanish together and
 
 from __future__ import annotations
 
-import math
-import threading
-from collections.abc import Callable
-from typing import Any, Generic, NamedTuple, TypeVar
+from functools import cached_property
+from typing import NamedTuple
 
 import eigenpy
 import numpy as np
@@ -46,60 +38,13 @@ PLANAR_ROWS = (0, 1, 5)
 #: Rows kept by a spatial task: all six.
 SPATIAL_ROWS = (0, 1, 2, 3, 4, 5)
 
-# Looked up once: each attribute access on a Pinocchio enum costs a Python call.
-_WORLD = pin.Convention.WORLD
-_LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
-
-
-_T = TypeVar("_T")
-
-
-class _Solvers(threading.local):
-    """Eigen factorizations (through eigenpy) that every :class:`State` reuses as scratch.
-
-    Refactorizing one object costs less than making a new one (~2 µs each);
-    one set per thread keeps a factorize-then-read pair from being interleaved
-    with another State's.
-    """
-
-    def __init__(self) -> None:
-        self.base = eigenpy.LLT(6)
-        """Cholesky factorization of M_bb."""
-        self.svd = eigenpy.BDCSVD(6, 6, 0)
-        """Singular values only of J* (Eigen resizes it to J*'s shape)."""
-        self.lu = eigenpy.PartialPivLU(6)
-        """Partial-pivoting LU of a square J*."""
-
-
-_SOLVERS = _Solvers()
-
-
-class _cached(Generic[_T]):  # noqa: N801 (used like the decorator it replaces)
-    """A ``functools.cached_property`` without the lock (which Python 3.11 takes on every miss).
-
-    A non-data descriptor: the first access calls the method and stores the
-    result in the instance ``__dict__`` under the same name, so every later
-    access is a plain attribute lookup. Assigning the attribute (as
-    :class:`State` does for a given ``v``) pre-empts the method.
-    """
-
-    def __init__(self, method: Callable[[Any], _T]) -> None:
-        self._method = method
-        self._name = method.__name__
-        self.__doc__ = method.__doc__
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self._name = name
-
-    def __get__(self, instance: object, owner: type | None = None) -> Any:
-        if instance is None:
-            return self
-        value = instance.__dict__[self._name] = self._method(instance)
-        return value
+_IDENTITY = np.eye(3)
+_IDENTITY.setflags(write=False)
+_SINGULAR_VALUES_ONLY = 0  # Eigen's SVD options: compute neither U nor V
 
 
 class Momentum(NamedTuple):
-    """Total momentum of the system about the inertial origin (method.md eq. (2))."""
+    """Total momentum of the system about the inertial origin (eq. (2))."""
 
     linear: np.ndarray
     """P = Σ m_i ṙ_i, shape (3,) [kg·m/s]."""
@@ -108,7 +53,7 @@ class Momentum(NamedTuple):
 
 
 class SingularityMeasures(NamedTuple):
-    """How close the GJM is to losing rank (method.md §9)."""
+    """How close the GJM is to losing rank (§singularity-measures)."""
 
     determinant: float
     """det J* for a square GJM, NaN otherwise [task units]."""
@@ -142,6 +87,12 @@ class State:
     :meth:`gjmctl.Robot.state_from_qv` (any ``q, v``). The arrays it returns
     are computed on first use and cached; do not modify them.
 
+    Threads: a State writes into its robot's one ``pin.Data``, when it is made
+    and whenever it computes a quantity on first use, so two threads must not
+    use states of one :class:`~gjmctl.Robot` at the same time. Give each thread
+    its own robot (:meth:`gjmctl.Robot.copy`). A State's cached values, once
+    computed, are its own arrays.
+
     Args:
         model: Pinocchio model with a free-flyer root joint.
         data: Pinocchio data of ``model``; this state uses it as scratch space.
@@ -168,17 +119,21 @@ class State:
         self._rows = rows
         self.q = q = np.array(q, dtype=float)
         q.setflags(write=False)
-        # One pass: mass matrix, joint placements and world joint Jacobians.
-        # (The binding returns M with its lower triangle filled in.)
-        self.mass_matrix = mass = pin.crba(model, data, q, _WORLD).copy()
+        # One pass: mass matrix, joint placements and world joint Jacobians. The binding
+        # returns a new array holding the full symmetric M (it fills in the lower triangle
+        # that the C++ algorithm leaves out), and copies of the frame placement and Jacobian.
+        self.mass_matrix = mass = pin.crba(model, data, q, pin.Convention.WORLD)
         """Joint-space mass matrix M(q), shape (nv, nv) [kg, kg·m, kg·m²]."""
         mass.setflags(write=False)
-        # The binding returns a copy of data.oMf[frame_id], not a reference into data.
-        self._placement = pin.updateFramePlacement(model, data, frame_id)
-        self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, _LOCAL_WORLD_ALIGNED)
-        # M_bb is symmetric positive definite. (eigenpy returns a (6, 1) solution as shape (6,).)
-        coupling = _SOLVERS.base.compute(mass[:6, :6]).solve(mass[:6, 6:])
-        self.coupling = coupling if coupling.ndim == 2 else coupling.reshape(6, 1)
+        placement = pin.updateFramePlacement(model, data, frame_id)
+        self.frame_pose = FramePose(placement.rotation, placement.translation)
+        """Pose (A_E, p_E) of the controlled frame in I."""
+        self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        # M_bb is a spatial inertia, symmetric positive definite (Robot checks the base):
+        # X from its Cholesky factorization. Kept speed trick: Eigen's LLT (eigenpy); NumPy's
+        # cholesky + two solves cost +90 µs, 23 % of a sixdof_basic period (docs/performance.md).
+        # (eigenpy returns a one-column solution as a vector: hence the reshape.)
+        self.coupling = eigenpy.LLT(mass[:6, :6]).solve(mass[:6, 6:]).reshape(6, -1)
         """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
         if v is not None:
             self.v = np.array(v, dtype=float)
@@ -188,28 +143,23 @@ class State:
         else:
             self._rates = np.zeros(model.nv - 6)
 
-    @_cached
+    @cached_property
     def v(self) -> np.ndarray:
         """Velocity ``[v_B; ω_B; θ̇]``, shape (nv,); built with zero momentum if not given.
 
-        The zero-momentum base twist is ``v_B = −X θ̇`` (method.md eq. (2)).
+        The zero-momentum base twist is ``v_B = −X θ̇`` (eq. (2)).
         """
         rates = self._rates
-        velocity = np.concatenate((self.coupling @ -rates, rates))
+        velocity = np.concatenate((-self.coupling @ rates, rates))
         velocity.setflags(write=False)
         return velocity
-
-    @_cached
-    def frame_pose(self) -> FramePose:
-        """Pose (A_E, p_E) of the controlled frame in I."""
-        return FramePose(self._placement.rotation, self._placement.translation)
 
     @property
     def theta(self) -> np.ndarray:
         """Joint angles θ, shape (n,) [rad]."""
         return self.q[7:]
 
-    @_cached
+    @property
     def theta_dot(self) -> np.ndarray:
         """Joint rates θ̇, shape (n,) [rad/s]."""
         return self.v[6:]
@@ -224,91 +174,87 @@ class State:
         """Placement of the base frame in I."""
         return pin.XYZQUATToSE3(self.q[:7])
 
-    @_cached
+    @cached_property
     def gjm(self) -> np.ndarray:
-        """Generalized Jacobian Matrix J* = J_j − J_b M_bb⁻¹ M_bj (method.md eq. (4)).
+        """Generalized Jacobian Matrix J* = J_j − J_b M_bb⁻¹ M_bj (eq. (4)).
 
         Maps joint rates to the controlled-frame twist at zero momentum,
         ``ξ_E = J* θ̇``. Shape (6, n) for a spatial task, (3, n) for a planar one.
         """
         jac = self._frame_jacobian
-        full = jac[:, 6:] - jac[:, :6].dot(self.coupling)
+        full = jac[:, 6:] - jac[:, :6] @ self.coupling
         return full if len(self._rows) == 6 else full[list(self._rows), :]
 
-    @_cached
+    @cached_property
     def reduced_inertia(self) -> np.ndarray:
-        """Reduced inertia H* = M_jj − M_jb M_bb⁻¹ M_bj (method.md eq. (3)), shape (n, n).
+        """Reduced inertia H* = M_jj − M_jb M_bb⁻¹ M_bj (eq. (3)), shape (n, n).
 
         The Schur complement of the base block: symmetric positive definite
         [kg·m²].
         """
         mass = self.mass_matrix
-        reduced = mass[6:, 6:] - mass[6:, :6].dot(self.coupling)
+        reduced = mass[6:, 6:] - mass[6:, :6] @ self.coupling
+        # Symmetric in exact arithmetic; rounding in X leaves ~1e-16 of asymmetry.
         return 0.5 * (reduced + reduced.T)
 
-    @_cached
+    @cached_property
     def nonlinear_effects(self) -> np.ndarray:
         """Full Coriolis/centrifugal vector c(q, v) (zero gravity), shape (nv,) [N, N·m]."""
-        return pin.nonLinearEffects(self._model, self._data, self.q, self.v).copy()
+        return pin.nonLinearEffects(self._model, self._data, self.q, self.v)
 
-    @_cached
+    @cached_property
     def reduced_bias(self) -> np.ndarray:
-        """Reduced bias c* = C* θ̇ = c_j − M_jb M_bb⁻¹ c_b (method.md eq. (3)), shape (n,) [N·m].
+        """Reduced bias c* = C* θ̇ = c_j − M_jb M_bb⁻¹ c_b (eq. (3)), shape (n,) [N·m].
 
         With the base force-free, ``H* θ̈ + c* = τ`` holds exactly.
         """
         bias = self.nonlinear_effects
         return bias[6:] - self.coupling.T @ bias[:6]
 
-    @_cached
+    @cached_property
     def frame_twist(self) -> np.ndarray:
         """Controlled-frame twist [v_E; ω_E] (world axes at the frame), shape (6,) [m/s, rad/s]."""
-        return self._frame_jacobian.dot(self.v)
+        return self._frame_jacobian @ self.v
 
-    @_cached
+    @property
     def center_of_mass(self) -> np.ndarray:
         """System centre of mass in I, shape (3,) [m]."""
         return self._centroidal.center_of_mass
 
-    @_cached
+    @property
     def momentum(self) -> Momentum:
-        """Total linear and angular momentum about the inertial origin (method.md eq. (2))."""
+        """Total linear and angular momentum about the inertial origin (eq. (2))."""
         return self._centroidal.momentum
 
-    @_cached
+    @cached_property
     def _centroidal(self) -> _Centroidal:
         """CoM and momentum from one kinematics pass (``pin.computeCentroidalMomentum``).
 
-        Pinocchio gives the momentum about the CoM, which it computes on the
-        way (``data.com[0]``, the value ``pin.centerOfMass`` returns); the
-        moment c × P moves it to the inertial origin.
+        Pinocchio gives the momentum about the CoM c, which it computes on the
+        way (``data.com[0]``, the value ``pin.centerOfMass`` returns). Acting
+        with the placement (E, c) of the CoM moves it to the inertial origin:
+        ``L_O = L_c + c × P``.
         """
-        centroidal = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
-        # As Python floats at once: both arrays are views, of the returned Force and of data.
-        px, py, pz, lx, ly, lz = centroidal.vector.tolist()
-        x, y, z = self._data.com[0].tolist()
-        angular = [lx + (y * pz - z * py), ly + (z * px - x * pz), lz + (x * py - y * px)]
-        return _Centroidal(np.array([x, y, z]), Momentum(np.array([px, py, pz]), np.array(angular)))
+        about_com = pin.computeCentroidalMomentum(self._model, self._data, self.q, self.v)
+        center = self._data.com[0].copy()  # data.com is scratch
+        about_origin = pin.SE3(_IDENTITY, center).act(about_com)
+        return _Centroidal(center, Momentum(about_origin.linear, about_origin.angular))
 
-    @_cached
+    @cached_property
     def kinetic_energy(self) -> float:
         """Kinetic energy ½ vᵀ M v [J]."""
         return 0.5 * float(self.v @ self.mass_matrix @ self.v)
 
-    @_cached
+    @cached_property
     def singularity(self) -> SingularityMeasures:
-        """Determinant, smallest singular value and manipulability of J* (method.md §9).
-
-        The singular values come from Eigen's SVD and the determinant from its
-        partial-pivoting LU (through eigenpy): the same factorizations as
-        ``np.linalg.svd`` and ``np.linalg.det``, without their Python-side
-        checks (agreement to rounding, ~1e-15 relative).
-        """
+        """Determinant, smallest singular value and manipulability of J* (§singularity-measures)."""
         gjm = self.gjm
-        singular_values = _SOLVERS.svd.compute(gjm).singularValues().tolist()
+        # Kept speed trick: Eigen's SVD and partial-pivoting LU (eigenpy), the factorizations of
+        # np.linalg.svd and np.linalg.det, which cost +71 µs, 18 % of a sixdof_basic period.
+        singular_values = eigenpy.BDCSVD(gjm, _SINGULAR_VALUES_ONLY).singularValues()
         square = gjm.shape[0] == gjm.shape[1]
         return SingularityMeasures(
-            determinant=_SOLVERS.lu.compute(gjm).determinant() if square else float("nan"),
-            smallest_singular_value=singular_values[-1],
-            manipulability=math.prod(singular_values),
+            determinant=eigenpy.PartialPivLU(gjm).determinant() if square else float("nan"),
+            smallest_singular_value=float(singular_values[-1]),
+            manipulability=float(singular_values.prod()),
         )

@@ -35,7 +35,7 @@ class Pose:
             raise StateError(f"Pose.p must have shape (3,), got {position.shape}")
         if not (
             np.abs(rotation.T @ rotation - _IDENTITY).max() <= _ORTHONORMAL_TOLERANCE  # NaN fails
-            and _determinant(rotation) > 0.0
+            and np.linalg.det(rotation) > 0.0
         ):
             raise StateError("Pose.R is not a rotation matrix (orthonormal, det +1)")
         object.__setattr__(self, "R", rotation)
@@ -49,9 +49,3 @@ class Pose:
     def to_se3(self) -> pin.SE3:
         """The same placement as a Pinocchio ``SE3``."""
         return pin.SE3(self.R, self.p)
-
-
-def _determinant(matrix: np.ndarray) -> float:
-    """Determinant of a 3×3 matrix by cofactors (without ``np.linalg.det``'s call overhead)."""
-    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)

@@ -1,8 +1,8 @@
-"""Pose errors of the controlled frame and their saturations (method.md §3).
+"""Pose errors of the controlled frame and their saturations (§pose-errors).
 
 All vectors and rotation matrices are expressed in the inertial frame I. A
 rotation matrix ``A = [n s a]`` holds the frame's unit axes as columns
-(method.md eq. (10)(11)).
+(eq. (10)(11)).
 """
 
 from __future__ import annotations
@@ -11,12 +11,13 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 _SQRT2 = math.sqrt(2.0)
 
 
 class PoseError(NamedTuple):
-    """Pose error of the controlled frame against a target (method.md eq. (8)(13)(16))."""
+    """Pose error of the controlled frame against a target (eq. (8)(13)(16))."""
 
     position: np.ndarray
     """e_L = p_T − p_E, shape (3,) [m] (eq. (8))."""
@@ -27,7 +28,7 @@ class PoseError(NamedTuple):
 
 
 def skew(vector: np.ndarray) -> np.ndarray:
-    """Cross-product matrix ``x~`` with ``x~ a = x × a`` (method.md §1).
+    """Cross-product matrix ``x~`` with ``x~ a = x × a`` (§notation).
 
     Args:
         vector: Vector x, shape (3,).
@@ -40,7 +41,7 @@ def skew(vector: np.ndarray) -> np.ndarray:
 
 
 def axes_jacobian(rotation: np.ndarray) -> np.ndarray:
-    """E_X = [n_E~; s_E~; a_E~], shape (9, 3), so that Ė_A = E_X ω_E (method.md eq. (14)).
+    """E_X = [n_E~; s_E~; a_E~], shape (9, 3), so that Ė_A = E_X ω_E (eq. (14)).
 
     Args:
         rotation: A_E = [n_E s_E a_E], shape (3, 3).
@@ -65,14 +66,13 @@ def pose_error(
     Returns:
         e_L, E_A and e_A. The identity e_A = −½ E_Xᵀ E_A (eq. (17)) holds.
     """
-    rotation = np.asarray(rotation)
-    target_rotation = np.asarray(target_rotation)
+    rotation = np.asarray(rotation, dtype=float)
+    target_rotation = np.asarray(target_rotation, dtype=float)
     # Column-major flattening stacks the columns: [n_T − n_E; s_T − s_E; a_T − a_E].
     axes = (target_rotation - rotation).ravel(order="F")
-    # Σ_i a_i × b_i = vee(B Aᵀ − A Bᵀ) for the columns a_i of A_E and b_i of A_T; the
-    # entries of B Aᵀ as Python floats: three scalar differences cost less than NumPy's.
-    (_, p01, p02), (p10, _, p12), (p20, p21, _) = target_rotation.dot(rotation.T).tolist()
-    orientation = np.array([0.5 * (p21 - p12), 0.5 * (p02 - p20), 0.5 * (p10 - p01)])
+    # Σ_i a_i × b_i = vee(B Aᵀ − A Bᵀ) for the columns a_i of A_E and b_i of A_T, so
+    # e_A = ½ vee(B Aᵀ − (B Aᵀ)ᵀ): Pinocchio's unSkew of B Aᵀ.
+    orientation = pin.unSkew(target_rotation @ rotation.T)
     return PoseError(np.subtract(target_position, position), axes, orientation)
 
 
@@ -84,7 +84,7 @@ def squared_norm(vector: np.ndarray) -> float:
 def saturate_position(
     position_error: np.ndarray, limit: float, squared: float | None = None
 ) -> np.ndarray:
-    """Position-error saturation ē_L (method.md eq. (34)).
+    """Position-error saturation ē_L (eq. (34)).
 
     Args:
         position_error: e_L, shape (3,) [m].
@@ -101,7 +101,7 @@ def saturate_position(
 def saturate_orientation(
     error: PoseError, limit: float, axes_squared: float | None = None
 ) -> np.ndarray:
-    """Orientation-error saturation ē_A (method.md eq. (35)).
+    """Orientation-error saturation ē_A (eq. (35)).
 
     Args:
         error: The pose error (uses E_A and e_A).

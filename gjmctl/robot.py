@@ -4,12 +4,12 @@
 its base body (the URDF's root link, given a free-flyer joint), its arm joints
 (every other joint, one revolute degree of freedom each), the controlled frame
 and whether the task space is spatial (6 rows) or planar (v_x, v_y, ω_z).
-Gravity is zero (method.md assumption A3).
+Gravity is zero (assumption A3).
 """
 
 from __future__ import annotations
 
-import math
+import copy
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -43,6 +43,11 @@ class Robot:
         name: A short name for messages and records.
         source: Where the URDF came from (a path, a bundled name or ``arm:NAME``).
         package_dirs: Folders that ``package://`` mesh URIs resolve against.
+
+    Threads: the model is only read, but every :class:`State` of this robot
+    writes into its one ``data``, so two threads must not use states of one
+    robot at the same time. Give each thread its own robot: :meth:`copy`
+    (which shares the read-only model and makes new data).
 
     Attributes:
         model: The Pinocchio model (free flyer first, zero gravity).
@@ -88,6 +93,15 @@ class Robot:
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, n={self.n}, frame={self.frame_name!r}, task={self.task!r})"
 
+    def copy(self) -> Robot:
+        """The same robot with its own ``pin.Data``, for use in another thread.
+
+        The model is shared: Pinocchio's algorithms only read it.
+        """
+        twin = copy.copy(self)
+        twin.data = self.model.createData()
+        return twin
+
     @property
     def total_mass(self) -> float:
         """Mass of the whole system [kg]."""
@@ -123,7 +137,7 @@ class Robot:
         theta_dot: np.ndarray | None = None,
         base_pose: Pose | None = None,
     ) -> State:
-        """The zero-momentum state with these joint angles and rates (method.md eq. (2)).
+        """The zero-momentum state with these joint angles and rates (eq. (2)).
 
         The base twist is the one that makes total momentum zero:
         ``v_B = −M_bb⁻¹ M_bj θ̇``.
@@ -161,15 +175,15 @@ class Robot:
         return State(self.model, self.data, self.frame_id, self.rows, q, v=v)
 
     def gjm(self, state: State) -> np.ndarray:
-        """The GJM J* at ``state`` (method.md eq. (4)); shape (len(rows), n)."""
+        """The GJM J* at ``state`` (eq. (4)); shape (len(rows), n)."""
         return state.gjm
 
     def reduced_inertia(self, state: State) -> np.ndarray:
-        """The reduced inertia H* at ``state`` (method.md eq. (3)); shape (n, n) [kg·m²]."""
+        """The reduced inertia H* at ``state`` (eq. (3)); shape (n, n) [kg·m²]."""
         return state.reduced_inertia
 
     def reduced_bias(self, state: State) -> np.ndarray:
-        """The reduced bias c* = C* θ̇ at ``state`` (method.md eq. (3)); shape (n,) [N·m]."""
+        """The reduced bias c* = C* θ̇ at ``state`` (eq. (3)); shape (n,) [N·m]."""
         return state.reduced_bias
 
     def _joint_vector(self, values: np.ndarray, name: str) -> np.ndarray:
@@ -268,13 +282,8 @@ def _check_finite(vector: np.ndarray, name: str) -> np.ndarray:
 
 
 def all_finite(vector: np.ndarray) -> bool:
-    """Whether a float vector holds no NaN or ±inf.
-
-    NaN and ±inf survive a sum, and Python's ``sum`` of the floats costs a
-    third of NumPy's for the short vectors of a state; a sum that overflows
-    falls back to the entry-by-entry check.
-    """
-    return math.isfinite(sum(vector.tolist())) or bool(np.isfinite(vector).all())
+    """Whether a float vector holds no NaN or ±inf."""
+    return bool(np.isfinite(vector).all())
 
 
 def _parse_xml(urdf_xml: str, source: str) -> ET.Element:

@@ -10,7 +10,6 @@ last, and the laws use the x, y components of e_L and the z component of e_A.
 from __future__ import annotations
 
 import math
-import threading
 from functools import cache
 from typing import NamedTuple
 
@@ -30,7 +29,7 @@ from gjmctl.pose_error import (
 
 
 class TaskSplit(NamedTuple):
-    """Which task rows are linear and which angular (method.md eq. (5)(6))."""
+    """Which task rows are linear and which angular (eq. (5)(6))."""
 
     linear_rows: tuple[int, ...]
     """Positions, among the GJM's rows, of the linear rows (J_L* = J*[linear_rows])."""
@@ -124,6 +123,8 @@ class TaskError(NamedTuple):
     """e_Lᵀe_L on the task's linear axes, unsaturated (‖e_L‖ is what (34) limits) [m²]."""
     axes_squared: float
     """E_AᵀE_A, all nine components (‖E_A‖ is what (35) compares with √2 e_Amax) [-]."""
+    task: np.ndarray
+    """ē = [ē_L; ē_A] in task-row order, shape (rows,) [m, -]: the error law (18) acts on."""
 
 
 def task_error(
@@ -164,7 +165,7 @@ def pose_task_error(
     """:func:`task_error` for a controlled-frame pose given directly (no :class:`State`).
 
     Used where the controlled frame is not a single robot's frame, e.g. the
-    point of interest on a cooperatively held object (method.md §7).
+    point of interest on a cooperatively held object (§distributed-law).
 
     Args:
         rotation: A_E, the controlled frame's axes in I, shape (3, 3).
@@ -178,14 +179,16 @@ def pose_task_error(
     task_position = error.position[as_index(split.linear_axes)]
     position_squared, axes_squared = squared_norm(task_position), squared_norm(error.axes)
     linear = saturate_position(task_position, position_limit, position_squared)
-    angular = saturate_orientation(error, orientation_limit, axes_squared)
+    angular = saturate_orientation(error, orientation_limit, axes_squared)[
+        as_index(split.angular_axes)
+    ]
     return TaskError(
-        error, linear, angular[as_index(split.angular_axes)], position_squared, axes_squared
+        error, linear, angular, position_squared, axes_squared, split.stack(linear, angular)
     )
 
 
 def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: float) -> float:
-    """W(k) = k_L e_Lᵀe_L + ½ k_A E_AᵀE_A + θ̇ᵀH*θ̇ (method.md eq. (22)) [J].
+    """W(k) = k_L e_Lᵀe_L + ½ k_A E_AᵀE_A + θ̇ᵀH*θ̇ (eq. (22)) [J].
 
     Uses the unsaturated errors: e_L on the task's linear axes and the full
     9-vector E_A (for a planar task whose frame stays in the plane only the
@@ -205,7 +208,7 @@ def lyapunov(state: State, errors: TaskError, split: TaskSplit, kL: float, kA: f
 
 
 def pose_energy(errors: TaskError, split: TaskSplit, kL: float, kA: float) -> float:
-    """k_L e_Lᵀe_L + ½ k_A E_AᵀE_A, the pose part of W(k) (method.md eq. (22)) [J].
+    """k_L e_Lᵀe_L + ½ k_A E_AᵀE_A, the pose part of W(k) (eq. (22)) [J].
 
     With the unsaturated errors of :func:`lyapunov` (e_L on the task's linear
     axes, the full E_A; no orientation term without angular rows).
@@ -223,25 +226,15 @@ def pose_energy(errors: TaskError, split: TaskSplit, kL: float, kA: float) -> fl
 _EIGENVALUES_ONLY = int(eigenpy.DecompositionOptions.EigenvaluesOnly)
 
 
-class _Solver(threading.local):
-    """The generalized eigensolver, reused as scratch (one per thread): cheaper than a new one."""
-
-    def __init__(self) -> None:
-        self.pencil = eigenpy.GeneralizedSelfAdjointEigenSolver(6)
-
-
-_SOLVER = _Solver()
-
-
 def sampled_damping_margin(
     reduced_inertia: np.ndarray, gjm: np.ndarray, damping: np.ndarray, period: float
 ) -> float:
-    """μ = T λ_max(H*⁻¹ J*ᵀ K J*), the sampled damping margin of method.md §10 [-].
+    """μ = T λ_max(H*⁻¹ J*ᵀ K J*), the sampled damping margin (§damping-margin) [-].
 
     The eigenvalues of H*⁻¹ J*ᵀKJ* are those of the symmetric-definite pencil
     (J*ᵀKJ*, H*), computed by Eigen's generalized self-adjoint solver (a
-    Cholesky reduction of H*). On a zero-order-hold plant the damping loop is
-    stable only while μ < 2.
+    Cholesky reduction of H*; it reads the lower triangles). On a
+    zero-order-hold plant the damping loop is stable only while μ < 2.
 
     Args:
         reduced_inertia: H*, symmetric positive definite, shape (n, n) [kg·m²].
@@ -254,8 +247,9 @@ def sampled_damping_margin(
     """
     if not (math.isfinite(period) and period > 0.0):
         raise GainError(f"period must be a positive finite time [s], got {period!r}")
-    stiffness = gjm.T.dot(damping).dot(gjm)
-    solver = _SOLVER.pencil.compute(
-        0.5 * (stiffness + stiffness.T), reduced_inertia, _EIGENVALUES_ONLY
+    # Kept speed trick: Eigen's solver (eigenpy); NumPy's cholesky + solve + eigvalsh of the
+    # symmetric L⁻¹J*ᵀKJ*L⁻ᵀ cost +88 µs, 23 % of a sixdof_basic period (docs/performance.md).
+    pencil = eigenpy.GeneralizedSelfAdjointEigenSolver(
+        gjm.T @ damping @ gjm, reduced_inertia, _EIGENVALUES_ONLY
     )
-    return period * float(solver.eigenvalues()[-1])
+    return period * float(pencil.eigenvalues()[-1])

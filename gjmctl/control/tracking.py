@@ -1,4 +1,4 @@
-"""The variable-gain tracking law (method.md eq. (38)).
+"""The variable-gain tracking law (eq. (38)).
 
 Law (18) with gains scheduled by how fast the target moves:
 
@@ -14,7 +14,6 @@ are not.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -38,7 +37,7 @@ class SpeedRatios(NamedTuple):
 
 
 class TrackingLaw(TransposeLaw):
-    """Variable-gain transpose-GJM law (method.md eq. (38)).
+    """Variable-gain transpose-GJM law (eq. (38)).
 
     Args:
         robot: The robot.
@@ -104,8 +103,8 @@ class TrackingLaw(TransposeLaw):
     def speed_ratios(self, target: Target) -> SpeedRatios:
         """ρ_L, ρ_A of eq. (38) for the desired velocities of ``target``."""
         return SpeedRatios(
-            linear=_ratio(_length(target.linear_velocity), self.v_max),
-            angular=_ratio(_length(target.angular_velocity), self.w_max),
+            linear=_ratio(float(np.linalg.norm(target.linear_velocity)), self.v_max),
+            angular=_ratio(float(np.linalg.norm(target.angular_velocity)), self.w_max),
         )
 
     def gains_at(self, target: Target) -> Gains:
@@ -118,12 +117,6 @@ class TrackingLaw(TransposeLaw):
             linear_damping=nominal.linear_damping * (1.0 - self.gammaL * rho.linear),
             angular_damping=nominal.angular_damping * (1.0 - self.gammaA * rho.angular),
         )
-
-
-def _length(vector: np.ndarray) -> float:
-    """‖v‖ as ``np.linalg.norm`` computes it (√(vᵀv)), without its Python-side dispatch."""
-    vector = np.asarray(vector, dtype=float)
-    return math.sqrt(vector.dot(vector))
 
 
 def _ratio(speed: float, maximum: float) -> float:

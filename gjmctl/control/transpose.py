@@ -1,11 +1,16 @@
-"""The basic transpose-GJM law (method.md eq. (18)) with the error saturations (34)(35).
+"""The basic transpose-GJM law (eq. (18)) with the error saturations (34)(35).
 
     τ_d(k) = J_L*ᵀ(k){k_L ē_L(k) − K_L v_E(k)} + J_A*ᵀ(k){k_A ē_A(k) − K_A ω_E(k)}
 
 with ``v_E = J_L* θ̇``, ``ω_E = J_A* θ̇`` (eq. (5)(6)): the measured joint rates
-through the GJM, which equal the controlled-frame twist at zero momentum. No
-inverse of the GJM is needed, so the law stays bounded through singular
-configurations (method.md §9).
+through the GJM, which equal the controlled-frame twist at zero momentum. On
+the task rows this reads
+
+    τ_d(k) = J*ᵀ(k) {K_e ē(k) − K_d ξ(k)},   K_e = diag(k_L E, k_A E),
+    K_d = diag(K_L, K_A),   ē = [ē_L; ē_A],   ξ = [v_E; ω_E] = J* θ̇.
+
+No inverse of the GJM is needed, so the law stays bounded through singular
+configurations (§inverse-law).
 """
 
 from __future__ import annotations
@@ -19,7 +24,6 @@ from gjmctl.control.gains import positive_scalar, saturation_limit, spd_matrix
 from gjmctl.control.task import (
     TaskError,
     TaskSplit,
-    linear_first,
     lyapunov,
     sampled_damping_margin,
     split_task,
@@ -43,31 +47,26 @@ class Gains(NamedTuple):
 
 
 class TaskGains(NamedTuple):
-    """The gains of law (18) as the matrices that give the task wrench (task-row order)."""
+    """The gains of law (18) as task-space matrices (task-row order)."""
 
-    wrench: np.ndarray
-    """[K_e  −K_d], shape (rows, 2 rows): the wrench of eq. (18) is this matrix times
-    [ē_L; ē_A; ξ], with K_e placing k_L ē_L and k_A ē_A on their rows and K_d = diag(K_L, K_A)
-    [N/m, N·m; N·s/m, N·m·s/rad]."""
+    stiffness: np.ndarray
+    """K_e = diag(k_L E, k_A E), shape (rows, rows) [N/m, N·m]."""
     damping: np.ndarray
     """K_d = diag(K_L, K_A), shape (rows, rows) [N·s/m, N·m·s/rad]."""
 
 
 def task_gains(split: TaskSplit, gains: Gains) -> TaskGains:
-    """``gains`` as the wrench matrix [K_e  −K_d] and the block-diagonal damping K_d."""
+    """``gains`` as the block-diagonal stiffness K_e and damping K_d of the task rows."""
+    linear, angular = len(split.linear_rows), len(split.angular_rows)
+    stiffness = split.block_diag(
+        gains.position_stiffness * np.eye(linear), gains.orientation_stiffness * np.eye(angular)
+    )
     damping = split.block_diag(gains.linear_damping, gains.angular_damping)
-    stiffness = np.empty(split.size)  # on the rows of [ē_L; ē_A], which are in task order
-    stiffness[: len(split.linear_rows)] = gains.position_stiffness
-    stiffness[len(split.linear_rows) :] = gains.orientation_stiffness
-    placed = np.diag(stiffness)  # K_e: row order[c] of column c carries stiffness c
-    order = split.linear_rows + split.angular_rows
-    if not linear_first(split.linear_rows, split.angular_rows):
-        placed = placed[np.argsort(order)]
-    return TaskGains(np.concatenate((placed, -damping), axis=1), damping)
+    return TaskGains(stiffness, damping)
 
 
 class TransposeLaw(Controller):
-    """Basic transpose-GJM law (method.md eq. (18)), saturations (34)(35) optional.
+    """Basic transpose-GJM law (eq. (18)), saturations (34)(35) optional.
 
     Args:
         robot: The robot; its task rows fix the sizes of K_L and K_A.
@@ -136,17 +135,17 @@ class TransposeLaw(Controller):
     def torque(self, state: State, errors: TaskError, gains: Gains) -> np.ndarray:
         """The torque of eq. (18) with the given (saturated) task errors and gains [N·m]."""
         gjm = state.gjm
-        twist = gjm.dot(state.theta_dot)  # [v_E; ω_E] on the task rows, eq. (5)(6)
+        twist = gjm @ state.theta_dot  # ξ = [v_E; ω_E] on the task rows, eq. (5)(6)
         return transpose_torque(gjm, twist, errors, self.task_gains(gains))
 
     def lyapunov(self, state: State, errors: TaskError, gains: Gains) -> float:
-        """W(k) of method.md eq. (22) with the gains k_L, k_A in use [J] (see :func:`lyapunov`)."""
+        """W(k) of eq. (22) with the gains k_L, k_A in use [J] (see :func:`lyapunov`)."""
         return lyapunov(
             state, errors, self.split, gains.position_stiffness, gains.orientation_stiffness
         )
 
     def damping_margin(self, state: State, period: float, target: Target | None = None) -> float:
-        """Sampled damping margin μ(k) = T λ_max(H*⁻¹ J*ᵀ diag(K_L, K_A) J*) (method.md §10).
+        """Sampled damping margin μ(k) = T λ_max(H*⁻¹ J*ᵀ diag(K_L, K_A) J*) (§damping-margin).
 
         The generalized eigenvalue problem of the pair (J*ᵀKJ*, H*) is made
         symmetric with the Cholesky factor H* = LLᵀ: the eigenvalues are those
@@ -171,17 +170,16 @@ class TransposeLaw(Controller):
 def transpose_torque(
     gjm: np.ndarray, twist: np.ndarray, errors: TaskError, gains: TaskGains
 ) -> np.ndarray:
-    """τ_d = Jᵀ [k_L ē_L − K_L v; k_A ē_A − K_A ω] (method.md eq. (18)) for a given GJM [N·m].
+    """τ_d = Jᵀ (K_e ē − K_d ξ) (eq. (18)) for a given GJM [N·m].
 
     The law without a :class:`~gjmctl.State`: any GJM J (J* of one robot, or a
     robot's distributed Jʰ of eq. (46)) and the controlled frame's twist.
 
     Args:
         gjm: J on the task rows, shape (rows, n).
-        twist: [v; ω] of the controlled frame on the task rows, shape (rows,)
+        twist: ξ = [v; ω] of the controlled frame on the task rows, shape (rows,)
             [m/s, rad/s] (``J θ̇`` by eq. (5)(6), or a measured twist).
-        errors: The (saturated) task errors ē_L [m], ē_A [-].
-        gains: k_L, k_A, K_L, K_A in use, in task-row order (:func:`task_gains`).
+        errors: The (saturated) task errors ē = [ē_L; ē_A] [m, -].
+        gains: K_e and K_d in use, in task-row order (:func:`task_gains`).
     """
-    wrench = gains.wrench.dot(np.concatenate((errors.linear, errors.angular, twist)))
-    return wrench.dot(gjm)  # Jᵀ w
+    return gjm.T @ (gains.stiffness @ errors.task - gains.damping @ twist)
