@@ -6,8 +6,8 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "gjmctl"
-#: Lines per module (the style guide's "about 400").
-MODULE_LINES = 420
+#: Lines per module at most (the style guide's "about 400").
+MODULE_LINES = 400
 
 
 def _module_name(path: Path) -> str:

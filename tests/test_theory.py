@@ -16,8 +16,9 @@ README:
 * assumptions ``(A3)`` / ``assumption A3`` (anchor ``a3``) and ``Theorem 1``
   (anchor ``theorem-1``).
 
-The same files (and the bundled scenarios) must not cite ``method.md``, a
-file users of this repository do not have, nor issue numbers.
+The same files (and the bundled scenarios) must not cite the paper's restatement
+kept outside this repository (:data:`METHOD_FILE`), a file users of this
+repository do not have, nor issue numbers.
 """
 
 from __future__ import annotations
