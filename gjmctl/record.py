@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -255,13 +256,14 @@ def summarize(record: RunRecord) -> RunSummary:
         peak_torque=np.nanmax(np.abs(record["torque_command"]), axis=0),
         momentum_drift=float(np.abs(momentum).max()),
         com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
-        peak_damping_margin=_peak(record["damping_margin"]),
+        peak_damping_margin=peak(record["damping_margin"]),
         simulated_time=float(record["time"][-1]),
         wall_time=float(record.meta.get("wall_time", float("nan"))),
     )
 
 
-def _peak(values: np.ndarray) -> float:
-    """The largest non-NaN value, NaN if there is none (a law that states no μ)."""
+def peak(values: Sequence[float] | np.ndarray) -> float:
+    """The largest non-NaN value, NaN if there is none (e.g. μ of laws that state none)."""
+    values = np.asarray(values, dtype=float)
     finite = values[~np.isnan(values)]
     return float(finite.max()) if finite.size else float("nan")

@@ -36,9 +36,9 @@ import numpy as np
 from gjmctl.control.base import Controller
 from gjmctl.exceptions import DivergenceError
 from gjmctl.plant import Plant, PlantState
-from gjmctl.record import Recorder, RunRecord
+from gjmctl.record import Recorder, RunRecord, peak
 from gjmctl.robot import all_finite
-from gjmctl.sim.system import StepValues, peak
+from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
 
 #: Joint rates above this [rad/s] mean the run has diverged.
@@ -227,7 +227,7 @@ def _estimates(controllers: Sequence[Any]) -> np.ndarray | None:
 
 def _applied(system: Any, torques: list[np.ndarray], none: np.ndarray) -> np.ndarray:
     """The torque the plant received: NaN on the joints of locked robots."""
-    locked = getattr(system, "locked", ())
+    locked = system.locked
     if not locked:
         return torques[0] if len(torques) == 1 else np.concatenate(torques)
     return np.concatenate(

@@ -117,8 +117,7 @@ class Scenario:
                 )
             table = data.setdefault(section, {}) if section else data
             table[key] = _plain(value)
-        spec = from_dict(data, self.path, f"{self.where} (with overrides)")
-        return dataclasses.replace(spec, text=spec.to_toml())
+        return from_dict(data, self.path, f"{self.where} (with overrides)")
 
 
 def fields() -> dict[str, str]:
@@ -203,11 +202,17 @@ def parse_scenario(text: str, path: Path | None = None) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where} is not valid TOML: {exc}") from exc
-    return dataclasses.replace(from_dict(data, path, where), text=text)
+    return from_dict(data, path, where, text)
 
 
-def from_dict(data: dict[str, Any], path: Path | None, where: str) -> Scenario:
-    """Validate parsed TOML tables into a :class:`Scenario` (``text`` = its TOML)."""
+def from_dict(
+    data: dict[str, Any], path: Path | None, where: str, text: str | None = None
+) -> Scenario:
+    """Validate parsed TOML tables into a :class:`Scenario`.
+
+    ``text`` is the TOML they were read from; without it, the spec's own
+    :meth:`Scenario.to_toml` (what a record keeps after overrides).
+    """
     sections: dict[str, Any] = {}
     for key, value in data.items():
         if key in SECTIONS:
@@ -230,8 +235,8 @@ def from_dict(data: dict[str, Any], path: Path | None, where: str) -> Scenario:
             raise ScenarioError(f"{where}: missing section [{name}]")
     _check_combinations(where, sections)
     name = data.get("name", path.stem if path is not None else "scenario")
-    spec = Scenario(name, "", path, description=data.get("description"), **sections)
-    return dataclasses.replace(spec, text=spec.to_toml())
+    spec = Scenario(name, text or "", path, description=data.get("description"), **sections)
+    return spec if text is not None else dataclasses.replace(spec, text=spec.to_toml())
 
 
 def _check_combinations(where: str, sections: dict[str, Any]) -> None:

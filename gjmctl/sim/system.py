@@ -10,6 +10,7 @@ simulated bodies, and nothing about laws or plants:
   one robot; robot h's :class:`~gjmctl.coop.control.RobotMeasurement` — the
   object and its own joints — for a cooperative system);
 * ``stack(commands)`` — the controllers' commands as the plant's one vector;
+* ``locked`` — the robots held rigid (their applied torque is recorded as NaN);
 * ``begin(plant)``, ``prepare(state, t, plant)`` — per-run bookkeeping (robot
   breakdowns of a cooperative run), ``broken(t)`` — the robots out of the loop;
 * ``meta()`` and ``row(...)`` — the record's metadata and one record row
@@ -35,7 +36,7 @@ from gjmctl.coop.faults import Fault, broken
 from gjmctl.dynamics import State
 from gjmctl.plant import PlantState
 from gjmctl.pose_error import pose_error
-from gjmctl.record import model_meta
+from gjmctl.record import model_meta, peak
 from gjmctl.robot import Robot
 
 #: Channels of a cooperative record beyond :data:`gjmctl.record.CHANNELS`
@@ -75,12 +76,6 @@ class StepValues(NamedTuple):
     """Each robot's observer estimate f̂ʰ(k), shape (m, 6), or ``None``."""
 
 
-def peak(values: list[float]) -> float:
-    """The largest non-NaN value, NaN if there is none."""
-    finite = [value for value in values if not np.isnan(value)]
-    return float(max(finite)) if finite else float("nan")
-
-
 class RobotSystem:
     """One free-floating robot with one controller.
 
@@ -92,6 +87,8 @@ class RobotSystem:
         self.robot = robot
         self.count = 1
         self.n = robot.n
+        self.locked: frozenset[int] = frozenset()
+        """Robots held rigid: never any for a single robot."""
 
     def begin(self, plant: Any) -> None:
         """Start a run (a single robot keeps no per-run bookkeeping)."""
