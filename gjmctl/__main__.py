@@ -1,21 +1,40 @@
 """The ``gjmctl`` command line: a thin layer over the Python API.
 
 Every subcommand is a few calls into :mod:`gjmctl`; ``main(argv)`` returns the
-exit status so tests can call it directly. A :class:`gjmctl.GjmctlError` is
-printed as one line (``gjmctl: error: ...``) with exit status 2, never as a
-traceback.
+exit status so tests can call it directly. Nothing ends in a traceback:
+
+* a user mistake (a bad argument, file, scenario, ...; a
+  :class:`gjmctl.GjmctlError`) or an output refused before a run prints one
+  line, ``gjmctl: error: ...``, and exits with status 2;
+* a diverging run, or a finished run whose record could not be written where
+  asked (it is then saved in the temporary folder, and the line says where),
+  exits with status 1;
+* Ctrl-C prints one line (with the partial record's path for ``run``) and
+  exits with status 130;
+* a closed output pipe (``gjmctl scenarios | head``) ends quietly with status 141.
+
+Warnings are printed as one line each, ``gjmctl: warning: ...``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
+from typing import NoReturn
 
 import numpy as np
 
-from gjmctl.exceptions import GjmctlError
+from gjmctl.exceptions import GjmctlError, RecordWriteError, one_line
+from gjmctl.files import plain_file_name
 from gjmctl.robot import Robot, load_robot
+
+#: Exit statuses: a user mistake or refused output, a divergence or failed final write, Ctrl-C,
+#: a closed output pipe (128 + SIGPIPE, as a shell tool killed by it).
+USER_ERROR, RUN_FAILED, INTERRUPTED, BROKEN_PIPE = 2, 1, 130, 141
 
 
 def _format_matrix(matrix: np.ndarray) -> str:
@@ -52,7 +71,10 @@ def _info(arguments: argparse.Namespace) -> int:
 
 def _play(arguments: argparse.Namespace) -> int:
     from gjmctl.viz import export_html, load_run, play
+    from gjmctl.viz.playback import check_address
 
+    if arguments.html is None:  # a bad host or port is told at once, before anything starts
+        check_address(arguments.host, arguments.port)
     run = load_run(arguments.run)
     if not run.complete:
         print(f"gjmctl: note: INCOMPLETE run: {run.meta.get('status')}", file=sys.stderr)
@@ -74,9 +96,33 @@ def _add_play_command(commands: argparse._SubParsersAction) -> None:
     )
     play.add_argument("run", help="run record (.npz)")
     play.add_argument("--host", default="127.0.0.1", help="interface to serve on (127.0.0.1)")
-    play.add_argument("--port", type=int, help="HTTP port (default: first free from 7000)")
+    play.add_argument(
+        "--port", type=_port, help="HTTP port, 1-65535 (default: first free from 7000)"
+    )
     play.add_argument("--html", metavar="FILE", help="write a self-contained HTML page and exit")
     play.set_defaults(handler=_play)
+
+
+def _port(text: str) -> int:
+    """A TCP port number, 1–65535 (argparse type)."""
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a TCP port; valid ports: 1-65535")
+    return port
+
+
+def _positive(text: str) -> int:
+    """A whole number ≥ 1 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number ≥ 1")
+    return value
 
 
 def _plot(arguments: argparse.Namespace) -> int:
@@ -106,20 +152,32 @@ def _run(arguments: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from gjmctl.exceptions import DivergenceError
+    from gjmctl.files import check_output
     from gjmctl.record import summarize
     from gjmctl.sim import build, load_scenario, run
 
     scenario = load_scenario(arguments.scenario)
+    # A default name from the scenario is a plain file name in the working folder.
+    output = arguments.output or plain_file_name(scenario.name, ".npz")
+    check_output(output, "run record")  # before the (slow) build: refused outputs exit 2
     setup = build(scenario)
-    output = arguments.output or f"{scenario.name}.npz"
     steps = round(setup.duration / setup.period)
     with tqdm(total=steps, desc=scenario.name, unit="step", disable=arguments.quiet) as bar:
         try:
             record = run(setup, output, progress=lambda step, _: bar.update(1))
         except DivergenceError as exc:
             bar.close()
-            print(f"gjmctl: error: {exc}; partial record kept in {output}", file=sys.stderr)
-            return 1
+            kept = exc.record.save_error or f"partial record kept in {exc.record.path}"
+            print(f"gjmctl: error: {exc}; {kept}", file=sys.stderr)
+            return RUN_FAILED
+        except KeyboardInterrupt as interrupt:
+            bar.close()
+            record = getattr(interrupt, "record", None)
+            if record is None:
+                raise
+            kept = record.save_error or f"partial record kept in {record.path}"
+            _say(f"gjmctl: {record.meta['status']}; {kept}")
+            return INTERRUPTED
     summary = summarize(record)
     print(f"{scenario.name}: {record.meta['status']}, record {output}")
     print(
@@ -133,6 +191,12 @@ def _run(arguments: argparse.Namespace) -> int:
     )
     print(f"  wall time {summary.wall_time:.2f} s, {summary.real_time_factor:.1f}x real time")
     return 0
+
+
+def _say(line: str) -> None:
+    """One line on stderr (never an exception: stderr may be closed too)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(line, file=sys.stderr, flush=True)
 
 
 def _scenarios(arguments: argparse.Namespace) -> int:
@@ -164,14 +228,21 @@ def _sweep(arguments: argparse.Namespace) -> int:
         if field.strip() in sets:
             raise GjmctlError(f"--set {field.strip()} is given twice; put all its values in one")
         sets[field.strip()] = values
-    table = sweep(
-        arguments.scenario,
-        sets,
-        arguments.output,
-        workers=arguments.workers,
-        scheduler=arguments.scheduler,
-        progress=not arguments.quiet,
-    )
+    try:
+        table = sweep(
+            arguments.scenario,
+            sets,
+            arguments.output,
+            workers=arguments.workers,
+            scheduler=arguments.scheduler,
+            progress=not arguments.quiet,
+        )
+    except KeyboardInterrupt:
+        _say(
+            f"gjmctl: interrupted; the finished points are kept in {arguments.output}: "
+            "run the same command again to resume"
+        )
+        return INTERRUPTED
     failed = [row for row in table if row["status"] != "done"]
     print(
         f"{table.points} points: {len(table) - len(failed)} done, {len(failed)} failed; "
@@ -204,7 +275,9 @@ def _add_sweep_command(commands: argparse._SubParsersAction) -> None:
         metavar="FIELD=VALUES",
         help="section.key=1e4,5e4 or =[0,0,0],[0.1,0,0] or =random:N:seed=S (repeat: grid)",
     )
-    sweep.add_argument("--workers", type=int, help="local process workers (default: the CPUs)")
+    sweep.add_argument(
+        "--workers", type=_positive, help="local process workers (default: the CPUs)"
+    )
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="use this Dask scheduler instead")
     sweep.add_argument("-o", "--output", required=True, metavar="SWEEP_DIR", help="sweep folder")
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -217,9 +290,18 @@ def _add_sweep_command(commands: argparse._SubParsersAction) -> None:
     plot.set_defaults(handler=_sweep_plot)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``gjmctl: error: ...``, status 2), as every other mistake."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print the mistake as one line and exit with status 2."""
+        hint = f" (see {self.prog} --help)"
+        self.exit(USER_ERROR, f"gjmctl: error: {one_line(message)}{hint}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gjmctl``."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gjmctl", description="Transpose-GJM control of free-floating space robots."
     )
     commands = parser.add_subparsers(dest="command", required=True)
@@ -236,14 +318,52 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
-    arguments = build_parser().parse_args(argv)
+@contextlib.contextmanager
+def _one_line_warnings() -> Iterator[None]:
+    """Print each warning as ``gjmctl: warning: ...`` on one line, while the command runs."""
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        _say(f"gjmctl: warning: {one_line(str(message))}")
+
+    shown = warnings.showwarning
+    warnings.showwarning = show
     try:
-        return arguments.handler(arguments)
+        yield
+    finally:
+        warnings.showwarning = shown
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe: point stdout at /dev/null so the exit flush raises nothing."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (module docstring)."""
+    try:
+        with _one_line_warnings():
+            try:
+                arguments = build_parser().parse_args(argv)
+            except SystemExit as exc:  # --help (0) or a bad argument (2), already printed
+                return exc.code if isinstance(exc.code, int) else USER_ERROR
+            status = arguments.handler(arguments)
+            sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
+            return status
+    except RecordWriteError as exc:
+        print(f"gjmctl: error: {exc}", file=sys.stderr)
+        return RUN_FAILED
     except GjmctlError as exc:
         print(f"gjmctl: error: {exc}", file=sys.stderr)
-        return 2
+        return USER_ERROR
+    except KeyboardInterrupt:
+        _say("gjmctl: interrupted")
+        return INTERRUPTED
+    except BrokenPipeError:
+        _quiet_stdout()
+        return BROKEN_PIPE
 
 
 if __name__ == "__main__":

@@ -23,6 +23,8 @@ built-in class each one also derives from where it has one::
     ├── ScenarioError           a scenario file's key, type or value
     ├── DivergenceError         a run that exploded; .record holds the partial record
     ├── RunRecordError          a file that is not a gjmctl run record
+    ├── OutputError             an output path that cannot or must not be written
+    │   └── RecordWriteError    a finished run whose record could not be saved where asked
     ├── SweepError              a sweep's fields, values, directory or cluster
     ├── PlaybackError           the meshcat server could not be started or reached
     ├── MissingDependencyError  (ImportError) an optional package that is not installed
@@ -30,6 +32,9 @@ built-in class each one also derives from where it has one::
     ├── RobotIndexError         (IndexError) a robot index outside 0, …, M − 1
     ├── FaultError              (ValueError) a robot breakdown that cannot happen
     └── ObserverError           (ValueError) an invalid observer parameter
+
+Every message is one line: a message given with line breaks in it (a NumPy
+array, another library's text) is joined into one.
 
 The word *error* is kept for pose errors in the control sense (e_L, e_A);
 Python errors are called *exceptions* in this package's documentation.
@@ -42,7 +47,19 @@ from typing import Any
 
 
 class GjmctlError(Exception):
-    """Base class of every exception gjmctl raises on purpose."""
+    """Base class of every exception gjmctl raises on purpose; its message is one line."""
+
+    def __init__(self, *args: object) -> None:
+        if args and isinstance(args[0], str):
+            args = (one_line(args[0]), *args[1:])
+        super().__init__(*args)
+
+
+def one_line(text: str) -> str:
+    """``text`` with its line breaks (and the blanks around them) replaced by one space."""
+    if "\n" not in text and "\r" not in text:
+        return text
+    return " ".join(part.strip() for part in text.splitlines() if part.strip())
 
 
 class ModelFileError(GjmctlError):
@@ -112,6 +129,31 @@ class DivergenceError(GjmctlError):
 
 class RunRecordError(GjmctlError):
     """A file is not a readable gjmctl run record."""
+
+
+class OutputError(GjmctlError):
+    """An output path that cannot or must not be written.
+
+    Raised before a run starts when its record could not be saved there: the
+    path is a folder, a FIFO, a device or another non-regular file (never
+    replaced), or its folder cannot be created or written.
+    """
+
+
+class RecordWriteError(OutputError):
+    """A run ended but its record could not be written where asked.
+
+    The record was saved in the temporary folder instead; the message says
+    where.
+
+    Attributes:
+        record: The run record; ``record.path`` is the copy in the temporary folder
+            (``None`` if even that failed).
+    """
+
+    def __init__(self, message: str, record: Any) -> None:  # a gjmctl.record.RunRecord
+        super().__init__(message)
+        self.record = record
 
 
 class SweepError(GjmctlError):

@@ -17,6 +17,8 @@ and a ``status`` message.
 from __future__ import annotations
 
 import json
+import os
+import tempfile
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,60 +29,17 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl._version import __version__
-from gjmctl.exceptions import RunRecordError
-from gjmctl.files import write_atomically
-from gjmctl.robot import Robot
-
-#: Channel name -> (shape after the step axis, unit, meaning). ``n``: arm joints,
-#: ``nq``/``nv``: Pinocchio sizes, ``m``: robots (1 for a single robot).
-CHANNELS: dict[str, tuple[str, str, str]] = {
-    "time": ("", "s", "time kT of the control step"),
-    "q": ("nq", "m, -, rad", "Pinocchio configuration [p_B, quat_B, θ]"),
-    "v": ("nv", "m/s, rad/s", "Pinocchio velocity [v_B (local), ω_B (local), θ̇]"),
-    "theta_dot": ("n", "rad/s", "measured joint rates"),
-    "torque_command": ("n", "N·m", "torque computed by the controller at kT"),
-    "torque_applied": ("n", "N·m", "torque the plant received over [kT, (k+1)T)"),
-    "rate_command": ("n", "rad/s", "joint-rate command of velocity servos at kT (NaN if none)"),
-    "target_position": ("3", "m", "desired position p_T(k) of the controlled frame"),
-    "target_rotation": ("3x3", "-", "desired orientation A_T(k)"),
-    "target_linear_velocity": ("3", "m/s", "desired linear velocity v_d(k)"),
-    "target_angular_velocity": ("3", "rad/s", "desired angular velocity ω_d(k)"),
-    "frame_position": ("3", "m", "controlled-frame position p_E(k)"),
-    "frame_rotation": ("3x3", "-", "controlled-frame orientation A_E(k)"),
-    "frame_twist": ("6", "m/s, rad/s", "controlled-frame twist [v_E; ω_E]"),
-    "position_error": ("3", "m", "e_L(k) = p_T − p_E (eq. (8))"),
-    "orientation_error": ("3", "-", "e_A(k) (eq. (16))"),
-    "lyapunov": ("", "J", "W(k) of eq. (22)"),
-    "damping_margin": ("", "-", "sampled damping margin μ(k), docs/theory.md#damping-margin"),
-    "momentum_linear": ("3", "kg·m/s", "total linear momentum"),
-    "momentum_angular": ("3", "kg·m²/s", "total angular momentum about the inertial origin"),
-    "center_of_mass": ("3", "m", "system centre of mass"),
-    "gjm_determinant": ("m", "-", "det J* per robot (NaN if J* is not square)"),
-    "gjm_min_singular": ("m", "-", "smallest singular value of J* per robot"),
-    "base_position": ("3", "m", "base position p_B"),
-    "base_rotation": ("3x3", "-", "base orientation R_B"),
-}
-
-#: Keys every record's ``meta`` has.
-META_KEYS = (
-    "format",
-    "complete",
-    "status",
-    "scenario_name",
-    "scenario_text",
-    "model_source",
-    "model_sha256",
-    "model_urdf",
-    "package_dirs",
-    "robot",
-    "joint_names",
-    "frame",
-    "task",
-    "period",
-    "gjmctl_version",
-    "pinocchio_version",
+from gjmctl.exceptions import OutputError, RunRecordError
+from gjmctl.files import open_file, plain_file_name, write_atomically
+from gjmctl.record_format import (
+    CHANNELS,
+    FORMAT,
+    META_KEYS,
+    UNPACKED_LIMIT,
+    check_record,
+    read_archive,
 )
-FORMAT = "gjmctl-run-1"
+from gjmctl.robot import Robot
 
 
 @dataclass
@@ -91,11 +50,14 @@ class RunRecord:
         channels: Channel name -> array, see :data:`CHANNELS`.
         meta: Metadata, see :data:`META_KEYS`.
         path: Where the record was loaded from or last saved, if anywhere.
+        save_error: Why :func:`keep_record` could not write it where asked
+            (``path`` is then its copy in the temporary folder), else ``None``.
     """
 
     channels: dict[str, np.ndarray]
     meta: dict[str, Any]
     path: Path | None = field(default=None, compare=False)
+    save_error: str | None = field(default=None, compare=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.channels[name]
@@ -111,7 +73,12 @@ class RunRecord:
         return len(self.channels["time"])
 
     def save(self, path: str | Path) -> Path:
-        """Write the record atomically to ``path`` (``.npz``) and return the path."""
+        """Write the record atomically to ``path`` (``.npz``) and return the path.
+
+        Raises:
+            OutputError: ``path`` is not a regular file (never replaced) or
+                cannot be written.
+        """
         path = write_atomically(
             Path(path),
             lambda stream: np.savez_compressed(
@@ -120,6 +87,33 @@ class RunRecord:
         )
         self.path = path
         return path
+
+
+def keep_record(record: RunRecord, output: str | Path) -> bool:
+    """Save ``record`` to ``output``, or, when that fails, in the temporary folder.
+
+    Returns:
+        Whether it was written to ``output``. If not, ``record.save_error``
+        says why and where the copy went (``record.path``; ``None`` when even
+        the temporary folder could not be written).
+    """
+    try:
+        record.save(output)
+        return True
+    except (OutputError, OSError) as exc:
+        reason = str(exc)
+    stem = plain_file_name(str(record.meta.get("scenario_name") or "run"), "")
+    folder = tempfile.gettempdir()
+    try:
+        handle, fallback = tempfile.mkstemp(prefix=f"gjmctl-{stem}-", suffix=".npz", dir=folder)
+        os.close(handle)
+        record.save(fallback)
+    except (OutputError, OSError) as exc:
+        record.path = None
+        record.save_error = f"{reason}; saving it in the temporary folder {folder} failed: {exc}"
+        return False
+    record.save_error = f"{reason}; the record is saved in {fallback} instead"
+    return False
 
 
 def model_meta(robot: Robot) -> dict[str, Any]:
@@ -196,28 +190,43 @@ class Recorder:
 
 
 def load_run(path: str | Path) -> RunRecord:
-    """Load a run record written by gjmctl.
+    """Load a run record written by gjmctl, checking its format.
+
+    A record is a regular ``.npz`` file of at most the cap of
+    :data:`gjmctl.files.SIZE_LIMITS` (and :data:`UNPACKED_LIMIT` unpacked)
+    whose ``meta`` is a JSON object with every key of :data:`META_KEYS`, and
+    whose channels are numeric arrays with one row per step (``time`` first).
 
     Raises:
-        RunRecordError: The file is missing, not an ``.npz`` or not a gjmctl
-            record (the message says which).
+        RunRecordError: The file is missing, not a regular file, too large,
+            not an ``.npz``, or not a gjmctl record (the message says which).
     """
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as archive:
-            if not isinstance(archive, np.lib.npyio.NpzFile) or "meta" not in archive.files:
-                raise RunRecordError(f"{path} is not a gjmctl run record: it has no 'meta' entry")
-            meta = json.loads(str(archive["meta"]))
-            channels = {name: archive[name] for name in archive.files if name != "meta"}
-    except FileNotFoundError as exc:
-        raise RunRecordError(f"no such run record: {path}") from exc
-    except (OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
-        raise RunRecordError(f"{path} is not a gjmctl run record (.npz): {exc}") from exc
-    if meta.get("format") != FORMAT:
-        raise RunRecordError(
-            f"{path} is not a gjmctl run record: format {meta.get('format')!r}, expected {FORMAT!r}"
-        )
+    with open_file(path, "run record", RunRecordError) as stream:
+        magic = stream.read(6)
+        stream.seek(0)
+        if magic.startswith(b"\x93NUMPY"):
+            raise RunRecordError(f"{path} is a .npy array, not a gjmctl run record (.npz)")
+        if not magic.startswith((b"PK\x03\x04", b"PK\x05\x06")):
+            raise RunRecordError(f"{path} is not a gjmctl run record: not an .npz (zip) file")
+        try:
+            meta, channels = read_archive(path, stream)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise RunRecordError(f"{path} is not a readable run record (.npz): {exc}") from exc
+    check_record(channels, meta, str(path))
     return RunRecord(channels, meta, path)
+
+
+def require_channels(record: RunRecord, names: Sequence[str], where: str | None = None) -> None:
+    """Raise a clear exception if the record lacks any of these channels.
+
+    Raises:
+        RunRecordError: Names the missing channels.
+    """
+    missing = [name for name in names if name not in record.channels]
+    if missing:
+        label = where or (str(record.path) if record.path is not None else "the record")
+        raise RunRecordError(f"{label} lacks the channels {missing} needed here")
 
 
 class RunSummary(NamedTuple):
@@ -246,8 +255,27 @@ class RunSummary(NamedTuple):
         return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
 
 
+_SUMMARY_CHANNELS = (
+    "time",
+    "position_error",
+    "orientation_error",
+    "torque_command",
+    "momentum_linear",
+    "momentum_angular",
+    "center_of_mass",
+    "damping_margin",
+)
+
+
 def summarize(record: RunRecord) -> RunSummary:
-    """The headline numbers of a run record."""
+    """The headline numbers of a run record.
+
+    Raises:
+        RunRecordError: The record lacks a channel the summary needs, or has no step.
+    """
+    require_channels(record, _SUMMARY_CHANNELS)
+    if len(record["time"]) == 0:
+        raise RunRecordError("the record has no step to summarize")
     com = record["center_of_mass"]
     momentum = np.concatenate([record["momentum_linear"], record["momentum_angular"]], axis=1)
     return RunSummary(
@@ -267,3 +295,22 @@ def peak(values: Sequence[float] | np.ndarray) -> float:
     values = np.asarray(values, dtype=float)
     finite = values[~np.isnan(values)]
     return float(finite.max()) if finite.size else float("nan")
+
+
+__all__ = [
+    "CHANNELS",
+    "FORMAT",
+    "META_KEYS",
+    "UNPACKED_LIMIT",
+    "Recorder",
+    "RunRecord",
+    "RunRecordError",
+    "RunSummary",
+    "check_record",
+    "keep_record",
+    "load_run",
+    "model_meta",
+    "peak",
+    "require_channels",
+    "summarize",
+]

@@ -19,7 +19,10 @@ A run that diverges (a non-finite state, or joint rates above
 :data:`DIVERGED_RATE`) stops with :class:`~gjmctl.exceptions.DivergenceError`,
 an interrupted one (Ctrl-C) with ``KeyboardInterrupt``; both carry or save
 the partial record (``complete: false``), saved first to the output path if
-one was given.
+one was given — or, if that write fails, to the temporary folder
+(``record.path``, ``record.save_error``). The output is checked before the
+run starts; a joint that leaves its URDF limits is noted in the record and
+warned about once (:mod:`gjmctl.sim.limits`).
 """
 
 from __future__ import annotations
@@ -34,10 +37,12 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
-from gjmctl.exceptions import DivergenceError
+from gjmctl.exceptions import DivergenceError, RecordWriteError
+from gjmctl.files import check_output
 from gjmctl.plant import Plant, PlantState
-from gjmctl.record import Recorder, RunRecord, peak
+from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.robot import all_finite
+from gjmctl.sim.limits import note_joint_limits
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
 
@@ -106,9 +111,15 @@ def run(
         The complete run record (``meta["wall_time"]`` set).
 
     Raises:
+        OutputError: ``output`` cannot be written (checked before the run starts).
         DivergenceError: The state exploded; ``.record`` is the partial record.
-        KeyboardInterrupt: Interrupted; the partial record is saved to ``output``.
+        RecordWriteError: The run is complete but ``output`` could not be
+            written; ``.record.path`` is its copy in the temporary folder.
+        KeyboardInterrupt: Interrupted; the partial record is saved to ``output``
+            and is the exception's ``record`` attribute.
     """
+    if output is not None:  # refused before the run (OutputError), not after it
+        check_output(output, "run record")
     system, plant, period = setup.system, setup.plant, setup.period
     steps = round(setup.duration / period)
     recorder = Recorder(
@@ -122,9 +133,10 @@ def run(
     def finish(complete: bool, status: str) -> RunRecord:
         record = recorder.record(complete, status)
         record.meta["wall_time"] = time.perf_counter() - started
-        if output is not None:
-            record.save(output)
-        return record
+        note_joint_limits(record, system)
+        if output is not None and not keep_record(record, output) and complete:
+            raise RecordWriteError(f"{name}: the run is complete, but {record.save_error}", record)
+        return record  # a partial record's save_error is read by whoever catches the exception
 
     step = 0
     try:
@@ -136,8 +148,8 @@ def run(
                 raise DivergenceError(f"{name}: {message}", finish(False, message))
             if progress is not None:
                 progress(step, steps)
-    except KeyboardInterrupt:
-        finish(False, f"interrupted at t = {step * period:.3f} s")
+    except KeyboardInterrupt as interrupt:
+        interrupt.record = finish(False, f"interrupted at t = {step * period:.3f} s")
         raise
     return finish(True, "complete")
 

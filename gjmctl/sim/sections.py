@@ -16,10 +16,25 @@ from gjmctl.sim.registry import LAWS, PLANTS
 
 
 def _key(
-    doc: str, *, choices: tuple[str, ...] = (), size: int | None = None, positive: bool = False
+    doc: str,
+    *,
+    choices: tuple[str, ...] = (),
+    size: int | None = None,
+    positive: bool = False,
+    nonnegative: bool = False,
 ) -> dict[str, Any]:
-    """Field metadata: what the value means (for messages) and its constraints."""
-    return {"doc": doc, "choices": choices, "size": size, "positive": positive}
+    """Field metadata: what the value means (for messages) and its constraints.
+
+    Every number must be finite; ``positive`` asks for > 0 and ``nonnegative``
+    for ≥ 0 (of each entry of a list).
+    """
+    return {
+        "doc": doc,
+        "choices": choices,
+        "size": size,
+        "positive": positive,
+        "nonnegative": nonnegative,
+    }
 
 
 @dataclass(frozen=True)
@@ -35,11 +50,11 @@ class RobotSpec:
     base_mass: float | None = field(default=None, metadata=_key("a mass in kg", positive=True))
     """Mounted arm's base mass [kg] (default 2000)."""
     base_inertia: tuple[float, ...] | None = field(
-        default=None, metadata=_key("three principal moments in kg·m²", size=3)
+        default=None, metadata=_key("three principal moments in kg·m²", size=3, positive=True)
     )
     """Mounted arm's base principal moments [kg·m²] (default 1933, 1936, 2537)."""
     base_size: tuple[float, ...] | None = field(
-        default=None, metadata=_key("three box edges in m", size=3)
+        default=None, metadata=_key("three box edges in m", size=3, positive=True)
     )
     """Mounted arm's base box edges [m] (default 3.5 each)."""
 
@@ -93,7 +108,7 @@ class TargetSpec:
         default="hold", metadata=_key("the orientation rule", choices=("hold", "slerp"))
     )
     """Hold the initial orientation along the line, or slerp to the target's."""
-    start_time: float = field(default=0.0, metadata=_key("a time in s"))
+    start_time: float = field(default=0.0, metadata=_key("a time in s", nonnegative=True))
     """Start of the straight line [s]."""
     duration: float = field(default=10.0, metadata=_key("a duration in s", positive=True))
     """Duration of the straight line [s]."""
@@ -105,27 +120,33 @@ class ControllerSpec:
 
     law: str = field(metadata=_key("the control law", choices=tuple(LAWS)))
     """A name of :data:`gjmctl.sim.registry.LAWS`."""
-    kL: float | None = field(default=None, metadata=_key("a positive number"))
+    kL: float | None = field(default=None, metadata=_key("a positive number", positive=True))
     """Position stiffness k_L [N/m]."""
-    kA: float | None = field(default=None, metadata=_key("a positive number"))
+    kA: float | None = field(default=None, metadata=_key("a positive number", positive=True))
     """Orientation stiffness k_A [N·m]."""
     KL: Any = field(default=None, metadata=_key("a number, a diagonal or a matrix"))
     """Linear damping K_L [N·s/m] (scalar, diagonal list or matrix)."""
     KA: Any = field(default=None, metadata=_key("a number, a diagonal or a matrix"))
     """Angular damping K_A [N·m·s/rad] (scalar, diagonal list or matrix)."""
-    eL_max: float | None = field(default=None, metadata=_key("a positive length in m"))
+    eL_max: float | None = field(
+        default=None, metadata=_key("a positive length in m", positive=True)
+    )
     """Position error saturation e_Lmax [m], eq. (34)."""
-    eA_max: float | None = field(default=None, metadata=_key("a positive number"))
+    eA_max: float | None = field(default=None, metadata=_key("a positive number", positive=True))
     """Orientation error saturation e_Amax [-], eq. (35)."""
-    alphaL: float | None = field(default=None, metadata=_key("a number ≥ 0"))
+    alphaL: float | None = field(default=None, metadata=_key("a number ≥ 0", nonnegative=True))
     """Tracking law (38): linear gain-schedule exponent."""
-    alphaA: float | None = field(default=None, metadata=_key("a number ≥ 0"))
+    alphaA: float | None = field(default=None, metadata=_key("a number ≥ 0", nonnegative=True))
     """Tracking law (38): angular gain-schedule exponent."""
-    gammaL: float | None = field(default=None, metadata=_key("a number in [0, 1)"))
+    gammaL: float | None = field(
+        default=None, metadata=_key("a number in [0, 1)", nonnegative=True)
+    )
     """Tracking law (38): linear gain-schedule floor."""
-    gammaA: float | None = field(default=None, metadata=_key("a number in [0, 1)"))
+    gammaA: float | None = field(
+        default=None, metadata=_key("a number in [0, 1)", nonnegative=True)
+    )
     """Tracking law (38): angular gain-schedule floor."""
-    damping: float | None = field(default=None, metadata=_key("a damping λ ≥ 0"))
+    damping: float | None = field(default=None, metadata=_key("a damping λ ≥ 0", nonnegative=True))
     """Inverse law: damped least-squares λ."""
 
     def gains(self) -> dict[str, Any]:
@@ -156,7 +177,7 @@ class SimulationSpec:
     )
     """Largest integrator step [s] (default T, or T1 with velocity servos)."""
     servo_time_constant: float = field(
-        default=0.0, metadata=_key("a time constant in s (0 = ideal)")
+        default=0.0, metadata=_key("a time constant in s (0 = ideal)", nonnegative=True)
     )
     """First-order servo time constant [s]; 0 is an ideal servo."""
 
@@ -177,7 +198,9 @@ class CoopSpec:
         default=None, metadata=_key("one bundled model name or URDF path per robot")
     )
     """Robot h's model (default: copies of ``[robot] model``, whose task rows all use)."""
-    object_thickness: float = field(default=0.1, metadata=_key("the disc thickness in m"))
+    object_thickness: float = field(
+        default=0.1, metadata=_key("the disc thickness in m", positive=True)
+    )
     """Disc thickness [m]."""
     object_position: tuple[float, ...] | None = field(
         default=None, metadata=_key("the object CoM position [x, y, z] in m", size=3)

@@ -18,19 +18,17 @@ new values the same way; :meth:`Scenario.to_toml` writes the spec back as TOML
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
-import types
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import tomli_w
 
 from gjmctl.exceptions import ScenarioError, UnknownNameError
+from gjmctl.files import read_text
 from gjmctl.models import bundled_dir
-from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import (
     SECTIONS,
     TOP_LEVEL,
@@ -41,6 +39,8 @@ from gjmctl.sim.sections import (
     SimulationSpec,
     TargetSpec,
 )
+from gjmctl.sim.validate import check_combinations, check_value, declared
+from gjmctl.sim.validate import section as check_section
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,8 @@ class Scenario:
         robot, initial, target, controller, simulation: The sections.
         coop: The ``[coop]`` section of a cooperative scenario, else ``None``.
         description: Free text.
+        overrides: The ``section.key`` fields replaced by :meth:`with_overrides`
+            (named in messages, so a bad value is not blamed on the file).
     """
 
     name: str
@@ -66,11 +68,13 @@ class Scenario:
     simulation: SimulationSpec
     coop: CoopSpec | None = None
     description: str | None = None
+    overrides: tuple[str, ...] = field(default=(), compare=False)
 
     @property
     def where(self) -> str:
-        """The scenario's file (or name), for messages."""
-        return str(self.path) if self.path is not None else self.name
+        """The scenario's file (or name), and the fields overridden since, for messages."""
+        where = str(self.path) if self.path is not None else self.name
+        return f"{where} with overrides {', '.join(self.overrides)}" if self.overrides else where
 
     def resolve(self, relative: str) -> str:
         """A path written in the scenario, taken relative to the scenario's folder."""
@@ -107,17 +111,32 @@ class Scenario:
         """
         data = self.to_dict()
         for name, value in overrides.items():
-            section, _, key = name.partition(".")
+            part, _, key = str(name).partition(".")
             if not key:
-                section, key = "", section
-            if section and section not in SECTIONS:
+                part, key = "", part
+            if part and part not in SECTIONS:
                 raise ScenarioError(
-                    f"{self.where}: override {name!r}: unknown section [{section}]; "
+                    f"{self.where}: override {name!r}: unknown section [{part}]; "
                     f"valid sections: {', '.join(SECTIONS)}"
                 )
-            table = data.setdefault(section, {}) if section else data
+            table = data.setdefault(part, {}) if part else data
             table[key] = _plain(value)
-        return from_dict(data, self.path, f"{self.where} (with overrides)")
+            _check_override(self.where, part, key, table[key])
+        names = tuple(dict.fromkeys((*self.overrides, *map(str, overrides))))
+        where = f"{self.path if self.path is not None else self.name} with overrides"
+        scenario = from_dict(data, self.path, f"{where} {', '.join(names)}")
+        return dataclasses.replace(scenario, overrides=names)
+
+
+def _check_override(where: str, part: str, key: str, value: Any) -> None:
+    """One override's value, checked alone so that its message names the override."""
+    cls = SECTIONS.get(part)
+    specs = {f.name: f for f in dataclasses.fields(cls)} if cls is not None else {}
+    if key in specs:
+        hint = declared(typing.get_type_hints(cls)[key])
+        check_value(
+            where, f"override {part}.{key} = {value!r:.80}", hint, specs[key].metadata, value
+        )
 
 
 def fields() -> dict[str, str]:
@@ -152,9 +171,7 @@ def field_info(name: str) -> FieldInfo:
     if key not in specs:
         raise UnknownNameError("scenario field", name, fields())
     meta = specs[key].metadata
-    return FieldInfo(
-        _declared(typing.get_type_hints(cls)[key]), meta["doc"], tuple(meta["choices"])
-    )
+    return FieldInfo(declared(typing.get_type_hints(cls)[key]), meta["doc"], tuple(meta["choices"]))
 
 
 def field_type(name: str) -> Any:
@@ -184,15 +201,17 @@ def load_scenario(source: str | Path) -> Scenario:
         path = bundled[text_source]
     else:
         path = Path(text_source)
-        if not path.exists() and path.suffix != ".toml":
+        if not _exists(path) and path.suffix != ".toml":
             raise UnknownNameError("scenario", text_source, bundled)
+    return parse_scenario(read_text(path, "scenario", ScenarioError), path)
+
+
+def _exists(path: Path) -> bool:
+    """Whether something is at ``path`` (``False`` for a path no file can have)."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from exc
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"scenario {path} is not UTF-8 text: {exc.reason}") from exc
-    return parse_scenario(text, path)
+        return path.exists()
+    except (OSError, ValueError):  # a NUL character, a name too long
+        return False
 
 
 def parse_scenario(text: str, path: Path | None = None) -> Scenario:
@@ -218,10 +237,10 @@ def from_dict(
         if key in SECTIONS:
             if not isinstance(value, dict):
                 raise ScenarioError(f"{where}: {key} must be a [{key}] table")
-            sections[key] = _section(where, key, value)
+            sections[key] = check_section(where, key, value)
         elif key in TOP_LEVEL:
             if not isinstance(value, str):
-                raise ScenarioError(f"{where}: top-level {key} = {value!r}; expected a string")
+                raise ScenarioError(f"{where}: top-level {key} = {value!r:.80}; expected a string")
         elif isinstance(value, dict):
             raise ScenarioError(
                 f"{where}: unknown section [{key}]; valid sections: {', '.join(SECTIONS)}"
@@ -233,136 +252,10 @@ def from_dict(
     for name in ("robot", "initial", "target", "controller", "simulation"):
         if name not in sections:
             raise ScenarioError(f"{where}: missing section [{name}]")
-    _check_combinations(where, sections)
+    check_combinations(where, sections)
     name = data.get("name", path.stem if path is not None else "scenario")
     spec = Scenario(name, text or "", path, description=data.get("description"), **sections)
     return spec if text is not None else dataclasses.replace(spec, text=spec.to_toml())
-
-
-def _check_combinations(where: str, sections: dict[str, Any]) -> None:
-    """The rules that tie keys together (exactly one of two keys, the law's own gains)."""
-    robot, target = sections["robot"], sections["target"]
-    if (robot.model is None) == (robot.arm is None):
-        raise ScenarioError(f"{where}: [robot] needs exactly one of 'model' or 'arm'")
-    if (target.theta is None) == (target.position is None):
-        raise ScenarioError(f"{where}: [target] needs exactly one of 'theta' or 'position'")
-    controller, simulation = sections["controller"], sections["simulation"]
-    if "coop" in sections:
-        _check_cooperative(where, sections)
-    accepted = LAWS[controller.law].gain_keys
-    unknown = sorted(set(controller.gains()) - set(accepted))
-    if unknown:
-        raise ScenarioError(
-            f"{where}: [controller] keys {unknown} do not apply to law = {controller.law!r}; "
-            f"it takes: {', '.join(accepted)}"
-        )
-    if PLANTS[simulation.plant].needs_rate_period and simulation.rate_period is None:
-        raise ScenarioError(
-            f"{where}: [simulation] plant = {simulation.plant!r} needs rate_period (T1 in s)"
-        )
-
-
-def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
-    """What a ``[coop]`` scenario needs of the other sections."""
-    simulation, controller = sections["simulation"], sections["controller"]
-    if not PLANTS[simulation.plant].cooperative:
-        valid = [repr(name) for name, entry in PLANTS.items() if entry.cooperative]
-        raise ScenarioError(
-            f"{where}: [simulation] plant = {simulation.plant!r}: a [coop] run "
-            f"supports the {' and '.join(valid)} plants"
-        )
-    if not LAWS[controller.law].cooperative:
-        valid = [entry.label(name) for name, entry in LAWS.items() if entry.cooperative]
-        raise ScenarioError(
-            f"{where}: [controller] law = {controller.law!r}: a [coop] run "
-            f"takes {' or '.join(valid)}"
-        )
-    if sections["target"].theta is not None:
-        raise ScenarioError(
-            f"{where}: [target] of a [coop] scenario needs position (and rpy), not theta"
-        )
-    coop = sections["coop"]
-    if sections["robot"].model is None:
-        raise ScenarioError(f"{where}: [coop] needs [robot] model (every robot is a copy of it)")
-    if coop.models is not None and len(coop.models) != coop.robots:
-        raise ScenarioError(
-            f"{where}: [coop] models names {len(coop.models)} models for robots = {coop.robots}"
-        )
-
-
-def _section(where: str, section: str, table: dict[str, Any]) -> Any:
-    cls = SECTIONS[section]
-    specs = {f.name: f for f in dataclasses.fields(cls)}
-    hints = typing.get_type_hints(cls)
-    values = {}
-    for key, value in table.items():
-        if key not in specs:
-            raise ScenarioError(
-                f"{where}: unknown key {key!r} in [{section}]; valid keys: {', '.join(specs)}"
-            )
-        label = f"[{section}] {key} = {value!r}"
-        values[key] = _value(where, label, _declared(hints[key]), specs[key].metadata, value)
-    for key, spec in specs.items():
-        if key not in values and spec.default is dataclasses.MISSING:
-            raise ScenarioError(f"{where}: [{section}] is missing {key!r} ({spec.metadata['doc']})")
-    return cls(**values)
-
-
-def _declared(hint: Any) -> Any:
-    """``X | None`` -> ``X``: the type of a given value."""
-    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
-        members = [arg for arg in typing.get_args(hint) if arg is not type(None)]
-        return members[0] if len(members) == 1 else hint
-    return hint
-
-
-def _value(where: str, label: str, kind: Any, meta: dict[str, Any], value: Any) -> Any:
-    expected = meta["doc"]
-    wrong = ScenarioError(f"{where}: {label} has the wrong type; expected {expected}")
-    if kind is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise wrong
-        value = float(value)
-        if math.isnan(value) or (meta["positive"] and not 0.0 < value < math.inf):
-            raise ScenarioError(f"{where}: {label}; expected {expected} (positive and finite)")
-    elif kind is int:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise wrong
-        if not float(value).is_integer() or (meta["positive"] and value < 1):
-            raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number ≥ 1)")
-        value = int(value)
-    elif kind is str:
-        if not isinstance(value, str):
-            raise wrong
-        if meta["choices"] and value not in meta["choices"]:
-            raise ScenarioError(f"{where}: {label}; valid values: {', '.join(meta['choices'])}")
-    elif typing.get_origin(kind) is tuple:
-        value = _sequence(where, label, kind, meta, value, wrong)
-    elif isinstance(value, bool) or not isinstance(value, int | float | list):
-        raise wrong  # a gain: a number, a diagonal or a matrix
-    return value
-
-
-def _sequence(where: str, label: str, kind: Any, meta: dict, value: Any, wrong: Exception) -> Any:
-    if not isinstance(value, list | tuple):
-        raise wrong
-    item = typing.get_args(kind)[0]
-    if item is float:
-        if not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value):
-            raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (numbers)")
-        if meta["size"] is not None and len(value) != meta["size"]:
-            raise ScenarioError(
-                f"{where}: {label}; expected {meta['doc']} ({meta['size']} numbers, "
-                f"got {len(value)})"
-            )
-        return tuple(float(x) for x in value)
-    if item is dict[str, Any] or typing.get_origin(item) is dict:
-        if not all(isinstance(x, dict) for x in value):
-            raise ScenarioError(f"{where}: {label}; expected {meta['doc']}")
-        return tuple(dict(x) for x in value)
-    if typing.get_origin(item) is tuple:
-        return tuple(_sequence(where, label, item, {**meta, "size": None}, x, wrong) for x in value)
-    return tuple(value)
 
 
 def _table(spec: Any) -> dict[str, Any]:

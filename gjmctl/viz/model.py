@@ -13,7 +13,10 @@ robot's dict gives ``"q_slice": [start, stop]``.
 
 from __future__ import annotations
 
+import os
+import stat
 import warnings
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,9 +24,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.exceptions import GjmctlError, ModelFileError
+from gjmctl.files import read_text
 from gjmctl.models import file_sha256
 from gjmctl.record import RunRecord, RunRecordError
+from gjmctl.record import require_channels as _require_channels
 from gjmctl.robot import Robot
+from gjmctl.urdf_check import quiet_stderr
 
 #: Model keys every robot description in a record must have.
 MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
@@ -61,11 +68,25 @@ def robot_metas(run: RunRecord) -> list[dict[str, Any]]:
         RunRecordError: A description lacks a model key.
     """
     metas = run.meta.get("robots") or [run.meta]
+    if not isinstance(metas, list):
+        raise RunRecordError(f"{_where(run)}: meta['robots'] must be a list of robot models")
     for index, meta in enumerate(metas):
+        where = f"meta['robots'][{index}]" if "robots" in run.meta else "meta"
+        if not isinstance(meta, dict):
+            raise RunRecordError(f"{_where(run)}: {where} must be a JSON object")
         missing = [key for key in MODEL_KEYS if key not in meta]
         if missing:
-            where = f"meta['robots'][{index}]" if "robots" in run.meta else "meta"
             raise RunRecordError(f"{_where(run)}: {where} lacks the model keys {missing}")
+        wrong = [key for key in MODEL_KEYS if not isinstance(meta[key], str)]
+        bounds = meta.get("q_slice", [0, 1])
+        if not (
+            isinstance(bounds, list)
+            and len(bounds) == 2
+            and all(isinstance(b, int) and not isinstance(b, bool) and b >= 0 for b in bounds)
+        ):
+            wrong.append("q_slice")
+        if wrong:
+            raise RunRecordError(f"{_where(run)}: {where} has keys of the wrong type: {wrong}")
     return list(metas)
 
 
@@ -85,8 +106,8 @@ def check_model(run: RunRecord) -> None:
         if source.startswith("arm:") or not path.is_file():
             continue
         try:
-            current = file_sha256(path.read_text())
-        except (OSError, UnicodeDecodeError):
+            current = file_sha256(read_text(path, "robot description", ModelFileError, xml=True))
+        except GjmctlError:
             continue
         recorded = meta["model_sha256"]
         if current != recorded:
@@ -109,17 +130,31 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
     start = 0
     for index, meta in enumerate(robot_metas(run)):
         package_dirs = tuple(str(d) for d in meta.get("package_dirs", ()))
-        robot = Robot(
-            meta["model_urdf"],
-            meta["frame"],
-            meta["task"],
-            str(meta.get("robot", f"robot{index}")),
-            str(meta["model_source"]),
-            package_dirs,
-        )
-        visual = pin.buildGeomFromUrdfString(
-            robot.model, meta["model_urdf"], pin.VISUAL, package_dirs=list(package_dirs)
-        )
+        stored = f"{_where(run)} meta['model_urdf'] (recorded from {meta['model_source']})"
+        printed: list[str] = []
+        try:
+            robot = Robot(
+                meta["model_urdf"],
+                meta["frame"],
+                meta["task"],
+                str(meta.get("robot", f"robot{index}")),
+                stored,
+                package_dirs,
+            )
+            _check_meshes(robot, stored)
+            with quiet_stderr() as printed:
+                visual = pin.buildGeomFromUrdfString(
+                    robot.model, meta["model_urdf"], pin.VISUAL, package_dirs=list(package_dirs)
+                )
+        except GjmctlError as exc:
+            raise RunRecordError(
+                f"the robot model stored in a record is not usable: {exc}"
+            ) from exc
+        except (ValueError, RuntimeError) as exc:  # assimp: a missing or unreadable mesh
+            said = f" ({'; '.join(printed)})" if printed else ""
+            raise RunRecordError(
+                f"{stored}: cannot load the robot's visual geometry: {exc}{said}"
+            ) from exc
         bounds = meta.get("q_slice", (start, start + robot.model.nq))
         robots.append(RecordedRobot(robot.name, robot, visual, slice(*bounds)))
         start = bounds[1]
@@ -130,6 +165,27 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
             f"{max(r.q_slice.stop for r in robots)}"
         )
     return robots
+
+
+def _check_meshes(robot: Robot, where: str) -> None:
+    """Refuse a visual mesh file that exists but is not a regular file (a FIFO would hang assimp).
+
+    Missing meshes are reported by Pinocchio itself (caught by the caller).
+    """
+    for mesh in ET.fromstring(robot.urdf_xml).iterfind(".//visual/geometry/mesh"):
+        name = mesh.get("filename", "")
+        if name.startswith("package://"):
+            relative = name.removeprefix("package://")
+            candidates = [os.path.join(folder, relative) for folder in robot.package_dirs]
+        else:
+            candidates = [name.removeprefix("file://")]
+        for candidate in candidates:
+            try:
+                mode = os.stat(candidate).st_mode
+            except (OSError, ValueError):
+                continue
+            if not stat.S_ISREG(mode):
+                raise RunRecordError(f"{where}: mesh {name!r} is not a regular file ({candidate})")
 
 
 def run_label(run: RunRecord) -> str:
@@ -153,6 +209,4 @@ def require_channels(run: RunRecord, names: tuple[str, ...]) -> None:
     Raises:
         RunRecordError: Names the missing channels.
     """
-    missing = [name for name in names if name not in run.channels]
-    if missing:
-        raise RunRecordError(f"{_where(run)} lacks the channels {missing} needed here")
+    _require_channels(run, names, _where(run))

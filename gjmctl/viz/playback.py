@@ -22,13 +22,9 @@ otherwise); :func:`export_html` writes meshcat's self-contained static page.
 
 from __future__ import annotations
 
-import atexit
 import contextlib
-import io
 import os
 import subprocess
-import sys
-import threading
 import warnings
 import webbrowser
 from collections.abc import Iterator
@@ -44,15 +40,13 @@ with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (dep
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
 
-from gjmctl.exceptions import PlaybackError
 from gjmctl.files import write_atomically
 from gjmctl.record import RunRecord, load_run
 from gjmctl.viz.model import check_model, per_robot, recorded_robots, require_channels
+from gjmctl.viz.serving import check_address, start_viewer, stop_server
 
 #: Most animation frames put in a scene; longer runs are subsampled evenly.
 MAX_FRAMES = 300
-#: Seconds to wait for the meshcat server to start.
-SERVER_TIMEOUT = 30.0
 #: Path colours (RGB as 0xRRGGBB): desired trajectory, controlled point, base.
 TARGET_COLOR = 0x22AA22
 FRAME_COLOR = 0xDD2222
@@ -94,7 +88,7 @@ class Playback(str):
 
     def close(self) -> None:
         """Stop the server."""
-        _stop(self.process)
+        stop_server(self.process)
 
 
 def play(
@@ -126,13 +120,14 @@ def play(
     Warns:
         ModelChangedWarning: The URDF file changed since the run was recorded.
     """
+    check_address(host, port)
     run = _as_run(run)
     check_model(run)
-    viewer, process = _start_viewer(host, port)
+    viewer, process = start_viewer(host, port)
     try:
         build_scene(viewer, run, autoplay=autoplay)
     except BaseException:
-        _stop(process)
+        stop_server(process)
         raise
     playback = Playback(viewer.url(), viewer, process)
     if open_browser:
@@ -166,12 +161,12 @@ def export_html(
     run = _as_run(run)
     check_model(run)
     path = Path(path)
-    viewer, process = _start_viewer("127.0.0.1", None)
+    viewer, process = start_viewer("127.0.0.1", None)
     try:
         build_scene(viewer, run, autoplay=autoplay)
         html = viewer.static_html()
     finally:
-        _stop(process)
+        stop_server(process)
     write_atomically(path, lambda stream: stream.write(html.encode("utf-8")))
     return path
 
@@ -321,65 +316,3 @@ def _homogeneous(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
 
 def _as_run(run: RunRecord | str | os.PathLike) -> RunRecord:
     return run if isinstance(run, RunRecord) else load_run(run)
-
-
-def _start_viewer(host: str, port: int | None) -> tuple[meshcat.Visualizer, subprocess.Popen]:
-    """Start :mod:`gjmctl.viz._server` and connect a meshcat visualizer to it."""
-    command = [sys.executable, "-u", "-m", "gjmctl.viz._server", "--host", host]
-    if port is not None:
-        command += ["--port", str(int(port))]
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    atexit.register(_stop, process)
-    urls: dict[str, str] = {}
-
-    def read_urls() -> None:
-        assert process.stdout is not None
-        for line in process.stdout:
-            key, _, value = line.strip().partition("=")
-            if key in ("zmq_url", "web_url"):
-                urls[key] = value
-            if len(urls) == 2:
-                break
-
-    reader = threading.Thread(target=read_urls, daemon=True)
-    reader.start()
-    reader.join(SERVER_TIMEOUT)
-    if len(urls) < 2:
-        _stop(process)
-        assert process.stderr is not None
-        lines = [line.strip() for line in process.stderr.read().splitlines() if line.strip()]
-        reason = lines[-1] if lines else f"no answer within {SERVER_TIMEOUT:.0f} s"
-        where = f"{host}:{port}" if port is not None else host
-        raise PlaybackError(f"cannot start the meshcat server on {where}: {reason}")
-    # The server's stderr (websocket log lines) is not read again: drop it.
-    threading.Thread(target=_drain, args=(process.stderr,), daemon=True).start()
-    threading.Thread(target=_drain, args=(process.stdout,), daemon=True).start()
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
-        window = meshcat.visualizer.ViewerWindow(
-            zmq_url=urls["zmq_url"], start_server=False, server_args=[]
-        )
-    return meshcat.Visualizer(window=window), process
-
-
-def _drain(stream: io.TextIOBase | None) -> None:
-    if stream is None:
-        return
-    with contextlib.suppress(OSError, ValueError):
-        for _ in stream:
-            pass
-
-
-def _stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.terminate()
-        try:
-            process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()

@@ -1,0 +1,160 @@
+"""The run record's format: its channels, its ``meta`` keys, and the checks a loaded one passes.
+
+:func:`gjmctl.record.load_run` reads a file with :func:`read_archive` and
+checks it with :func:`check_record`; the names here are re-exported by
+:mod:`gjmctl.record`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gjmctl.exceptions import RunRecordError
+
+#: Channel name -> (shape after the step axis, unit, meaning). ``n``: arm joints,
+#: ``nq``/``nv``: Pinocchio sizes, ``m``: robots (1 for a single robot).
+CHANNELS: dict[str, tuple[str, str, str]] = {
+    "time": ("", "s", "time kT of the control step"),
+    "q": ("nq", "m, -, rad", "Pinocchio configuration [p_B, quat_B, θ]"),
+    "v": ("nv", "m/s, rad/s", "Pinocchio velocity [v_B (local), ω_B (local), θ̇]"),
+    "theta_dot": ("n", "rad/s", "measured joint rates"),
+    "torque_command": ("n", "N·m", "torque computed by the controller at kT"),
+    "torque_applied": ("n", "N·m", "torque the plant received over [kT, (k+1)T)"),
+    "rate_command": ("n", "rad/s", "joint-rate command of velocity servos at kT (NaN if none)"),
+    "target_position": ("3", "m", "desired position p_T(k) of the controlled frame"),
+    "target_rotation": ("3x3", "-", "desired orientation A_T(k)"),
+    "target_linear_velocity": ("3", "m/s", "desired linear velocity v_d(k)"),
+    "target_angular_velocity": ("3", "rad/s", "desired angular velocity ω_d(k)"),
+    "frame_position": ("3", "m", "controlled-frame position p_E(k)"),
+    "frame_rotation": ("3x3", "-", "controlled-frame orientation A_E(k)"),
+    "frame_twist": ("6", "m/s, rad/s", "controlled-frame twist [v_E; ω_E]"),
+    "position_error": ("3", "m", "e_L(k) = p_T − p_E (eq. (8))"),
+    "orientation_error": ("3", "-", "e_A(k) (eq. (16))"),
+    "lyapunov": ("", "J", "W(k) of eq. (22)"),
+    "damping_margin": ("", "-", "sampled damping margin μ(k), docs/theory.md#damping-margin"),
+    "momentum_linear": ("3", "kg·m/s", "total linear momentum"),
+    "momentum_angular": ("3", "kg·m²/s", "total angular momentum about the inertial origin"),
+    "center_of_mass": ("3", "m", "system centre of mass"),
+    "gjm_determinant": ("m", "-", "det J* per robot (NaN if J* is not square)"),
+    "gjm_min_singular": ("m", "-", "smallest singular value of J* per robot"),
+    "base_position": ("3", "m", "base position p_B"),
+    "base_rotation": ("3x3", "-", "base orientation R_B"),
+}
+
+#: Keys every record's ``meta`` has.
+META_KEYS = (
+    "format",
+    "complete",
+    "status",
+    "scenario_name",
+    "scenario_text",
+    "model_source",
+    "model_sha256",
+    "model_urdf",
+    "package_dirs",
+    "robot",
+    "joint_names",
+    "frame",
+    "task",
+    "period",
+    "gjmctl_version",
+    "pinocchio_version",
+)
+FORMAT = "gjmctl-run-1"
+#: The type of each of :data:`META_KEYS` (a number for ``period``).
+_META_TYPES: dict[str, type | tuple[type, ...]] = {
+    **dict.fromkeys(META_KEYS, str),
+    "complete": bool,
+    "package_dirs": list,
+    "joint_names": list,
+    "period": (int, float),
+}
+#: Largest sum of the uncompressed channel sizes a record may have [bytes].
+UNPACKED_LIMIT = 4 * 2**30
+
+
+def read_archive(path: Path, stream: Any) -> tuple[Any, dict[str, np.ndarray]]:
+    """``meta`` (parsed JSON, not yet checked) and the channels of an ``.npz`` stream.
+
+    Raises:
+        RunRecordError: Unpacked over :data:`UNPACKED_LIMIT`, no ``meta``, or
+            a ``meta`` that is not a JSON string.
+        zipfile.BadZipFile, ValueError, OSError: A damaged archive.
+    """
+    with zipfile.ZipFile(stream) as archive:
+        unpacked = sum(info.file_size for info in archive.infolist())
+    if unpacked > UNPACKED_LIMIT:
+        raise RunRecordError(
+            f"{path} unpacks to {unpacked} bytes, more than the {UNPACKED_LIMIT} bytes (cap) "
+            "of a run record"
+        )
+    stream.seek(0)
+    with np.load(stream, allow_pickle=False) as archive:
+        if "meta" not in archive.files:
+            raise RunRecordError(f"{path} is not a gjmctl run record: it has no 'meta' entry")
+        text = archive["meta"]
+        if text.shape != () or text.dtype.kind != "U":
+            raise RunRecordError(f"{path}: its 'meta' entry is not a JSON string")
+        try:
+            meta = json.loads(str(text))
+        except json.JSONDecodeError as exc:
+            raise RunRecordError(f"{path}: its 'meta' entry is not valid JSON: {exc}") from exc
+        channels = {name: archive[name] for name in archive.files if name != "meta"}
+    return meta, channels
+
+
+def check_record(channels: dict[str, Any], meta: Any, where: str) -> None:
+    """Check a record's format: ``meta`` keys and types, channels numeric with one row a step.
+
+    Raises:
+        RunRecordError: Names the key or channel at fault.
+    """
+    if not isinstance(meta, dict):
+        raise RunRecordError(
+            f"{where}: 'meta' is a JSON {type(meta).__name__}, expected an object of "
+            f"the keys {', '.join(META_KEYS)}"
+        )
+    if meta.get("format") != FORMAT:
+        raise RunRecordError(
+            f"{where} is not a gjmctl run record: format {meta.get('format')!r}, "
+            f"expected {FORMAT!r}"
+        )
+    missing = [key for key in META_KEYS if key not in meta]
+    if missing:
+        raise RunRecordError(f"{where}: meta lacks the keys {missing} every run record has")
+    for key, kind in _META_TYPES.items():
+        value = meta[key]
+        if key == "period":
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = ok and math.isfinite(value) and value > 0
+        else:
+            ok = isinstance(value, kind)
+        if not ok:
+            expected = "a positive number" if key == "period" else f"a JSON {_json_name(kind)}"
+            raise RunRecordError(f"{where}: meta[{key!r}] = {value!r:.60}; expected {expected}")
+    if "time" not in channels:
+        raise RunRecordError(f"{where}: it has no 'time' channel")
+    steps = None
+    for name, values in channels.items():
+        if not isinstance(values, np.ndarray) or values.dtype.kind not in "biuf":
+            kind = getattr(getattr(values, "dtype", None), "name", type(values).__name__)
+            raise RunRecordError(f"{where}: channel {name!r} is not numeric ({kind})")
+        if values.ndim == 0:
+            raise RunRecordError(f"{where}: channel {name!r} has no step axis")
+        steps = len(channels["time"]) if steps is None else steps
+        if len(values) != steps:
+            raise RunRecordError(
+                f"{where}: channel {name!r} has {len(values)} rows, 'time' has {steps}"
+            )
+    if channels["time"].ndim != 1 or steps == 0:
+        raise RunRecordError(f"{where}: channel 'time' must be a non-empty list of times")
+
+
+def _json_name(kind: type | tuple[type, ...]) -> str:
+    return {str: "string", bool: "boolean", list: "list"}.get(kind, "number")  # type: ignore[call-overload]

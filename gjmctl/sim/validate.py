@@ -1,0 +1,244 @@
+"""The checks :mod:`gjmctl.sim.spec` makes of a scenario's values, once, when it is read.
+
+Every key is checked against its field in :mod:`gjmctl.sim.sections`: its
+declared type (``float``, ``int``, ``str``, a tuple of them, or a gain:
+a number, a list or a matrix), its allowed words, its length, and its sign
+(``positive`` or ``nonnegative`` in the field's metadata). Every number is
+finite — TOML's ``nan`` and ``inf`` are refused everywhere. Then the rules
+that tie keys together, and the sizes that keep a run bounded:
+
+* at least one and at most :data:`MAX_STEPS` control periods;
+* at most :data:`MAX_SUBSTEPS` integrator or servo steps per control period
+  (``period / max_step``, ``period / rate_period``), and ``rate_period ≤ period``;
+* at most :data:`MAX_ROBOTS` cooperating robots.
+
+Each failure is a :class:`~gjmctl.exceptions.ScenarioError` naming the file
+(or the override) and the ``[section] key``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from typing import Any
+
+from gjmctl.exceptions import ScenarioError
+from gjmctl.sim.registry import LAWS, PLANTS
+from gjmctl.sim.sections import SECTIONS
+
+#: Most control periods in one run (a record of robot A then has ~0.3 GB).
+MAX_STEPS = 1_000_000
+#: Most integrator (or servo) steps per control period.
+MAX_SUBSTEPS = 10_000
+#: Most robots holding one object.
+MAX_ROBOTS = 64
+
+
+def check_combinations(where: str, sections: dict[str, Any]) -> None:
+    """The rules that tie keys together (exactly one of two keys, the law's own gains, sizes)."""
+    robot, target = sections["robot"], sections["target"]
+    if (robot.model is None) == (robot.arm is None):
+        raise ScenarioError(f"{where}: [robot] needs exactly one of 'model' or 'arm'")
+    if (target.theta is None) == (target.position is None):
+        raise ScenarioError(f"{where}: [target] needs exactly one of 'theta' or 'position'")
+    controller, simulation = sections["controller"], sections["simulation"]
+    if "coop" in sections:
+        _check_cooperative(where, sections)
+    accepted = LAWS[controller.law].gain_keys
+    unknown = sorted(set(controller.gains()) - set(accepted))
+    if unknown:
+        raise ScenarioError(
+            f"{where}: [controller] keys {unknown} do not apply to law = {controller.law!r}; "
+            f"it takes: {', '.join(accepted)}"
+        )
+    if PLANTS[simulation.plant].needs_rate_period and simulation.rate_period is None:
+        raise ScenarioError(
+            f"{where}: [simulation] plant = {simulation.plant!r} needs rate_period (T1 in s)"
+        )
+    _check_sizes(where, simulation)
+
+
+def _check_sizes(where: str, simulation: Any) -> None:
+    """A run of at least one and at most MAX_STEPS periods, each of at most MAX_SUBSTEPS steps."""
+    period, duration = simulation.period, simulation.duration
+    steps = duration / period
+    if round(steps) < 1:
+        raise ScenarioError(
+            f"{where}: [simulation] duration = {duration!r} is shorter than one period "
+            f"(period = {period!r} s); a run needs at least one control period"
+        )
+    if steps > MAX_STEPS:
+        raise ScenarioError(
+            f"{where}: [simulation] duration = {duration!r} with period = {period!r} is "
+            f"{steps:.3g} control periods; at most {MAX_STEPS} (shorten the run or lengthen "
+            "the period)"
+        )
+    for key in ("rate_period", "max_step"):
+        step = getattr(simulation, key)
+        if step is None:
+            continue
+        if key == "rate_period" and step > period:
+            raise ScenarioError(
+                f"{where}: [simulation] rate_period = {step!r} is longer than period = "
+                f"{period!r}; the servo period T1 divides T"
+            )
+        if period / step > MAX_SUBSTEPS:
+            raise ScenarioError(
+                f"{where}: [simulation] {key} = {step!r} makes {period / step:.3g} steps per "
+                f"period = {period!r}; at most {MAX_SUBSTEPS}"
+            )
+
+
+def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
+    """What a ``[coop]`` scenario needs of the other sections."""
+    simulation, controller = sections["simulation"], sections["controller"]
+    if not PLANTS[simulation.plant].cooperative:
+        valid = [repr(name) for name, entry in PLANTS.items() if entry.cooperative]
+        raise ScenarioError(
+            f"{where}: [simulation] plant = {simulation.plant!r}: a [coop] run "
+            f"supports the {' and '.join(valid)} plants"
+        )
+    if not LAWS[controller.law].cooperative:
+        valid = [entry.label(name) for name, entry in LAWS.items() if entry.cooperative]
+        raise ScenarioError(
+            f"{where}: [controller] law = {controller.law!r}: a [coop] run "
+            f"takes {' or '.join(valid)}"
+        )
+    if sections["target"].theta is not None:
+        raise ScenarioError(
+            f"{where}: [target] of a [coop] scenario needs position (and rpy), not theta"
+        )
+    coop = sections["coop"]
+    if sections["robot"].model is None:
+        raise ScenarioError(f"{where}: [coop] needs [robot] model (every robot is a copy of it)")
+    if coop.robots > MAX_ROBOTS:
+        raise ScenarioError(
+            f"{where}: [coop] robots = {coop.robots}; at most {MAX_ROBOTS} robots hold one object"
+        )
+    if coop.models is not None and len(coop.models) != coop.robots:
+        raise ScenarioError(
+            f"{where}: [coop] models names {len(coop.models)} models for robots = {coop.robots}"
+        )
+
+
+def section(where: str, name: str, table: dict[str, Any]) -> Any:
+    """One section's table as its dataclass, every key checked (module docstring)."""
+    cls = SECTIONS[name]
+    specs = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for key, value in table.items():
+        if key not in specs:
+            raise ScenarioError(
+                f"{where}: unknown key {key!r} in [{name}]; valid keys: {', '.join(specs)}"
+            )
+        label = f"[{name}] {key} = {_shown(value)}"
+        values[key] = check_value(where, label, declared(hints[key]), specs[key].metadata, value)
+    for key, spec in specs.items():
+        if key not in values and spec.default is dataclasses.MISSING:
+            raise ScenarioError(f"{where}: [{name}] is missing {key!r} ({spec.metadata['doc']})")
+    return cls(**values)
+
+
+def _shown(value: Any) -> str:
+    """A value as written in a message: its repr, cut to 80 characters."""
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def declared(hint: Any) -> Any:
+    """``X | None`` -> ``X``: the type of a given value."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        members = [arg for arg in typing.get_args(hint) if arg is not type(None)]
+        return members[0] if len(members) == 1 else hint
+    return hint
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _sign(meta: dict[str, Any]) -> tuple[str, Any]:
+    """The sign rule of a field: its words and its test."""
+    if meta["positive"]:
+        return "positive and finite", lambda x: 0.0 < x < math.inf
+    if meta.get("nonnegative"):
+        return "≥ 0 and finite", lambda x: 0.0 <= x < math.inf
+    return "finite", math.isfinite
+
+
+def check_value(where: str, label: str, kind: Any, meta: dict[str, Any], value: Any) -> Any:
+    """One key's value, checked and converted to its field's type (module docstring).
+
+    Raises:
+        ScenarioError: Names ``where`` and ``label`` (``[section] key = value``).
+    """
+    expected = meta["doc"]
+    wrong = ScenarioError(f"{where}: {label} has the wrong type; expected {expected}")
+    if kind is float:
+        if not _is_number(value):
+            raise wrong
+        value = float(value)
+        words, test = _sign(meta)
+        if not test(value):
+            raise ScenarioError(f"{where}: {label}; expected {expected} ({words})")
+    elif kind is int:
+        if not _is_number(value):
+            raise wrong
+        if not math.isfinite(value) or not float(value).is_integer():
+            raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number)")
+        if meta["positive"] and value < 1:
+            raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number ≥ 1)")
+        value = int(value)
+    elif kind is str:
+        if not isinstance(value, str):
+            raise wrong
+        if meta["choices"] and value not in meta["choices"]:
+            raise ScenarioError(f"{where}: {label}; valid values: {', '.join(meta['choices'])}")
+        if "\x00" in value:
+            raise ScenarioError(f"{where}: {label}; expected {expected} (no NUL character)")
+    elif typing.get_origin(kind) is tuple:
+        value = _sequence(where, label, kind, meta, value, wrong)
+    else:  # a gain: a number, a diagonal or a matrix
+        _gain(where, label, expected, value, wrong)
+    return value
+
+
+def _gain(where: str, label: str, expected: str, value: Any, wrong: Exception) -> None:
+    """A number, a list of numbers or a list of lists of numbers, all finite."""
+    rows = value if isinstance(value, list) else [value]
+    entries = [x for row in rows for x in (row if isinstance(row, list) else [row])]
+    if not entries or not all(_is_number(x) for x in entries):
+        raise wrong
+    if not all(math.isfinite(x) for x in entries):
+        raise ScenarioError(f"{where}: {label}; expected {expected} (finite numbers)")
+
+
+def _sequence(where: str, label: str, kind: Any, meta: dict, value: Any, wrong: Exception) -> Any:
+    if not isinstance(value, list | tuple):
+        raise wrong
+    item = typing.get_args(kind)[0]
+    if item is float:
+        if not all(_is_number(x) for x in value):
+            raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (numbers)")
+        if meta["size"] is not None and len(value) != meta["size"]:
+            raise ScenarioError(
+                f"{where}: {label}; expected {meta['doc']} ({meta['size']} numbers, "
+                f"got {len(value)})"
+            )
+        words, test = _sign(meta)
+        if not all(test(float(x)) for x in value):
+            raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (each {words})")
+        return tuple(float(x) for x in value)
+    if item is dict[str, Any] or typing.get_origin(item) is dict:
+        if not all(isinstance(x, dict) for x in value):
+            raise ScenarioError(f"{where}: {label}; expected {meta['doc']}")
+        return tuple(dict(x) for x in value)
+    if typing.get_origin(item) is tuple:
+        return tuple(_sequence(where, label, item, {**meta, "size": None}, x, wrong) for x in value)
+    if item is str:
+        if not all(isinstance(x, str) and "\x00" not in x for x in value):
+            raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (strings)")
+    return tuple(value)
