@@ -1,8 +1,8 @@
-# gjmctl's one compiled module, gjmctl._rk4 (the held-torque plant's RK4 loop),
-# built by scikit-build-core (pyproject.toml). It is optional: without it
-# gjmctl.plant runs the same RK4 steps in Python.
+# gjmctl's one compiled module, gjmctl._native (the held-torque plant's RK4 loop
+# and the per-period dynamics), built by scikit-build-core (pyproject.toml). It
+# is optional: without it gjmctl runs the same computations in Python.
 cmake_minimum_required(VERSION 3.18)
-project(gjmctl_rk4 LANGUAGES CXX)
+project(gjmctl_native LANGUAGES CXX)
 
 find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
 
@@ -22,26 +22,28 @@ execute_process(
   OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(pybind11 REQUIRED CONFIG)
 
-# Two translation units, compiled in parallel: the Pinocchio side and the
-# pybind11 bindings (see native/held_torque_rk4.hpp). No link-time
+# Small translation units, compiled in parallel: three on Pinocchio (the model,
+# the RK4 loop, the per-period dynamics) and the pybind11 bindings, which see
+# no Pinocchio header (see native/model_arrays.hpp). No link-time
 # optimization and -O2: the arithmetic that matters is in libpinocchio, and
 # both would only lengthen the build (measured: same RK4 step time).
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
-pybind11_add_module(_rk4 native/module.cpp native/held_torque_rk4.cpp)
-target_compile_features(_rk4 PRIVATE cxx_std_17)
+pybind11_add_module(_native native/module.cpp native/model.cpp native/held_torque_rk4.cpp
+                    native/period_dynamics.cpp)
+target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
 # (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the
 # module instantiates none of Pinocchio's algorithms itself.
-target_link_libraries(_rk4 PRIVATE pinocchio::pinocchio_default)
+target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 # The deprecation warnings come from inside Pinocchio's headers.
-target_compile_options(_rk4 PRIVATE -O2 -Wno-deprecated-declarations)
+target_compile_options(_native PRIVATE -O2 -Wno-deprecated-declarations)
 # Installed, the module sits in <site-packages>/gjmctl, the pin wheel's
 # libraries in <site-packages>/cmeel.prefix/lib (`import pinocchio`, done by
 # gjmctl.plant first, has loaded them already).
 if(APPLE)
-  set_target_properties(_rk4 PROPERTIES INSTALL_RPATH "@loader_path/../cmeel.prefix/lib")
+  set_target_properties(_native PROPERTIES INSTALL_RPATH "@loader_path/../cmeel.prefix/lib")
 else()
-  set_target_properties(_rk4 PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
+  set_target_properties(_native PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
 endif()
 
-install(TARGETS _rk4 LIBRARY DESTINATION gjmctl)
+install(TARGETS _native LIBRARY DESTINATION gjmctl)

@@ -11,7 +11,12 @@ at most once, from a single kinematics update:
   all follow.
 
 Everything but ``M``, the frame pose, the frame Jacobian and ``X`` is
-computed on first use (``functools.cached_property``).
+computed on first use (``functools.cached_property``). That is the Python
+reference. A :class:`~gjmctl.period_dynamics.DynamicsPass` makes states with
+every quantity already in place, from one call of the compiled
+``gjmctl._native.PeriodDynamics`` (the same algorithms and products, in C++),
+where the module is built: the simulation loop's per-period states, and those
+of :class:`~gjmctl.Robot`, come from there.
 
 Conventions: ``q = [p_B, quat_B (x, y, z, w), θ]``; ``v = [v_B, ω_B, θ̇]`` with
 the base twist in the base's LOCAL frame (Pinocchio's free flyer). Controlled
@@ -29,7 +34,6 @@ from __future__ import annotations
 from functools import cached_property
 from typing import NamedTuple
 
-import eigenpy
 import numpy as np
 import pinocchio as pin
 
@@ -40,7 +44,6 @@ SPATIAL_ROWS = (0, 1, 2, 3, 4, 5)
 
 _IDENTITY = np.eye(3)
 _IDENTITY.setflags(write=False)
-_SINGULAR_VALUES_ONLY = 0  # Eigen's SVD options: compute neither U nor V
 
 
 class Momentum(NamedTuple):
@@ -129,11 +132,8 @@ class State:
         self.frame_pose = FramePose(placement.rotation, placement.translation)
         """Pose (A_E, p_E) of the controlled frame in I."""
         self._frame_jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
-        # M_bb is a spatial inertia, symmetric positive definite (Robot checks the base):
-        # X from its Cholesky factorization. Kept speed trick: Eigen's LLT (eigenpy); NumPy's
-        # cholesky + two solves cost +90 µs, 23 % of a sixdof_basic period (docs/performance.md).
-        # (eigenpy returns a one-column solution as a vector: hence the reshape.)
-        self.coupling = eigenpy.LLT(mass[:6, :6]).solve(mass[:6, 6:]).reshape(6, -1)
+        # M_bb is a spatial inertia, symmetric positive definite (Robot checks the base).
+        self.coupling = np.linalg.solve(mass[:6, :6], mass[:6, 6:])
         """X = M_bb⁻¹ M_bj = A_b⁻¹ A_m, shape (6, n): base twist per unit joint rate."""
         if v is not None:
             self.v = np.array(v, dtype=float)
@@ -249,12 +249,68 @@ class State:
     def singularity(self) -> SingularityMeasures:
         """Determinant, smallest singular value and manipulability of J* (§singularity-measures)."""
         gjm = self.gjm
-        # Kept speed trick: Eigen's SVD and partial-pivoting LU (eigenpy), the factorizations of
-        # np.linalg.svd and np.linalg.det, which cost +71 µs, 18 % of a sixdof_basic period.
-        singular_values = eigenpy.BDCSVD(gjm, _SINGULAR_VALUES_ONLY).singularValues()
         square = gjm.shape[0] == gjm.shape[1]
-        return SingularityMeasures(
-            determinant=eigenpy.PartialPivLU(gjm).determinant() if square else float("nan"),
-            smallest_singular_value=float(singular_values[-1]),
-            manipulability=float(singular_values.prod()),
+        determinant = np.linalg.det(gjm) if square else float("nan")
+        return _measures(np.linalg.svd(gjm, compute_uv=False), determinant)
+
+    @classmethod
+    def _from_pass(
+        cls, model: pin.Model, data: pin.Data, rows: tuple[int, ...], q: np.ndarray, values: tuple
+    ) -> State:
+        """A state whose every quantity is given: ``values`` of ``PeriodDynamics`` at ``q``.
+
+        The cached quantities go straight into the instance dictionary, where
+        ``functools.cached_property`` finds them first.
+        """
+        (
+            v,
+            mass,
+            rotation,
+            position,
+            jacobian,
+            coupling,
+            gjm,
+            reduced_inertia,
+            bias,
+            reduced_bias,
+            twist,
+            center,
+            linear,
+            angular,
+            energy,
+            singular_values,
+            determinant,
+        ) = values
+        q = np.array(q, dtype=float)
+        for array in (q, v, mass):
+            array.setflags(write=False)
+        state = cls.__new__(cls)
+        state.__dict__.update(
+            _model=model,
+            _data=data,
+            _rows=rows,
+            q=q,
+            v=v,
+            mass_matrix=mass,
+            frame_pose=FramePose(rotation, position),
+            _frame_jacobian=jacobian,
+            coupling=coupling,
+            gjm=gjm,
+            reduced_inertia=reduced_inertia,
+            nonlinear_effects=bias,
+            reduced_bias=reduced_bias,
+            frame_twist=twist,
+            _centroidal=_Centroidal(center, Momentum(linear, angular)),
+            kinetic_energy=energy,
+            singularity=_measures(singular_values, determinant),
         )
+        return state
+
+
+def _measures(singular_values: np.ndarray, determinant: float) -> SingularityMeasures:
+    """The measures of §singularity-measures from J*'s singular values and determinant."""
+    return SingularityMeasures(
+        determinant=float(determinant),
+        smallest_singular_value=float(singular_values[-1]),
+        manipulability=float(singular_values.prod()),
+    )

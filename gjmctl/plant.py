@@ -18,9 +18,7 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
 
 from __future__ import annotations
 
-import functools
 import math
-import warnings
 from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
@@ -29,13 +27,11 @@ import pinocchio as pin
 
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
+from gjmctl.native import compiled, model_arrays, warn_missing
 from gjmctl.robot import Robot
 
-try:  # the compiled RK4 loop (native/, built by pip install): optional
-    from gjmctl._rk4 import PINOCCHIO_VERSION, HeldTorqueRK4
-except ImportError as _missing:
-    HeldTorqueRK4 = None
-    _COMPILED_MISSING = f"{type(_missing).__name__}: {_missing}"
+#: The compiled RK4 loop (gjmctl._native), or ``None`` when it is not built.
+HeldTorqueRK4 = None if compiled is None else compiled.HeldTorqueRK4
 
 
 class Plant(Protocol):
@@ -84,25 +80,10 @@ def rk4_step(
     return PlantState(q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
 
-class CompiledLoopWarning(RuntimeWarning):
-    """The compiled RK4 loop ``gjmctl._rk4`` is missing: the torque plants step in Python."""
-
-
-@functools.cache  # once per process
-def _warn_python_loop() -> None:
-    warnings.warn(
-        f"gjmctl._rk4 is not available ({_COMPILED_MISSING}); the torque plants run "
-        "the same RK4 steps in Python on pin.aba, several times slower. Reinstall gjmctl "
-        "with a C++17 compiler to build it (README, Install).",
-        CompiledLoopWarning,
-        stacklevel=4,
-    )
-
-
 class PythonHeldTorqueRK4:
     """The held-torque RK4 loop in Python: :func:`rk4_step` on ``pin.aba``.
 
-    What the torque plants use when ``gjmctl._rk4`` is not built: the methods
+    What the torque plants use when ``gjmctl._native`` is not built: the methods
     of its ``HeldTorqueRK4``, the same stages in the same order, the same ABA
     (WORLD convention), the joint torques held and the root force-free.
 
@@ -134,40 +115,14 @@ class PythonHeldTorqueRK4:
         return state
 
 
-def model_arrays(model: pin.Model) -> dict[str, Any]:
-    """Joints 1.. of ``model`` as the arrays the compiled loop rebuilds it from.
-
-    Joint kinds (``shortname()``), parents, axes (of unaligned revolute
-    joints; zero otherwise), placements (homogeneous 4×4), body inertias
-    (mass [kg], centre of mass [m], rotational inertia [kg·m²] in the joint
-    frame), armature and gravity: every model quantity ABA reads.
-    """
-    joints = range(1, model.njoints)
-    kinds = [model.joints[i].shortname() for i in joints]
-    return {
-        "kinds": kinds,
-        "parents": [model.parents[i] for i in joints],
-        "axes": [
-            model.joints[i].extract().axis if kind == "JointModelRevoluteUnaligned" else np.zeros(3)
-            for i, kind in zip(joints, kinds, strict=True)
-        ],
-        "placements": [model.jointPlacements[i].homogeneous for i in joints],
-        "masses": [model.inertias[i].mass for i in joints],
-        "levers": [model.inertias[i].lever for i in joints],
-        "inertias": [model.inertias[i].inertia for i in joints],
-        "armature": model.armature,
-        "gravity": model.gravity.vector,
-    }
-
-
 def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldTorqueRK4:
     """The held-torque RK4 loop of a free-flyer-rooted model: compiled if built, else Python.
 
     Both run the steps of :func:`rk4_step` with Pinocchio's ABA, the joint
-    torques held and the root force-free; the compiled one (``gjmctl._rk4``)
+    torques held and the root force-free; the compiled one (``gjmctl._native``)
     calls Pinocchio's own ``aba`` and ``integrate`` from C++, no NumPy between
     the stages. Without it, :class:`PythonHeldTorqueRK4` (one
-    :class:`CompiledLoopWarning` per process). The compiled loop's acceleration
+    :class:`~gjmctl.native.CompiledModuleWarning` per process). The compiled loop's acceleration
     is checked here against ``pin.aba`` at a random state, so a Pinocchio
     built differently from the one gjmctl was compiled against is caught at
     once, not in the results.
@@ -192,7 +147,7 @@ def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldT
             "positive-definite inertia)"
         )
     if HeldTorqueRK4 is None:
-        _warn_python_loop()
+        warn_missing()
         return PythonHeldTorqueRK4(model)
     try:
         loop = HeldTorqueRK4(**model_arrays(model))
@@ -201,7 +156,7 @@ def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldT
     ours = loop.acceleration(q, v, force[6:])
     if not np.allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max()):
         raise ModelError(
-            f"the compiled plant (built against Pinocchio {PINOCCHIO_VERSION}) disagrees "
+            f"the compiled plant (built against Pinocchio {compiled.PINOCCHIO_VERSION}) disagrees "
             f"with pin.aba (Pinocchio {pin.__version__}) on {name} by "
             f"{np.abs(ours - theirs).max():.3g}; reinstall gjmctl against this Pinocchio "
             "(pip install --force-reinstall --no-deps gjmctl)"

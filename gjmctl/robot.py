@@ -27,6 +27,7 @@ from gjmctl.models import (
     file_sha256,
     mounted_arm_urdf,
 )
+from gjmctl.period_dynamics import DynamicsPass
 from gjmctl.pose import Pose
 
 TASK_ROWS = {"spatial": SPATIAL_ROWS, "planar": PLANAR_ROWS}
@@ -57,6 +58,8 @@ class Robot:
         joint_names: Names of the arm joints, in θ order.
         frame_id: Index of the controlled frame in ``model.frames``.
         rows: Task rows of a LOCAL_WORLD_ALIGNED twist.
+        dynamics: Makes this robot's states (:class:`~gjmctl.period_dynamics.DynamicsPass`:
+            every quantity in one compiled call where ``gjmctl._native`` is built).
         urdf_sha256: Hash of ``urdf_xml`` (recorded with every run).
     """
 
@@ -90,6 +93,7 @@ class Robot:
         frame = frame if frame is not None else _default_frame(robot_element, source)
         self.frame_name = frame
         self.frame_id = _frame_index(self.model, frame, source)
+        self.dynamics = DynamicsPass(self.model, self.data, self.frame_id, self.rows, repr(name))
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, n={self.n}, frame={self.frame_name!r}, task={self.task!r})"
@@ -97,10 +101,14 @@ class Robot:
     def copy(self) -> Robot:
         """The same robot with its own ``pin.Data``, for use in another thread.
 
-        The model is shared: Pinocchio's algorithms only read it.
+        The model is shared: Pinocchio's algorithms only read it. The copy has
+        its own :attr:`dynamics` too.
         """
         twin = copy.copy(self)
         twin.data = self.model.createData()
+        twin.dynamics = DynamicsPass(
+            self.model, twin.data, self.frame_id, self.rows, repr(self.name)
+        )
         return twin
 
     @property
@@ -153,7 +161,7 @@ class Robot:
         """
         q = self.configuration(theta, base_pose)
         rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
-        return State(self.model, self.data, self.frame_id, self.rows, q, theta_dot=rates)
+        return self.dynamics.state(q, theta_dot=rates)
 
     def state_at(self, q: np.ndarray, theta_dot: np.ndarray | None = None) -> State:
         """The zero-momentum state at a full configuration ``q`` with joint rates ``theta_dot``.
@@ -163,7 +171,7 @@ class Robot:
         """
         q = _finite_vector(q, self.model.nq, "q")
         rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
-        return State(self.model, self.data, self.frame_id, self.rows, q, theta_dot=rates)
+        return self.dynamics.state(q, theta_dot=rates)
 
     def state_from_qv(self, q: np.ndarray, v: np.ndarray) -> State:
         """A state from a full Pinocchio configuration and velocity (momentum not imposed).
@@ -173,7 +181,7 @@ class Robot:
         """
         q = _finite_vector(q, self.model.nq, "q")
         v = _finite_vector(v, self.model.nv, "v")
-        return State(self.model, self.data, self.frame_id, self.rows, q, v=v)
+        return self.dynamics.state(q, v)
 
     def gjm(self, state: State) -> np.ndarray:
         """The GJM J* at ``state`` (eq. (4)); shape (len(rows), n)."""

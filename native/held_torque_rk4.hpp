@@ -1,4 +1,4 @@
-// gjmctl._rk4: the held-torque plant's RK4 loop, compiled (optional: without
+// gjmctl._native: the held-torque plant's RK4 loop, compiled (optional: without
 // it gjmctl.plant runs the same steps in Python, gjmctl.plant.rk4_step).
 //
 // The plant of record (gjmctl.plant.TorquePlant) integrates the full
@@ -9,41 +9,15 @@
 // same step is one C++ loop over Pinocchio's own ABA (pinocchio::aba, WORLD
 // convention, as pin.aba) and Lie group integration (pinocchio::integrate, as
 // pin.integrate). Nothing in it is hand-written physics.
-//
-// This header names no Pinocchio type, so that the two translation units,
-// held_torque_rk4.cpp (Pinocchio) and module.cpp (pybind11), compile in
-// parallel, each with only its own library's headers.
 
 #pragma once
 
-#include <Eigen/Core>
+#include "model_arrays.hpp"
 
 #include <memory>
-#include <string>
 #include <utility>
-#include <vector>
 
 namespace gjmctl {
-
-using Eigen::VectorXd;
-using VectorRef = Eigen::Ref<const VectorXd>;
-
-/// Joints 1.. of a Pinocchio model (joint 0 is the universe), entry i of each
-/// list for joint i + 1: what gjmctl.plant.model_arrays reads off a pin.Model.
-struct ModelArrays {
-  std::vector<std::string> kinds;            ///< joint.shortname(), e.g. "JointModelRZ"
-  std::vector<int> parents;                  ///< model.parents
-  std::vector<Eigen::Vector3d> axes;         ///< axis of a JointModelRevoluteUnaligned
-  std::vector<Eigen::Matrix4d> placements;   ///< model.jointPlacements, homogeneous
-  std::vector<double> masses;                ///< model.inertias: mass [kg]
-  std::vector<Eigen::Vector3d> levers;       ///< centre of mass in the joint frame [m]
-  std::vector<Eigen::Matrix3d> inertias;     ///< rotational inertia about it [kg·m²]
-  VectorXd armature;                         ///< model.armature, shape (nv,)
-  Eigen::Matrix<double, 6, 1> gravity;       ///< model.gravity, linear then angular
-};
-
-/// The Pinocchio version the module was compiled against.
-std::string pinocchio_version();
 
 /// Classical RK4 of q̇ = v, v̇ = ABA(q, v, [0; τ]) with the joint torques τ held.
 class HeldTorqueRK4 {

@@ -1,6 +1,9 @@
-// The Python side of gjmctl._rk4: pybind11 bindings of held_torque_rk4.hpp.
+// gjmctl._native, the package's one compiled module: pybind11 bindings of
+// held_torque_rk4.hpp (the torque plants' RK4 loop) and period_dynamics.hpp
+// (the per-period dynamics quantities). Python wrappers: gjmctl.native.
 
 #include "held_torque_rk4.hpp"
+#include "period_dynamics.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
@@ -10,29 +13,50 @@ namespace py = pybind11;
 
 namespace {
 
-gjmctl::HeldTorqueRK4* make(std::vector<std::string> kinds, std::vector<int> parents,
-                            std::vector<Eigen::Vector3d> axes,
-                            std::vector<Eigen::Matrix4d> placements, std::vector<double> masses,
-                            std::vector<Eigen::Vector3d> levers,
-                            std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                            Eigen::Matrix<double, 6, 1> gravity) {
-  return new gjmctl::HeldTorqueRK4({std::move(kinds), std::move(parents), std::move(axes),
-                                    std::move(placements), std::move(masses), std::move(levers),
-                                    std::move(inertias), std::move(armature), gravity});
+gjmctl::ModelArrays arrays(std::vector<std::string> kinds, std::vector<int> parents,
+                           std::vector<Eigen::Vector3d> axes,
+                           std::vector<Eigen::Matrix4d> placements, std::vector<double> masses,
+                           std::vector<Eigen::Vector3d> levers,
+                           std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                           Eigen::Matrix<double, 6, 1> gravity) {
+  return {std::move(kinds),  std::move(parents),  std::move(axes),
+          std::move(placements), std::move(masses), std::move(levers),
+          std::move(inertias), std::move(armature), gravity};
+}
+
+/// The quantities as a tuple in gjmctl.native.QUANTITIES order; the arrays are
+/// moved into NumPy, not copied.
+py::tuple as_tuple(gjmctl::PeriodQuantities&& q) {
+  return py::make_tuple(
+      std::move(q.v), std::move(q.mass_matrix), std::move(q.frame_rotation),
+      std::move(q.frame_position), std::move(q.frame_jacobian), std::move(q.coupling),
+      std::move(q.gjm), std::move(q.reduced_inertia), std::move(q.nonlinear_effects),
+      std::move(q.reduced_bias), std::move(q.frame_twist), std::move(q.center_of_mass),
+      std::move(q.momentum_linear), std::move(q.momentum_angular), q.kinetic_energy,
+      std::move(q.singular_values), q.determinant);
 }
 
 }  // namespace
 
-PYBIND11_MODULE(_rk4, module) {
+PYBIND11_MODULE(_native, module) {
   using gjmctl::HeldTorqueRK4;
-  module.doc() = "Held-torque RK4 on Pinocchio's ABA, compiled (see gjmctl.plant).";
+  using gjmctl::PeriodDynamics;
+  module.doc() = "gjmctl's compiled parts on Pinocchio's library (see gjmctl.native).";
   module.attr("PINOCCHIO_VERSION") = gjmctl::pinocchio_version();
   py::class_<HeldTorqueRK4>(module, "HeldTorqueRK4")
-      .def(py::init(&make), py::arg("kinds"), py::arg("parents"), py::arg("axes"),
-           py::arg("placements"), py::arg("masses"), py::arg("levers"), py::arg("inertias"),
-           py::arg("armature"), py::arg("gravity"),
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity) {
+             return new HeldTorqueRK4(arrays(kinds, parents, axes, placements, masses, levers,
+                                             inertias, armature, gravity));
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"),
            "Rebuild a free-flyer-rooted model from its joints 1.. "
-           "(the lists of gjmctl.plant.model_arrays).")
+           "(the lists of gjmctl.native.model_arrays).")
       .def_property_readonly("nq", &HeldTorqueRK4::nq)
       .def_property_readonly("nv", &HeldTorqueRK4::nv)
       .def("acceleration", &HeldTorqueRK4::acceleration, py::arg("q"), py::arg("v"),
@@ -40,4 +64,38 @@ PYBIND11_MODULE(_rk4, module) {
       .def("advance", &HeldTorqueRK4::advance, py::arg("q"), py::arg("v"), py::arg("torque"),
            py::arg("step"), py::arg("steps"),
            "``steps`` RK4 steps of ``step`` seconds with the joint torques held; returns (q, v).");
+  module.def("damping_margin", &gjmctl::damping_margin, py::arg("reduced_inertia"),
+             py::arg("gjm"), py::arg("damping"), py::arg("period"),
+             "μ = T λ_max(H*⁻¹ Jᵀ K J) (gjmctl.control.task.sampled_damping_margin).");
+  py::class_<PeriodDynamics>(module, "PeriodDynamics")
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
+                       Eigen::Matrix4d frame_placement, std::vector<int> rows) {
+             return new PeriodDynamics(arrays(kinds, parents, axes, placements, masses, levers,
+                                              inertias, armature, gravity),
+                                       frame_joint, frame_placement, std::move(rows));
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
+           py::arg("rows"),
+           "The model of gjmctl.native.model_arrays, its controlled frame (parent joint, "
+           "placement) and task rows.")
+      .def(
+          "at",
+          [](PeriodDynamics& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v) {
+            return as_tuple(self.at(q, v));
+          },
+          py::arg("q"), py::arg("v"), "The quantities at (q, v), in QUANTITIES order.")
+      .def(
+          "at_zero_momentum",
+          [](PeriodDynamics& self, const gjmctl::VectorRef& q,
+             const gjmctl::VectorRef& theta_dot) {
+            return as_tuple(self.at_zero_momentum(q, theta_dot));
+          },
+          py::arg("q"), py::arg("theta_dot"),
+          "The quantities at q with joint rates θ̇ and zero momentum, in QUANTITIES order.");
 }

@@ -1,20 +1,21 @@
-"""The torque plants' two RK4 backends: the compiled loop (gjmctl._rk4) and Python.
+"""The two backends: the compiled module (gjmctl._native) and Python.
 
 Each scenario runs once in a fresh interpreter where the compiled module is
-unavailable (``sys.modules["gjmctl._rk4"] = None`` before ``import gjmctl``):
-it completes, with exactly one :class:`~gjmctl.plant.CompiledLoopWarning`
+unavailable (``sys.modules["gjmctl._native"] = None`` before ``import gjmctl``):
+it completes, with exactly one :class:`~gjmctl.native.CompiledModuleWarning`
 naming the cause. Its record is then compared with the same scenario run here
-on the compiled loop.
+on the compiled RK4 loop and the compiled per-period dynamics.
 
-Tolerance: every channel within 1e-9 of its largest magnitude. Both backends
+Tolerance: every channel within 1e-9 of its largest magnitude. The RK4 loops
 make the same stages in the same order from the same Pinocchio library
 (``pin.aba`` in the WORLD convention and ``pin.integrate`` from Python,
 ``pinocchio::aba``/``integrate`` of libpinocchio_default from C++) and the same
-element-wise vector arithmetic, so on x86-64 the records are bit-identical
-(measured: 0 in every channel of both scenarios). 1e-9 leaves room for a
-compiler that fuses the C++ multiply-adds (FMA), the only place where the two
-round differently: a 1e-14 perturbation of the start moves the channels by at
-most 3e-11 of their maxima. The channels that are rounding noise by design
+element-wise vector arithmetic. The per-period dynamics differ in rounding
+only: the same CRBA and RNEA, but Eigen's products instead of NumPy's BLAS
+calls, and the momentum from M v instead of a centroidal pass (per state
+≤ 2e-14 of each quantity's size, ``tests/test_native.py``). The closed loop
+carries such differences along: a 1e-14 perturbation of the start moves the
+channels by at most 3e-11 of their maxima. The channels that are rounding noise by design
 (total momentum, centre-of-mass drift) are held to absolute bounds instead,
 as everywhere else in the suite.
 """
@@ -31,8 +32,13 @@ import pinocchio as pin
 import pytest
 
 import gjmctl
+import gjmctl.control.task
+import gjmctl.native
+import gjmctl.period_dynamics
 import gjmctl.plant
+from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
+from gjmctl.native import CompiledModuleWarning
 from gjmctl.plant import PythonHeldTorqueRK4, held_torque_loop
 
 #: Relative tolerance against each channel's largest magnitude (module docstring).
@@ -47,7 +53,7 @@ SCENARIOS = {"sixdof_basic": {}, "coop_basic": {"simulation__duration": 0.5}}
 #: Run in a fresh interpreter without the compiled module; "always" shows every warn() call.
 WITHOUT_COMPILED = """
 import json, sys, warnings
-sys.modules["gjmctl._rk4"] = None
+sys.modules["gjmctl._native"] = None
 warnings.simplefilter("always")
 import gjmctl
 name, output, overrides = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
@@ -78,13 +84,13 @@ def python_run(request, tmp_path_factory) -> tuple[str, gjmctl.RunRecord, str]:
 def test_a_scenario_runs_without_the_compiled_module(python_run):
     _, record, stderr = python_run
     assert record.complete, record.meta["status"]
-    assert stderr.count("CompiledLoopWarning") == 1, stderr
-    cause = "ModuleNotFoundError: import of gjmctl._rk4 halted; None in sys.modules"
-    assert f"gjmctl._rk4 is not available ({cause})" in stderr
+    assert stderr.count("CompiledModuleWarning") == 1, stderr
+    cause = "ModuleNotFoundError: import of gjmctl._native halted; None in sys.modules"
+    assert f"gjmctl._native is not available ({cause})" in stderr
 
 
 def test_both_backends_record_the_same_run(python_run):
-    pytest.importorskip("gjmctl._rk4")
+    pytest.importorskip("gjmctl._native")
     name, python, _ = python_run
     compiled = gjmctl.run_scenario(name, **SCENARIOS[name])
     assert compiled.steps == python.steps
@@ -106,16 +112,21 @@ def test_both_backends_record_the_same_run(python_run):
         assert np.abs(com - com[0]).max() < COM_BOUND
 
 
-def test_without_the_module_the_loop_is_python_and_warns_once(monkeypatch):
+def test_without_the_module_python_runs_and_warns_once(monkeypatch):
+    """The RK4 loop and the dynamics pass fall back to Python, with one warning for both."""
     monkeypatch.setattr(gjmctl.plant, "HeldTorqueRK4", None)
-    monkeypatch.setattr(gjmctl.plant, "_COMPILED_MISSING", "ImportError: test", raising=False)
-    gjmctl.plant._warn_python_loop.cache_clear()
-    model = gjmctl.load_robot("planar3").model
-    with pytest.warns(gjmctl.plant.CompiledLoopWarning, match=r"ImportError: test") as caught:
-        loops = [held_torque_loop(model, "planar3") for _ in range(3)]
+    monkeypatch.setattr(gjmctl.period_dynamics, "compiled", None)
+    monkeypatch.setattr(gjmctl.control.task, "compiled", None)
+    monkeypatch.setattr(gjmctl.native, "MISSING", "ImportError: test")
+    gjmctl.native.warn_missing.cache_clear()
+    with pytest.warns(CompiledModuleWarning, match=r"ImportError: test") as caught:
+        robot = gjmctl.load_robot("planar3")
+        loops = [held_torque_loop(robot.model, "planar3") for _ in range(3)]
     assert len(caught) == 1
     assert all(isinstance(loop, PythonHeldTorqueRK4) for loop in loops)
-    gjmctl.plant._warn_python_loop.cache_clear()
+    state = robot.state([0.1, 0.2, 0.3], [0.3, -0.1, 0.2])
+    assert type(state) is State and "gjm" not in vars(state)  # the lazy Python state
+    gjmctl.native.warn_missing.cache_clear()
 
 
 def test_a_model_with_non_finite_dynamics_is_a_model_error():

@@ -233,7 +233,7 @@ def test_tree_matches_constrained_formulation(system, baumgarte, drift_tolerance
 
 
 def test_coop_torque_plant_runs_rk4_on_pin_aba_compiled(system):
-    """Without locked robots the coop plant steps the tree in the compiled loop (gjmctl._rk4).
+    """Without locked robots the coop plant steps the tree in the compiled loop (gjmctl._native).
 
     Against this module's own RK4 driving pin.aba from Python, 10 steps of 2 ms:
     the same stages, only the ABA compiled elsewhere (rounding, measured ≤ 5e-16

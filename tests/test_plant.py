@@ -10,7 +10,7 @@ import pytest
 from conftest import robot_named
 
 import gjmctl.plant
-from gjmctl._rk4 import HeldTorqueRK4
+from gjmctl._native import HeldTorqueRK4
 from gjmctl.exceptions import ModelError
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, rk4_step
 from gjmctl.sim import run_scenario

@@ -8,7 +8,18 @@ start moves the channels by at most 3e-11 of their maxima, so 1e-9 leaves room
 for reordered floating-point arithmetic and nothing else. The channels that are
 rounding noise by design keep absolute bounds instead: total momentum below
 1e-8 (where the pinned run kept it there), and the centre-of-mass drift below
-ten times its pinned value (or 1e-10 m).
+ten times its pinned value (or 1e-10 m). Where the pinned momentum is above
+1e-8 it is compared like any channel, but never to less than 1e-9 absolute:
+it is a sum of terms of size |M| |v| (~1e3 kg·m/s in the cooperative runs)
+that cancel, and two exact routes to it (Pinocchio's centroidal pass, or the
+base rows of M v moved to the origin) differ by ~1e-11 in their rounding.
+singularity_inverse starts where σ_min(J*) = 2e-16: its second torque, J*⁻¹
+of a matrix singular to rounding (1.9e13 N·m when pinned), and everything
+after it are rounding-determined; it is held to diverging at the same step,
+from the same start, through a torque above 1e10 N·m. A channel whose largest
+magnitude over the run is below 1e-6 (the
+determinant of a J* held exactly singular) is rounding noise of order-one
+quantities and is compared to 1e-15 absolute.
 """
 
 from __future__ import annotations
@@ -29,6 +40,16 @@ RELATIVE = 1e-9
 #: singularity_transpose, coop_singular, sixdof_fast_wrist) it is compared like any channel.
 MOMENTUM = {"momentum_linear", "momentum_angular"}
 MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
+#: Smallest tolerance on a momentum channel compared like any other (module docstring).
+MOMENTUM_FLOOR = 1e-9  # [kg·m/s], [kg·m²/s]
+#: Channels smaller than this over the whole run are compared as if this were their scale.
+NOISE_SCALE = 1e-6
+
+
+#: Scenarios whose record past the start is set by rounding (module docstring).
+ROUNDING_DETERMINED = {"singularity_inverse"}
+#: The torque through J*⁻¹ at a start singular to rounding is at least this [N·m].
+SINGULAR_TORQUE = 1e10
 
 
 def _run(name: str) -> gjmctl.RunRecord:
@@ -54,6 +75,14 @@ def test_record_matches_the_pinned_one(name: str) -> None:
     index = fixture["index"]
     channels = sorted(key.removeprefix("rows/") for key in fixture if key.startswith("rows/"))
     assert channels, "empty fixture"
+    if name in ROUNDING_DETERMINED:
+        for channel in ("q", "v", "torque_command"):
+            np.testing.assert_allclose(
+                record[channel][0], fixture[f"rows/{channel}"][0], atol=1e-12
+            )
+        assert np.abs(record["torque_command"]).max() > SINGULAR_TORQUE
+        assert float(fixture["scale/torque_command"]) > SINGULAR_TORQUE
+        return
     for channel in channels:
         actual = np.asarray(record[channel], dtype=float)[index]
         expected = fixture[f"rows/{channel}"]
@@ -67,7 +96,10 @@ def test_record_matches_the_pinned_one(name: str) -> None:
         assert np.array_equal(np.isnan(actual), np.isnan(expected)), channel
         finite = ~np.isnan(expected)
         deviation = np.abs(actual[finite] - expected[finite]).max(initial=0.0)
-        assert deviation <= RELATIVE * max(scale, 1e-300), (channel, deviation, scale)
+        tolerance = RELATIVE * max(scale, NOISE_SCALE)
+        if channel in MOMENTUM:
+            tolerance = max(tolerance, MOMENTUM_FLOOR)
+        assert deviation <= tolerance, (channel, deviation, scale)
     com = np.asarray(record["center_of_mass"])
     drift = np.abs(com - com[0]).max()
     assert drift <= max(10.0 * float(fixture["com_drift"]), 1e-10)

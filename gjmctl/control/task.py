@@ -13,12 +13,12 @@ import math
 from functools import cache
 from typing import NamedTuple
 
-import eigenpy
 import numpy as np
 
 from gjmctl.control.base import Target
 from gjmctl.dynamics import State
 from gjmctl.exceptions import GainError
+from gjmctl.native import compiled
 from gjmctl.pose_error import (
     PoseError,
     pose_error,
@@ -223,18 +223,17 @@ def pose_energy(errors: TaskError, split: TaskSplit, kL: float, kA: float) -> fl
     return kL * errors.position_squared + 0.5 * kA * orientation
 
 
-_EIGENVALUES_ONLY = int(eigenpy.DecompositionOptions.EigenvaluesOnly)
-
-
 def sampled_damping_margin(
     reduced_inertia: np.ndarray, gjm: np.ndarray, damping: np.ndarray, period: float
 ) -> float:
     """μ = T λ_max(H*⁻¹ J*ᵀ K J*), the sampled damping margin (§damping-margin) [-].
 
     The eigenvalues of H*⁻¹ J*ᵀKJ* are those of the symmetric-definite pencil
-    (J*ᵀKJ*, H*), computed by Eigen's generalized self-adjoint solver (a
-    Cholesky reduction of H*; it reads the lower triangles). On a
-    zero-order-hold plant the damping loop is stable only while μ < 2.
+    (J*ᵀKJ*, H*): with the Cholesky factor H* = LLᵀ, those of the symmetric
+    L⁻¹ J*ᵀKJ* L⁻ᵀ. On a zero-order-hold plant the damping loop is stable only
+    while μ < 2. Computed by ``gjmctl._native.damping_margin`` (Eigen's
+    generalized self-adjoint solver) where the module is built, else by
+    :func:`python_damping_margin`, the reference it is tested against.
 
     Args:
         reduced_inertia: H*, symmetric positive definite, shape (n, n) [kg·m²].
@@ -247,9 +246,16 @@ def sampled_damping_margin(
     """
     if not (math.isfinite(period) and period > 0.0):
         raise GainError(f"period must be a positive finite time [s], got {period!r}")
-    # Kept speed trick: Eigen's solver (eigenpy); NumPy's cholesky + solve + eigvalsh of the
-    # symmetric L⁻¹J*ᵀKJ*L⁻ᵀ cost +88 µs, 23 % of a sixdof_basic period (docs/performance.md).
-    pencil = eigenpy.GeneralizedSelfAdjointEigenSolver(
-        gjm.T @ damping @ gjm, reduced_inertia, _EIGENVALUES_ONLY
-    )
-    return period * float(pencil.eigenvalues()[-1])
+    if compiled is None:
+        return python_damping_margin(reduced_inertia, gjm, damping, period)
+    return compiled.damping_margin(reduced_inertia, gjm, damping, period)
+
+
+def python_damping_margin(
+    reduced_inertia: np.ndarray, gjm: np.ndarray, damping: np.ndarray, period: float
+) -> float:
+    """:func:`sampled_damping_margin` in NumPy: T λ_max(L⁻¹ J*ᵀKJ* L⁻ᵀ), H* = LLᵀ [-]."""
+    factor = np.linalg.cholesky(reduced_inertia)
+    half = np.linalg.solve(factor, gjm.T @ damping @ gjm)  # L⁻¹ J*ᵀKJ*
+    symmetric = np.linalg.solve(factor, half.T)  # L⁻¹ (L⁻¹ J*ᵀKJ*)ᵀ = L⁻¹ J*ᵀKJ* L⁻ᵀ
+    return period * float(np.linalg.eigvalsh(symmetric)[-1])

@@ -102,8 +102,12 @@ class RobotSystem:
         return {}
 
     def measure(self, state: PlantState) -> State:
-        """The measured state at ``q``, ``v``."""
-        return self.robot.state_from_qv(state.q, state.v)
+        """The measured state at the plant's ``q``, ``v`` (one compiled pass where built).
+
+        Unchecked: the plant's state has the right sizes, and the loop's
+        divergence check catches a non-finite one.
+        """
+        return self.robot.dynamics.state(state.q, state.v)
 
     def measurements(self, measured: State) -> list[State]:
         """The one controller sees the whole state."""

@@ -1,0 +1,76 @@
+"""The optional compiled module ``gjmctl._native`` and what it is given of a model.
+
+``pip install`` builds ``gjmctl._native`` from ``native/`` (CMake, linking the
+``pin`` wheel's Pinocchio library). It holds two classes:
+
+* ``HeldTorqueRK4`` — the torque plants' RK4 loop (:mod:`gjmctl.plant`);
+* ``PeriodDynamics`` — every dynamics quantity of a control period in one call
+  (:class:`gjmctl.dynamics.DynamicsPass`).
+
+Both are optional: without the module gjmctl computes the same quantities in
+Python (the reference the compiled parts are tested against) and warns once per
+process with a :class:`CompiledModuleWarning` that names the cause. The module
+links Pinocchio's C++ library, not its Python bindings, so a ``pin.Model`` is
+passed to it as the plain arrays of :func:`model_arrays`.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+try:  # built by pip install (native/, CMakeLists.txt); optional
+    from gjmctl import _native as compiled
+except ImportError as _error:
+    compiled = None
+    MISSING: str | None = f"{type(_error).__name__}: {_error}"
+else:
+    MISSING = None
+# ``compiled``: the module ``gjmctl._native``, or ``None`` when it is not built;
+# ``MISSING``: why it could not be imported (``None`` when it was).
+
+
+class CompiledModuleWarning(RuntimeWarning):
+    """``gjmctl._native`` is missing: plants and dynamics run in Python (slower, same results)."""
+
+
+@functools.cache  # once per process
+def warn_missing() -> None:
+    """Warn, once per process, that the Python versions of the compiled parts are in use."""
+    warnings.warn(
+        f"gjmctl._native is not available ({MISSING}); the torque plants' RK4 and the "
+        "per-period dynamics run the same computations in Python, several times slower. "
+        "Reinstall gjmctl with a C++17 compiler to build it (README, Install).",
+        CompiledModuleWarning,
+        stacklevel=5,
+    )
+
+
+def model_arrays(model: pin.Model) -> dict[str, Any]:
+    """Joints 1.. of ``model`` as the arrays the compiled classes rebuild it from.
+
+    Joint kinds (``shortname()``), parents, axes (of unaligned revolute
+    joints; zero otherwise), placements (homogeneous 4×4), body inertias
+    (mass [kg], centre of mass [m], rotational inertia [kg·m²] in the joint
+    frame), armature and gravity: every model quantity CRBA, RNEA and ABA read.
+    """
+    joints = range(1, model.njoints)
+    kinds = [model.joints[i].shortname() for i in joints]
+    return {
+        "kinds": kinds,
+        "parents": [model.parents[i] for i in joints],
+        "axes": [
+            model.joints[i].extract().axis if kind == "JointModelRevoluteUnaligned" else np.zeros(3)
+            for i, kind in zip(joints, kinds, strict=True)
+        ],
+        "placements": [model.jointPlacements[i].homogeneous for i in joints],
+        "masses": [model.inertias[i].mass for i in joints],
+        "levers": [model.inertias[i].lever for i in joints],
+        "inertias": [model.inertias[i].inertia for i in joints],
+        "armature": model.armature,
+        "gravity": model.gravity.vector,
+    }

@@ -1,0 +1,23 @@
+// The Pinocchio side of model_arrays.hpp: a pinocchio::Model rebuilt from the
+// arrays (Pinocchio translation units only).
+
+#pragma once
+
+#include "model_arrays.hpp"
+
+#include <pinocchio/multibody/model.hpp>
+
+namespace gjmctl {
+
+/// Fill ``model`` (default-constructed) from ``arrays``: free-flyer root,
+/// free-flyer and revolute joints; returns it.
+///
+/// Throws std::invalid_argument for lists of unequal length, a model without
+/// a free-flyer base, a joint whose parent comes after it, or a joint kind
+/// other than these.
+const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays);
+
+/// Throws std::invalid_argument unless ``size == expected``.
+void check_size(const char* name, Eigen::Index size, Eigen::Index expected);
+
+}  // namespace gjmctl
