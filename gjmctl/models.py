@@ -92,19 +92,42 @@ class BaseBody:
     color: tuple[float, float, float, float] = (0.75, 0.65, 0.3, 1.0)
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.mass) or self.mass <= 0.0:
-            raise ModelError(f"BaseBody.mass must be a positive number of kg, got {self.mass!r}")
+        mass = self.mass
+        if isinstance(mass, bool) or not isinstance(mass, int | float | np.number):
+            raise ModelError(f"BaseBody.mass must be a number of kg, got {mass!r:.60}")
+        if not np.isfinite(mass) or mass <= 0.0:
+            raise ModelError(f"BaseBody.mass must be a positive number of kg, got {mass!r}")
+        _real_array(self.inertia, "inertia", ((3,), (3, 3)), "3 moments or a 3×3 tensor")
         tensor = self.inertia_tensor
         if not np.allclose(tensor, tensor.T) or np.linalg.eigvalsh(tensor).min() <= 0.0:
             raise ModelError(
-                f"BaseBody.inertia must be positive definite [kg·m²], got {self.inertia!r}"
+                f"BaseBody.inertia must be positive definite [kg·m²], got {self.inertia!r:.80}"
             )
+        size = _real_array(self.size, "size", ((3,),), "3 box edges in m")
+        if not (size > 0.0).all():
+            raise ModelError(f"BaseBody.size must be 3 positive edges in m, got {self.size!r:.80}")
+        color = _real_array(self.color, "color", ((4,),), "RGBA, 4 numbers in [0, 1]")
+        if not ((color >= 0.0) & (color <= 1.0)).all():
+            raise ModelError(f"BaseBody.color must be RGBA in [0, 1], got {self.color!r:.80}")
 
     @property
     def inertia_tensor(self) -> np.ndarray:
         """The rotational inertia about the CoM as a 3×3 matrix [kg·m²]."""
         inertia = np.asarray(self.inertia, dtype=float)
         return np.diag(inertia) if inertia.shape == (3,) else inertia
+
+
+def _real_array(
+    value: object, name: str, shapes: tuple[tuple[int, ...], ...], expected: str
+) -> np.ndarray:
+    """``value`` as a finite float array of one of ``shapes``, else a :class:`ModelError`."""
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError):
+        array = np.asarray(None)
+    if array.dtype.kind not in "iuf" or array.shape not in shapes or not np.isfinite(array).all():
+        raise ModelError(f"BaseBody.{name} must be {expected}, got {value!r:.80}")
+    return array.astype(float)
 
 
 def bundled_dir(kind: str) -> Path:

@@ -27,12 +27,12 @@ class Pose:
     p: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self) -> None:
-        rotation = np.array(self.R, dtype=float)
-        position = np.array(self.p, dtype=float)
+        rotation = _real(self.R, "Pose.R")
+        position = _real(self.p, "Pose.p")
         if rotation.shape != (3, 3):
             raise StateError(f"Pose.R must have shape (3, 3), got {rotation.shape}")
-        if position.shape != (3,):
-            raise StateError(f"Pose.p must have shape (3,), got {position.shape}")
+        if position.shape != (3,) or not np.isfinite(position).all():
+            raise StateError(f"Pose.p must have shape (3,), finite [m], got {self.p!r:.80}")
         if not (
             np.abs(rotation.T @ rotation - _IDENTITY).max() <= _ORTHONORMAL_TOLERANCE  # NaN fails
             and np.linalg.det(rotation) > 0.0
@@ -43,9 +43,27 @@ class Pose:
 
     @classmethod
     def from_rpy(cls, rpy: tuple[float, float, float], p: tuple[float, float, float]) -> Pose:
-        """Pose from roll-pitch-yaw angles [rad] (URDF convention) and a position [m]."""
-        return cls(pin.rpy.rpyToMatrix(*map(float, rpy)), np.asarray(p, dtype=float))
+        """Pose from roll-pitch-yaw angles [rad] (URDF convention) and a position [m].
+
+        Raises:
+            StateError: ``rpy`` is not three finite numbers, or ``p`` not a position.
+        """
+        angles = _real(rpy, "Pose.from_rpy rpy")
+        if angles.shape != (3,) or not np.isfinite(angles).all():
+            raise StateError(f"Pose.from_rpy: rpy must be 3 finite angles in rad, got {rpy!r:.80}")
+        return cls(pin.rpy.rpyToMatrix(*angles.tolist()), p)
 
     def to_se3(self) -> pin.SE3:
         """The same placement as a Pinocchio ``SE3``."""
         return pin.SE3(self.R, self.p)
+
+
+def _real(value: object, name: str) -> np.ndarray:
+    """``value`` as a float array (a copy), if it holds real numbers only."""
+    try:
+        array = np.array(value)
+    except (ValueError, TypeError):  # ragged
+        array = np.array(None)
+    if array.dtype.kind not in "iuf":
+        raise StateError(f"{name} must hold real numbers, got {value!r:.80}")
+    return array.astype(float)

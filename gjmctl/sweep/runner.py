@@ -53,6 +53,9 @@ from gjmctl.sweep.metrics import SweepMetrics, metrics
 from gjmctl.sweep.table import FORMAT, SweepTable, jsonable, read_row, write_table, write_text
 from gjmctl.sweep.values import axis_values
 
+#: Most points in one sweep.
+MAX_POINTS = 1_000_000
+
 
 @dataclass(frozen=True)
 class SweepPoint:
@@ -87,6 +90,10 @@ def expand(scenario: Scenario, sets: Mapping[str, Sequence[Any] | str | float]) 
     if not sets:
         raise SweepError("a sweep needs at least one field to set, e.g. controller.kL=1e4,5e4")
     axes = {field: axis_values(scenario, field, spec) for field, spec in sets.items()}
+    count = math.prod(len(values) for values in axes.values())
+    if count > MAX_POINTS:
+        sizes = " × ".join(str(len(values)) for values in axes.values())
+        raise SweepError(f"a sweep of {sizes} = {count} points; at most {MAX_POINTS}")
     text_hash = hashlib.sha256(scenario.text.encode()).hexdigest()
     points: dict[str, SweepPoint] = {}
     for combination in itertools.product(*axes.values()):

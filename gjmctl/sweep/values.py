@@ -38,6 +38,8 @@ from gjmctl.sim.spec import Scenario, field_info
 from gjmctl.sim.spec import fields as spec_fields
 
 RANDOM_KEYS = ("seed", "low", "high", "spread")
+#: Most samples one ``random:N`` may ask for.
+MAX_SAMPLES = 100_000
 _RANDOM_FORM = "random:N[:seed=S][:low=A:high=B | :spread=D]"
 _WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*")
 
@@ -202,8 +204,10 @@ def _parse_token(field: str, token: str) -> Any:
 def _random_options(field: str, text: str) -> tuple[int, dict[str, float]]:
     """The sample count and the options of a ``random:`` form."""
     parts = text.split(":")
-    if len(parts) < 2 or not parts[1].strip().isdigit() or int(parts[1]) < 1:
-        raise SweepError(f"{field}={text!r}: expected {_RANDOM_FORM} with a sample count N ≥ 1")
+    if len(parts) < 2 or not parts[1].strip().isdecimal() or not 1 <= int(parts[1]) <= MAX_SAMPLES:
+        raise SweepError(
+            f"{field}={text!r}: expected {_RANDOM_FORM} with a sample count 1 ≤ N ≤ {MAX_SAMPLES}"
+        )
     options: dict[str, float] = {}
     for part in parts[2:]:
         key, equals, value = part.partition("=")
@@ -220,6 +224,11 @@ def _random_options(field: str, text: str) -> tuple[int, dict[str, float]]:
         except ValueError as exc:
             kind = "an integer" if key == "seed" else "a number"
             raise SweepError(f"{field}={text!r}: {key}={value!r} is not {kind}") from exc
+        if key == "seed" and options[key] < 0:
+            raise SweepError(f"{field}={text!r}: seed={value!r}; expected an integer ≥ 0")
+        if not math.isfinite(options[key]) or (key == "spread" and options[key] < 0):
+            bound = "a finite number ≥ 0" if key == "spread" else "a finite number"
+            raise SweepError(f"{field}={text!r}: {key}={value!r}; expected {bound}")
     if "spread" in options and ({"low", "high"} & set(options)):
         raise SweepError(f"{field}={text!r}: give either spread or low/high, not both")
     return int(parts[1]), options
@@ -258,13 +267,15 @@ def _check_value(field: str, kind: FieldKind, value: Any) -> None:
     if isinstance(value, bool) or not isinstance(value, kind.types):
         raise SweepError(f"{field} = {value!r} has the wrong type; expected {kind.description}")
     if isinstance(value, list) and not _numeric_list(value):
-        raise SweepError(f"{field} = {value!r}: expected {kind.description}")
+        raise SweepError(f"{field} = {value!r:.80}: expected {kind.description} (finite numbers)")
+    if _is_number(value) and not math.isfinite(value):
+        raise SweepError(f"{field} = {value!r}: expected {kind.description} (a finite number)")
     if kind.choices and value not in kind.choices:
         raise SweepError(f"{field} = {value!r}; valid values: {', '.join(kind.choices)}")
 
 
 def _numeric_list(value: list) -> bool:
     return all(
-        _numeric_list(item) if isinstance(item, list) else isinstance(item, NUMBER)
+        _numeric_list(item) if isinstance(item, list) else _is_number(item) and math.isfinite(item)
         for item in value
     )
