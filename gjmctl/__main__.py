@@ -347,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _one_line_warnings():
             try:
                 arguments = build_parser().parse_args(argv)
-            except SystemExit as exc:  # --help (0) or a bad argument (2), already printed
+            except SystemExit as exc:  # after --help, or a bad argument: already printed
                 return exc.code if isinstance(exc.code, int) else USER_ERROR
             status = arguments.handler(arguments)
             sys.stdout.flush()  # a closed pipe shows here, inside the handlers below

@@ -11,14 +11,17 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.checks import finite_energy, finite_vector, real_vector, unit_quaternion
 from gjmctl.dynamics import PLANAR_ROWS, SPATIAL_ROWS, State
 from gjmctl.exceptions import ModelError, ModelFileError, StateError, UnknownNameError
+from gjmctl.files import read_text
 from gjmctl.models import (
     BUNDLED_MODELS,
     BaseBody,
@@ -29,6 +32,7 @@ from gjmctl.models import (
 )
 from gjmctl.period_dynamics import DynamicsPass
 from gjmctl.pose import Pose
+from gjmctl.urdf_check import check_structure, quiet_stderr
 
 TASK_ROWS = {"spatial": SPATIAL_ROWS, "planar": PLANAR_ROWS}
 _IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
@@ -75,6 +79,7 @@ class Robot:
         if task not in TASK_ROWS:
             raise UnknownNameError("task", task, TASK_ROWS)
         robot_element = _parse_xml(urdf_xml, source)
+        check_structure(robot_element, source)  # before Pinocchio's parser sees it
         self.name = name
         self.source = source
         self.task = task
@@ -127,17 +132,19 @@ class Robot:
             StateError: ``theta`` has the wrong length, or ``theta`` or the
                 base pose is not finite.
         """
-        theta = _sized_vector(theta, self.n, "theta", self._per_joint)
+        theta = real_vector(theta, self.n, "theta", self._per_joint)
         q = np.empty(self.model.nq)
         if base_pose is None:
             q[:7] = _IDENTITY_XYZQUAT
+        elif not isinstance(base_pose, Pose):
+            raise StateError(f"base_pose must be a gjmctl.Pose, got {type(base_pose).__name__}")
         else:
             q[:3] = base_pose.p
             q[3:7] = pin.Quaternion(base_pose.R).coeffs()
         q[7:] = theta
         if not all_finite(q):  # one check for θ and the pose
-            _check_finite(theta, "theta")
-            _check_finite(q[:7], "the base pose [p_B, quat_B]")
+            finite_vector(theta, "theta")
+            finite_vector(q[:7], "the base pose [p_B, quat_B]")
         return q
 
     def state(
@@ -161,27 +168,31 @@ class Robot:
         """
         q = self.configuration(theta, base_pose)
         rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
-        return self.dynamics.state(q, theta_dot=rates)
+        return finite_energy(self.dynamics.state(q, theta_dot=rates), rates)
 
     def state_at(self, q: np.ndarray, theta_dot: np.ndarray | None = None) -> State:
         """The zero-momentum state at a full configuration ``q`` with joint rates ``theta_dot``.
 
         Raises:
-            StateError: ``q`` or ``theta_dot`` has the wrong length or is not finite.
+            StateError: ``q`` or ``theta_dot`` has the wrong length or is not
+                finite, or the base quaternion ``q[3:7]`` is not a unit one
+                (:data:`gjmctl.checks.QUATERNION_TOLERANCE`).
         """
-        q = _finite_vector(q, self.model.nq, "q")
+        q = unit_quaternion(_finite_vector(q, self.model.nq, "q"))
         rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
-        return self.dynamics.state(q, theta_dot=rates)
+        return finite_energy(self.dynamics.state(q, theta_dot=rates), rates)
 
     def state_from_qv(self, q: np.ndarray, v: np.ndarray) -> State:
         """A state from a full Pinocchio configuration and velocity (momentum not imposed).
 
         Raises:
-            StateError: ``q`` or ``v`` has the wrong length or is not finite.
+            StateError: ``q`` or ``v`` has the wrong length or is not finite,
+                or the base quaternion ``q[3:7]`` is not a unit one
+                (:data:`gjmctl.checks.QUATERNION_TOLERANCE`).
         """
-        q = _finite_vector(q, self.model.nq, "q")
+        q = unit_quaternion(_finite_vector(q, self.model.nq, "q"))
         v = _finite_vector(v, self.model.nv, "v")
-        return self.dynamics.state(q, v)
+        return finite_energy(self.dynamics.state(q, v), v[6:])
 
     def gjm(self, state: State) -> np.ndarray:
         """The GJM J* at ``state`` (eq. (4)); shape (len(rows), n)."""
@@ -196,7 +207,7 @@ class Robot:
         return state.reduced_bias
 
     def _joint_vector(self, values: np.ndarray, name: str) -> np.ndarray:
-        return _check_finite(_sized_vector(values, self.n, name, self._per_joint), name)
+        return finite_vector(real_vector(values, self.n, name, self._per_joint), name)
 
 
 def load_robot(source: str | Path, frame: str | None = None, task: str | None = None) -> Robot:
@@ -225,13 +236,10 @@ def load_robot(source: str | Path, frame: str | None = None, task: str | None = 
         name = text
     else:
         path = Path(text)
-        if path.suffix.lower() != ".urdf" and not path.exists():
+        if path.suffix.lower() != ".urdf" and not os.path.exists(path):  # False for a NUL
             raise UnknownNameError("model", text, BUNDLED_MODELS, where="the bundled models")
         name = path.stem
-    try:
-        urdf_xml = path.read_text()
-    except OSError as exc:
-        raise ModelFileError(f"cannot read robot description {path}: {exc.strerror}") from exc
+    urdf_xml = read_text(path, "robot description", ModelFileError, xml=True)
     return Robot(urdf_xml, frame, task or "spatial", name, str(path))
 
 
@@ -268,26 +276,17 @@ def _frame_index(model: pin.Model, frame: str, source: str) -> int:
         names = {f.name for f in model.frames if f.name not in ("universe", "root_joint")}
         raise UnknownNameError("frame", frame, names, where=source)
     bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
-    return (bodies or matches)[0]
+    index = (bodies or matches)[0]
+    if model.frames[index].parentJoint == 0:
+        names = {f.name for f in model.frames if f.parentJoint != 0 and f.name != "root_joint"}
+        raise UnknownNameError(
+            "frame", frame, names, where=f"{source} (it is the fixed inertial frame: J* ≡ 0)"
+        )
+    return index
 
 
 def _finite_vector(values: np.ndarray, size: int, name: str) -> np.ndarray:
-    return _check_finite(_sized_vector(values, size, name), name)
-
-
-def _sized_vector(values: np.ndarray, size: int, name: str, what: str = "") -> np.ndarray:
-    """``values`` as a float vector of ``size`` entries (a view when it already is one)."""
-    vector = np.asarray(values, dtype=float).ravel()
-    if vector.shape != (size,):
-        raise StateError(f"{name} must have {size} entries{what}, got {vector.size}")
-    return vector
-
-
-def _check_finite(vector: np.ndarray, name: str) -> np.ndarray:
-    """``vector`` itself, after checking that it holds no NaN or ±inf."""
-    if not all_finite(vector):
-        raise StateError(f"{name} has non-finite entries: {vector}")
-    return vector
+    return finite_vector(real_vector(values, size, name), name)
 
 
 def all_finite(vector: np.ndarray) -> bool:
@@ -362,11 +361,13 @@ def _build_model(robot: ET.Element, source: str) -> pin.Model:
         limit.set("lower", "-" + _UNBOUNDED)
         limit.set("upper", _UNBOUNDED)
     try:
-        return pin.buildModelFromXML(
-            ET.tostring(robot, encoding="unicode"), pin.JointModelFreeFlyer()
-        )
+        with quiet_stderr() as printed:  # the parser's own lines go into the message
+            return pin.buildModelFromXML(
+                ET.tostring(robot, encoding="unicode"), pin.JointModelFreeFlyer()
+            )
     except (RuntimeError, ValueError) as exc:
-        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {exc}") from exc
+        said = f" ({'; '.join(printed)})" if printed else ""
+        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {exc}{said}") from exc
 
 
 def _check_base(model: pin.Model, base_link: str, source: str) -> None:

@@ -1,6 +1,6 @@
 """Bad input at each public boundary: a one-line GjmctlError naming the culprit, nothing else.
 
-One test (or a few) per defect class of issue 11 that the property tests
+One test (or a few) per defect class of docs/reliability.md that the property tests
 (``tests/test_properties.py``) do not pin by name: files that are not what they seem, records
 with damaged meta, values that are zero, negative or not finite, wrong types and shapes.
 """
