@@ -1,6 +1,6 @@
 """Peers: the ``sixdof_basic`` experiment written by a user, without gjmctl, against gjmctl's run.
 
-Issue 12, item 1: robot A, law (18) with the saturations (34)(35), T = 0.01 s,
+The peer benchmark: robot A, law (18) with the saturations (34)(35), T = 0.01 s,
 40 s, torques held over each period, RK4 at ``max_step`` 0.0025 s (four steps a
 period), numbers from ``scenarios/sixdof_basic.toml``. Each script sets up its
 model, initial state and target inside its timed call, as ``run_scenario`` does.
@@ -132,22 +132,35 @@ def bare_control(model, data, frame, q, v, target) -> tuple[np.ndarray, ...]:
     return transpose_law(gjm, v[6:], pose.rotation, pose.translation, *target)
 
 
-def bare_rk4_step(model, data, q, v, force, step) -> tuple[np.ndarray, np.ndarray]:
-    """One RK4 step of q̇ = v, v̇ = ABA(q, v, force): the scheme of ``gjmctl.plant.rk4_step`` today.
+def _algebra_rate(theta: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """Θ̇ = ξ + ½[Θ, ξ] + [Θ, [Θ, ξ]]/12 on the base twist (pin.Motion.cross), ξ on the joints."""
+    base = pin.Motion(theta[:6])
+    once = base.cross(pin.Motion(xi[:6]))
+    rate = xi.copy()
+    rate[:6] += 0.5 * once.vector + base.cross(once).vector / 12.0
+    return rate
 
-    Classical RK4, stage configurations ``pin.integrate(q, h k)`` from q and
-    the weighted stage velocities applied once from q (second order in the
-    base pose). Swap this function when gjmctl's scheme changes.
+
+def bare_rk4_step(model, data, q, v, force, step) -> tuple[np.ndarray, np.ndarray]:
+    """One RKMK4 step of q̇ = q·v, v̇ = ABA(q, v, force): the scheme of ``gjmctl.plant.rk4_step``.
+
+    The Lie-group RK4 (docs/theory.md#lie-group-rk4), written out as a user
+    would from its equations: stages q ∘ exp(Θ_i), the base part of each
+    stage rate corrected by the se(3) brackets (Pinocchio's ``Motion.cross``).
     """
-    half, world = 0.5 * step, pin.Convention.WORLD
+    world = pin.Convention.WORLD
     a1 = pin.aba(model, data, q, v, force, world)
-    v2 = v + half * a1
-    a2 = pin.aba(model, data, pin.integrate(model, q, half * v), v2, force, world)
-    v3 = v + half * a2
-    a3 = pin.aba(model, data, pin.integrate(model, q, half * v2), v3, force, world)
+    k1 = step * v
+    v2 = v + 0.5 * step * a1
+    a2 = pin.aba(model, data, pin.integrate(model, q, 0.5 * k1), v2, force, world)
+    k2 = step * _algebra_rate(0.5 * k1, v2)
+    v3 = v + 0.5 * step * a2
+    a3 = pin.aba(model, data, pin.integrate(model, q, 0.5 * k2), v3, force, world)
+    k3 = step * _algebra_rate(0.5 * k2, v3)
     v4 = v + step * a3
-    a4 = pin.aba(model, data, pin.integrate(model, q, step * v3), v4, force, world)
-    q_next = pin.integrate(model, q, step / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4))
+    a4 = pin.aba(model, data, pin.integrate(model, q, k3), v4, force, world)
+    k4 = step * _algebra_rate(k3, v4)
+    q_next = pin.integrate(model, q, (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0)
     return q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
 
 

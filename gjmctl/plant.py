@@ -6,7 +6,8 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
 * :class:`TorquePlant` — the plant of record. The full floating-base dynamics
   on all 6 + n degrees of freedom (Pinocchio's ABA, the base force-free),
   torques held over each control period (zero-order hold), integrated with
-  classical RK4 on the configuration manifold (``pin.integrate``).
+  the Lie-group RK4 of :mod:`gjmctl.integrator` (fourth order in the base
+  pose and the joints).
 * :class:`VelocityServoPlant` — joints with ideal velocity servos: θ̇ follows
   the commanded rate held over T1, the base responds through momentum
   conservation (q̇ = [−M_bb⁻¹M_bj θ̇; θ̇]); optionally a first-order servo of
@@ -27,6 +28,7 @@ import pinocchio as pin
 
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
+from gjmctl.integrator import lie_rk4_step
 from gjmctl.native import compiled, model_arrays, warn_missing
 from gjmctl.robot import Robot
 
@@ -63,21 +65,13 @@ class PlantState(NamedTuple):
 def rk4_step(
     model: pin.Model, q: np.ndarray, v: np.ndarray, step: float, acceleration: Callable
 ) -> PlantState:
-    """One classical RK4 step of q̇ = v, v̇ = a(q, v) on the configuration manifold.
+    """One RKMK4 step of q̇ = q·v, v̇ = a(q, v) (:func:`gjmctl.integrator.lie_rk4_step`).
 
-    Stage configurations are reached with ``pin.integrate`` from q, so the
-    base quaternion stays unit-norm.
+    Fourth order in the base pose as in the joint angles; stage
+    configurations are reached with ``pin.integrate`` from q, so the base
+    quaternion stays unit-norm.
     """
-    half = 0.5 * step
-    a1 = acceleration(q, v)
-    v2 = v + half * a1
-    a2 = acceleration(pin.integrate(model, q, half * v), v2)
-    v3 = v + half * a2
-    a3 = acceleration(pin.integrate(model, q, half * v2), v3)
-    v4 = v + step * a3
-    a4 = acceleration(pin.integrate(model, q, step * v3), v4)
-    q_next = pin.integrate(model, q, step / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4))
-    return PlantState(q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+    return PlantState(*lie_rk4_step(model, q, v, step, lambda q, v: (v, acceleration(q, v))))
 
 
 class PythonHeldTorqueRK4:
@@ -223,6 +217,16 @@ class VelocityServoPlant:
         self.time_constant = time_constant
         self.max_step = max_step
 
+    def servo_rate(self, command: np.ndarray, start: np.ndarray, time: float) -> np.ndarray:
+        """θ̇ a time [s] after ``start`` under the held ``command``: the first-order response.
+
+        θ̇(t) = c + (θ̇(0) − c) e^(−t/τ) for a time constant τ > 0; c at once for an ideal servo.
+        """
+        command = np.asarray(command, dtype=float)
+        if self.time_constant == 0.0:
+            return command
+        return command + (start - command) * math.exp(-time / self.time_constant)
+
     def _zero_momentum_velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
         return self.robot.state_at(q, theta_dot).v
 
@@ -233,19 +237,17 @@ class VelocityServoPlant:
         q = state.q
         theta_dot = state.v[6:].copy()
         model = self.robot.model
+        elapsed, clock = np.zeros(1), np.ones(1)  # time since the step began, and its rate
         for _ in range(steps):
-            if self.time_constant > 0.0:  # exact first-order response over the step
-                decay = np.exp(-step / self.time_constant)
-                start, theta_dot = theta_dot, rate + (theta_dot - rate) * decay
-                average = rate + (start - rate) * (1 - decay) * self.time_constant / step
-            else:
-                theta_dot = average = np.asarray(rate, dtype=float)
-            # RK4 on q̇ = v(q, θ̇) with θ̇ the step's average rate.
-            k1 = self._zero_momentum_velocity(q, average)
-            k2 = self._zero_momentum_velocity(pin.integrate(model, q, 0.5 * step * k1), average)
-            k3 = self._zero_momentum_velocity(pin.integrate(model, q, 0.5 * step * k2), average)
-            k4 = self._zero_momentum_velocity(pin.integrate(model, q, step * k3), average)
-            q = pin.integrate(model, q, step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+            start = theta_dot
+
+            def field(q: np.ndarray, time: np.ndarray, start=start) -> tuple:
+                """RKMK4's field: q̇ = q·v(q, θ̇(t)), with the servo's θ̇ at the stage's time."""
+                servo = self.servo_rate(rate, start, float(time[0]))
+                return self._zero_momentum_velocity(q, servo), clock
+
+            q, _ = lie_rk4_step(model, q, elapsed, step, field)
+            theta_dot = self.servo_rate(rate, start, step)
         return PlantState(q, self._zero_momentum_velocity(q, theta_dot))
 
 

@@ -11,6 +11,7 @@
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/spatial/motion.hpp>
 
 #include <stdexcept>
 
@@ -58,6 +59,21 @@ VectorXd HeldTorqueRK4::acceleration(const VectorRef& q, const VectorRef& v,
   return dynamics_->aba(q, v);
 }
 
+namespace {
+
+/// Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on the root free flyer (the first six
+/// entries, se(3), bracket = Motion::cross), ξ on the joints: the rate of the
+/// Lie-algebra coordinates that RKMK4 integrates (gjmctl.integrator.algebra_rate).
+VectorXd algebra_rate(const VectorXd& theta, const VectorXd& velocity) {
+  const pinocchio::Motion base(theta.head<6>());
+  const pinocchio::Motion once = base.cross(pinocchio::Motion(velocity.head<6>()));
+  VectorXd rate = velocity;
+  rate.head<6>() += 0.5 * once.toVector() + base.cross(once).toVector() / 12.0;
+  return rate;
+}
+
+}  // namespace
+
 std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const VectorRef& v0,
                                                      const VectorRef& torque, double step,
                                                      int steps) {
@@ -65,24 +81,28 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const 
   d.hold(q0, v0, torque);
   if (steps < 1) throw std::invalid_argument("steps must be at least 1");
   const double half = 0.5 * step;
-  const double sixth = step / 6.0;
   const Eigen::Index nv = d.model.nv;
-  VectorXd q = q0, v = v0, stage(d.model.nq), dq(nv);
-  VectorXd a1(nv), a2(nv), a3(nv), a4(nv), v2(nv), v3(nv), v4(nv);
+  VectorXd q = q0, v = v0, stage(d.model.nq), theta(nv);
+  VectorXd a1(nv), a2(nv), a3(nv), a4(nv), v2(nv), v3(nv), v4(nv), k1(nv), k2(nv), k3(nv), k4(nv);
+  // RKMK4, the steps of gjmctl.integrator.lie_rk4_step with ξ = v, ẋ = v̇ = ABA.
   for (int i = 0; i < steps; ++i) {
     a1 = d.aba(q, v);
+    k1 = step * v;
     v2 = v + half * a1;
-    d.integrate(q, dq = half * v, stage);
+    d.integrate(q, theta = 0.5 * k1, stage);
     a2 = d.aba(stage, v2);
+    k2 = step * algebra_rate(theta, v2);
     v3 = v + half * a2;
-    d.integrate(q, dq = half * v2, stage);
+    d.integrate(q, theta = 0.5 * k2, stage);
     a3 = d.aba(stage, v3);
+    k3 = step * algebra_rate(theta, v3);
     v4 = v + step * a3;
-    d.integrate(q, dq = step * v3, stage);
+    d.integrate(q, theta = k3, stage);
     a4 = d.aba(stage, v4);
-    d.integrate(q, dq = sixth * (v + 2.0 * v2 + 2.0 * v3 + v4), stage);
+    k4 = step * algebra_rate(theta, v4);
+    d.integrate(q, theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, stage);
     q = stage;
-    v = v + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    v = v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
   }
   return {q, v};
 }

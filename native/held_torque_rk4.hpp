@@ -2,13 +2,15 @@
 // it gjmctl.plant runs the same steps in Python, gjmctl.plant.rk4_step).
 //
 // The plant of record (gjmctl.plant.TorquePlant) integrates the full
-// floating-base dynamics with classical RK4 on the configuration manifold,
-// joint torques held, the base (the model's first, free-flyer joint: the
-// first 6 entries of v) force-free. Written in Python, each RK4 step pays
-// about 20 small NumPy operations around Pinocchio's four ABA calls; here the
-// same step is one C++ loop over Pinocchio's own ABA (pinocchio::aba, WORLD
-// convention, as pin.aba) and Lie group integration (pinocchio::integrate, as
-// pin.integrate). Nothing in it is hand-written physics.
+// floating-base dynamics with the Runge–Kutta–Munthe-Kaas method RKMK4
+// (gjmctl.integrator: fourth order in the base pose as in the joints), joint
+// torques held, the base (the model's first, free-flyer joint: the first 6
+// entries of v) force-free. Written in Python, each step pays about 30 small
+// NumPy operations around Pinocchio's four ABA calls; here the same step is
+// one C++ loop over Pinocchio's own ABA (pinocchio::aba, WORLD convention, as
+// pin.aba), Lie group integration (pinocchio::integrate, as pin.integrate)
+// and twist cross products (Motion::cross). Nothing in it is hand-written
+// physics.
 
 #pragma once
 
@@ -19,7 +21,7 @@
 
 namespace gjmctl {
 
-/// Classical RK4 of q̇ = v, v̇ = ABA(q, v, [0; τ]) with the joint torques τ held.
+/// RKMK4 of q̇ = q·v, v̇ = ABA(q, v, [0; τ]) with the joint torques τ held.
 class HeldTorqueRK4 {
  public:
   /// Rebuild the model (free-flyer root, free-flyer and revolute joints).
@@ -34,8 +36,8 @@ class HeldTorqueRK4 {
   /// v̇ = ABA(q, v, [0; torque]).
   VectorXd acceleration(const VectorRef& q, const VectorRef& v, const VectorRef& torque);
 
-  /// ``steps`` RK4 steps of length ``step`` from (q, v); the same stages, in
-  /// the same order, as gjmctl.plant.rk4_step.
+  /// ``steps`` RKMK4 steps of length ``step`` from (q, v); the same stages, in
+  /// the same order, as gjmctl.integrator.lie_rk4_step.
   std::pair<VectorXd, VectorXd> advance(const VectorRef& q, const VectorRef& v,
                                         const VectorRef& torque, double step, int steps);
 

@@ -29,6 +29,7 @@ from gjmctl.coop import (
 )
 from gjmctl.coop.drawing import visual_model
 from gjmctl.coop.plant import CoopTorquePlant
+from gjmctl.integrator import lie_rk4_step
 from gjmctl.plant import PlantState
 
 THETA0 = np.array([-0.8, 1.5, 0.8])
@@ -158,7 +159,11 @@ def test_inertias_carried_over(system):
 
 
 def _rk4(model, q, v, t, dt, accel):
-    """One RK4 step on the configuration manifold (stages composed with pin.integrate)."""
+    """One classical RK4 step through pin.integrate, for the tree-against-constrained check.
+
+    Both models are stepped by this same scheme, so the check compares their
+    dynamics, not the integrator (the plants use gjmctl.integrator).
+    """
     a1 = accel(q, v, t)
     v2 = v + 0.5 * dt * a1
     a2 = accel(pin.integrate(model, q, 0.5 * dt * v), v2, t + 0.5 * dt)
@@ -235,9 +240,9 @@ def test_tree_matches_constrained_formulation(system, baumgarte, drift_tolerance
 def test_coop_torque_plant_runs_rk4_on_pin_aba_compiled(system):
     """Without locked robots the coop plant steps the tree in the compiled loop (gjmctl._native).
 
-    Against this module's own RK4 driving pin.aba from Python, 10 steps of 2 ms:
-    the same stages, only the ABA compiled elsewhere (rounding, measured ≤ 5e-16
-    relative; asserted 1e-12). A pickled copy rebuilds the loop and steps the same.
+    Against the Python Lie-group RK4 (gjmctl.integrator) driving pin.aba, 10 steps
+    of 2 ms: the same stages, only compiled (rounding, measured ≤ 5e-16 relative;
+    asserted 1e-12). A pickled copy rebuilds the loop and steps the same.
     """
     rng = np.random.default_rng(11)
     _, start = random_state(system, rng, spread=0.3, rate=0.1)
@@ -247,13 +252,12 @@ def test_coop_torque_plant_runs_rk4_on_pin_aba_compiled(system):
     generalized = np.concatenate([np.zeros(6), torque])
     q, v = start.q, start.v
     for _ in range(10):
-        q, v = _rk4(
+        q, v = lie_rk4_step(
             system.model,
             q,
             v,
-            0.0,
             0.002,
-            lambda q, v, t: pin.aba(system.model, system.data, q, v, generalized),
+            lambda q, v: (v, pin.aba(system.model, system.data, q, v, generalized)),
         )
     scale = np.abs(v).max()
     assert np.abs(compiled.v - v).max() < 1e-12 * scale

@@ -38,13 +38,25 @@ def test_a_legacy_record_loads_plots_and_plays(name, tmp_path):
 def test_a_legacy_record_replays_to_the_same_numbers(name):
     """The scenario text a legacy record keeps parses with today's spec and reruns it.
 
-    Tolerance: every channel within 1e-9 of its largest magnitude (the redesign
-    reorders arithmetic only; measured ≤ 3e-11 on the bundled scenarios), and
-    total momentum below 1e-8 (rounding noise by design).
+    The record was made by the old plant (classical RK4, second order in the
+    base pose); today's is fourth order (docs/theory.md#lie-group-rk4). So
+    the replay is held to the old integrator's own error, measured here against
+    today's plant at an eighth of the step (whose error is 4000× below today's
+    at the step): in every channel, today's record is as close to that
+    reference as the old one or closer (no loss of accuracy; 1 % slack for
+    channels whose error in both plants is the joints' RK4 error, the same in
+    both schemes: measured, the torque's errors agree to 4e-7 of each other),
+    and so within about twice the old error of the old record; never tighter
+    than 1e-9 of the channel's largest magnitude (the redesign reorders
+    arithmetic, measured ≤ 3e-11). Total momentum stays below 1e-8 (rounding
+    noise by design).
     """
     old = gjmctl.load_run(LEGACY / name)
     scenario = parse_scenario(old.meta["scenario_text"], None)
     new = gjmctl.run_scenario(scenario)
+    simulation = scenario.simulation
+    step = simulation.max_step or simulation.rate_period or simulation.period
+    fine = gjmctl.run_scenario(scenario, simulation__max_step=step / 8)
     assert new.steps == old.steps
     for channel, values in old.channels.items():
         if channel.startswith("momentum") or channel == "center_of_mass":
@@ -52,6 +64,10 @@ def test_a_legacy_record_replays_to_the_same_numbers(name):
         values = np.asarray(values, dtype=float)
         scale = max(float(np.nanmax(np.abs(values), initial=0.0)), 1e-300)
         assert np.array_equal(np.isnan(new[channel]), np.isnan(values)), channel
+        old_error = np.nanmax(np.abs(fine[channel] - values), initial=0.0)
+        new_error = np.nanmax(np.abs(fine[channel] - new[channel]), initial=0.0)
         deviation = np.nanmax(np.abs(new[channel] - values), initial=0.0)
-        assert deviation <= 1e-9 * scale, (channel, deviation, scale)
+        floor = 1e-9 * scale
+        assert new_error <= max(1.01 * old_error, floor), (channel, new_error, old_error)
+        assert deviation <= max(2.0 * old_error, floor), (channel, deviation, old_error)
     assert np.abs(new["momentum_linear"]).max() < 1e-8

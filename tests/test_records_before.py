@@ -1,7 +1,13 @@
-"""Every bundled scenario still reproduces the records pinned before the one-pipeline redesign.
+"""Every bundled scenario still reproduces its pinned record.
 
-The fixture (``tests/fixtures/before``, written by ``tests/fixtures/pin_records.py``
-on main before the redesign) keeps each channel's rows at 101 evenly spaced
+The fixture (``tests/fixtures/before``, written by ``tests/fixtures/pin_records.py``)
+was first written on main before the one-pipeline redesign, which reproduced it
+to ≤ 2.4e-11 of each channel; it was rewritten once since, when the plants
+moved from classical RK4 to the fourth-order Lie-group RK4
+(docs/theory.md#lie-group-rk4): that change moved every scenario by less than
+the old integrator's own error (the table in docs/experiments.md#plant-step,
+made by ``tests/fixtures/integrator_change.py`` against the earlier fixture).
+It keeps each channel's rows at 101 evenly spaced
 control steps and the channel's largest magnitude over the run. Tolerance: every
 sampled value within 1e-9 of that largest magnitude. A 1e-14 perturbation of the
 start moves the channels by at most 3e-11 of their maxima, so 1e-9 leaves room

@@ -29,6 +29,8 @@ LEGACY_SETS = {"controller.kL": "1e4,2e4,4e4", "simulation.duration": "0.3"}
 LEGACY_IDS = ("c9ec8e0857c71b55", "241c3c944f7c4059", "2ca563815c331340")
 #: A re-run point against the row main wrote (same code path, reordered arithmetic allowed).
 RTOL = 1e-9
+#: The rerun point against the row the old plant wrote (see test_legacy_folder_resumes).
+OLD_PLANT_RTOL = 1e-2
 
 
 @pytest.fixture
@@ -101,8 +103,16 @@ def test_legacy_folder_resumes(legacy: Path, tmp_path: Path) -> None:
     assert new["status"] == "done" and new["message"] == ""
     assert new["controller.kL"] == old["controller.kL"] == 2e4
     assert new["simulated_time"] == old["simulated_time"]
+    # The rerun point is today's run of that point (same code path as a fresh run) ...
+    fresh = metrics(gjmctl.run_scenario(scenario, controller__kL=2e4, simulation__duration=0.3))
     for name in ("final_position_error", "final_orientation_error"):
-        assert math.isclose(new[name], old[name], rel_tol=RTOL), name
+        assert math.isclose(new[name], getattr(fresh, name), rel_tol=RTOL), name
+        # ... and the old plant wrote the folder (classical RK4, second order in the base
+        # pose). The point is past the sampled-data limit (μ = 2.05): its oscillation
+        # grows, and the old plant's own error on sixdof_fast_wrist at its 2.5 ms step is
+        # 1.2e-2 rad in the joints (tests/fixtures/step_study.py, docs/experiments.md).
+        # Measured new − old: 1.4e-4 (position) and 3.5e-3 (orientation) relative.
+        assert math.isclose(new[name], old[name], rel_tol=OLD_PLANT_RTOL), name
     assert rerun[0] == before[0] and rerun[2] == before[2]
 
 

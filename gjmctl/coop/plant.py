@@ -3,10 +3,10 @@
 The tree of :class:`~gjmctl.coop.CooperativeSystem` (object root, robots as
 reversed branches, bases as free leaves) integrated like the single-robot
 :class:`~gjmctl.plant.TorquePlant`: no external wrench (A3), joint torques
-held over each control period, classical RK4 on the configuration manifold
-(:func:`gjmctl.plant.rk4_step`), accelerations from Pinocchio's ABA; with no
-robot locked, the same compiled loop as the single-robot plant
-(:func:`gjmctl.plant.held_torque_loop`).
+held over each control period, the Lie-group RK4 of :mod:`gjmctl.integrator`
+(:func:`gjmctl.plant.rk4_step`; the object is the free-flyer root),
+accelerations from Pinocchio's ABA; with no robot locked, the same compiled
+loop as the single-robot plant (:func:`gjmctl.plant.held_torque_loop`).
 
 Locked robots (:mod:`gjmctl.coop.faults`, mode ``"lock"``) are rigid: their
 joint accelerations and rates are zero, and the rest of the tree moves by
@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
+from gjmctl.integrator import lie_rk4_step
 from gjmctl.plant import PlantState, held_torque_loop, rk4_step, rk4_steps
 
 
@@ -150,8 +151,8 @@ class CoopVelocityServoPlant:
     its CoM, constant; default none, so ``[P; L]`` keeps its initial value —
     zero for a run that starts at rest, and then ``ν_r = −M_rr⁻¹ M_rj θ̇`` as
     :class:`~gjmctl.plant.VelocityServoPlant` does for one robot). The
-    configuration and ``[P; L]`` are integrated together by classical RK4
-    (``pin.integrate`` for q) with the rates held.
+    configuration and ``[P; L]`` are integrated together by the Lie-group
+    RK4 of :func:`gjmctl.integrator.lie_rk4_step` with the rates held.
 
     Args:
         system: The cooperative system.
@@ -232,27 +233,15 @@ class CoopVelocityServoPlant:
         q = np.asarray(state.q, dtype=float)
         momentum = self.momentum(state)
         wrench_free = not np.any(self.object_wrench)
+        no_change = np.zeros(6)
+
+        def field(q: np.ndarray, momentum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """(q̇'s velocity, the momentum's rate): constant momentum without a wrench."""
+            rate = no_change if wrench_free else self._momentum_rate(q)
+            return self.velocity(q, rates, momentum), rate
+
         for _ in range(steps):
-            if wrench_free:
-                k1 = self.velocity(q, rates, momentum)
-                k2 = self.velocity(pin.integrate(model, q, 0.5 * step * k1), rates, momentum)
-                k3 = self.velocity(pin.integrate(model, q, 0.5 * step * k2), rates, momentum)
-                k4 = self.velocity(pin.integrate(model, q, step * k3), rates, momentum)
-                q = pin.integrate(model, q, step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
-                continue
-            h1 = self._momentum_rate(q)
-            k1 = self.velocity(q, rates, momentum)
-            q2 = pin.integrate(model, q, 0.5 * step * k1)
-            h2 = self._momentum_rate(q2)
-            k2 = self.velocity(q2, rates, momentum + 0.5 * step * h1)
-            q3 = pin.integrate(model, q, 0.5 * step * k2)
-            h3 = self._momentum_rate(q3)
-            k3 = self.velocity(q3, rates, momentum + 0.5 * step * h2)
-            q4 = pin.integrate(model, q, step * k3)
-            h4 = self._momentum_rate(q4)
-            k4 = self.velocity(q4, rates, momentum + step * h3)
-            q = pin.integrate(model, q, step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
-            momentum = momentum + step / 6.0 * (h1 + 2 * h2 + 2 * h3 + h4)
+            q, momentum = lie_rk4_step(model, q, momentum, step, field)
         return PlantState(q, self.velocity(q, rates, momentum))
 
 
