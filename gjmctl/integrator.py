@@ -36,26 +36,21 @@ import pinocchio as pin
 Field = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
-def bracket(first: np.ndarray, second: np.ndarray) -> np.ndarray:
-    """[a, b] = a ×ₘ b, the Lie bracket of se(3) for twists [v; ω], shape (6,).
-
-    [a, b] = (ω_a × v_b + v_a × ω_b, ω_a × ω_b), the matrix commutator of the
-    twists' 4×4 forms (``pin.Motion(a).cross(pin.Motion(b))``).
-    """
-    linear = np.cross(first[3:], second[:3]) + np.cross(first[:3], second[3:])
-    return np.concatenate((linear, np.cross(first[3:], second[3:])))
-
-
 def algebra_rate(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     """Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on the root free flyer, ξ on the joints.
+
+    The bracket of se(3) for twists [v; ω] is [a, b] = (ω_a × v_b + v_a × ω_b,
+    ω_a × ω_b), the commutator of their 4×4 forms: Pinocchio's motion cross
+    product ``pin.Motion(a).cross(pin.Motion(b))``.
 
     Args:
         theta: Θ, the stage's Lie-algebra coordinates from q, shape (nv,).
         velocity: ξ at the stage, shape (nv,).
     """
-    once = bracket(theta[:6], velocity[:6])
+    base = pin.Motion(theta[:6])
+    once = base.cross(pin.Motion(velocity[:6]))
     rate = np.array(velocity, dtype=float)
-    rate[:6] += 0.5 * once + bracket(theta[:6], once) / 12.0
+    rate[:6] += 0.5 * once.vector + base.cross(once).vector / 12.0
     return rate
 
 

@@ -228,7 +228,7 @@ class VelocityServoPlant:
         return command + (start - command) * math.exp(-time / self.time_constant)
 
     def _zero_momentum_velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
-        return self.robot.state_at(q, theta_dot).v
+        return self.robot.dynamics.zero_momentum_velocity(q, theta_dot)
 
     def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""

@@ -24,8 +24,8 @@ gjmctl::ModelArrays arrays(std::vector<std::string> kinds, std::vector<int> pare
           std::move(inertias), std::move(armature), gravity};
 }
 
-/// The quantities as a tuple in gjmctl.native.QUANTITIES order; the arrays are
-/// moved into NumPy, not copied.
+/// The quantities as a tuple, in the order gjmctl.dynamics.State._from_pass
+/// unpacks; the arrays are moved into NumPy, not copied.
 py::tuple as_tuple(gjmctl::PeriodQuantities&& q) {
   return py::make_tuple(
       std::move(q.v), std::move(q.mass_matrix), std::move(q.frame_rotation),
@@ -89,7 +89,8 @@ PYBIND11_MODULE(_native, module) {
           [](PeriodDynamics& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v) {
             return as_tuple(self.at(q, v));
           },
-          py::arg("q"), py::arg("v"), "The quantities at (q, v), in QUANTITIES order.")
+          py::arg("q"), py::arg("v"),
+          "The quantities at (q, v), in the order gjmctl.dynamics.State._from_pass unpacks.")
       .def(
           "at_zero_momentum",
           [](PeriodDynamics& self, const gjmctl::VectorRef& q,
@@ -97,5 +98,8 @@ PYBIND11_MODULE(_native, module) {
             return as_tuple(self.at_zero_momentum(q, theta_dot));
           },
           py::arg("q"), py::arg("theta_dot"),
-          "The quantities at q with joint rates θ̇ and zero momentum, in QUANTITIES order.");
+          "The quantities at q with joint rates θ̇ and zero momentum (in the order "
+          "gjmctl.dynamics.State._from_pass unpacks).")
+      .def("zero_momentum_velocity", &PeriodDynamics::zero_momentum_velocity, py::arg("q"),
+           py::arg("theta_dot"), "v = [−X θ̇; θ̇] at q (eq. (2)): one CRBA and a 6 × 6 solve.");
 }

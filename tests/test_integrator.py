@@ -29,7 +29,7 @@ import pinocchio as pin
 import pytest
 
 from gjmctl.coop.plant import CoopVelocityServoPlant
-from gjmctl.integrator import bracket, lie_rk4_step
+from gjmctl.integrator import algebra_rate, lie_rk4_step
 from gjmctl.native import model_arrays
 from gjmctl.plant import PlantState, VelocityServoPlant
 from tests.conftest import robot_named
@@ -107,12 +107,26 @@ def _classical(model, q, v, step, acceleration):
     return q_next, v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
 
 
-def test_the_bracket_is_pinocchios_motion_cross():
+def _hat(twist: np.ndarray) -> np.ndarray:
+    """The 4×4 form [[ω̂, v], [0, 0]] of a twist [v; ω]."""
+    matrix = np.zeros((4, 4))
+    matrix[:3, :3] = pin.skew(twist[3:])
+    matrix[:3, 3] = twist[:3]
+    return matrix
+
+
+def test_the_bracket_is_the_commutator_of_se3():
+    """algebra_rate's brackets (pin.Motion.cross) against AB − BA of the 4×4 forms."""
     rng = np.random.default_rng(5)
     for _ in range(10):
-        a, b = rng.normal(size=(2, 6))
-        expected = pin.Motion(a).cross(pin.Motion(b)).vector
-        np.testing.assert_allclose(bracket(a, b), expected, rtol=0, atol=1e-15)
+        theta, xi = rng.normal(size=(2, 6))
+        a, b = _hat(theta), _hat(xi)
+        once = a @ b - b @ a
+        twice = a @ once - once @ a
+        expected = b + 0.5 * once + twice / 12.0
+        rate = _hat(algebra_rate(np.concatenate((theta, [0.7])), np.concatenate((xi, [0.3])))[:6])
+        np.testing.assert_allclose(rate, expected, rtol=0, atol=1e-14)
+        assert algebra_rate(np.concatenate((theta, [0.7])), np.concatenate((xi, [0.3])))[6] == 0.3
 
 
 def test_python_step_is_fourth_order_in_base_and_joints(problem):
