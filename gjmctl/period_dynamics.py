@@ -101,16 +101,6 @@ class DynamicsPass:
             values = self._compiled.at_zero_momentum(q, rates)
         return State._from_pass(model, data, rows, q, values)
 
-    def zero_momentum_velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
-        """The velocity [−X θ̇; θ̇] at ``q`` (eq. (2)) alone: one CRBA and a 6×6 solve.
-
-        What the velocity-servo plant needs at each RK4 stage; unchecked, like
-        :meth:`state`.
-        """
-        if self._compiled is None:
-            return State(self._model, self._data, self._frame_id, self._rows, q, None, theta_dot).v
-        return self._compiled.zero_momentum_velocity(q, theta_dot)
-
     def _check(self) -> None:
         """Compare the compiled pass with the Python state at a random state (1e-9 relative)."""
         model = self._model

@@ -200,8 +200,73 @@ class TorquePlant:
         return PlantState(*self._loop.advance(state.q, state.v, torque, duration / steps, steps))
 
 
+class PythonServoRK4:
+    """The velocity-servo RK4 loop in Python: :func:`~gjmctl.integrator.lie_rk4_step`.
+
+    What :class:`VelocityServoPlant` uses when ``gjmctl._native`` is not built:
+    the methods of its ``ServoRK4``, the same stages in the same order.
+
+    Args:
+        model: The Pinocchio model (first joint a free flyer).
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self.model = model
+        self._data = model.createData()
+
+    def velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+        """The zero-momentum velocity [−M_bb⁻¹ M_bj θ̇; θ̇] at ``q`` (eq. (2))."""
+        mass = pin.crba(self.model, self._data, q, pin.Convention.WORLD)
+        return np.concatenate((-np.linalg.solve(mass[:6, :6], mass[:6, 6:] @ theta_dot), theta_dot))
+
+    def advance(
+        self,
+        q: np.ndarray,
+        theta_dot: np.ndarray,
+        command: np.ndarray,
+        time_constant: float,
+        step: float,
+        steps: int,
+    ) -> PlantState:
+        """``steps`` RKMK4 steps of ``step`` [s] under the held rate ``command`` [rad/s].
+
+        θ̇(t) = c + (θ̇(0) − c) e^(−t/τ) for τ = ``time_constant`` > 0, c for
+        τ = 0, evaluated at each stage's time; returns q and v at the end.
+        """
+        command = np.asarray(command, dtype=float)
+        elapsed, clock = np.zeros(1), np.ones(1)  # time since the step began, and its rate
+
+        def servo(start: np.ndarray, time: float) -> np.ndarray:
+            if time_constant == 0.0:
+                return command
+            return command + (start - command) * math.exp(-time / time_constant)
+
+        for _ in range(steps):
+
+            def field(q: np.ndarray, time: np.ndarray, start=theta_dot) -> tuple:
+                """q̇ = q·v(q, θ̇(t)), with the servo's θ̇ at the stage's time."""
+                return self.velocity(q, servo(start, float(time[0]))), clock
+
+            q, _ = lie_rk4_step(self.model, q, elapsed, step, field)
+            theta_dot = servo(theta_dot, step)
+        return PlantState(q, self.velocity(q, theta_dot))
+
+
+def servo_loop(model: pin.Model) -> Any:
+    """The velocity-servo RK4 loop of a model: compiled (``ServoRK4``) if built, else Python."""
+    if compiled is None:
+        warn_missing()
+        return PythonServoRK4(model)
+    return compiled.ServoRK4(**model_arrays(model))
+
+
 class VelocityServoPlant:
     """Joints following commanded rates; the base moves so that momentum stays zero.
+
+    The joint rates follow the command held over each interval (ideal servos,
+    or first order with a time constant); q follows q̇ = q·[−X θ̇; θ̇] by the
+    Lie-group RK4 (:mod:`gjmctl.integrator`), compiled where ``gjmctl._native``
+    is built (:func:`servo_loop`).
 
     Args:
         robot: The robot.
@@ -216,39 +281,19 @@ class VelocityServoPlant:
         self.robot = robot
         self.time_constant = time_constant
         self.max_step = max_step
+        self._loop = servo_loop(robot.model)
 
-    def servo_rate(self, command: np.ndarray, start: np.ndarray, time: float) -> np.ndarray:
-        """θ̇ a time [s] after ``start`` under the held ``command``: the first-order response.
-
-        θ̇(t) = c + (θ̇(0) − c) e^(−t/τ) for a time constant τ > 0; c at once for an ideal servo.
-        """
-        command = np.asarray(command, dtype=float)
-        if self.time_constant == 0.0:
-            return command
-        return command + (start - command) * math.exp(-time / self.time_constant)
-
-    def _zero_momentum_velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
-        return self.robot.dynamics.zero_momentum_velocity(q, theta_dot)
+    def __reduce__(self) -> tuple[type, tuple[Robot, float, float]]:
+        """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
+        return type(self), (self.robot, self.time_constant, self.max_step)
 
     def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""
         steps = rk4_steps(duration, self.max_step)
-        step = duration / steps
-        q = state.q
-        theta_dot = state.v[6:].copy()
-        model = self.robot.model
-        elapsed, clock = np.zeros(1), np.ones(1)  # time since the step began, and its rate
-        for _ in range(steps):
-            start = theta_dot
-
-            def field(q: np.ndarray, time: np.ndarray, start=start) -> tuple:
-                """RKMK4's field: q̇ = q·v(q, θ̇(t)), with the servo's θ̇ at the stage's time."""
-                servo = self.servo_rate(rate, start, float(time[0]))
-                return self._zero_momentum_velocity(q, servo), clock
-
-            q, _ = lie_rk4_step(model, q, elapsed, step, field)
-            theta_dot = self.servo_rate(rate, start, step)
-        return PlantState(q, self._zero_momentum_velocity(q, theta_dot))
+        q, v = self._loop.advance(
+            state.q, state.v[6:], rate, self.time_constant, duration / steps, steps
+        )
+        return PlantState(q, v)
 
 
 class DiscreteModelPlant:

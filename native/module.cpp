@@ -1,8 +1,8 @@
 // gjmctl._native, the package's one compiled module: pybind11 bindings of
-// held_torque_rk4.hpp (the torque plants' RK4 loop) and period_dynamics.hpp
+// plant_rk4.hpp (the torque plants' RK4 loop) and period_dynamics.hpp
 // (the per-period dynamics quantities). Python wrappers: gjmctl.native.
 
-#include "held_torque_rk4.hpp"
+#include "plant_rk4.hpp"
 #include "period_dynamics.hpp"
 
 #include <pybind11/eigen.h>
@@ -64,6 +64,23 @@ PYBIND11_MODULE(_native, module) {
       .def("advance", &HeldTorqueRK4::advance, py::arg("q"), py::arg("v"), py::arg("torque"),
            py::arg("step"), py::arg("steps"),
            "``steps`` RK4 steps of ``step`` seconds with the joint torques held; returns (q, v).");
+  py::class_<gjmctl::ServoRK4>(module, "ServoRK4")
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity) {
+             return new gjmctl::ServoRK4(arrays(kinds, parents, axes, placements, masses,
+                                                levers, inertias, armature, gravity));
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"), "The velocity-servo plant's RK4 loop on a model_arrays model.")
+      .def("velocity", &gjmctl::ServoRK4::velocity, py::arg("q"), py::arg("theta_dot"),
+           "v = [−M_bb⁻¹ M_bj θ̇; θ̇] at q (zero momentum, eq. (2)).")
+      .def("advance", &gjmctl::ServoRK4::advance, py::arg("q"), py::arg("theta_dot"),
+           py::arg("command"), py::arg("time_constant"), py::arg("step"), py::arg("steps"),
+           "``steps`` RKMK4 steps under the held rate command; returns (q, v) at the end.");
   module.def("damping_margin", &gjmctl::damping_margin, py::arg("reduced_inertia"),
              py::arg("gjm"), py::arg("damping"), py::arg("period"),
              "μ = T λ_max(H*⁻¹ Jᵀ K J) (gjmctl.control.task.sampled_damping_margin).");
@@ -99,7 +116,5 @@ PYBIND11_MODULE(_native, module) {
           },
           py::arg("q"), py::arg("theta_dot"),
           "The quantities at q with joint rates θ̇ and zero momentum (in the order "
-          "gjmctl.dynamics.State._from_pass unpacks).")
-      .def("zero_momentum_velocity", &PeriodDynamics::zero_momentum_velocity, py::arg("q"),
-           py::arg("theta_dot"), "v = [−X θ̇; θ̇] at q (eq. (2)): one CRBA and a 6 × 6 solve.");
+          "gjmctl.dynamics.State._from_pass unpacks).");
 }

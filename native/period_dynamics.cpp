@@ -1,7 +1,7 @@
 // The Pinocchio side of the per-period dynamics (see period_dynamics.hpp).
 //
 // crba, nonLinearEffects and getFrameJacobian are called with the argument
-// types libpinocchio_default instantiates (see held_torque_rk4.cpp); the
+// types libpinocchio_default instantiates (see plant_rk4.cpp); the
 // remaining arithmetic is a handful of small Eigen products and
 // factorizations, the same ones gjmctl.dynamics.State writes in NumPy.
 
@@ -110,20 +110,6 @@ struct PeriodDynamics::Pass {
     return out;
   }
 
-  /// v = [−X θ̇; θ̇] at q, eq. (2).
-  VectorXd zero_momentum_velocity(const VectorRef& q, const VectorRef& theta_dot) {
-    check_size("q", q.size(), model.nq);
-    const Eigen::Index nv = model.nv, n = nv - 6;
-    check_size("theta_dot", theta_dot.size(), n);
-    pinocchio::crba(model, data, q, pinocchio::Convention::WORLD);
-    const Eigen::Matrix<double, 6, 6> base =
-        data.M.topLeftCorner<6, 6>().selfadjointView<Eigen::Upper>();
-    VectorXd velocity(nv);
-    velocity.head(6) = -base.llt().solve(data.M.topRightCorner(6, n) * theta_dot);
-    velocity.tail(n) = theta_dot;
-    return velocity;
-  }
-
   pinocchio::Model model;  // filled by build() before data is made from it
   pinocchio::Data data;
   pinocchio::JointIndex frame_joint;
@@ -162,10 +148,6 @@ PeriodQuantities PeriodDynamics::at(const VectorRef& q, const VectorRef& v) {
 
 PeriodQuantities PeriodDynamics::at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot) {
   return pass_->at(q, nullptr, &theta_dot);
-}
-
-VectorXd PeriodDynamics::zero_momentum_velocity(const VectorRef& q, const VectorRef& theta_dot) {
-  return pass_->zero_momentum_velocity(q, theta_dot);
 }
 
 }  // namespace gjmctl

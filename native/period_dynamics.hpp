@@ -66,10 +66,6 @@ class PeriodDynamics {
   /// The quantities at q with the joint rates θ̇ and zero momentum: v_B = −X θ̇ (2).
   PeriodQuantities at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot);
 
-  /// Only v = [−X θ̇; θ̇] at q (one CRBA and a 6 × 6 solve): the velocity-servo
-  /// plants' field, four times per RK4 step.
-  VectorXd zero_momentum_velocity(const VectorRef& q, const VectorRef& theta_dot);
-
  private:
   struct Pass;  // the pinocchio::Model and Data, in period_dynamics.cpp
   std::unique_ptr<Pass> pass_;

@@ -31,7 +31,7 @@ import pytest
 from gjmctl.coop.plant import CoopVelocityServoPlant
 from gjmctl.integrator import algebra_rate, lie_rk4_step
 from gjmctl.native import model_arrays
-from gjmctl.plant import PlantState, VelocityServoPlant
+from gjmctl.plant import PlantState, PythonServoRK4, VelocityServoPlant
 from tests.conftest import robot_named
 
 DURATION = 1.0  # [s]
@@ -152,6 +152,21 @@ def test_compiled_loop_is_fourth_order_and_is_the_python_step(problem):
     np.testing.assert_allclose(final(64), _python(problem, 64), rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("time_constant", [0.0, 0.05])
+def test_compiled_servo_loop_is_the_python_one(problem, time_constant):
+    """ServoRK4 against PythonServoRK4: the same stages (rounding: 1e-12 of the state)."""
+    native = pytest.importorskip("gjmctl._native")
+    robot, q, v, _, _ = problem
+    compiled = native.ServoRK4(**model_arrays(robot.model))
+    python = PythonServoRK4(robot.model)
+    command = np.array([0.4, -0.3, 0.5, 0.2, -0.6, 0.3])
+    ours = compiled.advance(q, v[6:], command, time_constant, 0.001, 10)
+    theirs = python.advance(q, v[6:], command, time_constant, 0.001, 10)
+    np.testing.assert_allclose(ours[0], theirs.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours[1], theirs.v, rtol=0, atol=1e-12)
+    assert np.abs(ours[0] - q).max() > 1e-4  # it moved
+
+
 def test_without_the_bracket_the_base_is_second_order(problem):
     """The contrast of the module doc: the old scheme, on the same problem and reference."""
     robot = problem[0]
@@ -161,10 +176,15 @@ def test_without_the_bracket_the_base_is_second_order(problem):
     assert (orders[:, 2] > MIN_ORDER).all(), orders  # joints
 
 
-def test_velocity_servo_plant_is_fourth_order(problem):
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_velocity_servo_plant_is_fourth_order(problem, loop):
     """q̇ = q·v(q, θ̇) with the zero-momentum base twist, rates varying in time (first order)."""
     robot, q, v, _, _ = problem
     plant = VelocityServoPlant(robot, time_constant=0.3)
+    if loop == "python":
+        plant._loop = PythonServoRK4(robot.model)
+    else:
+        pytest.importorskip("gjmctl._native")
     rate = np.array([0.4, -0.3, 0.5, 0.2, -0.6, 0.3])
 
     def final(per_second: int) -> np.ndarray:

@@ -169,16 +169,3 @@ def test_the_compiled_damping_margin_is_the_python_one(name):
         args = (state.reduced_inertia, state.gjm, damping, period)
         ours, reference = sampled_damping_margin(*args), python_damping_margin(*args)
         assert abs(ours - reference) <= RELATIVE * abs(reference)
-
-
-@pytest.mark.parametrize("name", ROBOT_NAMES)
-def test_the_compiled_zero_momentum_velocity_is_the_python_one(name):
-    """The velocity [−X θ̇; θ̇] alone (the servo plants' field) against the Python State's."""
-    robot = robot_named(name)
-    model = robot.model
-    rng = np.random.default_rng(9)
-    for _ in range(SAMPLES):
-        q = pin.integrate(model, pin.neutral(model), rng.uniform(-2.0, 2.0, model.nv))
-        rates = rng.uniform(-1.0, 1.0, robot.n)
-        reference = State(model, robot.data, robot.frame_id, robot.rows, q, theta_dot=rates)
-        _close(robot.dynamics.zero_momentum_velocity(q, rates), reference.v, name)

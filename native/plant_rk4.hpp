@@ -1,5 +1,5 @@
-// gjmctl._native: the held-torque plant's RK4 loop, compiled (optional: without
-// it gjmctl.plant runs the same steps in Python, gjmctl.plant.rk4_step).
+// gjmctl._native: the plants' RK4 loops, compiled (optional: without them
+// gjmctl.plant runs the same steps in Python, gjmctl.integrator.lie_rk4_step).
 //
 // The plant of record (gjmctl.plant.TorquePlant) integrates the full
 // floating-base dynamics with the Runge–Kutta–Munthe-Kaas method RKMK4
@@ -42,8 +42,33 @@ class HeldTorqueRK4 {
                                         const VectorRef& torque, double step, int steps);
 
  private:
-  struct Dynamics;  // the pinocchio::Model and Data, in held_torque_rk4.cpp
+  struct Dynamics;  // the pinocchio::Model and Data, in plant_rk4.cpp
   std::unique_ptr<Dynamics> dynamics_;
+};
+
+/// RKMK4 of q̇ = q·v(q, θ̇(t)) with v = [−M_bb⁻¹ M_bj θ̇; θ̇] (zero momentum, eq. (2)):
+/// joints on velocity servos (gjmctl.plant.VelocityServoPlant). Under a held
+/// command c, θ̇(t) = c + (θ̇(0) − c) e^(−t/τ) for a time constant τ > 0, c for
+/// an ideal servo (τ = 0), evaluated at each stage's time.
+class ServoRK4 {
+ public:
+  explicit ServoRK4(const ModelArrays& arrays);
+  ~ServoRK4();
+  ServoRK4(const ServoRK4&) = delete;
+  ServoRK4& operator=(const ServoRK4&) = delete;
+
+  /// v = [−M_bb⁻¹ M_bj θ̇; θ̇] at q.
+  VectorXd velocity(const VectorRef& q, const VectorRef& theta_dot);
+
+  /// ``steps`` RKMK4 steps of length ``step`` from q with the joint rates
+  /// ``theta_dot`` at the start; returns (q, v) at the end.
+  std::pair<VectorXd, VectorXd> advance(const VectorRef& q, const VectorRef& theta_dot,
+                                        const VectorRef& command, double time_constant,
+                                        double step, int steps);
+
+ private:
+  struct Kinematics;  // the pinocchio::Model and Data, in plant_rk4.cpp
+  std::unique_ptr<Kinematics> kinematics_;
 };
 
 }  // namespace gjmctl

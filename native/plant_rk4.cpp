@@ -1,4 +1,4 @@
-// The Pinocchio side of the held-torque RK4 loop (see held_torque_rk4.hpp).
+// The Pinocchio side of the plants' RK4 loops (see plant_rk4.hpp).
 //
 // aba and integrate are called with exactly the argument types that the pin
 // wheel's libpinocchio_default instantiates (Eigen::Ref<const VectorXd> for
@@ -6,13 +6,17 @@
 // with the CMake target): this file instantiates none of Pinocchio's
 // algorithms itself, which keeps its compile short.
 
-#include "held_torque_rk4.hpp"
+#include "plant_rk4.hpp"
 #include "model.hpp"
 
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/spatial/motion.hpp>
 
+#include <Eigen/Cholesky>
+
+#include <cmath>
 #include <stdexcept>
 
 namespace gjmctl {
@@ -105,6 +109,72 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const 
     v = v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
   }
   return {q, v};
+}
+
+struct ServoRK4::Kinematics {
+  explicit Kinematics(const ModelArrays& arrays) : data(build(model, arrays)) {}
+
+  /// v = [−M_bb⁻¹ M_bj θ̇; θ̇] at q: one CRBA (its upper triangle) and a 6 × 6 solve.
+  VectorXd velocity(const VectorXd& q, const VectorXd& theta_dot) {
+    const Eigen::Index n = model.nv - 6;
+    pinocchio::crba(model, data, VectorRef(q), pinocchio::Convention::WORLD);
+    const Eigen::Matrix<double, 6, 6> base =
+        data.M.topLeftCorner<6, 6>().selfadjointView<Eigen::Upper>();
+    VectorXd v(model.nv);
+    v.head(6) = -base.llt().solve(data.M.topRightCorner(6, n) * theta_dot);
+    v.tail(n) = theta_dot;
+    return v;
+  }
+
+  pinocchio::Model model;  // filled by build() before data is made from it
+  pinocchio::Data data;
+};
+
+ServoRK4::ServoRK4(const ModelArrays& arrays)
+    : kinematics_(std::make_unique<Kinematics>(arrays)) {}
+
+ServoRK4::~ServoRK4() = default;
+
+VectorXd ServoRK4::velocity(const VectorRef& q, const VectorRef& theta_dot) {
+  Kinematics& k = *kinematics_;
+  check_size("q", q.size(), k.model.nq);
+  check_size("theta_dot", theta_dot.size(), k.model.nv - 6);
+  return k.velocity(q, theta_dot);
+}
+
+std::pair<VectorXd, VectorXd> ServoRK4::advance(const VectorRef& q0, const VectorRef& theta_dot,
+                                                const VectorRef& command, double time_constant,
+                                                double step, int steps) {
+  Kinematics& k = *kinematics_;
+  const Eigen::Index nv = k.model.nv, n = nv - 6;
+  check_size("q", q0.size(), k.model.nq);
+  check_size("theta_dot", theta_dot.size(), n);
+  check_size("command", command.size(), n);
+  if (steps < 1) throw std::invalid_argument("steps must be at least 1");
+  if (!(time_constant >= 0.0)) throw std::invalid_argument("time_constant must be >= 0");
+  VectorXd q = q0, start = theta_dot, stage(k.model.nq), theta(nv), k1, k2, k3, k4;
+  // θ̇ a time t into the step: the servo's response to the held command.
+  auto servo = [&](double t) -> VectorXd {
+    if (time_constant == 0.0) return command;
+    return command + (start - command) * std::exp(-t / time_constant);
+  };
+  auto integrate = [&](const VectorXd& dq) {
+    pinocchio::integrate(k.model, q, dq, stage);
+    return stage;
+  };
+  // RKMK4, the steps of gjmctl.integrator.lie_rk4_step with ξ = v(q, θ̇(t)).
+  for (int i = 0; i < steps; ++i) {
+    k1 = step * k.velocity(q, servo(0.0));
+    theta = 0.5 * k1;
+    k2 = step * algebra_rate(theta, k.velocity(integrate(theta), servo(0.5 * step)));
+    theta = 0.5 * k2;
+    k3 = step * algebra_rate(theta, k.velocity(integrate(theta), servo(0.5 * step)));
+    theta = k3;
+    k4 = step * algebra_rate(theta, k.velocity(integrate(theta), servo(step)));
+    q = integrate((k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0);
+    start = servo(step);
+  }
+  return {q, k.velocity(q, start)};
 }
 
 }  // namespace gjmctl
