@@ -31,6 +31,7 @@ transform of the centroidal momentum ``A_g v``. Hence both vanish together and
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 from typing import NamedTuple
 
@@ -309,8 +310,9 @@ class State:
 
 def _measures(singular_values: np.ndarray, determinant: float) -> SingularityMeasures:
     """The measures of §singularity-measures from J*'s singular values and determinant."""
+    values = singular_values.tolist()
     return SingularityMeasures(
         determinant=float(determinant),
-        smallest_singular_value=float(singular_values[-1]),
-        manipulability=float(singular_values.prod()),
+        smallest_singular_value=values[-1],
+        manipulability=math.prod(values),
     )
