@@ -57,12 +57,33 @@ def test_less_damping_settles_slightly_worse_near_the_target(runs):
 @pytest.mark.xfail(
     strict=True,
     reason="disagrees with the paper: doubling k_L with the same damping halves the lag of the "
-    "stiffness-damping loop, so Case 2 settles better than Case 1 in this model (20 vs 42 µm)",
+    "stiffness-damping loop, so Case 2 settles better than Case 1 in this model (20 vs 42 µm), "
+    "for every path end from 10.0 to 10.2 s (test_no_path_timing_makes_case_2_settle_worse)",
 )
 def test_stiffer_gains_settle_slightly_worse_near_the_target(runs):
     assert peak_error(runs["planar_case2"], 10.0, 12.0) > peak_error(
         runs["planar_case1"], 10.0, 12.0
     )
+
+
+#: Path durations [s] around the figure's window start, and the Case 1 peak each gives
+#: over 10-12 s (measured: 42, 61, 209 µm; the paper's axes read ~1e-4 m at 10.1-10.2 s).
+PATH_ENDS = (10.0, 10.1, 10.2)
+
+
+def test_no_path_timing_makes_case_2_settle_worse():
+    """Fig. 6's size: a path ending later puts Case 1 at the paper's ~1e-4 m, not the order.
+
+    With the path ending at 10.0 s (the scenario) Case 1 peaks at 42 µm over 10-12 s,
+    2.4x below the paper's ~1e-4; ending at 10.1-10.2 s gives 61-209 µm, the figure's
+    size. At none of these does Case 2 settle worse than Case 1, as the paper reports.
+    """
+    for end in PATH_ENDS:
+        case1 = peak_error(run_scenario("planar_case1", target__duration=end), 10.0, 12.0)
+        case2 = peak_error(run_scenario("planar_case2", target__duration=end), 10.0, 12.0)
+        assert case2 < case1, end
+    later = peak_error(run_scenario("planar_case1", target__duration=PATH_ENDS[-1]), 10.0, 12.0)
+    assert 1e-4 < later < 3e-4  # the paper's axis size is reached by a later path end
 
 
 def test_velocity_servo_joints_follow_the_torque_run(runs):
