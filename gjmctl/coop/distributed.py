@@ -72,12 +72,29 @@ def _cross(vector: np.ndarray) -> np.ndarray:
     return pin.skew(np.asarray(vector, dtype=float))
 
 
+def _blocks(
+    top_left: np.ndarray, top_right: np.ndarray, bottom_left: np.ndarray, bottom_right: np.ndarray
+) -> np.ndarray:
+    """The 6×6 matrix [[top_left, top_right], [bottom_left, bottom_right]] of 3×3 blocks.
+
+    Kept speed trick: ``np.block`` costs ~25 µs a call on 3×3 blocks, 25 % of a
+    coop_tracking period over its four uses (cProfile); assignment costs ~2 µs.
+    """
+    matrix = np.empty((6, 6))
+    matrix[:3, :3], matrix[:3, 3:] = top_left, top_right
+    matrix[3:, :3], matrix[3:, 3:] = bottom_left, bottom_right
+    return matrix
+
+
+_ZERO_3 = np.zeros((3, 3))
+_IDENTITY_3 = np.eye(3)
+
+
 def _transforms(pose: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
     """T (local momentum → paper momentum) and B (paper twist → local twist)."""
     rotation, position = pose.rotation, pose.translation
-    zero = np.zeros((3, 3))
-    t = np.block([[rotation, zero], [_cross(position) @ rotation, rotation]])
-    b = np.block([[rotation.T, zero], [zero, rotation.T]])
+    t = _blocks(rotation, _ZERO_3, _cross(position) @ rotation, rotation)
+    b = _blocks(rotation.T, _ZERO_3, _ZERO_3, rotation.T)
     return t, b
 
 
@@ -85,18 +102,18 @@ def object_momentum_coefficient(system: CooperativeSystem, object_pose: pin.SE3)
     """H_0s = [[m_0 E, 0], [m_0 r_0~, R I_0 Rᵀ]] (eq. (43)), shape (6, 6)."""
     rotation, position = object_pose.rotation, object_pose.translation
     mass = system.obj.mass
-    return np.block(
-        [
-            [mass * np.eye(3), np.zeros((3, 3))],
-            [mass * _cross(position), rotation @ system.obj.inertia_tensor @ rotation.T],
-        ]
+    return _blocks(
+        mass * _IDENTITY_3,
+        _ZERO_3,
+        mass * _cross(position),
+        rotation @ system.obj.inertia_tensor @ rotation.T,
     )
 
 
 def poi_matrix(system: CooperativeSystem, object_pose: pin.SE3) -> np.ndarray:
     """J_cs = [[E, −(p_int − r_0)~], [0, E]] (eq. (42)): ξ_int = J_cs ξ_0, shape (6, 6)."""
     offset = object_pose.rotation @ system.poi.p
-    return np.block([[np.eye(3), -_cross(offset)], [np.zeros((3, 3)), np.eye(3)]])
+    return _blocks(_IDENTITY_3, -_cross(offset), _ZERO_3, _IDENTITY_3)
 
 
 def momentum_coefficients(
