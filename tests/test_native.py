@@ -169,3 +169,18 @@ def test_the_compiled_damping_margin_is_the_python_one(name):
         args = (state.reduced_inertia, state.gjm, damping, period)
         ours, reference = sampled_damping_margin(*args), python_damping_margin(*args)
         assert abs(ours - reference) <= RELATIVE * abs(reference)
+
+
+def test_pin_crba_returns_the_full_symmetric_mass_matrix():
+    """The Python binding fills the lower triangle that the C++ CRBA leaves out.
+
+    The modules that call ``pin.crba`` from Python (the cooperative plants and
+    laws, the Python State) rely on it and do not symmetrize again.
+    """
+    robot = robot_named("sixdof")
+    rng = np.random.default_rng(2)
+    q = pin.integrate(robot.model, pin.neutral(robot.model), rng.uniform(-1.0, 1.0, 12))
+    for convention in (pin.Convention.WORLD, pin.Convention.LOCAL):
+        mass = pin.crba(robot.model, robot.data, q, convention)
+        np.testing.assert_array_equal(mass, mass.T)
+        assert np.abs(np.tril(mass, -1)).max() > 1.0  # the lower triangle is filled

@@ -178,8 +178,6 @@ class DistributedLaw(Controller):
         system, h = self.system, self.index
         q = system.branch_configuration(h, measurement.object_pose, measurement.theta)
         mass = pin.crba(system.branch_models[h], system.branch_datas[h], q)
-        upper = np.triu(mass)
-        mass = upper + np.triu(upper, 1).T
         t, b = _transforms(measurement.object_pose)
         share = self.share @ object_momentum_coefficient(system, measurement.object_pose)
         root = mass[:6, :6] + np.linalg.solve(t, share) @ np.linalg.inv(b)

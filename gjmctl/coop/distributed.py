@@ -130,8 +130,6 @@ def momentum_coefficients(
     q = system.branch_configuration(h, object_pose, theta)  # checks h and theta
     model, data = system.branch_models[h], system.branch_datas[h]
     mass = pin.crba(model, data, q)
-    upper = np.triu(mass)
-    mass = upper + np.triu(upper, 1).T
     t, b = _transforms(object_pose)
     # Branch model's rates are θ̇ʰ reversed (θ̇ʰ_n first): reverse the columns back.
     return MomentumCoefficients(t @ mass[:6, :6] @ b, t @ mass[:6, 6:][:, ::-1])

@@ -78,8 +78,6 @@ class CoopTorquePlant:
         self._generalized[6:] = torque
         free = np.setdiff1d(np.arange(model.nv), locked)
         mass = pin.crba(model, data, q)
-        upper = np.triu(mass)
-        mass = upper + np.triu(upper, 1).T
         bias = pin.nonLinearEffects(model, data, q, v)
         out = np.zeros(model.nv)
         out[free] = np.linalg.solve(mass[np.ix_(free, free)], self._generalized[free] - bias[free])
@@ -100,8 +98,6 @@ class CoopTorquePlant:
         model = self.system.model
         free = np.setdiff1d(np.arange(model.nv), locked)
         mass = pin.crba(model, self._data, state.q)
-        upper = np.triu(mass)
-        mass = upper + np.triu(upper, 1).T
         v = np.array(state.v, dtype=float)
         v[free] += np.linalg.solve(mass[np.ix_(free, free)], mass[np.ix_(free, locked)] @ v[locked])
         v[locked] = 0.0
@@ -183,10 +179,8 @@ class CoopVelocityServoPlant:
 
     def _root_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """M_rr (symmetric) and M_rj: the root rows of the tree's mass matrix."""
-        mass = pin.crba(self.system.model, self._data, q)  # upper triangle filled
-        rr = mass[:6, :6].copy()
-        rr[_LOWER_6] = rr.T[_LOWER_6]
-        return rr, mass[:6, 6:]
+        mass = pin.crba(self.system.model, self._data, q)
+        return mass[:6, :6], mass[:6, 6:]
 
     def momentum(self, state: PlantState) -> np.ndarray:
         """[P; L] of a tree state: world axes, L about the inertial origin [kg·m/s, kg·m²/s].
@@ -243,10 +237,6 @@ class CoopVelocityServoPlant:
         for _ in range(steps):
             q, momentum = lie_rk4_step(model, q, momentum, step, field)
         return PlantState(q, self.velocity(q, rates, momentum))
-
-
-#: Strictly lower triangle of a 6×6 matrix (filled from the upper one).
-_LOWER_6 = np.tril_indices(6, -1)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -104,9 +104,7 @@ def share_model(law: DistributedLaw, measurement: RobotMeasurement) -> ReducedMo
     v = np.concatenate([local_linear, local_angular, theta_dot[::-1]])
     a = np.zeros(6 + n)
     a[:3] = -_cross(local_angular, local_linear)  # Ṡ ζ: d/dt(Rᵀ v_0) at constant v_0
-    mass = pin.crba(model, data, q).copy()  # upper triangle filled
-    lower = np.tril_indices(6 + n, -1)
-    mass[lower] = mass.T[lower]
+    mass = pin.crba(model, data, q)
     bias_local = pin.rnea(model, data, q, v, a)
     # S = diag(Rᵀ, Rᵀ, P): Sᵀ X S and Sᵀ x, blockwise.
     s = np.zeros((6 + n, 6 + n))
