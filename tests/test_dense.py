@@ -1,0 +1,70 @@
+"""Dense output of the held-torque plant (gjmctl.dense): the state inside a period.
+
+Robot A from a random state under random held torques (up to 50 N·m), one
+period T = 0.01 s of four 2.5 ms RK4 steps, 20 samples. Checks:
+
+* the end state is the one ``TorquePlant.advance`` gives, bit for bit (the
+  same steps, taken one at a time);
+* the first sample is the start state exactly;
+* every sample against the plant at a 64× finer step advanced to that instant:
+  θ̇ within 5e-8 rad/s (measured 2.0e-8 mid-step: the cubic Hermite
+  interpolant's O(h⁴) error; 1.3e-9 at the step ends, the RK4 error), θ within
+  1e-8 rad (measured 2.6e-9);
+* the rates do vary inside the period (by 1.1 rad/s here): what one sample per
+  period cannot show.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gjmctl.dense import advance_dense, hermite
+from gjmctl.plant import PlantState, TorquePlant
+from tests.conftest import robot_named
+
+PERIOD, STEP, SAMPLES = 0.01, 0.0025, 20
+
+
+@pytest.fixture(scope="module")
+def case():
+    robot = robot_named("sixdof")
+    rng = np.random.default_rng(4)
+    start = robot.state(rng.uniform(-1.0, 1.0, 6), rng.uniform(-1.0, 1.0, 6))
+    torque = rng.uniform(-50.0, 50.0, 6)
+    plant = TorquePlant(robot, max_step=STEP)
+    state = PlantState(start.q, start.v)
+    return robot, plant, state, torque, advance_dense(plant, state, torque, PERIOD, SAMPLES)
+
+
+def test_the_hermite_basis_interpolates_cubics_exactly():
+    s = np.linspace(0.0, 1.0, 11)
+    h00, h10, h01, h11 = hermite(s)
+    cubic, slope = (lambda x: 2 - x + 3 * x**2 - 5 * x**3), (lambda x: -1 + 6 * x - 15 * x**2)
+    interpolated = h00 * cubic(0.0) + h10 * slope(0.0) + h01 * cubic(1.0) + h11 * slope(1.0)
+    np.testing.assert_allclose(interpolated, cubic(s), rtol=0, atol=1e-14)
+
+
+def test_the_end_state_is_the_plants(case):
+    _, plant, state, torque, dense = case
+    end = plant.advance(state, torque, PERIOD)
+    np.testing.assert_array_equal(dense.state.q, end.q)
+    np.testing.assert_array_equal(dense.state.v, end.v)
+
+
+def test_samples_match_a_finer_plant(case):
+    robot, _, state, torque, dense = case
+    np.testing.assert_allclose(dense.times, PERIOD * np.arange(SAMPLES) / SAMPLES)
+    np.testing.assert_array_equal(dense.theta[0], state.q[7:])
+    np.testing.assert_array_equal(dense.theta_dot[0], state.v[6:])
+    fine = TorquePlant(robot, max_step=STEP / 64)
+    samples = zip(dense.times[1:], dense.theta[1:], dense.theta_dot[1:], strict=True)
+    for time, theta, theta_dot in samples:
+        reference = fine.advance(state, torque, time)
+        assert np.abs(reference.v[6:] - theta_dot).max() < 5e-8, time
+        assert np.abs(reference.q[7:] - theta).max() < 1e-8, time
+
+
+def test_the_rates_vary_inside_a_period(case):
+    dense = case[-1]
+    assert np.ptp(dense.theta_dot, axis=0).max() > 0.5  # [rad/s]: 1.1 measured
