@@ -158,7 +158,9 @@ def _run(arguments: argparse.Namespace) -> int:
 
     scenario = load_scenario(arguments.scenario)
     # A default name from the scenario is a plain file name in the working folder.
-    output = arguments.output or plain_file_name(scenario.name, ".npz")
+    output = arguments.output
+    if output is None:
+        output = plain_file_name(scenario.name, ".npz")
     check_output(output, "run record")  # before the (slow) build: refused outputs exit 2
     setup = build(scenario)
     steps = round(setup.duration / setup.period)
@@ -168,7 +170,7 @@ def _run(arguments: argparse.Namespace) -> int:
         except DivergenceError as exc:
             bar.close()
             kept = exc.record.save_error or f"partial record kept in {exc.record.path}"
-            print(f"gjmctl: error: {exc}; {kept}", file=sys.stderr)
+            _say(f"gjmctl: error: {exc}; {kept}")
             return RUN_FAILED
         except KeyboardInterrupt as interrupt:
             bar.close()
@@ -196,7 +198,7 @@ def _run(arguments: argparse.Namespace) -> int:
 def _say(line: str) -> None:
     """One line on stderr (never an exception: stderr may be closed too)."""
     with contextlib.suppress(OSError, ValueError):
-        print(line, file=sys.stderr, flush=True)
+        print(one_line(line), file=sys.stderr, flush=True)
 
 
 def _scenarios(arguments: argparse.Namespace) -> int:
@@ -353,10 +355,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
             return status
     except RecordWriteError as exc:
-        print(f"gjmctl: error: {exc}", file=sys.stderr)
+        _say(f"gjmctl: error: {exc}")
         return RUN_FAILED
     except GjmctlError as exc:
-        print(f"gjmctl: error: {exc}", file=sys.stderr)
+        _say(f"gjmctl: error: {exc}")
         return USER_ERROR
     except KeyboardInterrupt:
         _say("gjmctl: interrupted")

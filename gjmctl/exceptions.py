@@ -42,6 +42,7 @@ Python errors are called *exceptions* in this package's documentation.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -56,10 +57,17 @@ class GjmctlError(Exception):
 
 
 def one_line(text: str) -> str:
-    """``text`` with its line breaks (and the blanks around them) replaced by one space."""
-    if "\n" not in text and "\r" not in text:
-        return text
-    return " ".join(part.strip() for part in text.splitlines() if part.strip())
+    """``text`` on one line, as every message of a :class:`GjmctlError`.
+
+    Line breaks (and the blanks around them) become one space; other control
+    characters (say, in a file name) are written as Python escapes.
+    """
+    if "\n" in text or "\r" in text:
+        text = " ".join(part.strip() for part in re.split(r"[\r\n]+", text) if part.strip())
+    return _CONTROL.sub(lambda match: match.group().encode("unicode_escape").decode(), text)
+
+
+_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029]")
 
 
 class ModelFileError(GjmctlError):

@@ -196,6 +196,8 @@ def check_output(path: str | os.PathLike, what: str = "output") -> Path:
     Raises:
         OutputError: The path is a folder, a FIFO, a device, ... or cannot be written.
     """
+    if not os.fspath(path):
+        raise OutputError(f"the {what} path is empty; give a file name")
     given = Path(path)
     try:
         target = Path(os.path.realpath(given)) if given.is_symlink() else given

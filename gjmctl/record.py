@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -211,8 +210,11 @@ def load_run(path: str | Path) -> RunRecord:
             raise RunRecordError(f"{path} is not a gjmctl run record: not an .npz (zip) file")
         try:
             meta, channels = read_archive(path, stream)
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise RunRecordError(f"{path} is not a readable run record (.npz): {exc}") from exc
+        except RunRecordError:
+            raise
+        except Exception as exc:  # NumPy's header parser and zipfile raise many kinds of errors
+            reason = f"{type(exc).__name__}: {exc}"
+            raise RunRecordError(f"{path} is not a readable run record (.npz): {reason}") from exc
     check_record(channels, meta, str(path))
     return RunRecord(channels, meta, path)
 
@@ -286,8 +288,14 @@ def summarize(record: RunRecord) -> RunSummary:
         com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
         peak_damping_margin=peak(record["damping_margin"]),
         simulated_time=float(record["time"][-1]),
-        wall_time=float(record.meta.get("wall_time", float("nan"))),
+        wall_time=_number(record.meta.get("wall_time")),
     )
+
+
+def _number(value: Any) -> float:
+    """A real number of ``meta`` as a float, NaN when it is missing or not one."""
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    return float(value) if ok else float("nan")
 
 
 def peak(values: Sequence[float] | np.ndarray) -> float:

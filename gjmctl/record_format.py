@@ -152,8 +152,9 @@ def check_record(channels: dict[str, Any], meta: Any, where: str) -> None:
             raise RunRecordError(
                 f"{where}: channel {name!r} has {len(values)} rows, 'time' has {steps}"
             )
-    if channels["time"].ndim != 1 or steps == 0:
-        raise RunRecordError(f"{where}: channel 'time' must be a non-empty list of times")
+    time = channels["time"]
+    if time.ndim != 1 or steps == 0 or not np.isfinite(time).all():
+        raise RunRecordError(f"{where}: channel 'time' must be a non-empty list of finite times")
 
 
 def _json_name(kind: type | tuple[type, ...]) -> str:

@@ -32,7 +32,7 @@ from gjmctl.models import (
 )
 from gjmctl.period_dynamics import DynamicsPass
 from gjmctl.pose import Pose
-from gjmctl.urdf_check import check_structure, quiet_stderr
+from gjmctl.urdf_check import check_conditioning, check_structure, quiet_stderr
 
 TASK_ROWS = {"spatial": SPATIAL_ROWS, "planar": PLANAR_ROWS}
 _IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
@@ -95,6 +95,7 @@ class Robot:
         self.joint_names = tuple(self.model.names[2:])
         self._per_joint = f" (one per arm joint of {name})"  # for length errors
         _check_base(self.model, self.base_link, source)
+        check_conditioning(self.model, source)
         frame = frame if frame is not None else _default_frame(robot_element, source)
         self.frame_name = frame
         self.frame_id = _frame_index(self.model, frame, source)

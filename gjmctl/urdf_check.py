@@ -15,8 +15,9 @@ What is checked, per element:
   and one ``<child>``, naming links of the file;
 * each link is the child of at most one joint, and every link hangs from the
   one root link (a tree: no closed loop, nothing disconnected);
-* every number (origins, axes, masses, inertias, limits) is finite; a moving
-  joint's axis is not zero;
+* every number (origins, axes, masses, inertias, limits) is finite, and at
+  most :data:`MAX_MAGNITUDE` in magnitude (limits excepted); a moving joint's
+  axis is not zero;
 * masses are ≥ 0 (0: a massless link) and each rotational inertia is
   symmetric positive semi-definite (:data:`INERTIA_TOLERANCE`); every moving joint carries mass
   (its child link or a link beyond it has some), else H* is singular;
@@ -34,6 +35,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 
 import numpy as np
+import pinocchio as pin
 
 from gjmctl.exceptions import ModelError, ModelFileError
 
@@ -43,6 +45,12 @@ MOVING = ("revolute", "continuous", "prismatic", "floating", "planar")
 JOINT_TYPES = ("fixed", *MOVING)
 #: A principal moment may be this much below 0, relative to the largest one + 1e-3 kg·m².
 INERTIA_TOLERANCE = 1e-9
+#: Largest magnitude of a URDF number (m, kg, kg·m², rad) other than a joint limit.
+MAX_MAGNITUDE = 1e12
+#: Largest condition number of the mass matrix M at θ = 0: beyond it the model's masses,
+#: inertias and lengths span so many orders of magnitude that its dynamics keep fewer than
+#: two digits (the bundled and mounted robots: 2e1 to 1.3e7; a UR5 on a 2e9 kg base: 2e11).
+MAX_CONDITION = 1e14
 
 
 def check_structure(robot: ET.Element, source: str) -> None:
@@ -142,12 +150,18 @@ def _check_tree(
 
 
 def numbers(
-    element: ET.Element, attribute: str, count: int, what: str, source: str, default: str
+    element: ET.Element,
+    attribute: str,
+    count: int,
+    what: str,
+    source: str,
+    default: str,
+    cap: float = MAX_MAGNITUDE,
 ) -> np.ndarray:
-    """The ``count`` finite numbers of an attribute such as ``xyz="0 0 1"``.
+    """The ``count`` finite numbers of an attribute such as ``xyz="0 0 1"``, each ≤ ``cap``.
 
     Raises:
-        ModelFileError: Not ``count`` numbers, or one is not finite (named).
+        ModelFileError: Not ``count`` numbers, or one is not finite or too large (named).
     """
     text = element.get(attribute, default)
     try:
@@ -158,11 +172,17 @@ def numbers(
         raise ModelFileError(
             f"{source}: {what} {attribute}={text!r:.60}; expected {count} finite numbers"
         )
+    if max(map(abs, values)) > cap:
+        raise ModelFileError(
+            f"{source}: {what} {attribute}={text!r:.60}; expected numbers of magnitude ≤ {cap:g}"
+        )
     return np.array(values)
 
 
-def _number(element: ET.Element, attribute: str, what: str, source: str) -> float:
-    return float(numbers(element, attribute, 1, what, source, "0")[0])
+def _number(
+    element: ET.Element, attribute: str, what: str, source: str, cap: float = MAX_MAGNITUDE
+) -> float:
+    return float(numbers(element, attribute, 1, what, source, "0", cap)[0])
 
 
 def _check_origin(element: ET.Element, what: str, source: str) -> None:
@@ -189,9 +209,9 @@ def _check_limit(joint: ET.Element, name: str, source: str) -> None:
             "velocity>; give one, or make the joint continuous"
         )
     what = f"joint {name!r} <limit>"
-    lower, upper = (_number(limit, key, what, source) for key in ("lower", "upper"))
+    lower, upper = (_number(limit, key, what, source, math.inf) for key in ("lower", "upper"))
     for key in ("effort", "velocity"):
-        _number(limit, key, what, source)
+        _number(limit, key, what, source, math.inf)
     if lower > upper:
         raise ModelError(f"{source}: joint {name!r} has limits lower {lower} > upper {upper}")
 
@@ -235,6 +255,24 @@ def _subtree_mass(
         total += masses[current]
         todo.extend(child for _, child in children[current])
     return total
+
+
+def check_conditioning(model: pin.Model, source: str) -> None:
+    """Refuse a model whose mass matrix at θ = 0 has a condition number over :data:`MAX_CONDITION`.
+
+    Raises:
+        ModelError: The masses, inertias and lengths span too many orders of magnitude.
+    """
+    mass = pin.crba(model, model.createData(), pin.neutral(model))
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    with np.errstate(all="ignore"):
+        condition = float(np.linalg.cond(mass)) if np.isfinite(mass).all() else math.inf
+    if not condition <= MAX_CONDITION:
+        raise ModelError(
+            f"{source}: the mass matrix at θ = 0 has condition number {condition:.3g} (at most "
+            f"{MAX_CONDITION:g}): its masses, inertias and lengths span too many orders of "
+            "magnitude for its dynamics to keep their digits"
+        )
 
 
 @contextlib.contextmanager

@@ -60,3 +60,17 @@ def relative_error(actual: np.ndarray, expected: np.ndarray) -> float:
 def robot(request: pytest.FixtureRequest) -> gjmctl.Robot:
     """Each robot of :data:`ROBOT_NAMES` in turn (spatial task)."""
     return robot_named(request.param, task="spatial" if request.param == "planar3" else None)
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """After the property tests (tests/test_properties.py): the inputs they generated."""
+    import sys
+
+    fuzz = sys.modules.get("fuzz")
+    if fuzz is None or not fuzz.COUNTS:
+        return
+    terminalreporter.section(f"hypothesis ({fuzz.PROFILE} profile): inputs per entry point")
+    for entry, counts in fuzz.COUNTS.items():
+        terminalreporter.write_line(f"{entry}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    bad = sum(counts["bad"] for counts in fuzz.COUNTS.values())
+    terminalreporter.write_line(f"bad inputs in all: {bad}")

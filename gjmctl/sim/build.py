@@ -51,6 +51,8 @@ def build(scenario: Scenario) -> Setup:
         raise
     except GjmctlError as exc:
         raise ScenarioError(f"{scenario.where}: {exc}") from exc
+    except np.linalg.LinAlgError as exc:  # a gain or model matrix NumPy cannot factorize
+        raise ScenarioError(f"{scenario.where}: a gain matrix cannot be factorized: {exc}") from exc
 
 
 def scenario_meta(scenario: Scenario) -> dict[str, Any]:

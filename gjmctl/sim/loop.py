@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
-from gjmctl.exceptions import DivergenceError, RecordWriteError
+from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
 from gjmctl.files import check_output
 from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
@@ -112,7 +112,9 @@ def run(
 
     Raises:
         OutputError: ``output`` cannot be written (checked before the run starts).
-        DivergenceError: The state exploded; ``.record`` is the partial record.
+        DivergenceError: The state exploded, or a law or the plant raised a
+            :class:`~gjmctl.GjmctlError` or a numerical ``ValueError`` (a singular
+            matrix, H* not positive definite) part-way; ``.record`` is the partial record.
         RecordWriteError: The run is complete but ``output`` could not be
             written; ``.record.path`` is its copy in the temporary folder.
         KeyboardInterrupt: Interrupted; the partial record is saved to ``output``
@@ -151,6 +153,12 @@ def run(
     except KeyboardInterrupt as interrupt:
         interrupt.record = finish(False, f"interrupted at t = {step * period:.3f} s")
         raise
+    except (GjmctlError, ArithmeticError, ValueError) as exc:  # gave up part-way: keep the record
+        if isinstance(exc, DivergenceError):
+            raise
+        kind = "" if isinstance(exc, GjmctlError) else f"{type(exc).__name__}: "
+        message = f"failed at t = {step * period:.3f} s: {kind}{exc}"
+        raise DivergenceError(f"{name}: {message}", finish(False, message)) from exc
     return finish(True, "complete")
 
 

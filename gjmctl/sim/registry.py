@@ -50,6 +50,16 @@ class LawEntry:
         parameters = inspect.signature(self.cls).parameters
         return tuple(name for name in parameters if name not in BUILDER_ARGUMENTS)
 
+    @property
+    def required_keys(self) -> tuple[str, ...]:
+        """The ``[controller]`` keys this law cannot do without (no default)."""
+        parameters = inspect.signature(self.cls).parameters
+        return tuple(
+            name
+            for name, parameter in parameters.items()
+            if name not in BUILDER_ARGUMENTS and parameter.default is inspect.Parameter.empty
+        )
+
 
 def _transpose(robot: Robot, trajectory: Trajectory, **gains: Any) -> Controller:
     return TransposeLaw(robot, **gains)

@@ -4,8 +4,9 @@ Every key is checked against its field in :mod:`gjmctl.sim.sections`: its
 declared type (``float``, ``int``, ``str``, a tuple of them, or a gain:
 a number, a list or a matrix), its allowed words, its length, and its sign
 (``positive`` or ``nonnegative`` in the field's metadata). Every number is
-finite — TOML's ``nan`` and ``inf`` are refused everywhere. Then the rules
-that tie keys together, and the sizes that keep a run bounded:
+finite and at most :data:`MAX_MAGNITUDE` in magnitude — TOML's ``nan`` and
+``inf`` are refused everywhere. Then the rules that tie keys together (a
+law's own gains, all it needs of them), and the sizes that keep a run bounded:
 
 * at least one and at most :data:`MAX_STEPS` control periods;
 * at most :data:`MAX_SUBSTEPS` integrator or servo steps per control period
@@ -34,6 +35,8 @@ MAX_STEPS = 1_000_000
 MAX_SUBSTEPS = 10_000
 #: Most robots holding one object.
 MAX_ROBOTS = 64
+#: Largest magnitude of any number in a scenario (beyond it, a typo: gains of 1e300 overflow).
+MAX_MAGNITUDE = 1e15
 
 
 def check_combinations(where: str, sections: dict[str, Any]) -> None:
@@ -51,6 +54,12 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
     if unknown:
         raise ScenarioError(
             f"{where}: [controller] keys {unknown} do not apply to law = {controller.law!r}; "
+            f"it takes: {', '.join(accepted)}"
+        )
+    missing = [key for key in LAWS[controller.law].required_keys if key not in controller.gains()]
+    if missing:
+        raise ScenarioError(
+            f"{where}: [controller] law = {controller.law!r} needs the keys {missing}; "
             f"it takes: {', '.join(accepted)}"
         )
     if PLANTS[simulation.plant].needs_rate_period and simulation.rate_period is None:
@@ -160,13 +169,17 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def _sign(meta: dict[str, Any]) -> tuple[str, Any]:
-    """The sign rule of a field: its words and its test."""
-    if meta["positive"]:
-        return "positive and finite", lambda x: 0.0 < x < math.inf
-    if meta.get("nonnegative"):
-        return "≥ 0 and finite", lambda x: 0.0 <= x < math.inf
-    return "finite", math.isfinite
+def _sign(meta: dict[str, Any], value: float) -> str | None:
+    """What is wrong with a number of a field (its sign rule, its size), or ``None``."""
+    if meta["positive"] and not 0.0 < value < math.inf:
+        return "positive and finite"
+    if meta.get("nonnegative") and not 0.0 <= value < math.inf:
+        return "≥ 0 and finite"
+    if not math.isfinite(value):
+        return "finite"
+    if abs(value) > MAX_MAGNITUDE:
+        return f"at most {MAX_MAGNITUDE:g} in magnitude"
+    return None
 
 
 def check_value(where: str, label: str, kind: Any, meta: dict[str, Any], value: Any) -> Any:
@@ -181,13 +194,13 @@ def check_value(where: str, label: str, kind: Any, meta: dict[str, Any], value: 
         if not _is_number(value):
             raise wrong
         value = float(value)
-        words, test = _sign(meta)
-        if not test(value):
-            raise ScenarioError(f"{where}: {label}; expected {expected} ({words})")
+        wrong_sign = _sign(meta, value)
+        if wrong_sign:
+            raise ScenarioError(f"{where}: {label}; expected {expected} ({wrong_sign})")
     elif kind is int:
         if not _is_number(value):
             raise wrong
-        if not math.isfinite(value) or not float(value).is_integer():
+        if not abs(value) <= MAX_MAGNITUDE or not float(value).is_integer():
             raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number)")
         if meta["positive"] and value < 1:
             raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number ≥ 1)")
@@ -212,8 +225,10 @@ def _gain(where: str, label: str, expected: str, value: Any, wrong: Exception) -
     entries = [x for row in rows for x in (row if isinstance(row, list) else [row])]
     if not entries or not all(_is_number(x) for x in entries):
         raise wrong
-    if not all(math.isfinite(x) for x in entries):
-        raise ScenarioError(f"{where}: {label}; expected {expected} (finite numbers)")
+    if not all(abs(x) <= MAX_MAGNITUDE for x in entries):  # NaN fails too
+        raise ScenarioError(
+            f"{where}: {label}; expected {expected} (finite numbers, at most {MAX_MAGNITUDE:g})"
+        )
 
 
 def _sequence(where: str, label: str, kind: Any, meta: dict, value: Any, wrong: Exception) -> Any:
@@ -228,9 +243,10 @@ def _sequence(where: str, label: str, kind: Any, meta: dict, value: Any, wrong: 
                 f"{where}: {label}; expected {meta['doc']} ({meta['size']} numbers, "
                 f"got {len(value)})"
             )
-        words, test = _sign(meta)
-        if not all(test(float(x)) for x in value):
-            raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (each {words})")
+        for x in value:
+            wrong_sign = _sign(meta, float(x))
+            if wrong_sign:
+                raise ScenarioError(f"{where}: {label}; expected {meta['doc']} (each {wrong_sign})")
         return tuple(float(x) for x in value)
     if item is dict[str, Any] or typing.get_origin(item) is dict:
         if not all(isinstance(x, dict) for x in value):

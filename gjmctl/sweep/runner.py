@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from gjmctl.exceptions import DivergenceError, GjmctlError, SweepError
+from gjmctl.files import read_text
 from gjmctl.record import RunRecord
 from gjmctl.sim import run_scenario
 from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
@@ -112,10 +113,10 @@ def resumed_scenario(directory: Path, scenario: Scenario) -> Scenario:
     its points keep their ids and resume instead of running again.
     """
     try:
-        stored = json.loads((directory / "sweep.json").read_text(encoding="utf-8"))
+        stored = json.loads(read_text(directory / "sweep.json", "sweep file", SweepError))
         text = stored["scenario_text"]
         earlier = parse_scenario(text, scenario.path)
-    except (OSError, ValueError, KeyError, TypeError, GjmctlError):
+    except (ValueError, KeyError, TypeError, GjmctlError):
         return scenario
     if text == scenario.text:
         return scenario
@@ -179,8 +180,9 @@ def run_point(
 
 def _same_session(directory: Path, session: str | None) -> bool:
     try:
-        return json.loads((directory / "sweep.json").read_text()).get("session") == session
-    except (OSError, ValueError, AttributeError):
+        stored = json.loads(read_text(directory / "sweep.json", "sweep file", SweepError))
+        return stored.get("session") == session
+    except (SweepError, ValueError, AttributeError):
         return False
 
 

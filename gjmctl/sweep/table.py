@@ -14,13 +14,14 @@ import csv
 import io
 import json
 import math
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gjmctl.exceptions import MissingDependencyError, SweepError, UnknownNameError
-from gjmctl.files import write_atomically
+from gjmctl.files import read_text, write_atomically
 from gjmctl.record import RunRecord, load_run
 from gjmctl.sweep.metrics import METRICS
 
@@ -109,16 +110,20 @@ def load_sweep(directory: str | Path) -> SweepTable:
     """
     directory = Path(directory)
     path = directory / "results.json"
+    if not os.path.lexists(path):
+        raise SweepError(f"{directory} is not a sweep directory: it has no results.json")
     try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError as exc:
-        raise SweepError(f"{directory} is not a sweep directory: it has no results.json") from exc
-    except (OSError, json.JSONDecodeError) as exc:
+        data = json.loads(read_text(path, "sweep file", SweepError))
+    except json.JSONDecodeError as exc:
         raise SweepError(f"cannot read {path}: {exc}") from exc
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise SweepError(f"{path} is not a gjmctl sweep table (format {FORMAT!r})")
-    rows = tuple(_from_json(row) for row in data["rows"])
-    return SweepTable(directory, tuple(data["parameters"]), rows, int(data["points"]))
+    try:
+        rows = tuple(_from_json(row) for row in data["rows"])
+        parameters = tuple(str(name) for name in data["parameters"])
+        return SweepTable(directory, parameters, rows, int(data["points"]))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise SweepError(f"{path} is not a gjmctl sweep table: {exc!r}") from exc
 
 
 def write_table(table: SweepTable) -> None:
@@ -146,8 +151,8 @@ def write_table(table: SweepTable) -> None:
 def read_row(path: Path) -> dict[str, Any] | None:
     """A point's row file, or ``None`` when it is missing, unreadable or not a row."""
     try:
-        row = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):
+        row = json.loads(read_text(path, "sweep file", SweepError))
+    except (SweepError, json.JSONDecodeError):
         return None
     if not isinstance(row, dict) or row.get("status") not in STATUSES:
         return None

@@ -126,6 +126,7 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
         RunRecordError: A model description is missing, or the ``q`` channel
             does not fit the models.
     """
+    _require_channels(run, ("q",), _where(run))
     robots = []
     start = 0
     for index, meta in enumerate(robot_metas(run)):
