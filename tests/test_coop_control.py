@@ -57,11 +57,13 @@ def ring() -> gjmctl.coop.CooperativeSystem:
 def test_coop_singular_passes_singularity_and_reaches_target():
     record = run("coop_singular")
     determinant = record["gjm_determinant"][:, 0]
-    # Measured: det J⁰ from 3.41 down to −0.61 and back, 4 sign changes.
+    # Measured (path 2.25 m along −30°, 15 s): det J⁰ from 3.41 down to −0.82, 5 sign
+    # changes from 10.53 s; none without the fault (tests/test_coop_fig13.py).
     assert np.any(np.diff(np.sign(determinant)) != 0)
     assert determinant.min() < 0.0 < determinant.max()
-    # Measured final |e_L| = 8.2e-3 m at 20 s (robot 3 limp from 2.5 s).
-    assert np.linalg.norm(record["position_error"][-1]) < 1e-2
+    # Measured final |e_L| = 1.3e-2 m at 15 s (robot 3 limp from 2.5 s; 2.8e-3 m without
+    # the fault): robots 1 and 2 carry the disc alone and robot 1 is near-singular.
+    assert np.linalg.norm(record["position_error"][-1]) < 2e-2
     broken = record["robot_broken"]
     assert broken[record["time"] < 2.5 - 1e-9, 2].max() == 0.0
     assert broken[record["time"] >= 2.5 - 1e-9, 2].min() == 1.0
@@ -71,7 +73,7 @@ def test_coop_singular_passes_singularity_and_reaches_target():
 
 def test_total_momentum_stays_zero():
     record = run("coop_singular")
-    # Measured: |P| ≤ 1.7e-4 kg·m/s, |L| ≤ 4.4e-4 kg·m²/s (RK4 at h = T, peak torques ~3e3 N·m).
+    # Measured: |P| ≤ 6.1e-5 kg·m/s, |L| ≤ 2.3e-4 kg·m²/s (RK4 at h = T, peak torques ~3.6e3 N·m).
     assert np.abs(record["momentum_linear"]).max() < 1e-2
     assert np.abs(record["momentum_angular"]).max() < 1e-2
 
@@ -176,7 +178,7 @@ def test_lock_mode_scenario_runs():
     record = variant(
         "coop_singular",
         (FAULT, 'faults = [{ robot = 2, time = 1.0, mode = "lock" }]'),
-        ("duration = 20.0", "duration = 3.0"),
+        ("duration = 15.0", "duration = 3.0"),
     )
     locked = record["time"] >= 1.0 - 1e-9
     np.testing.assert_array_equal(record["theta_dot"][locked, 6:9], 0.0)
