@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from gjmctl.sim import run_scenario
+from gjmctl.viz.period_plot import rates_inside_periods
 
 SCENARIOS = ("planar_case1", "planar_case2", "planar_case3", "planar_tracking")
 
@@ -92,3 +93,32 @@ def test_velocity_servo_joints_follow_the_torque_run(runs):
     torque = runs["planar_tracking"]
     assert np.abs(servo["theta_dot"] - torque["theta_dot"]).max() < 1e-4
     assert peak_error(servo, 0.0, 10.0) < 1.05 * peak_error(torque, 0.0, 10.0)
+
+
+def test_rates_held_over_a_period_miss_the_varying_rate(runs):
+    """§6 and Fig. 8(b); the quantity, stated beforehand: the joint-rate error.
+
+    Against the torque-input run (planar_tracking): under its held torque the
+    rates change inside each period (dense output: by up to 5.8e-4 rad/s).
+    Converted once per period and held over T (planar_tracking_velocity_once,
+    T1 = T) they miss it by 3.0e-4 rad/s at kT and 3.1e-4 inside T; the
+    two-rate conversion (40) at T1 = T/10 (planar_tracking_velocity) by 3.0e-5:
+    an O(T1) error, 10x smaller. The tracking error is the same to 0.1 %: what
+    the once-per-period conversion gets wrong is the rates, not the path.
+    """
+    torque = runs["planar_tracking"]
+    once = run_scenario("planar_tracking_velocity_once")
+    two_rate = run_scenario("planar_tracking_velocity")
+    at_samples = {
+        name: float(np.abs(run["theta_dot"] - torque["theta_dot"]).max())
+        for name, run in (("once", once), ("two_rate", two_rate))
+    }
+    assert 8.0 < at_samples["once"] / at_samples["two_rate"] < 12.0, at_samples
+    inside = rates_inside_periods(torque, 0, torque.steps - 1, 20)
+    held = np.repeat(once["rate_command"][:-1], 20, axis=0)  # each held over its period
+    missed = float(np.abs(inside.theta_dot - held).max())
+    assert missed >= at_samples["once"]  # the error inside T is at least that at kT
+    variation = np.ptp(inside.theta_dot.reshape(torque.steps - 1, 20, -1), axis=1).max()
+    assert variation > 10.0 * at_samples["two_rate"]  # what T1 = T/10 follows and T1 = T cannot
+    for run in (once, two_rate):
+        assert peak_error(run, 0.0, 10.0) == pytest.approx(peak_error(torque, 0.0, 10.0), rel=1e-3)
