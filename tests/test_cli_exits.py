@@ -70,6 +70,28 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_a_valid_partial_record(tmp_p
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
+def test_ctrl_c_on_a_sweep_keeps_the_finished_points_and_exits_130(tmp_path):
+    from gjmctl.sweep import load_sweep
+
+    folder = tmp_path / "sweep"
+    values = "controller.kL=random:300:low=1e4:high=1e5"
+    process = gjmctl("sweep", "planar_case1", "--set", values, "--workers", "1", "-o", str(folder))
+    started = _read_until(process.stderr, b"failed=0", timeout=120)  # a point is done
+    assert b"failed=0" in started, started
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130
+    text = (started + err).decode()
+    lines = [line for line in text.replace("\r", "\n").splitlines() if line.strip()]
+    assert "Traceback" not in text
+    assert lines[-1] == (
+        f"gjmctl: interrupted; the finished points are kept in {folder}: "
+        "run the same command again to resume"
+    )
+    table = load_sweep(folder)
+    assert 1 <= len(table) < 300 and all(row["status"] == "done" for row in table)
+
+
 def test_a_closed_output_pipe_ends_quietly_with_141():
     process = gjmctl("scenarios")
     process.stdout.close()  # as `gjmctl scenarios | head -0`: nobody reads
