@@ -209,8 +209,12 @@ def mounted_arm_urdf(arm: str, base: BaseBody, mount: Pose | None = None) -> tup
         UnknownNameError: ``arm`` is not in :data:`ARMS` (the message lists them).
         ModelFileError: example-robot-data or the arm's URDF is missing.
     """
-    if arm not in ARMS:
-        raise UnknownNameError("arm", arm, ARMS, where="example-robot-data")
+    if not isinstance(arm, str) or arm not in ARMS:
+        raise UnknownNameError("arm", str(arm), ARMS, where="example-robot-data")
+    if not isinstance(base, BaseBody):
+        raise ModelError(f"the base must be a gjmctl.BaseBody, got {type(base).__name__}")
+    if mount is not None and not isinstance(mount, Pose):
+        raise ModelError(f"mount must be a gjmctl.Pose, got {type(mount).__name__}")
     spec = ARMS[arm]
     path = example_robot_data_dir() / spec.urdf
     if not path.is_file():

@@ -244,8 +244,11 @@ def sweep(
     points = expand(scenario, sets)
     if workers is not None and scheduler is not None:
         raise SweepError("workers applies to the local cluster; with a scheduler, it has its own")
-    if workers is not None and workers < 1:
-        raise SweepError(f"workers = {workers}; expected at least 1")
+    for key, value, least in (("workers", workers, 1), ("retries", retries, 0)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < least
+        ):
+            raise SweepError(f"{key} = {value!r}; expected a whole number, at least {least}")
     directory = Path(output_dir)
     runs = directory / "runs"
     try:
