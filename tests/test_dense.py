@@ -89,3 +89,60 @@ def test_a_run_replays_inside_its_periods_and_plots():
     figure = plot_rates_inside_periods(run, 2, 3, servo_runs=[servo], labels=["T1 = T"])
     lines = figure.axes[0].get_lines()
     assert len(lines) == 2 + 3  # the dense rate, the samples, one held rate per period
+
+
+def test_a_scenario_records_the_samples_inside_its_periods():
+    """[simulation] dense_samples = 20: the record's dense channels are the plant's dense output.
+
+    The run itself is unchanged (the same plant steps: every channel equal to the run
+    without samples), the first sample of each period is the state at kT, and the
+    samples are what advance_dense gives from the recorded state and torque.
+    """
+    from gjmctl.dense import DENSE_CHANNELS
+    from gjmctl.sim import run_scenario
+
+    plain = run_scenario("sixdof_basic", simulation__duration=0.2)
+    dense = run_scenario("sixdof_basic", simulation__duration=0.2, simulation__dense_samples=20)
+    assert set(dense.channels) == set(plain.channels) | set(DENSE_CHANNELS)
+    for channel in plain.channels:
+        np.testing.assert_array_equal(dense[channel], plain[channel], err_msg=channel)
+    assert dense["dense_theta_dot"].shape == (21, 20, 6)
+    np.testing.assert_array_equal(dense["dense_theta_dot"][:-1, 0], dense["theta_dot"][:-1])
+    np.testing.assert_array_equal(dense["dense_theta"][:-1, 0], dense["q"][:-1, 7:])
+    assert np.isnan(dense["dense_theta_dot"][-1]).all()  # no period follows the last instant
+    np.testing.assert_allclose(dense["dense_time"][3], 0.03 + 0.0005 * np.arange(20))
+    robot = robot_named("sixdof")
+    k = 7
+    replay = advance_dense(
+        TorquePlant(robot, max_step=STEP),
+        PlantState(dense["q"][k], dense["v"][k]),
+        dense["torque_applied"][k],
+        PERIOD,
+        20,
+    )
+    np.testing.assert_array_equal(replay.theta_dot, dense["dense_theta_dot"][k])
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"simulation__dense_samples": -1}, r"a whole number ≥ 0"),
+        ({"simulation__dense_samples": 5000}, r"at most 1000"),
+        ({"simulation__dense_samples": 1.5}, r"a whole number"),
+    ],
+)
+def test_bad_dense_samples_are_named(overrides, message):
+    from gjmctl.exceptions import ScenarioError
+    from gjmctl.sim import run_scenario
+
+    with pytest.raises(ScenarioError, match=rf"dense_samples.*{message}"):
+        run_scenario("sixdof_basic", simulation__duration=0.05, **overrides)
+
+
+def test_dense_samples_need_the_held_torque_plant():
+    from gjmctl.exceptions import ScenarioError
+    from gjmctl.sim import run_scenario
+
+    for name in ("planar_tracking_velocity", "coop_basic"):
+        with pytest.raises(ScenarioError, match="dense_samples = 20 records the held-torque"):
+            run_scenario(name, simulation__duration=0.05, simulation__dense_samples=20)

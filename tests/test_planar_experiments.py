@@ -96,7 +96,7 @@ def test_velocity_servo_joints_follow_the_torque_run(runs):
 
 
 def test_rates_held_over_a_period_miss_the_varying_rate(runs):
-    """§6 and Fig. 8(b); the quantity, stated beforehand: the joint-rate error.
+    """§two-rate and Fig. 8(b); the quantity, stated beforehand: the joint-rate error.
 
     Against the torque-input run (planar_tracking): under its held torque the
     rates change inside each period (dense output: by up to 5.8e-4 rad/s).

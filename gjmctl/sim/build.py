@@ -114,6 +114,7 @@ def _single(scenario: Scenario) -> Setup:
         simulation.duration,
         scenario_meta(scenario),
         rate_period,
+        simulation.dense_samples,
     )
 
 

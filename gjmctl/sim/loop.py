@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
+from gjmctl.dense import advance_dense
 from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
 from gjmctl.files import check_output
 from gjmctl.plant import Plant, PlantState
@@ -66,6 +67,8 @@ class Setup:
         duration: Planned run length [s].
         meta: Scenario entries of the record's ``meta``.
         rate_period: T1 [s] of velocity servos, ``None`` for torque plants.
+        dense_samples: Instants recorded inside each period (the held-torque
+            plant's dense output, :mod:`gjmctl.dense`); 0: none.
     """
 
     system: Any
@@ -77,6 +80,7 @@ class Setup:
     duration: float
     meta: dict[str, Any]
     rate_period: float | None = None
+    dense_samples: int = 0
 
     @property
     def robot(self) -> Any:
@@ -175,6 +179,8 @@ def _stepper(
     target_at = setup.trajectory.target
     none = np.full(system.n, np.nan)
     none.flags.writeable = False  # the "no torque / no rate" row, shared, never copied
+    samples = setup.dense_samples
+    no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
 
     def step_once(step: int) -> tuple[PlantState, float]:
@@ -190,9 +196,12 @@ def _stepper(
             np.zeros_like(out.torque) if h in broken else out.torque
             for h, out in enumerate(outputs)
         ]
-        applied, rates, estimates = none, none, None
+        applied, rates, estimates, dense = none, none, None, None
         if step < steps:
-            if setup.rate_period is not None:
+            if samples:
+                dense = advance_dense(plant, state, system.stack(torques), period, samples)
+                state, applied = dense.state, _applied(system, torques, none)
+            elif setup.rate_period is not None:
                 state, rates, estimates = _servo_period(setup, state, measurements)
             elif plant.implicit:
                 target_next = target_at(t + period)
@@ -211,7 +220,15 @@ def _stepper(
             for h, (c, m) in enumerate(zip(controllers, measurements, strict=True))
         ]
         values = StepValues(outputs, torques, applied, rates, margins, estimates)
-        recorder.append(**system.row(t, measured, target, values))
+        row = system.row(t, measured, target, values)
+        if samples:  # θ, θ̇ inside [kT, (k+1)T) (gjmctl.dense)
+            inside = (no_samples, no_samples) if dense is None else (dense.theta, dense.theta_dot)
+            row.update(
+                dense_time=t + period * np.arange(samples) / samples,
+                dense_theta=inside[0],
+                dense_theta_dot=inside[1],
+            )
+        recorder.append(**row)
         return state, peak(margins)
 
     return step_once

@@ -180,6 +180,11 @@ class SimulationSpec:
         default=0.0, metadata=_key("a time constant in s (0 = ideal)", nonnegative=True)
     )
     """First-order servo time constant [s]; 0 is an ideal servo."""
+    dense_samples: int = field(
+        default=0,
+        metadata=_key("instants recorded inside each period (0 = none)", nonnegative=True),
+    )
+    """θ and θ̇ recorded at this many instants inside each period (held-torque plant; 0: off)."""
 
 
 @dataclass(frozen=True)

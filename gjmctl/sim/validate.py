@@ -11,7 +11,9 @@ law's own gains, all it needs of them), and the sizes that keep a run bounded:
 * at least one and at most :data:`MAX_STEPS` control periods;
 * at most :data:`MAX_SUBSTEPS` integrator or servo steps per control period
   (``period / max_step``, ``period / rate_period``), and ``rate_period ≤ period``;
-* at most :data:`MAX_ROBOTS` cooperating robots.
+* at most :data:`MAX_ROBOTS` cooperating robots;
+* ``dense_samples`` only on a single robot's held-torque plant, at most
+  :data:`MAX_DENSE_SAMPLES`.
 
 Each failure is a :class:`~gjmctl.exceptions.ScenarioError` naming the file
 (or the override) and the ``[section] key``.
@@ -33,6 +35,8 @@ from gjmctl.sim.sections import SECTIONS
 MAX_STEPS = 1_000_000
 #: Most integrator (or servo) steps per control period.
 MAX_SUBSTEPS = 10_000
+#: Most instants recorded inside one control period (``dense_samples``).
+MAX_DENSE_SAMPLES = 1000
 #: Most robots holding one object.
 MAX_ROBOTS = 64
 #: Largest magnitude of any number in a scenario (beyond it, a typo: gains of 1e300 overflow).
@@ -67,6 +71,24 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
             f"{where}: [simulation] plant = {simulation.plant!r} needs rate_period (T1 in s)"
         )
     _check_sizes(where, simulation)
+    _check_dense(where, simulation, "coop" in sections)
+
+
+def _check_dense(where: str, simulation: Any, cooperative: bool) -> None:
+    """Dense output: a single robot on the held-torque plant, at most MAX_DENSE_SAMPLES."""
+    samples = simulation.dense_samples
+    if not samples:
+        return
+    if simulation.plant != "torque" or cooperative:
+        raise ScenarioError(
+            f"{where}: [simulation] dense_samples = {samples} records the held-torque plant "
+            f"inside each period: it needs plant = 'torque' and one robot (no [coop]), "
+            f"not plant = {simulation.plant!r}{' with [coop]' if cooperative else ''}"
+        )
+    if samples > MAX_DENSE_SAMPLES:
+        raise ScenarioError(
+            f"{where}: [simulation] dense_samples = {samples}; at most {MAX_DENSE_SAMPLES}"
+        )
 
 
 def _check_sizes(where: str, simulation: Any) -> None:
@@ -204,6 +226,8 @@ def check_value(where: str, label: str, kind: Any, meta: dict[str, Any], value: 
             raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number)")
         if meta["positive"] and value < 1:
             raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number ≥ 1)")
+        if meta["nonnegative"] and value < 0:
+            raise ScenarioError(f"{where}: {label}; expected {expected} (a whole number ≥ 0)")
         value = int(value)
     elif kind is str:
         if not isinstance(value, str):
