@@ -143,7 +143,11 @@ def _add_plot_command(commands: argparse._SubParsersAction) -> None:
     plot = commands.add_parser("plot", help="plot run records (time histories or top view)")
     plot.add_argument("runs", nargs="+", help="run records (.npz); several overlay")
     plot.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf or .svg)")
-    plot.add_argument("--motion", action="store_true", help="top-view motion figure of one run")
+    plot.add_argument(
+        "--motion",
+        action="store_true",
+        help="motion figure of one run (3-D for a spatial task, else seen from above)",
+    )
     plot.add_argument("--label", action="append", help="legend name of each run, in order (repeat)")
     plot.set_defaults(handler=_plot)
 

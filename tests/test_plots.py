@@ -131,6 +131,25 @@ def test_motion_figure_draws_paths_and_outlines_from_the_record():
     ]
 
 
+def test_a_spatial_run_is_drawn_in_3d_from_the_record():
+    """Fig. 3(a): the paths in 3-D, and the robot's joint chain and body wires at both ends."""
+    run = synthetic_record("sixdof", steps=30)
+    figure = plot_motion(run)
+    (axes,) = figure.axes
+    assert axes.name == "3d"
+    assert (axes.get_xlabel(), axes.get_ylabel(), axes.get_zlabel()) == ("x [m]", "y [m]", "z [m]")
+    lines = {line.get_label(): line for line in axes.get_lines()}
+    for label, channel in (("end-effector path", "frame_position"), ("base path", "base_position")):
+        np.testing.assert_allclose(np.column_stack(lines[label].get_data_3d()), run[channel])
+    for label, k in (("robot at the start", 0), ("robot at the end", -1)):
+        chain = np.column_stack(lines[label].get_data_3d())
+        # Forward kinematics of the recorded q: from the base joint to the controlled frame.
+        np.testing.assert_allclose(chain[0], run["base_position"][k], atol=1e-9)
+        np.testing.assert_allclose(chain[-1], run["frame_position"][k], atol=1e-9)
+    wires = [line for line in axes.get_lines() if line.get_label().startswith("_")]
+    assert len(wires) >= 2 * 12  # at least a box's twelve edges at each end
+
+
 def test_an_incomplete_run_still_plots_with_a_visible_mark():
     run = synthetic_record("sixdof", steps=20, complete=False, status="diverged at t = 0.9 s")
     for figure in (plot_run(run), plot_motion(run)):

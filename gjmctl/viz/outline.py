@@ -25,7 +25,7 @@ def draw_outline(
     pin.forwardKinematics(model, data, q)
     pin.updateGeometryPlacements(model, data, visual, visual_data)
     for index, geometry in enumerate(visual.geometryObjects):
-        corners = _body_points(geometry)
+        corners = body_points(geometry)
         if corners is None:
             continue
         placement = visual_data.oMg[index]
@@ -43,7 +43,7 @@ def draw_outline(
     )
 
 
-def _body_points(geometry: pin.GeometryObject) -> np.ndarray | None:
+def body_points(geometry: pin.GeometryObject) -> np.ndarray | None:
     """Points on a visual body's surface in its own frame (scaled), or None.
 
     Cylinders and spheres are sampled on their rims and great circles, so a

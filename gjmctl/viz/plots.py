@@ -37,6 +37,7 @@ from gjmctl.viz.model import (
     require_channels,
     run_label,
 )
+from gjmctl.viz.motion3d import plot_motion_3d
 from gjmctl.viz.outline import draw_outline
 
 #: Panel titles of :func:`plot_run`, in drawing order, with their y labels.
@@ -146,9 +147,12 @@ def plot_motion(
     run: RunRecord | str | os.PathLike,
     path: str | os.PathLike | None = None,
 ) -> Figure:
-    """Top view (x–y) of a run: paths and the robot outlines at the start and the end.
+    """The motion of a run: in 3-D for a spatial task, else seen from above.
 
-    Draws the path of the controlled point (``frame_position``), the target
+    A single-robot run of a spatial task is drawn in 3-D
+    (:func:`gjmctl.viz.motion3d.plot_motion_3d`: the paths and the robot's
+    joint chain and body wireframes at the start and the end). Otherwise the
+    top view (x–y): the path of the controlled point (``frame_position``), the target
     path (``target_position``), the base's path (``base_position``) and, for
     the first and last recorded configurations, each robot's outline: the
     x–y convex hull of every visual body (its bounding box placed by forward
@@ -173,6 +177,12 @@ def plot_motion(
     run = _as_runs(run)[0]
     require_channels(run, _MOTION_CHANNELS)
     check_model(run)
+    if run.meta.get("task") == "spatial" and "tree_q" not in run.channels:
+        figure = plot_motion_3d(run)
+        _mark_incomplete(figure, [run], [run_label(run)])
+        if path is not None:
+            save_figure(figure, path)
+        return figure
     figure, axes = plt.subplots(figsize=(7, 7), layout="constrained")
     for name, label, style in (
         ("target_position", "target path", dict(color="tab:green", linestyle="--")),
