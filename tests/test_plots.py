@@ -80,7 +80,7 @@ def test_plotted_lines_are_the_recorded_data(run, figure):
 def test_velocity_servo_runs_get_a_joint_rate_panel_with_commands():
     run = synthetic_record("planar3", steps=30, rate_servo=True)
     panels = _panels(plot_run(run))
-    assert set(panels) == set(PANELS)
+    assert set(panels) == set(PANELS) - {"observer forces", "observer moments"}  # no observers
     rates = panels["joint rates"]
     assert rates.get_ylabel() == "θ̇ [rad/s]"
     for j in range(3):
@@ -148,6 +148,28 @@ def test_a_spatial_run_is_drawn_in_3d_from_the_record():
         np.testing.assert_allclose(chain[-1], run["frame_position"][k], atol=1e-9)
     wires = [line for line in axes.get_lines() if line.get_label().startswith("_")]
     assert len(wires) >= 2 * 12  # at least a box's twelve edges at each end
+
+
+def test_cooperative_observer_runs_get_force_and_moment_panels():
+    """Fig. 16: each robot's f̂ʰ and the true fʰ through the observer's filter, task rows only."""
+    from gjmctl.coop.observer import first_order_filter
+    from gjmctl.sim import run_scenario
+
+    run = run_scenario("coop_velocity", simulation__duration=0.3)
+    figure = plot_run(run)
+    panels = {axes.get_title(): axes for axes in figure.axes}
+    forces, moments = panels["observer forces"], panels["observer moments"]
+    labels = [
+        line.get_label() for line in forces.get_lines() if not line.get_label().startswith("_")
+    ]
+    assert labels == [f"coop_velocity robot {h} {part}" for h in range(3) for part in ("Fx", "Fy")]
+    truth = first_order_filter(run["observed_wrench"], 0.01, 1.0)
+    drawn = moments.get_lines()  # per robot: the estimate, then the filtered truth
+    np.testing.assert_array_equal(drawn[0].get_ydata(), run["observer_wrench"][:, 0, 5])
+    np.testing.assert_array_equal(drawn[1].get_ydata(), truth[:, 0, 5])
+    assert "observer forces" not in {
+        axes.get_title() for axes in plot_run(synthetic_record("sixdof", steps=5)).axes
+    }
 
 
 def test_an_incomplete_run_still_plots_with_a_visible_mark():

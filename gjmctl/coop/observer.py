@@ -38,6 +38,8 @@ recovered, and this form is the one whose DC gain is 1.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from gjmctl.exceptions import ObserverError
@@ -111,3 +113,23 @@ class DisturbanceObserver:
         mismatch = self.nominal_inertia @ (acceleration - np.asarray(predicted_acceleration))
         self.estimate = self.decay * self.estimate + (1.0 - self.decay) * mismatch * self._mask
         return self.estimate
+
+
+def first_order_filter(values: np.ndarray, step: float, time_constant: float) -> np.ndarray:
+    """The observer's filter ``1 / (1 + T_f s)`` applied to a sampled signal, from zero.
+
+    ``y(0) = 0`` and ``y(k) = a y(k−1) + (1 − a) x(k)``, ``a = exp(−step / T_f)``:
+    the recursion of (50). Applied to the recorded true wrench
+    (``observed_wrench``, sampled at T) it gives what f̂ʰ should read.
+
+    Args:
+        values: x(k) along axis 0 (its first row is not used).
+        step: Sampling step [s].
+        time_constant: T_f > 0 [s].
+    """
+    decay = math.exp(-step / time_constant)
+    values = np.asarray(values, dtype=float)
+    filtered = np.zeros_like(values)
+    for k in range(1, len(values)):
+        filtered[k] = decay * filtered[k - 1] + (1.0 - decay) * values[k]
+    return filtered

@@ -60,6 +60,11 @@ class CoopTorquePlant:
         """Pickled as its system and step: the compiled loop is rebuilt where it is unpickled."""
         return CoopTorquePlant, (self.system, self.max_step)
 
+    @property
+    def object_wrench(self) -> np.ndarray:
+        """The external wrench [F; τ] on the object: none under held torques (A3) [N, N·m]."""
+        return np.zeros(6)
+
     def locked_indices(self, robots: Iterable[int]) -> np.ndarray:
         """Indices in the tree's ``v`` of the joints of ``robots``."""
         indices = [i for h in robots for i in self.system.branch(h).v_indices]

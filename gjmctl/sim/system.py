@@ -56,6 +56,12 @@ COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
         "each robot's estimate f̂ʰ (50) at kT, world axes, about the object CoM "
         "(velocity-servo runs only)",
     ),
+    "observed_wrench": (
+        "m x 6",
+        "N, N·m",
+        "what f̂ʰ estimates: fʰ = w_h + A_h (F_ext − Σ_j w_j) (docs/theory.md#observed-wrench), "
+        "averaged over the period ending at kT (NaN at k = 0); velocity-servo runs only",
+    ),
 }
 
 
@@ -181,10 +187,14 @@ class CoopRobotsSystem:
         self.count = system.count
         self.n = system.n
         self.locked: set[int] = set()
+        self._object_wrench = np.zeros(6)
+        self._last: tuple[float, np.ndarray, np.ndarray] | None = None
 
     def begin(self, plant: Any) -> None:
         """Start a run: no robot broken or locked yet."""
         self.locked = set()
+        self._object_wrench = plant.object_wrench
+        self._last = None
         if hasattr(plant, "release"):
             plant.release()
 
@@ -264,7 +274,10 @@ class CoopRobotsSystem:
         bases = [pin.XYZQUATToSE3(q[:7]) for q in qs]
         robot_w = [out.lyapunov for out in values.outputs]
         obj = measured.object_pose
-        extra = {} if values.estimates is None else {"observer_wrench": values.estimates}
+        extra = {}
+        if values.estimates is not None:
+            observed = self._observed_wrench(t, qs, vs, measured.object_pose.translation)
+            extra = {"observer_wrench": values.estimates, "observed_wrench": observed}
         return {
             "time": t,
             "q": np.concatenate(qs),
@@ -298,6 +311,34 @@ class CoopRobotsSystem:
             "robot_broken": [1.0 if h in status else 0.0 for h in range(self.count)],
             **extra,
         }
+
+    def _observed_wrench(
+        self, t: float, qs: list[np.ndarray], vs: list[np.ndarray], centre: np.ndarray
+    ) -> np.ndarray:
+        """fʰ of every robot over the period ending at t (docs/theory.md#observed-wrench).
+
+        In space the grasp is the only way the object acts on robot h's
+        branch (base and links), so the wrench w_h it exerts, averaged over a
+        period, is the change of the branch's momentum about the inertial
+        origin divided by the period, moved to the object's CoM (at the mean
+        of its two end positions); the object's own balance gives the robots'
+        wrench on it as F_ext − Σ_j w_j, of which share A_h is robot h's.
+        """
+        momenta = np.array(
+            [
+                np.concatenate(branch.robot.dynamics.state(q, v).momentum)
+                for branch, q, v in zip(self.system.branches, qs, vs, strict=True)
+            ]
+        )
+        last, self._last = self._last, (t, momenta, centre.copy())
+        if last is None:
+            return np.full((self.count, 6), np.nan)
+        start, previous, previous_centre = last
+        wrench = (momenta - previous) / (t - start)  # [F; M about the origin]
+        lever = 0.5 * (centre + previous_centre)
+        wrench[:, 3:] -= np.cross(lever, wrench[:, :3])  # M about the object's CoM
+        total = self._object_wrench - wrench.sum(axis=0)  # the robots' part of the object's
+        return wrench + np.array([np.diag(share) for share in self.shares]) * total
 
 
 def _target_row(target: Target) -> dict[str, np.ndarray]:

@@ -27,6 +27,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from gjmctl.coop.observer import first_order_filter
 from gjmctl.exceptions import GjmctlError, UnknownNameError
 from gjmctl.files import write_atomically
 from gjmctl.record import RunRecord, load_run
@@ -53,7 +54,12 @@ PANELS: dict[str, str] = {
     "Lyapunov W": "W [J]",
     "linear momentum": "P [kg·m/s]",
     "angular momentum": "L [kg·m²/s]",
+    "observer forces": "f̂ʰ force [N]",
+    "observer moments": "f̂ʰ moment [N·m]",
 }
+#: Panels drawn only for runs that have them (velocity servos; observers), by channel.
+_OPTIONAL = {"joint rates": "rate_command", "observer forces": "observer_wrench"}
+_OPTIONAL["observer moments"] = "observer_wrench"
 #: Time axis label of every panel.
 TIME_LABEL = "time t [s]"
 #: File formats :func:`save_figure` writes, by extension.
@@ -85,8 +91,11 @@ def plot_run(
     Panels (titles of :data:`PANELS`): desired speed |v_d|, position error
     e_L per axis, orientation error e_A per axis, joint torques, joint rates
     (measured θ̇ solid, command dashed; only for velocity servos), the GJM
-    determinant per robot, the Lyapunov function W and the total linear and
-    angular momentum per axis. With one run, colours tell the axes or joints
+    determinant per robot, the Lyapunov function W, the total linear and
+    angular momentum per axis and, for cooperative runs with disturbance
+    observers, each robot's estimate f̂ʰ (forces and moments on the task rows;
+    solid) beside the true fʰ it estimates seen through the observer's filter
+    (dotted; docs/theory.md#observed-wrench). With one run, colours tell the axes or joints
     apart; with several, colours tell the runs apart and line styles the axes.
     Every line's label is ``"<run label> <component>"``.
 
@@ -113,8 +122,11 @@ def plot_run(
     for run in records:
         require_channels(run, _CHANNELS)
         check_model(run)
-    with_rates = any(_has_rate_command(run) for run in records)
-    titles = [title for title in PANELS if title != "joint rates" or with_rates]
+    titles = [
+        title
+        for title in PANELS
+        if title not in _OPTIONAL or any(_has(run, _OPTIONAL[title]) for run in records)
+    ]
     columns = 2
     rows = -(-len(titles) // columns)
     figure, grid = plt.subplots(
@@ -258,7 +270,7 @@ def _draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: 
     components("joint torques", run["torque_command"], joints)
     if "joint rates" in panels:
         components("joint rates", run["theta_dot"], [f"{j} measured" for j in joints])
-        if _has_rate_command(run):
+        if _has(run, "rate_command"):
             components(
                 "joint rates",
                 run["rate_command"],
@@ -275,11 +287,40 @@ def _draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: 
     components("Lyapunov W", run["lyapunov"], ["W"])
     components("linear momentum", run["momentum_linear"], AXES)
     components("angular momentum", run["momentum_angular"], AXES)
+    if "observer forces" in panels and _has(run, "observer_wrench"):
+        _draw_observers(panels, run, name, colour)
 
 
-def _has_rate_command(run: RunRecord) -> bool:
-    values = run.channels.get("rate_command")
+def _has(run: RunRecord, channel: str) -> bool:
+    """Whether the run has ``channel`` with some value that is not NaN."""
+    values = run.channels.get(channel)
     return values is not None and not np.all(np.isnan(np.asarray(values, dtype=float)))
+
+
+def _draw_observers(panels: dict[str, Axes], run: RunRecord, name: str, colour: str | None) -> None:
+    """Each robot's estimate f̂ʰ (thick) and the true fʰ seen through the observer's filter (thin).
+
+    One run: a colour per robot and component. Several: the run's colour, a
+    line style per robot.
+    """
+    task_rows = [0, 1, 5] if run.meta.get("task") == "planar" else list(range(6))
+    period, time_constant = run.meta["period"], run.meta["observer_time_constant"]
+    time = np.asarray(run["time"], dtype=float)
+    estimates = np.asarray(run["observer_wrench"], dtype=float)
+    truth = None  # records made before the true wrench was recorded have none
+    if "observed_wrench" in run.channels:
+        truth = first_order_filter(run["observed_wrench"], period, time_constant)
+    for h in range(estimates.shape[1]):
+        for row in task_rows:
+            title = "observer forces" if row < 3 else "observer moments"
+            part = f"{'F' if row < 3 else 'M'}{AXES[row % 3]}"
+            style = {"color": f"C{(h * 3 + row % 3) % 10}", "linestyle": "-"}
+            if colour is not None:
+                style = {"color": colour, "linestyle": _AXIS_STYLES[h % len(_AXIS_STYLES)]}
+            label = f"{name} robot {h} {part}"
+            panels[title].plot(time, estimates[:, h, row], linewidth=2.0, label=label, **style)
+            if truth is not None:
+                panels[title].plot(time, truth[:, h, row], linewidth=0.8, alpha=0.8, **style)
 
 
 def _mark_incomplete(figure: Figure, runs: Sequence[RunRecord], names: Sequence[str]) -> None:
