@@ -2,6 +2,8 @@
 
 * :func:`play`, :func:`export_html` — the run as a meshcat animation
   (:mod:`gjmctl.viz.playback`);
+* :func:`notebook_view` — the run inline in a Jupyter cell, no server needed
+  (:mod:`gjmctl.viz.notebook`);
 * :func:`plot_run`, :func:`plot_motion` — time histories and the top-view
   motion figure (:mod:`gjmctl.viz.plots`);
 * :func:`plot_sweep` — a metric against a swept field (:mod:`gjmctl.viz.sweep_plot`);
@@ -19,6 +21,7 @@ from gjmctl.record import RunRecord, RunRecordError, load_run
 from gjmctl.viz.model import ModelChangedWarning, check_model
 
 if TYPE_CHECKING:
+    from gjmctl.viz.notebook import notebook_view
     from gjmctl.viz.playback import Playback, PlaybackError, export_html, play
     from gjmctl.viz.plots import plot_motion, plot_run, save_figure
     from gjmctl.viz.sweep_plot import plot_sweep
@@ -28,6 +31,7 @@ _LAZY = {
     "PlaybackError": "gjmctl.viz.playback",
     "export_html": "gjmctl.viz.playback",
     "play": "gjmctl.viz.playback",
+    "notebook_view": "gjmctl.viz.notebook",
     "plot_motion": "gjmctl.viz.plots",
     "plot_run": "gjmctl.viz.plots",
     "save_figure": "gjmctl.viz.plots",
@@ -43,6 +47,7 @@ __all__ = [
     "check_model",
     "export_html",
     "load_run",
+    "notebook_view",
     "play",
     "plot_motion",
     "plot_run",

@@ -17,12 +17,15 @@ simulated time. Besides the robot the scene shows
   ``meta["object"]["size"]`` [m], default 0.5 m).
 
 :func:`play` serves the scene (the page listens on 127.0.0.1 unless asked
-otherwise); :func:`export_html` writes meshcat's self-contained static page.
+otherwise); :func:`export_html` writes meshcat's self-contained static page
+(:func:`static_page` returns it). In a notebook a :class:`Playback` shows that
+page inline (:func:`inline_frame`; :mod:`gjmctl.viz.notebook` shows a record).
 """
 
 from __future__ import annotations
 
 import contextlib
+import html
 import os
 import subprocess
 import warnings
@@ -52,6 +55,8 @@ TARGET_COLOR = 0x22AA22
 FRAME_COLOR = 0xDD2222
 BASE_COLOR = 0x777777
 OBJECT_COLOR = 0xCC8833
+#: Height [px] of a playback shown in a notebook cell.
+CELL_HEIGHT = 400
 
 _CHANNELS = ("time", "q", "target_position", "target_rotation", "frame_position", "base_position")
 
@@ -89,6 +94,17 @@ class Playback(str):
     def close(self) -> None:
         """Stop the server."""
         stop_server(self.process)
+
+    def _repr_html_(self) -> str | None:
+        """In a notebook: the scene's static page inline, with a link to this live viewer.
+
+        The page comes from the server through the kernel, so it shows also
+        when the browser cannot reach the server's address; a stopped playback
+        shows its URL only.
+        """
+        if self.process.poll() is not None:
+            return None
+        return inline_frame(self.viewer.static_html(), url=self.url)
 
 
 def play(
@@ -158,17 +174,49 @@ def export_html(
     Warns:
         ModelChangedWarning: The URDF file changed since the run was recorded.
     """
+    page = static_page(run, autoplay=autoplay)
+    path = Path(path)
+    write_atomically(path, lambda stream: stream.write(page.encode("utf-8")))
+    return path
+
+
+def static_page(run: RunRecord | str | os.PathLike, autoplay: bool = True) -> str:
+    """The page :func:`export_html` writes, as text (built in a server on 127.0.0.1, then stopped).
+
+    Takes the arguments of :func:`export_html` but the path, and raises and
+    warns as it does.
+    """
     run = _as_run(run)
     check_model(run)
-    path = Path(path)
     viewer, process = start_viewer("127.0.0.1", None)
     try:
         build_scene(viewer, run, autoplay=autoplay)
-        html = viewer.static_html()
+        return viewer.static_html()
     finally:
         stop_server(process)
-    write_atomically(path, lambda stream: stream.write(html.encode("utf-8")))
-    return path
+
+
+def inline_frame(
+    page: str, height: int = CELL_HEIGHT, url: str | None = None, live: bool = False
+) -> str:
+    """A notebook cell's HTML: ``page`` in an ``<iframe srcdoc>`` (``live``: the page at ``url``).
+
+    With ``url``, a link to that live viewer follows the frame. The frame is
+    ``height`` pixels high and can be resized from its corner.
+    """
+    source = f'src="{html.escape(url or "")}"' if live else f'srcdoc="{html.escape(page)}"'
+    cell = (
+        f'<div style="height: {height}px; width: 100%; resize: vertical; overflow: hidden">'
+        f'<iframe {source} title="gjmctl playback" style="width: 100%; height: 100%; border: 0">'
+        "</iframe></div>"
+    )
+    if url is not None:
+        link = html.escape(url)
+        cell += (
+            f'<p>Live viewer: <a href="{link}" target="_blank">{link}</a> '
+            "(from a browser on the kernel's machine)</p>"
+        )
+    return cell
 
 
 def frame_indices(steps: int, max_frames: int = MAX_FRAMES) -> np.ndarray:
