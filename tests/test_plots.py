@@ -49,7 +49,8 @@ def _assert_line(axes, label: str, x: np.ndarray, y: np.ndarray) -> None:
 
 def test_every_panel_exists_with_units_on_both_axes(figure):
     panels = _panels(figure)
-    assert set(panels) == set(PANELS) - {"joint rates"}  # no velocity servos in this run
+    # No velocity servos and no observers in this run.
+    assert set(panels) == set(PANELS) - {"joint rates", "observer forces", "observer moments"}
     for title, axes in panels.items():
         assert axes.get_xlabel() == TIME_LABEL
         ylabel = axes.get_ylabel()
