@@ -335,7 +335,8 @@ class DiscreteModelPlant:
             :attr:`last_torque` afterwards.
         """
         robot = self.robot
-        start = robot.state_from_qv(state.q, state.v)
+        states = robot.dynamics.state  # the plant's own states: unchecked, like the loop's
+        start = states(state.q, state.v)
         inertia = start.reduced_inertia
         previous = state.v[6:]
 
@@ -344,9 +345,9 @@ class DiscreteModelPlant:
             q = pin.integrate(
                 robot.model, state.q, period * np.concatenate([base_twist, theta_dot])
             )
-            new = robot.state_at(q, theta_dot)
+            new = states(q, theta_dot=theta_dot)
             torque = torque_of(new)
-            bias = robot.state_at(state.q, theta_dot).reduced_bias
+            bias = states(state.q, theta_dot=theta_dot).reduced_bias
             return inertia @ (theta_dot - previous) + period * (bias - torque), new, torque
 
         theta_dot = previous.copy()

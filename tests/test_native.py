@@ -184,3 +184,13 @@ def test_pin_crba_returns_the_full_symmetric_mass_matrix():
         mass = pin.crba(robot.model, robot.data, q, convention)
         np.testing.assert_array_equal(mass, mass.T)
         assert np.abs(np.tril(mass, -1)).max() > 1.0  # the lower triangle is filled
+
+
+def test_a_damping_margin_without_a_positive_definite_inertia_is_a_controller_error():
+    """Both routes refuse an H* that is not positive definite, with a named error."""
+    from gjmctl.exceptions import ControllerError
+
+    with pytest.raises(ControllerError, match="not positive definite"):
+        sampled_damping_margin(-np.eye(3), np.eye(3), np.eye(3), 0.01)
+    with pytest.raises(np.linalg.LinAlgError):
+        python_damping_margin(-np.eye(3), np.eye(3), np.eye(3), 0.01)

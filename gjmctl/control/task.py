@@ -17,7 +17,7 @@ import numpy as np
 
 from gjmctl.control.base import Target
 from gjmctl.dynamics import State
-from gjmctl.exceptions import GainError
+from gjmctl.exceptions import ControllerError, GainError
 from gjmctl.native import compiled
 from gjmctl.pose_error import (
     PoseError,
@@ -243,12 +243,16 @@ def sampled_damping_margin(
 
     Raises:
         GainError: ``period`` is not a positive finite time.
+        ControllerError: H* is not positive definite, or the sizes disagree.
     """
     if not (math.isfinite(period) and period > 0.0):
         raise GainError(f"period must be a positive finite time [s], got {period!r}")
     if compiled is None:
         return python_damping_margin(reduced_inertia, gjm, damping, period)
-    return compiled.damping_margin(reduced_inertia, gjm, damping, period)
+    try:
+        return compiled.damping_margin(reduced_inertia, gjm, damping, period)
+    except ValueError as error:  # H* not positive definite, or the sizes disagree
+        raise ControllerError(f"the sampled damping margin cannot be computed: {error}") from error
 
 
 def python_damping_margin(
