@@ -102,13 +102,19 @@ class DynamicsPass:
         return State._from_pass(model, data, rows, q, values)
 
     def _check(self) -> None:
-        """Compare the compiled pass with the Python state at a random state (1e-9 relative)."""
+        """Compare the compiled pass with the Python state at a random state.
+
+        Tolerance: 1e-9 of each quantity's size, times the condition number
+        of M_bb beyond 1e6: X = M_bb⁻¹ M_bj (and with it J*, H*, c*) carries
+        rounding amplified by it, which two correct routes share differently.
+        """
         model = self._model
         rng = np.random.default_rng(0)
         q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
         v = rng.uniform(-1.0, 1.0, model.nv)
         ours = self.state(q, v)
         reference = State(model, self._data, self._frame_id, self._rows, q, v)
+        conditioning = max(1.0, float(np.linalg.cond(reference.mass_matrix[:6, :6])) / 1e6)
         for name in ("mass_matrix", "gjm", "reduced_inertia", "reduced_bias", "frame_twist"):
             mine, theirs = getattr(ours, name), getattr(reference, name)
             if not np.isfinite(theirs).all():
@@ -118,7 +124,7 @@ class DynamicsPass:
                     "positive-definite inertia)"
                 )
             scale = max(1.0, float(np.abs(theirs).max(initial=0.0)))
-            if not np.abs(mine - theirs).max(initial=0.0) <= 1e-9 * scale:
+            if not np.abs(mine - theirs).max(initial=0.0) <= 1e-9 * scale * conditioning:
                 raise ModelError(
                     f"the compiled dynamics (built against Pinocchio "
                     f"{compiled.PINOCCHIO_VERSION}) disagree with Pinocchio {pin.__version__} "
