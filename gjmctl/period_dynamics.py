@@ -114,7 +114,10 @@ class DynamicsPass:
         v = rng.uniform(-1.0, 1.0, model.nv)
         ours = self.state(q, v)
         reference = State(model, self._data, self._frame_id, self._rows, q, v)
-        conditioning = max(1.0, float(np.linalg.cond(reference.mass_matrix[:6, :6])) / 1e6)
+        base = reference.mass_matrix[:6, :6]
+        conditioning = 1.0  # a non-finite M is reported below as the model's fault
+        if np.isfinite(base).all():
+            conditioning = max(1.0, float(np.linalg.cond(base)) / 1e6)
         for name in ("mass_matrix", "gjm", "reduced_inertia", "reduced_bias", "frame_twist"):
             mine, theirs = getattr(ours, name), getattr(reference, name)
             if not np.isfinite(theirs).all():
