@@ -31,8 +31,8 @@ from typing import IO, BinaryIO
 from gjmctl.exceptions import GjmctlError, OutputError
 
 #: Largest file gjmctl reads, per kind [bytes]. A URDF of the bundled or
-#: example-robot-data robots is < 100 kB, a scenario < 10 kB; a run record of
-#: a 10⁶-step run of robot A is about 300 MB (compressed).
+#: example-robot-data robots is < 100 kB, a scenario < 10 kB; the record of a
+#: 10⁶-step run of robot A (the most steps a scenario may have) is about 0.94 GB.
 SIZE_LIMITS: dict[str, int] = {
     "robot description": 16 * 2**20,
     "scenario": 2**20,

@@ -78,11 +78,12 @@ class RunRecord:
             OutputError: ``path`` is not a regular file (never replaced) or
                 cannot be written.
         """
+        # Uncompressed (np.savez, still plain NumPy to load): the channels are floats that
+        # deflate by a third only, at 40x the cost (sixdof_basic: 127 ms against 3 ms,
+        # 2.6 MB against 3.8 MB; the compressed write was a sixth of the run).
         path = write_atomically(
             Path(path),
-            lambda stream: np.savez_compressed(
-                stream, meta=np.array(json.dumps(self.meta)), **self.channels
-            ),
+            lambda stream: np.savez(stream, meta=np.array(json.dumps(self.meta)), **self.channels),
         )
         self.path = path
         return path

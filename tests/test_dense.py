@@ -129,6 +129,7 @@ def test_a_scenario_records_the_samples_inside_its_periods():
         ({"simulation__dense_samples": -1}, r"a whole number ≥ 0"),
         ({"simulation__dense_samples": 5000}, r"at most 1000"),
         ({"simulation__dense_samples": 1.5}, r"a whole number"),
+        ({"simulation__dense_samples": 1000, "simulation__duration": 200.0}, r"at most 1e\+07"),
     ],
 )
 def test_bad_dense_samples_are_named(overrides, message):
@@ -136,7 +137,7 @@ def test_bad_dense_samples_are_named(overrides, message):
     from gjmctl.sim import run_scenario
 
     with pytest.raises(ScenarioError, match=rf"dense_samples.*{message}"):
-        run_scenario("sixdof_basic", simulation__duration=0.05, **overrides)
+        run_scenario("sixdof_basic", **{"simulation__duration": 0.05, **overrides})
 
 
 def test_dense_samples_need_the_held_torque_plant():

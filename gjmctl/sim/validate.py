@@ -35,8 +35,9 @@ from gjmctl.sim.sections import SECTIONS
 MAX_STEPS = 1_000_000
 #: Most integrator (or servo) steps per control period.
 MAX_SUBSTEPS = 10_000
-#: Most instants recorded inside one control period (``dense_samples``).
+#: Most instants recorded inside one control period (``dense_samples``), and in a run.
 MAX_DENSE_SAMPLES = 1000
+MAX_DENSE_TOTAL = 10_000_000
 #: Most robots holding one object.
 MAX_ROBOTS = 64
 #: Largest magnitude of any number in a scenario (beyond it, a typo: gains of 1e300 overflow).
@@ -88,6 +89,13 @@ def _check_dense(where: str, simulation: Any, cooperative: bool) -> None:
     if samples > MAX_DENSE_SAMPLES:
         raise ScenarioError(
             f"{where}: [simulation] dense_samples = {samples}; at most {MAX_DENSE_SAMPLES}"
+        )
+    total = samples * simulation.duration / simulation.period
+    if total > MAX_DENSE_TOTAL:
+        raise ScenarioError(
+            f"{where}: [simulation] dense_samples = {samples} over {total / samples:.3g} periods "
+            f"is {total:.3g} samples; at most {MAX_DENSE_TOTAL:.0e} in a run (fewer samples "
+            "or a shorter run)"
         )
 
 
