@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 
 from gjmctl.record import RunRecord
 from gjmctl.viz.model import RecordedRobot, recorded_robots, run_label
-from gjmctl.viz.outline import body_points
+from gjmctl.viz.outline import body_points, place_robot
 
 #: Box corners in body_points' order (i, j, k ∈ {0, 1}): the pairs that differ in one bit.
 _BOX_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
@@ -47,23 +47,12 @@ def body_wires(geometry: pin.GeometryObject) -> list[np.ndarray]:
 
 def draw_robot_3d(axes, recorded: RecordedRobot, q: np.ndarray, colour: str, label: str) -> None:
     """The robot at ``q``: its joint chain and the wireframe of each visual body."""
-    model = recorded.robot.model
-    data = model.createData()
-    visual = recorded.visual_model
-    visual_data = pin.GeometryData(visual)
-    pin.forwardKinematics(model, data, q)
-    pin.updateGeometryPlacements(model, data, visual, visual_data)
-    for index, geometry in enumerate(visual.geometryObjects):
-        placement = visual_data.oMg[index]
+    placed = place_robot(recorded, q)
+    for geometry, placement in placed.bodies:
         for wire in body_wires(geometry):
             world = wire @ placement.rotation.T + placement.translation
             axes.plot(*world.T, color=colour, linewidth=0.6, alpha=0.7)
-    pin.updateFramePlacement(model, data, recorded.robot.frame_id)
-    chain = np.array(
-        [data.oMi[j].translation for j in range(1, model.njoints)]
-        + [data.oMf[recorded.robot.frame_id].translation]
-    )
-    axes.plot(*chain.T, "o-", color=colour, markersize=3, linewidth=1.8, label=label)
+    axes.plot(*placed.chain.T, "o-", color=colour, markersize=3, linewidth=1.8, label=label)
 
 
 def plot_motion_3d(run: RunRecord) -> Figure:

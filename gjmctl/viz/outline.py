@@ -1,11 +1,15 @@
-"""Robot outlines seen from above, for the top-view motion figure.
+"""A recorded robot placed at one configuration, and its outline seen from above.
 
-:func:`draw_outline` projects a recorded robot at one configuration onto the
-x–y plane: the convex hull of each visual body and the chain of joint origins
-to the controlled frame, from forward kinematics on the recorded URDF.
+:func:`place_robot` places a recorded robot by forward kinematics on its
+recorded URDF (every visual body, and the chain of joint origins to the
+controlled frame); :func:`draw_outline` projects that onto the x–y plane for
+the top-view motion figure (the convex hull of each body and the chain), and
+:mod:`gjmctl.viz.motion3d` draws it in 3-D.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -14,30 +18,48 @@ from matplotlib.axes import Axes
 from gjmctl.viz.model import RecordedRobot
 
 
-def draw_outline(
-    axes: Axes, recorded: RecordedRobot, q: np.ndarray, colour: str, label: str
-) -> None:
-    """Project the robot at ``q`` onto the x–y plane: body hulls and the joint chain."""
+class PlacedRobot(NamedTuple):
+    """A recorded robot placed at one configuration by forward kinematics."""
+
+    bodies: list[tuple[pin.GeometryObject, pin.SE3]]
+    """Each visual body with its placement in I."""
+    chain: np.ndarray
+    """The joint origins, then the controlled frame's, shape (joints + 1, 3) [m]."""
+
+
+def place_robot(recorded: RecordedRobot, q: np.ndarray) -> PlacedRobot:
+    """Forward kinematics of the recorded URDF at ``q``: body placements and the joint chain."""
     model = recorded.robot.model
     data = model.createData()
     visual = recorded.visual_model
     visual_data = pin.GeometryData(visual)
     pin.forwardKinematics(model, data, q)
     pin.updateGeometryPlacements(model, data, visual, visual_data)
-    for index, geometry in enumerate(visual.geometryObjects):
-        corners = body_points(geometry)
-        if corners is None:
-            continue
-        placement = visual_data.oMg[index]
-        world = corners @ placement.rotation.T + placement.translation
-        hull = _convex_hull(world[:, :2])
-        closed = np.vstack([hull, hull[:1]])
-        axes.plot(closed[:, 0], closed[:, 1], color=colour, linewidth=0.8, label=label)
     pin.updateFramePlacement(model, data, recorded.robot.frame_id)
     chain = np.array(
         [data.oMi[j].translation for j in range(1, model.njoints)]
         + [data.oMf[recorded.robot.frame_id].translation]
     )
+    bodies = [
+        (geometry, visual_data.oMg[index]) for index, geometry in enumerate(visual.geometryObjects)
+    ]
+    return PlacedRobot(bodies, chain)
+
+
+def draw_outline(
+    axes: Axes, recorded: RecordedRobot, q: np.ndarray, colour: str, label: str
+) -> None:
+    """Project the robot at ``q`` onto the x–y plane: body hulls and the joint chain."""
+    placed = place_robot(recorded, q)
+    for geometry, placement in placed.bodies:
+        corners = body_points(geometry)
+        if corners is None:
+            continue
+        world = corners @ placement.rotation.T + placement.translation
+        hull = _convex_hull(world[:, :2])
+        closed = np.vstack([hull, hull[:1]])
+        axes.plot(closed[:, 0], closed[:, 1], color=colour, linewidth=0.8, label=label)
+    chain = placed.chain
     axes.plot(
         chain[:, 0], chain[:, 1], "o-", color=colour, markersize=3, linewidth=1.5, label=label
     )
