@@ -72,7 +72,7 @@ def system(request):
     return SYSTEMS[request.param]()
 
 
-# --- item 1: the tree ------------------------------------------------------------------------
+# --- the tree rooted at the object (§coop-tree) ----------------------------------------------
 
 
 def test_tree_layout():
@@ -268,7 +268,7 @@ def test_coop_torque_plant_runs_rk4_on_pin_aba_compiled(system):
     np.testing.assert_array_equal(again.v, compiled.v)
 
 
-# --- item 2: GJMs ----------------------------------------------------------------------------
+# --- the centralized and distributed GJMs (§centralized-gjm, §distributed-gjm) ---------------
 
 
 def test_centralized_gjm_matches_forward_kinematics(system):
