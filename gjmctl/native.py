@@ -1,13 +1,15 @@
 """The optional compiled module ``gjmctl._native`` and what it is given of a model.
 
 ``pip install`` builds ``gjmctl._native`` from ``native/`` (CMake, linking the
-``pin`` wheel's Pinocchio library). It holds two classes:
+``pin`` wheel's Pinocchio library). It holds:
 
-* ``HeldTorqueRK4`` — the torque plants' RK4 loop (:mod:`gjmctl.plant`);
+* ``HeldTorqueRK4`` and ``ServoRK4`` — the torque and velocity-servo plants'
+  RK4 loops (:mod:`gjmctl.plant`);
 * ``PeriodDynamics`` — every dynamics quantity of a control period in one call
-  (:class:`gjmctl.dynamics.DynamicsPass`).
+  (:class:`gjmctl.period_dynamics.DynamicsPass`);
+* ``damping_margin`` — μ (:func:`gjmctl.control.task.sampled_damping_margin`).
 
-Both are optional: without the module gjmctl computes the same quantities in
+All are optional: without the module gjmctl computes the same quantities in
 Python (the reference the compiled parts are tested against) and warns once per
 process with a :class:`CompiledModuleWarning` that names the cause. The module
 links Pinocchio's C++ library, not its Python bindings, so a ``pin.Model`` is

@@ -180,6 +180,7 @@ def _stepper(
     none = np.full(system.n, np.nan)
     none.flags.writeable = False  # the "no torque / no rate" row, shared, never copied
     samples = setup.dense_samples
+    offsets = period * np.arange(samples) / samples  # the dense instants from kT
     no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
 
@@ -224,7 +225,7 @@ def _stepper(
         if samples:  # θ, θ̇ inside [kT, (k+1)T) (gjmctl.dense)
             inside = (no_samples, no_samples) if dense is None else (dense.theta, dense.theta_dot)
             row.update(
-                dense_time=t + period * np.arange(samples) / samples,
+                dense_time=t + offsets,
                 dense_theta=inside[0],
                 dense_theta_dot=inside[1],
             )
