@@ -245,6 +245,23 @@ class CoopSpec:
     """Constant external wrench on the object, world axes, about its CoM [N, N·m]."""
 
 
+@dataclass(frozen=True)
+class DigitalSpec:
+    """``[digital]``: what a real digital controller adds — delay, sensor noise, limits.
+
+    Every key is off by default; the controller sees only the corrupted
+    measurements, the plant stays exact.
+    """
+
+
+@dataclass(frozen=True)
+class DispersionSpec:
+    """``[dispersion]``: the plant's inertias dispersed from the model's (the controller's stay).
+
+    Every key is off by default.
+    """
+
+
 #: Section name -> its dataclass, in file order.
 SECTIONS: dict[str, type] = {
     "robot": RobotSpec,
@@ -253,6 +270,8 @@ SECTIONS: dict[str, type] = {
     "controller": ControllerSpec,
     "simulation": SimulationSpec,
     "coop": CoopSpec,
+    "digital": DigitalSpec,
+    "dispersion": DispersionSpec,
 }
 #: Keys at the top level of a scenario file.
 TOP_LEVEL = ("name", "description")

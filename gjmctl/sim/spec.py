@@ -34,6 +34,8 @@ from gjmctl.sim.sections import (
     TOP_LEVEL,
     ControllerSpec,
     CoopSpec,
+    DigitalSpec,
+    DispersionSpec,
     InitialSpec,
     RobotSpec,
     SimulationSpec,
@@ -53,6 +55,8 @@ class Scenario:
         path: The file, or ``None`` when built from text.
         robot, initial, target, controller, simulation: The sections.
         coop: The ``[coop]`` section of a cooperative scenario, else ``None``.
+        digital: The ``[digital]`` section (delay, noise, limits), else ``None``.
+        dispersion: The ``[dispersion]`` section (the plant's inertias), else ``None``.
         description: Free text.
         overrides: The ``section.key`` fields replaced by :meth:`with_overrides`
             (named in messages, so a bad value is not blamed on the file).
@@ -67,6 +71,8 @@ class Scenario:
     controller: ControllerSpec
     simulation: SimulationSpec
     coop: CoopSpec | None = None
+    digital: DigitalSpec | None = None
+    dispersion: DispersionSpec | None = None
     description: str | None = None
     overrides: tuple[str, ...] = field(default=(), compare=False)
 
