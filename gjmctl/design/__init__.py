@@ -1,10 +1,20 @@
-"""Design from the sampled loop: the period T and the gains from μ and the ZOH linearization.
+"""Choosing T and the gains from the sampled loop (§design).
 
 * :mod:`~gjmctl.design.linear` — the sampled zero-order-hold linearization of
   law (18) at a frozen configuration, with a computation delay
   (:func:`sampled_spectral_radius`, §sampled-linearization);
+* :mod:`~gjmctl.design.scaling` — a common gain scale that keeps the damping ratio;
+* :mod:`~gjmctl.design.motion` — the configurations of a run, and μ, det J*,
+  σ_min and the frozen loops along them for any robot model;
+* :mod:`~gjmctl.design.bounds` — the largest stable period and gain scale, from
+  μ and from the spectral radius, and which one to use;
+* :mod:`~gjmctl.design.suggest` — a scenario's design (:func:`design_scenario`)
+  and the suggested settings as a scenario that runs.
+
+The figure is :func:`gjmctl.viz.design_plot.plot_design`.
 """
 
+from gjmctl.design.bounds import DEFAULT_MARGIN, Boundary, Design, boundaries
 from gjmctl.design.linear import (
     JointGains,
     SampledLoop,
@@ -12,5 +22,32 @@ from gjmctl.design.linear import (
     sampled_loop,
     sampled_spectral_radius,
 )
+from gjmctl.design.motion import Motion, MotionProfile, motion_profile, run_motion
+from gjmctl.design.scaling import scaled_gains
+from gjmctl.design.suggest import (
+    ScenarioDesign,
+    design_scenario,
+    suggested_scenario,
+    write_scenario,
+)
 
-__all__ = ["JointGains", "SampledLoop", "joint_gains", "sampled_loop", "sampled_spectral_radius"]
+__all__ = [
+    "DEFAULT_MARGIN",
+    "Boundary",
+    "Design",
+    "JointGains",
+    "Motion",
+    "MotionProfile",
+    "SampledLoop",
+    "ScenarioDesign",
+    "boundaries",
+    "design_scenario",
+    "joint_gains",
+    "motion_profile",
+    "run_motion",
+    "sampled_loop",
+    "sampled_spectral_radius",
+    "scaled_gains",
+    "suggested_scenario",
+    "write_scenario",
+]
