@@ -25,6 +25,7 @@ from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot, mount_arm
+from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import TargetSpec
@@ -104,6 +105,7 @@ def _single(scenario: Scenario) -> Setup:
             time_constant=simulation.servo_time_constant,
             max_step=simulation.max_step or rate_period,
         )
+    digital = digital_settings(scenario.digital, scenario.where, [robot.n], robot.dynamics.state)
     return Setup(
         RobotSystem(robot),
         [law],
@@ -115,6 +117,7 @@ def _single(scenario: Scenario) -> Setup:
         scenario_meta(scenario),
         rate_period,
         simulation.dense_samples,
+        digital,
     )
 
 
@@ -203,6 +206,7 @@ def _cooperative(scenario: Scenario) -> Setup:
         controllers, plant = _velocity_servo(scenario, system, laws, bool(faults))
         meta["observer_time_constant"] = spec.observer_time_constant or 1.0
         meta["object_wrench"] = plant.object_wrench.tolist()
+    digital = digital_settings(scenario.digital, scenario.where, [r.n for r in robots], None)
     return Setup(
         CoopRobotsSystem(system, shares, faults),
         controllers,
@@ -213,6 +217,7 @@ def _cooperative(scenario: Scenario) -> Setup:
         simulation.duration,
         meta,
         simulation.rate_period if simulation.plant == "velocity_servo" else None,
+        digital=digital,
     )
 
 

@@ -15,6 +15,11 @@ q and v, and the target at kT:
 4. the system writes the record row: what it measured, the pose error and
    twist it computes itself, and the controllers' commands, W and μ.
 
+A setup's ``digital`` effects (:mod:`gjmctl.sim.digital`) sit between the
+two: the controllers see the measurements through its sensors (noise,
+quantization) and the plant holds their commands delayed and clipped; the
+record keeps the true state.
+
 A run that diverges (a non-finite state, or joint rates above
 :data:`DIVERGED_RATE`) stops with :class:`~gjmctl.exceptions.DivergenceError`,
 an interrupted one (Ctrl-C) with ``KeyboardInterrupt``; both carry or save
@@ -43,6 +48,7 @@ from gjmctl.files import check_output
 from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.robot import all_finite
+from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.limits import note_joint_limits
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
@@ -69,6 +75,8 @@ class Setup:
         rate_period: T1 [s] of velocity servos, ``None`` for torque plants.
         dense_samples: Instants recorded inside each period (the held-torque
             plant's dense output, :mod:`gjmctl.dense`); 0: none.
+        digital: Computation delay, sensor noise and actuator limits
+            (:mod:`gjmctl.sim.digital`); default none.
     """
 
     system: Any
@@ -81,6 +89,7 @@ class Setup:
     meta: dict[str, Any]
     rate_period: float | None = None
     dense_samples: int = 0
+    digital: DigitalSettings = IDEAL
 
     @property
     def robot(self) -> Any:
@@ -128,9 +137,8 @@ def run(
         check_output(output, "run record")
     system, plant, period = setup.system, setup.plant, setup.period
     steps = round(setup.duration / period)
-    recorder = Recorder(
-        {**system.meta(), **setup.meta, "duration": setup.duration}, capacity=steps + 1
-    )
+    meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta()}
+    recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
     system.begin(plant)
     step_once = _stepper(setup, recorder, steps)
     started = time.perf_counter()
@@ -183,6 +191,7 @@ def _stepper(
     offsets = period * np.arange(samples) / samples  # the dense instants from kT
     no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
+    digital = setup.digital.start(period, setup.rate_period)
 
     def step_once(step: int) -> tuple[PlantState, float]:
         nonlocal state
@@ -190,7 +199,7 @@ def _stepper(
         state = system.prepare(state, t, plant)
         measured = system.measure(state)
         target = target_at(t)
-        measurements = system.measurements(measured)
+        measurements = digital.sense(system.measurements(measured))
         outputs = [c.command(m, target) for c, m in zip(controllers, measurements, strict=True)]
         broken = system.broken(t)
         torques = [
@@ -199,19 +208,21 @@ def _stepper(
         ]
         applied, rates, estimates, dense = none, none, None, None
         if step < steps:
-            if samples:
-                dense = advance_dense(plant, state, system.stack(torques), period, samples)
-                state, applied = dense.state, _applied(system, torques, none)
+            if samples:  # one held torque a period (a whole delay, checked)
+                held = digital.torques(torques, broken)[-1][1]
+                dense = advance_dense(plant, state, system.stack(held), period, samples)
+                state, applied = dense.state, _applied(system, held, none)
             elif setup.rate_period is not None:
-                state, rates, estimates = _servo_period(setup, state, measurements)
+                state, rates, estimates = _servo_period(setup, state, measurements, digital)
             elif plant.implicit:
                 target_next = target_at(t + period)
                 law = controllers[0]
                 state = plant.advance(state, lambda s: law.command(s, target_next).torque, period)
                 applied = plant.last_torque
-            else:
-                state = plant.advance(state, system.stack(torques), period)
-                applied = _applied(system, torques, none)
+            else:  # the last of the period's held torques is recorded (gjmctl.sim.digital)
+                for part, held in digital.torques(torques, broken):
+                    state = plant.advance(state, system.stack(held), part * period)
+                applied = _applied(system, held, none)
         elif setup.rate_period is not None:  # the last instant: observers still see it
             for controller, measurement in zip(controllers, measurements, strict=True):
                 controller.observe(measurement)
@@ -222,6 +233,7 @@ def _stepper(
         ]
         values = StepValues(outputs, torques, applied, rates, margins, estimates)
         row = system.row(t, measured, target, values)
+        row.update(digital.row(measurements))
         if samples:  # θ, θ̇ inside [kT, (k+1)T) (gjmctl.dense)
             inside = (no_samples, no_samples) if dense is None else (dense.theta, dense.theta_dot)
             row.update(
@@ -236,9 +248,12 @@ def _stepper(
 
 
 def _servo_period(
-    setup: Setup, state: PlantState, measurements: list
+    setup: Setup, state: PlantState, measurements: list, digital: DigitalRun
 ) -> tuple[PlantState, np.ndarray, np.ndarray | None]:
     """One period T on velocity servos: n = T/T1 rate commands (eq. (40)/(48)) and plant steps.
+
+    The servos hold each rate command as :meth:`DigitalRun.rates` gives it (delayed,
+    clipped), and the converters see the measurements through its sensors.
 
     Returns:
         The state at (k+1)T, the first T1 rate commands of the period
@@ -251,8 +266,9 @@ def _servo_period(
         rates = [c.rate_command(m) for c, m in zip(controllers, measurements, strict=True)]
         if first is None:
             first, estimates = np.concatenate(rates), _estimates(controllers)
-        state = plant.advance(state, system.stack(rates), setup.rate_period)
-        measurements = system.measurements(system.measure(state))
+        for part, held in digital.rates(rates):
+            state = plant.advance(state, system.stack(held), part * setup.rate_period)
+        measurements = digital.sense(system.measurements(system.measure(state)))
     return state, first, estimates
 
 

@@ -250,8 +250,63 @@ class DigitalSpec:
     """``[digital]``: what a real digital controller adds — delay, sensor noise, limits.
 
     Every key is off by default; the controller sees only the corrupted
-    measurements, the plant stays exact.
+    measurements, the plant stays exact (:mod:`gjmctl.sim.digital`,
+    §digital-effects). A per-joint key takes one number for every joint or
+    one per joint (record order: robot 0's joints first).
     """
+
+    delay: float = field(
+        default=0.0, metadata=_key("a delay in control periods T (≥ 0)", nonnegative=True)
+    )
+    """Computation delay d [periods T]: the command computed at kT is applied from kT + dT."""
+    seed: int = field(
+        default=0, metadata=_key("the noise seed, a whole number ≥ 0", nonnegative=True)
+    )
+    """Seed of the measurement noise (a sweep point that does not set it keeps this one)."""
+    theta_noise: float | tuple[float, ...] | None = field(
+        default=None, metadata=_key("σ of θ in rad, ≥ 0, one or one per joint", nonnegative=True)
+    )
+    """Standard deviation of the joint-angle noise [rad]."""
+    theta_dot_noise: float | tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("σ of θ̇ in rad/s, ≥ 0, one or one per joint", nonnegative=True),
+    )
+    """Standard deviation of the joint-rate noise [rad/s]."""
+    base_pose_noise: tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("[σ position in m, σ orientation in rad]", size=2, nonnegative=True),
+    )
+    """Base pose noise: σ of each position axis [m] and of each rotation-vector axis [rad]."""
+    base_twist_noise: tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("[σ linear in m/s, σ angular in rad/s]", size=2, nonnegative=True),
+    )
+    """Base twist noise (base frame): σ of each linear [m/s] and angular [rad/s] axis."""
+    object_pose_noise: tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("[σ position in m, σ orientation in rad]", size=2, nonnegative=True),
+    )
+    """``[coop]``: object pose noise as each robot measures it, as ``base_pose_noise`` [m, rad]."""
+    object_twist_noise: tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("[σ linear in m/s, σ angular in rad/s]", size=2, nonnegative=True),
+    )
+    """``[coop]``: object twist noise (world axes) as each robot measures it [m/s, rad/s]."""
+    encoder_resolution: float | tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("an encoder step in rad, > 0, one or one per joint", positive=True),
+    )
+    """Encoder quantization step [rad]: the measured θ is a whole multiple of it."""
+    torque_limit: float | tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("a torque limit in N·m, > 0, one or one per joint", positive=True),
+    )
+    """Torque saturation |τ_i| ≤ limit_i [N·m] of the applied torque (torque plant)."""
+    rate_limit: float | tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("a rate limit in rad/s, > 0, one or one per joint", positive=True),
+    )
+    """Rate-command saturation |θ̇_d,i| ≤ limit_i [rad/s] (velocity servos)."""
 
 
 @dataclass(frozen=True)

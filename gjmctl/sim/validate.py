@@ -28,6 +28,7 @@ import typing
 from typing import Any
 
 from gjmctl.exceptions import ScenarioError
+from gjmctl.sim.digital import check_digital
 from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import SECTIONS
 
@@ -73,6 +74,7 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
         )
     _check_sizes(where, simulation)
     _check_dense(where, simulation, "coop" in sections)
+    check_digital(where, sections)
 
 
 def _check_dense(where: str, simulation: Any, cooperative: bool) -> None:
