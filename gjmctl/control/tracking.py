@@ -14,6 +14,7 @@ are not.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -53,6 +54,8 @@ class TrackingLaw(TransposeLaw):
         w_max: ω_dmax ≥ 0, the largest desired angular speed [rad/s].
         eL_max: e_Lmax of eq. (34) [m]; ``inf``: none.
         eA_max: e_Amax of eq. (35) [-]; ``inf``: none.
+        joint_damping: Joint damping D (§joint-damping; not scheduled): one
+            d ≥ 0 for every joint or one per joint [N·m·s/rad]; 0: off.
 
     Raises:
         GainError: A gain, ratio or maximum is invalid; the message names it.
@@ -73,8 +76,9 @@ class TrackingLaw(TransposeLaw):
         w_max: float,
         eL_max: float = np.inf,
         eA_max: float = np.inf,
+        joint_damping: float | Sequence[float] | np.ndarray = 0.0,
     ) -> None:
-        super().__init__(robot, kL, kA, KL, KA, eL_max, eA_max)
+        super().__init__(robot, kL, kA, KL, KA, eL_max, eA_max, joint_damping)
         self.alphaL = nonnegative_scalar(alphaL, "alphaL")
         self.alphaA = nonnegative_scalar(alphaA, "alphaA")
         self.gammaL = unit_interval(gammaL, "gammaL")

@@ -10,25 +10,21 @@ the task rows this reads
     K_d = diag(K_L, K_A),   ē = [ē_L; ē_A],   ξ = [v_E; ω_E] = J* θ̇.
 
 No inverse of the GJM is needed, so the law stays bounded through singular
-configurations (§inverse-law).
+configurations (§inverse-law). An optional joint damping D = diag(d_i) adds
+−D θ̇, which damps a redundant arm's self-motion (§joint-damping).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 
 from gjmctl.control.base import Controller, ControlOutput, Target
 from gjmctl.control.gains import positive_scalar, saturation_limit, spd_matrix
-from gjmctl.control.task import (
-    TaskError,
-    TaskSplit,
-    lyapunov,
-    sampled_damping_margin,
-    split_task,
-    task_error,
-)
+from gjmctl.control.joint_damping import joint_damped_margin, joint_damping_matrix
+from gjmctl.control.task import TaskError, TaskSplit, lyapunov, split_task, task_error
 from gjmctl.dynamics import State
 from gjmctl.robot import Robot
 
@@ -79,6 +75,8 @@ class TransposeLaw(Controller):
             1 planar) [N·m·s/rad].
         eL_max: Position-error saturation e_Lmax > 0 of eq. (34) [m]; ``inf``: none.
         eA_max: Orientation-error saturation e_Amax > 0 of eq. (35) [-]; ``inf``: none.
+        joint_damping: Joint damping D = diag(d_i) of §joint-damping: one
+            d ≥ 0 for every joint or one per joint [N·m·s/rad]; 0: off.
 
     Raises:
         GainError: A gain or limit is invalid; the message names it.
@@ -93,6 +91,7 @@ class TransposeLaw(Controller):
         KA: float | np.ndarray,
         eL_max: float = np.inf,
         eA_max: float = np.inf,
+        joint_damping: float | Sequence[float] | np.ndarray = 0.0,
     ) -> None:
         self.robot = robot
         self.split = split_task(robot.rows)
@@ -107,6 +106,10 @@ class TransposeLaw(Controller):
         """e_Lmax of eq. (34) [m]."""
         self.eA_max = saturation_limit(eA_max, "eA_max")
         """e_Amax of eq. (35) [-]."""
+        self.joint_damping = joint_damping_matrix(joint_damping, robot.n)
+        """D = diag(d_i) of §joint-damping, shape (n, n) [N·m·s/rad]; zeros when off."""
+        self.damps_joints = bool(self.joint_damping.any())
+        """Whether D ≠ 0 (when it is zero the law skips the term and μ is unchanged)."""
         self._task_gains = task_gains(self.split, self.gains)
 
     def gains_at(self, target: Target) -> Gains:
@@ -133,10 +136,19 @@ class TransposeLaw(Controller):
         )
 
     def torque(self, state: State, errors: TaskError, gains: Gains) -> np.ndarray:
-        """The torque of eq. (18) with the given (saturated) task errors and gains [N·m]."""
+        """The torque of eq. (18), less D θ̇ (§joint-damping), with the given task errors and gains.
+
+        Returns:
+            τ_d [N·m].
+        """
         gjm = state.gjm
         twist = gjm @ state.theta_dot  # ξ = [v_E; ω_E] on the task rows, eq. (5)(6)
-        return transpose_torque(gjm, twist, errors, self.task_gains(gains))
+        torque = transpose_torque(gjm, twist, errors, self.task_gains(gains))
+        return self.damp_joints(torque, state.theta_dot)
+
+    def damp_joints(self, torque: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+        """``torque`` − D θ̇ (§joint-damping) [N·m]; ``torque`` itself when D = 0."""
+        return torque - self.joint_damping @ theta_dot if self.damps_joints else torque
 
     def lyapunov(self, state: State, errors: TaskError, gains: Gains) -> float:
         """W(k) of eq. (22) with the gains k_L, k_A in use [J] (see :func:`lyapunov`)."""
@@ -150,7 +162,8 @@ class TransposeLaw(Controller):
         The generalized eigenvalue problem of the pair (J*ᵀKJ*, H*) is made
         symmetric with the Cholesky factor H* = LLᵀ: the eigenvalues are those
         of L⁻¹ J*ᵀ K J* L⁻ᵀ. On a zero-order-hold plant the damping loop is
-        stable only while μ < 2.
+        stable only while μ < 2. With joint damping D, J*ᵀKJ* + D replaces
+        J*ᵀKJ* (§joint-damping).
 
         Args:
             state: The measured state (uses J* and H*).
@@ -162,9 +175,23 @@ class TransposeLaw(Controller):
         Returns:
             μ(k) [-].
         """
+        return self.margin(state.reduced_inertia, state.gjm, period, target)
+
+    def margin(
+        self,
+        reduced_inertia: np.ndarray,
+        gjm: np.ndarray,
+        period: float,
+        target: Target | None = None,
+    ) -> float:
+        """μ from an H* and a GJM already computed (J* of one robot, or a robot's Jʰ) [-].
+
+        See :meth:`damping_margin`; D enters only when it is not zero.
+        """
         gains = self.gains if target is None else self.gains_at(target)
         damping = self.task_gains(gains).damping
-        return sampled_damping_margin(state.reduced_inertia, state.gjm, damping, period)
+        joint_damping = self.joint_damping if self.damps_joints else None
+        return joint_damped_margin(reduced_inertia, gjm, damping, joint_damping, period)
 
 
 def transpose_torque(

@@ -13,7 +13,8 @@ of the point-of-interest twist by (46) (the analogue of eq. (5)(6)); with
 ``damping="measured"`` the measured object twist ``J_cs ξ_0`` is used
 instead. A :class:`DistributedLaw` is given a :class:`RobotMeasurement` only:
 the measured object pose and twist (A4) and robot h's own joints — it cannot
-read any other robot's state.
+read any other robot's state. A law with joint damping D (§joint-damping)
+adds −D θ̇ʰ to τʰ, and Jʰᵀ K Jʰ + D replaces Jʰᵀ K Jʰ in μʰ.
 
 Damping margin μ and W (the choice)
 -----------------------------------
@@ -36,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control.base import Controller, Target
-from gjmctl.control.task import pose_energy, pose_task_error, sampled_damping_margin, split_task
+from gjmctl.control.task import pose_energy, pose_task_error, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
 from gjmctl.coop.distributed import (
     DistributedGjm,
@@ -166,6 +167,7 @@ class DistributedLaw(Controller):
                 list(self.system.rows)
             ]
         torque = transpose_torque(gjm.gjm, twist, errors, law.task_gains(gains))
+        torque = law.damp_joints(torque, measurement.theta_dot)  # − D θ̇ʰ (§joint-damping)
         inertia = self.reduced_inertia(measurement)
         value = pose_energy(errors, split, gains.position_stiffness, gains.orientation_stiffness)
         value += float(measurement.theta_dot @ inertia @ measurement.theta_dot)
@@ -215,7 +217,4 @@ class DistributedLaw(Controller):
 
         See :meth:`damping_margin`.
         """
-        law = self.law
-        gains = law.gains if target is None else law.gains_at(target)
-        damping = law.task_gains(gains).damping
-        return sampled_damping_margin(reduced_inertia, gjm, damping, period)
+        return self.law.margin(reduced_inertia, gjm, period, target)

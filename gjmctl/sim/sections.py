@@ -148,6 +148,11 @@ class ControllerSpec:
     """Tracking law (38): angular gain-schedule floor."""
     damping: float | None = field(default=None, metadata=_key("a damping λ ≥ 0", nonnegative=True))
     """Inverse law: damped least-squares λ."""
+    joint_damping: float | tuple[float, ...] | None = field(
+        default=None,
+        metadata=_key("a number ≥ 0 or one per joint, in N·m·s/rad", nonnegative=True),
+    )
+    """Transpose and tracking laws: joint damping D = diag(d_i) [N·m·s/rad] (§joint-damping)."""
 
     def gains(self) -> dict[str, Any]:
         """The keys given in the scenario other than ``law``, as keyword arguments of the law."""

@@ -248,6 +248,9 @@ def check_value(where: str, label: str, kind: Any, meta: dict[str, Any], value: 
             raise ScenarioError(f"{where}: {label}; expected {expected} (no NUL character)")
     elif typing.get_origin(kind) is tuple:
         value = _sequence(where, label, kind, meta, value, wrong)
+    elif kind == float | tuple[float, ...] | None:  # one number, or a list of them
+        one = tuple[float, ...] if isinstance(value, list | tuple) else float
+        value = check_value(where, label, one, meta, value)
     else:  # a gain: a number, a diagonal or a matrix
         _gain(where, label, expected, value, wrong)
     return value
