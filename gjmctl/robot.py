@@ -110,11 +110,18 @@ class Robot:
         The model is shared: Pinocchio's algorithms only read it. The copy has
         its own :attr:`dynamics` too.
         """
+        return self.with_model(self.model)
+
+    def with_model(self, model: pin.Model) -> Robot:
+        """The same robot (URDF, frame, task, names) on ``model``, with its own ``pin.Data``.
+
+        ``model`` must have this robot's joints and frames; only its inertias
+        may differ (a dispersed plant's, :mod:`gjmctl.dispersion`).
+        """
         twin = copy.copy(self)
-        twin.data = self.model.createData()
-        twin.dynamics = DynamicsPass(
-            self.model, twin.data, self.frame_id, self.rows, repr(self.name)
-        )
+        twin.model = model
+        twin.data = model.createData()
+        twin.dynamics = DynamicsPass(model, twin.data, self.frame_id, self.rows, repr(self.name))
         return twin
 
     @property

@@ -9,6 +9,7 @@ that names the scenario file. Laws come from :data:`gjmctl.sim.registry.LAWS`.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,7 @@ from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.faults import check_faults
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
 from gjmctl.coop.two_rate import CoopTwoRateConverter
+from gjmctl.dispersion import Spreads, dispersed_robot
 from gjmctl.exceptions import GjmctlError, ScenarioError
 from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
@@ -83,38 +85,43 @@ def _robot(scenario: Scenario) -> Robot:
 
 def _single(scenario: Scenario) -> Setup:
     robot = _robot(scenario)
+    plant_robot, meta = robot, scenario_meta(scenario)
+    if scenario.dispersion is not None:  # the plant's model only (§dispersion)
+        spreads = Spreads(**dataclasses.asdict(scenario.dispersion))
+        plant_robot, dispersion = dispersed_robot(robot, spreads)
+        meta["dispersion"] = dispersion.as_meta()
     initial = scenario.initial
     base_pose = Pose.from_rpy(
         initial.base_rpy or (0.0, 0.0, 0.0), initial.base_position or (0, 0, 0)
     )
-    start = robot.state(initial.theta, initial.theta_dot, base_pose=base_pose)
+    start = plant_robot.state(initial.theta, initial.theta_dot, base_pose=base_pose)
     trajectory = _trajectory(robot, scenario.target, start.frame_pose, base_pose)
     simulation = scenario.simulation
     period = simulation.period
     law = _law(scenario, robot, trajectory)
     rate_period = None
     if simulation.plant == "torque":
-        plant: Any = TorquePlant(robot, max_step=simulation.max_step or period)
+        plant: Any = TorquePlant(plant_robot, max_step=simulation.max_step or period)
     elif simulation.plant == "discrete_model":
         plant = DiscreteModelPlant(robot)
     else:
         rate_period = simulation.rate_period
         law = TwoRateConverter(law, period, rate_period)
         plant = VelocityServoPlant(
-            robot,
+            plant_robot,
             time_constant=simulation.servo_time_constant,
             max_step=simulation.max_step or rate_period,
         )
     digital = digital_settings(scenario.digital, scenario.where, [robot.n], robot.dynamics.state)
     return Setup(
-        RobotSystem(robot),
+        RobotSystem(robot, None if plant_robot is robot else plant_robot),
         [law],
         trajectory,
         plant,
         PlantState(start.q.copy(), start.v.copy()),
         period,
         simulation.duration,
-        scenario_meta(scenario),
+        meta,
         rate_period,
         simulation.dense_samples,
         digital,

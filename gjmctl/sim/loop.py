@@ -231,7 +231,11 @@ def _stepper(
             np.nan if h in broken else _margin(c, m, period)
             for h, (c, m) in enumerate(zip(controllers, measurements, strict=True))
         ]
-        values = StepValues(outputs, torques, applied, rates, margins, estimates)
+        plant_margins = [  # μ of the same gains on the plant's dispersed model (§dispersion)
+            _margin(c, m, period)
+            for c, m in zip(controllers, system.plant_measurements(measured), strict=False)
+        ]
+        values = StepValues(outputs, torques, applied, rates, margins, estimates, plant_margins)
         row = system.row(t, measured, target, values)
         row.update(digital.row(measurements))
         if samples:  # θ, θ̇ inside [kT, (k+1)T) (gjmctl.dense)

@@ -318,8 +318,36 @@ class DigitalSpec:
 class DispersionSpec:
     """``[dispersion]``: the plant's inertias dispersed from the model's (the controller's stay).
 
-    Every key is off by default.
+    Every spread is 0 (off) by default and lies in [0, 1). Each value is drawn
+    uniformly within its spread: a mass as m (1 + s u), each CoM coordinate as
+    c + s ρ u (ρ = √(tr I_c / 2m), the body's RMS mass radius), each second
+    moment of mass as σ (1 + s u), which keeps the inertia physically valid and
+    its principal moments within ±s; u uniform in [−1, 1] (§dispersion,
+    :mod:`gjmctl.dispersion`).
     """
+
+    mass: float = field(default=0.0, metadata=_key("a relative spread in [0, 1)", nonnegative=True))
+    """Relative spread of the arm bodies' masses [-]."""
+    com: float = field(default=0.0, metadata=_key("a relative spread in [0, 1)", nonnegative=True))
+    """Spread of the arm bodies' CoM coordinates, in RMS mass radii ρ [-]."""
+    inertia: float = field(
+        default=0.0, metadata=_key("a relative spread in [0, 1)", nonnegative=True)
+    )
+    """Relative spread of the arm bodies' second moments of mass (so of their inertias) [-]."""
+    base_mass: float = field(
+        default=0.0, metadata=_key("a relative spread in [0, 1)", nonnegative=True)
+    )
+    """Relative spread of the base's mass (fuel spent or left) [-]."""
+    base_com: float = field(
+        default=0.0, metadata=_key("a relative spread in [0, 1)", nonnegative=True)
+    )
+    """Spread of the base's CoM coordinates, in its RMS mass radius ρ [-]."""
+    base_inertia: float = field(
+        default=0.0, metadata=_key("a relative spread in [0, 1)", nonnegative=True)
+    )
+    """Relative spread of the base's second moments of mass [-]."""
+    seed: int = field(default=0, metadata=_key("a seed, a whole number ≥ 0", nonnegative=True))
+    """Seed of the draws (``numpy.random.default_rng``); one seed, one dispersed model."""
 
 
 #: Section name -> its dataclass, in file order.

@@ -80,17 +80,26 @@ class StepValues(NamedTuple):
     """μ(k) of each controller (NaN where a law states none or the robot is broken)."""
     estimates: np.ndarray | None
     """Each robot's observer estimate f̂ʰ(k), shape (m, 6), or ``None``."""
+    plant_margins: list[float]
+    """μ(k) of each controller on the plant's (dispersed) model; empty without a dispersion."""
 
 
 class RobotSystem:
     """One free-floating robot with one controller.
 
+    With a dispersion (§dispersion) the controller measures with the nominal
+    ``robot`` and the plant simulates ``plant_robot``: the record's momentum
+    and CoM are then the plant's (the conserved ones), and it adds the
+    channels of :data:`~gjmctl.dispersion.DISPERSION_CHANNELS`.
+
     Args:
-        robot: The robot.
+        robot: The robot (the controller's model).
+        plant_robot: The same robot on the plant's dispersed model, or ``None``.
     """
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, plant_robot: Robot | None = None) -> None:
         self.robot = robot
+        self.plant_robot = plant_robot
         self.count = 1
         self.n = robot.n
         self.locked: frozenset[int] = frozenset()
@@ -119,6 +128,12 @@ class RobotSystem:
         """The one controller sees the whole state."""
         return [measured]
 
+    def plant_measurements(self, measured: State) -> list[State]:
+        """The state on the plant's dispersed model at the same q, v (none without a dispersion)."""
+        if self.plant_robot is None:
+            return []
+        return [self.plant_robot.dynamics.state(measured.q, measured.v)]
+
     def stack(self, commands: list[np.ndarray]) -> np.ndarray:
         """The plant's command: the one robot's."""
         return commands[0]
@@ -132,8 +147,10 @@ class RobotSystem:
         pose = measured.frame_pose
         singular = measured.singularity
         base = measured.base_pose
-        momentum = measured.momentum
+        physical = measured if self.plant_robot is None else self.plant_measurements(measured)[0]
+        momentum = physical.momentum
         error = pose_error(pose.rotation, pose.position, target.rotation, target.position)
+        extra = {"plant_damping_margin": values.plant_margins[0]} if values.plant_margins else {}
         return {
             "time": t,
             "q": measured.q,
@@ -152,11 +169,12 @@ class RobotSystem:
             "damping_margin": values.margins[0],
             "momentum_linear": momentum.linear,
             "momentum_angular": momentum.angular,
-            "center_of_mass": measured.center_of_mass,
+            "center_of_mass": physical.center_of_mass,
             "gjm_determinant": (singular.determinant,),
             "gjm_min_singular": (singular.smallest_singular_value,),
             "base_position": base.translation,
             "base_rotation": base.rotation,
+            **extra,
         }
 
 
@@ -217,6 +235,10 @@ class CoopRobotsSystem:
     def measurements(self, measured: CoopState) -> list:
         """Robot h sees the object (pose, twist) and its own joints only."""
         return [measure(measured, h) for h in range(self.count)]
+
+    def plant_measurements(self, measured: CoopState) -> list:
+        """None: a cooperative plant is never dispersed."""
+        return []
 
     def stack(self, commands: list[np.ndarray]) -> np.ndarray:
         """Per-robot commands (each robot's θ order) as the tree's joint vector."""

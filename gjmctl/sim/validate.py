@@ -13,7 +13,8 @@ law's own gains, all it needs of them), and the sizes that keep a run bounded:
   (``period / max_step``, ``period / rate_period``), and ``rate_period ≤ period``;
 * at most :data:`MAX_ROBOTS` cooperating robots;
 * ``dense_samples`` only on a single robot's held-torque plant, at most
-  :data:`MAX_DENSE_SAMPLES`.
+  :data:`MAX_DENSE_SAMPLES`;
+* ``[dispersion]`` spreads below 1, a single robot, not on the discrete-model plant.
 
 Each failure is a :class:`~gjmctl.exceptions.ScenarioError` naming the file
 (or the override) and the ``[section] key``.
@@ -75,6 +76,30 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
     _check_sizes(where, simulation)
     _check_dense(where, simulation, "coop" in sections)
     check_digital(where, sections)
+    if sections.get("dispersion") is not None:
+        _check_dispersion(where, sections)
+
+
+def _check_dispersion(where: str, sections: dict[str, Any]) -> None:
+    """Spreads below 1 (masses and second moments stay positive); plants the law cannot see into."""
+    dispersion, simulation = sections["dispersion"], sections["simulation"]
+    for key, value in dataclasses.asdict(dispersion).items():
+        if key != "seed" and not value < 1.0:
+            raise ScenarioError(
+                f"{where}: [dispersion] {key} = {value!r}; a relative spread lies in [0, 1) "
+                "(1 or more could make a mass or a second moment of mass zero or negative)"
+            )
+    if simulation.plant == "discrete_model":
+        raise ScenarioError(
+            f"{where}: [dispersion] needs plant = 'torque' or 'velocity_servo': the discrete "
+            "model (7) evaluates the law on its own states, so the controller would see the "
+            "dispersed model"
+        )
+    if "coop" in sections:
+        raise ScenarioError(
+            f"{where}: [dispersion] is for single-robot scenarios; a [coop] run cannot disperse "
+            "its robots' inertias yet"
+        )
 
 
 def _check_dense(where: str, simulation: Any, cooperative: bool) -> None:
