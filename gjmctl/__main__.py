@@ -296,6 +296,28 @@ def _add_sweep_command(commands: argparse._SubParsersAction) -> None:
     plot.set_defaults(handler=_sweep_plot)
 
 
+def _design(arguments: argparse.Namespace) -> int:
+    from gjmctl.design.command import run_design
+    from gjmctl.exceptions import DivergenceError
+
+    try:
+        run_design(arguments)
+    except DivergenceError as exc:  # every run of the scenario diverged, even scaled down
+        _say(f"gjmctl: error: {exc}")
+        return RUN_FAILED
+    return 0
+
+
+def _add_design_command(commands: argparse._SubParsersAction) -> None:
+    from gjmctl.design.command import add_design_arguments
+
+    design = commands.add_parser(
+        "design", help="choose T and the gains from mu along a scenario's motion"
+    )
+    add_design_arguments(design)
+    design.set_defaults(handler=_design)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (``gjmctl: error: ...``, status 2), as every other mistake."""
 
@@ -321,6 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_play_command(commands)
     _add_plot_command(commands)
     _add_sweep_command(commands)
+    _add_design_command(commands)
     return parser
 
 
