@@ -254,59 +254,6 @@ class State:
         determinant = np.linalg.det(gjm) if square else float("nan")
         return _measures(np.linalg.svd(gjm, compute_uv=False), determinant)
 
-    @classmethod
-    def _from_pass(
-        cls, model: pin.Model, data: pin.Data, rows: tuple[int, ...], q: np.ndarray, values: tuple
-    ) -> State:
-        """A state whose every quantity is given: ``values`` of ``PeriodDynamics`` at ``q``.
-
-        The cached quantities go straight into the instance dictionary, where
-        ``functools.cached_property`` finds them first.
-        """
-        (
-            v,
-            mass,
-            rotation,
-            position,
-            jacobian,
-            coupling,
-            gjm,
-            reduced_inertia,
-            bias,
-            reduced_bias,
-            twist,
-            center,
-            linear,
-            angular,
-            energy,
-            singular_values,
-            determinant,
-        ) = values
-        q = np.array(q, dtype=float)
-        for array in (q, v, mass):
-            array.setflags(write=False)
-        state = cls.__new__(cls)
-        state.__dict__.update(
-            _model=model,
-            _data=data,
-            _rows=rows,
-            q=q,
-            v=v,
-            mass_matrix=mass,
-            frame_pose=FramePose(rotation, position),
-            _frame_jacobian=jacobian,
-            coupling=coupling,
-            gjm=gjm,
-            reduced_inertia=reduced_inertia,
-            nonlinear_effects=bias,
-            reduced_bias=reduced_bias,
-            frame_twist=twist,
-            _centroidal=_Centroidal(center, Momentum(linear, angular)),
-            kinetic_energy=energy,
-            singularity=_measures(singular_values, determinant),
-        )
-        return state
-
 
 def _measures(singular_values: np.ndarray, determinant: float) -> SingularityMeasures:
     """The measures of §singularity-measures from J*'s singular values and determinant."""

@@ -7,16 +7,20 @@ values and determinant. The Python :class:`~gjmctl.dynamics.State` computes
 each on first use, a few NumPy or Pinocchio calls apiece; a
 :class:`DynamicsPass` gets them all from one call of the compiled
 ``gjmctl._native.PeriodDynamics`` (native/period_dynamics.cpp: one CRBA, one
-RNEA, the frame Jacobian and the same products in Eigen) and hands out states
-with every quantity in place.
+RNEA, the frame Jacobian and the same products in Eigen), which writes them
+into one buffer, and hands out :class:`PassedState` s that read each quantity
+from that buffer when it is first asked for.
 """
 
 from __future__ import annotations
 
+from functools import cached_property
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.dynamics import State
+from gjmctl.dynamics import FramePose, Momentum, SingularityMeasures, State, _Centroidal, _measures
 from gjmctl.exceptions import ModelError
 from gjmctl.native import compiled, model_arrays, warn_missing
 
@@ -59,6 +63,8 @@ class DynamicsPass:
         self._model, self._data, self._frame_id, self._rows = model, data, frame_id, rows
         self._name = name
         self._compiled = None
+        self._slots: dict[str, tuple[slice, tuple[int, ...]]] = {}
+        self._size = 0
         if compiled is None:
             warn_missing()
             return
@@ -72,6 +78,12 @@ class DynamicsPass:
             )
         except ValueError as error:
             raise ModelError(f"the compiled dynamics cannot hold {name}: {error}") from error
+        # Each quantity's slice of the output buffer and its shape.
+        self._slots = {
+            slot: (slice(start, start + int(np.prod(shape))), shape)
+            for slot, start, shape in self._compiled.layout
+        }
+        self._size = self._compiled.size
         self._check()
 
     def __reduce__(self) -> tuple[type, tuple]:
@@ -91,15 +103,17 @@ class DynamicsPass:
             v: Velocity, shape (nv,); ``None`` means "zero momentum".
             theta_dot: Joint rates [rad/s] when ``v`` is ``None``; ``None``: zero.
         """
-        model, data, rows = self._model, self._data, self._rows
+        model = self._model
         if self._compiled is None:
-            return State(model, data, self._frame_id, rows, q, v, theta_dot)
+            return State(model, self._data, self._frame_id, self._rows, q, v, theta_dot)
+        buffer = np.empty(self._size)
         if v is not None:
-            values = self._compiled.at(q, v)
+            self._compiled.at(q, v, buffer)
         else:
             rates = np.zeros(model.nv - 6) if theta_dot is None else theta_dot
-            values = self._compiled.at_zero_momentum(q, rates)
-        return State._from_pass(model, data, rows, q, values)
+            self._compiled.at_zero_momentum(q, rates, buffer)
+        buffer.setflags(write=False)  # so is every quantity: they are views of it
+        return PassedState(q, buffer, self._slots)
 
     def _check(self) -> None:
         """Compare the compiled pass with the Python state at a random state.
@@ -134,3 +148,76 @@ class DynamicsPass:
                     f"on {self._name} in {name}; reinstall gjmctl against this Pinocchio "
                     "(pip install --force-reinstall --no-deps gjmctl)"
                 )
+
+
+class _FromPass:
+    """A quantity of a :class:`PassedState`: its view of the pass's buffer, made on first use."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, state: PassedState | None, owner: type) -> Any:
+        if state is None:
+            return self
+        value = state._part(self.name.lstrip("_"))
+        state.__dict__[self.name] = value  # found first next time, as a cached_property's value
+        return value
+
+
+class PassedState(State):
+    """A :class:`State` whose quantities all come from one compiled pass.
+
+    The pass wrote them into one read-only buffer; each quantity is a view of
+    it, made the first time it is asked for, so a state whose caller wants J*
+    alone pays for J* alone. Same attributes and values as the Python state
+    (tested in ``tests/test_native.py``); it never touches the robot's
+    ``pin.Data``, so :class:`State`'s initializer (which does) is not called.
+
+    Args:
+        q: Configuration, shape (nq,) (copied).
+        buffer: What ``PeriodDynamics.at`` wrote.
+        slots: Each quantity's slice of ``buffer`` and its shape.
+    """
+
+    v = _FromPass()
+    mass_matrix = _FromPass()
+    _frame_jacobian = _FromPass()
+    coupling = _FromPass()
+    gjm = _FromPass()
+    reduced_inertia = _FromPass()
+    nonlinear_effects = _FromPass()
+    reduced_bias = _FromPass()
+    frame_twist = _FromPass()
+
+    def __init__(
+        self, q: np.ndarray, buffer: np.ndarray, slots: dict[str, tuple[slice, tuple[int, ...]]]
+    ) -> None:
+        self.q = q = np.array(q, dtype=float)
+        q.setflags(write=False)
+        self._buffer, self._slots = buffer, slots
+
+    def _part(self, name: str) -> np.ndarray:
+        """The view of quantity ``name`` in the buffer."""
+        where, shape = self._slots[name]
+        return self._buffer[where].reshape(shape)
+
+    @cached_property
+    def frame_pose(self) -> FramePose:
+        """Pose (A_E, p_E) of the controlled frame in I."""
+        return FramePose(self._part("frame_rotation"), self._part("frame_position"))
+
+    @cached_property
+    def _centroidal(self) -> _Centroidal:
+        """CoM and momentum about the inertial origin (the pass's, from M v)."""
+        momentum = Momentum(self._part("momentum_linear"), self._part("momentum_angular"))
+        return _Centroidal(self._part("center_of_mass"), momentum)
+
+    @cached_property
+    def kinetic_energy(self) -> float:
+        """Kinetic energy ½ vᵀ M v [J]."""
+        return float(self._part("kinetic_energy")[0])
+
+    @cached_property
+    def singularity(self) -> SingularityMeasures:
+        """Determinant, smallest singular value and manipulability of J* (§singularity-measures)."""
+        return _measures(self._part("singular_values"), self._part("determinant")[0])

@@ -24,18 +24,6 @@ gjmctl::ModelArrays arrays(std::vector<std::string> kinds, std::vector<int> pare
           std::move(inertias), std::move(armature), gravity};
 }
 
-/// The quantities as a tuple, in the order gjmctl.dynamics.State._from_pass
-/// unpacks; the arrays are moved into NumPy, not copied.
-py::tuple as_tuple(gjmctl::PeriodQuantities&& q) {
-  return py::make_tuple(
-      std::move(q.v), std::move(q.mass_matrix), std::move(q.frame_rotation),
-      std::move(q.frame_position), std::move(q.frame_jacobian), std::move(q.coupling),
-      std::move(q.gjm), std::move(q.reduced_inertia), std::move(q.nonlinear_effects),
-      std::move(q.reduced_bias), std::move(q.frame_twist), std::move(q.center_of_mass),
-      std::move(q.momentum_linear), std::move(q.momentum_angular), q.kinetic_energy,
-      std::move(q.singular_values), q.determinant);
-}
-
 }  // namespace
 
 PYBIND11_MODULE(_native, module) {
@@ -101,20 +89,22 @@ PYBIND11_MODULE(_native, module) {
            py::arg("rows"),
            "The model of gjmctl.native.model_arrays, its controlled frame (parent joint, "
            "placement) and task rows.")
-      .def(
-          "at",
-          [](PeriodDynamics& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v) {
-            return as_tuple(self.at(q, v));
+      .def_property_readonly(
+          "layout",
+          [](const PeriodDynamics& self) {
+            py::list slots;
+            for (const gjmctl::Slot& slot : self.layout()) {
+              const py::tuple shape = slot.vector ? py::tuple(py::make_tuple(slot.rows))
+                                                  : py::tuple(py::make_tuple(slot.rows, slot.cols));
+              slots.append(py::make_tuple(slot.name, slot.offset, shape));
+            }
+            return slots;
           },
-          py::arg("q"), py::arg("v"),
-          "The quantities at (q, v), in the order gjmctl.dynamics.State._from_pass unpacks.")
-      .def(
-          "at_zero_momentum",
-          [](PeriodDynamics& self, const gjmctl::VectorRef& q,
-             const gjmctl::VectorRef& theta_dot) {
-            return as_tuple(self.at_zero_momentum(q, theta_dot));
-          },
-          py::arg("q"), py::arg("theta_dot"),
-          "The quantities at q with joint rates θ̇ and zero momentum (in the order "
-          "gjmctl.dynamics.State._from_pass unpacks).");
+          "(name, offset, shape) of each quantity in the output buffer (C order).")
+      .def_property_readonly("size", &PeriodDynamics::size, "Values in the output buffer.")
+      .def("at", &PeriodDynamics::at, py::arg("q"), py::arg("v"), py::arg("out").noconvert(),
+           "The quantities at (q, v), written into ``out`` (a float64 vector of ``size``).")
+      .def("at_zero_momentum", &PeriodDynamics::at_zero_momentum, py::arg("q"),
+           py::arg("theta_dot"), py::arg("out").noconvert(),
+           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
 }

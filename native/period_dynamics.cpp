@@ -10,6 +10,7 @@
 #include "model.hpp"
 
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
@@ -20,6 +21,7 @@
 
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 namespace gjmctl {
@@ -139,19 +141,78 @@ double damping_margin(const Eigen::Ref<const MatrixXd>& reduced_inertia,
   return period * pencil.eigenvalues()(n - 1);
 }
 
+namespace {
+
+/// Calls ``visit(name, matrix)`` for every quantity, in the order of PeriodQuantities.
+template <class Quantities, class Visit>
+void each(Quantities& q, Visit visit) {
+  visit("v", q.v);
+  visit("mass_matrix", q.mass_matrix);
+  visit("frame_rotation", q.frame_rotation);
+  visit("frame_position", q.frame_position);
+  visit("frame_jacobian", q.frame_jacobian);
+  visit("coupling", q.coupling);
+  visit("gjm", q.gjm);
+  visit("reduced_inertia", q.reduced_inertia);
+  visit("nonlinear_effects", q.nonlinear_effects);
+  visit("reduced_bias", q.reduced_bias);
+  visit("frame_twist", q.frame_twist);
+  visit("center_of_mass", q.center_of_mass);
+  visit("momentum_linear", q.momentum_linear);
+  visit("momentum_angular", q.momentum_angular);
+  visit("kinetic_energy", Eigen::Map<Eigen::Matrix<double, 1, 1>>(&q.kinetic_energy));
+  visit("singular_values", q.singular_values);
+  visit("determinant", Eigen::Map<Eigen::Matrix<double, 1, 1>>(&q.determinant));
+}
+
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// The quantities into ``out``, slot by slot, each row by row.
+void write(PeriodQuantities& quantities, const std::vector<Slot>& layout,
+           Eigen::Ref<VectorXd> out) {
+  auto slot = layout.begin();
+  each(quantities, [&](const char*, const auto& matrix) {
+    Eigen::Map<RowMajor>(out.data() + slot->offset, slot->rows, slot->cols) = matrix;
+    ++slot;
+  });
+}
+
+}  // namespace
+
 PeriodDynamics::PeriodDynamics(const ModelArrays& arrays, int frame_joint,
                                const Eigen::Matrix4d& frame_placement, std::vector<int> rows)
-    : pass_(std::make_unique<Pass>(arrays, frame_joint, frame_placement, std::move(rows))) {}
+    : pass_(std::make_unique<Pass>(arrays, frame_joint, frame_placement, std::move(rows))) {
+  // The sizes are those of the quantities at the neutral configuration.
+  const VectorXd q = pinocchio::neutral(pass_->model);
+  const VectorXd v = VectorXd::Zero(pass_->model.nv);
+  PeriodQuantities sized = pass_->at(q, &v, nullptr);
+  Eigen::Index offset = 0;
+  each(sized, [&](const char* name, const auto& matrix) {
+    constexpr bool vector = std::decay_t<decltype(matrix)>::ColsAtCompileTime == 1;
+    layout_.push_back({name, offset, matrix.rows(), matrix.cols(), vector});
+    offset += matrix.size();
+  });
+}
 
 PeriodDynamics::~PeriodDynamics() = default;
 
-PeriodQuantities PeriodDynamics::at(const VectorRef& q, const VectorRef& v) {
-  const VectorXd velocity = v;
-  return pass_->at(q, &velocity, nullptr);
+Eigen::Index PeriodDynamics::size() const {
+  const Slot& last = layout_.back();
+  return last.offset + last.rows * last.cols;
 }
 
-PeriodQuantities PeriodDynamics::at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot) {
-  return pass_->at(q, nullptr, &theta_dot);
+void PeriodDynamics::at(const VectorRef& q, const VectorRef& v, Eigen::Ref<VectorXd> out) {
+  check_size("out", out.size(), size());
+  const VectorXd velocity = v;
+  PeriodQuantities quantities = pass_->at(q, &velocity, nullptr);
+  write(quantities, layout_, out);
+}
+
+void PeriodDynamics::at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot,
+                                      Eigen::Ref<VectorXd> out) {
+  check_size("out", out.size(), size());
+  PeriodQuantities quantities = pass_->at(q, nullptr, &theta_dot);
+  write(quantities, layout_, out);
 }
 
 }  // namespace gjmctl

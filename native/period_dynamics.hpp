@@ -15,6 +15,7 @@
 #include "model_arrays.hpp"
 
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace gjmctl {
@@ -42,6 +43,14 @@ struct PeriodQuantities {
   double determinant;                       ///< det J* (NaN unless square)
 };
 
+/// One quantity's place in the output buffer of PeriodDynamics::at: ``rows`` × ``cols``
+/// values, row by row (C order), from ``offset``; a vector has one column.
+struct Slot {
+  std::string name;
+  Eigen::Index offset, rows, cols;
+  bool vector;
+};
+
 /// μ = T λ_max(H*⁻¹ Jᵀ K J), the sampled damping margin (§damping-margin), from the
 /// symmetric-definite pencil (Jᵀ K J, H*) (the lower triangles are read).
 double damping_margin(const Eigen::Ref<const MatrixXd>& reduced_inertia,
@@ -60,15 +69,22 @@ class PeriodDynamics {
   PeriodDynamics(const PeriodDynamics&) = delete;
   PeriodDynamics& operator=(const PeriodDynamics&) = delete;
 
-  /// The quantities at (q, v).
-  PeriodQuantities at(const VectorRef& q, const VectorRef& v);
+  /// Where each quantity goes in the output buffer, in PeriodQuantities' order.
+  const std::vector<Slot>& layout() const { return layout_; }
 
-  /// The quantities at q with the joint rates θ̇ and zero momentum: v_B = −X θ̇ (2).
-  PeriodQuantities at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot);
+  /// Values in the output buffer (the sum of the slots' sizes).
+  Eigen::Index size() const;
+
+  /// The quantities at (q, v), written into ``out`` (layout()).
+  void at(const VectorRef& q, const VectorRef& v, Eigen::Ref<VectorXd> out);
+
+  /// The same at q with the joint rates θ̇ and zero momentum: v_B = −X θ̇ (2).
+  void at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot, Eigen::Ref<VectorXd> out);
 
  private:
   struct Pass;  // the pinocchio::Model and Data, in period_dynamics.cpp
   std::unique_ptr<Pass> pass_;
+  std::vector<Slot> layout_;
 };
 
 }  // namespace gjmctl

@@ -27,7 +27,7 @@ import pytest
 from gjmctl.control.task import python_damping_margin, sampled_damping_margin
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
-from gjmctl.period_dynamics import DynamicsPass
+from gjmctl.period_dynamics import DynamicsPass, PassedState
 from tests.conftest import ROBOT_NAMES, robot_named
 
 pytest.importorskip("gjmctl._native")
@@ -95,15 +95,31 @@ def test_the_compiled_pass_is_the_python_state(name, task):
         assert np.abs(zero.momentum.linear).max() < 1e-9 * max(1.0, np.abs(v).max())
 
 
-def test_a_compiled_state_is_complete_and_read_only():
-    """Every cached quantity is in place (no Python fallback on first use); q, v, M are frozen."""
+def test_a_compiled_state_reads_everything_from_one_read_only_buffer():
+    """Every quantity is a view of the pass's buffer (no Python fallback), and none is writable."""
     robot = robot_named("sixdof")
     state = robot.state(np.full(6, 0.3), np.full(6, 0.1))
-    cached = vars(state)
-    for name in ("v", "gjm", "reduced_inertia", "reduced_bias", "singularity", "_centroidal"):
-        assert name in cached, name
-    for array in (state.q, state.v, state.mass_matrix):
-        assert not array.flags.writeable
+    assert isinstance(state, PassedState)
+    buffer = state._buffer
+    quantities = {
+        "v": state.v,
+        "mass_matrix": state.mass_matrix,
+        "frame_rotation": state.frame_pose.rotation,
+        "frame_position": state.frame_pose.position,
+        "coupling": state.coupling,
+        "gjm": state.gjm,
+        "reduced_inertia": state.reduced_inertia,
+        "nonlinear_effects": state.nonlinear_effects,
+        "reduced_bias": state.reduced_bias,
+        "frame_twist": state.frame_twist,
+        "center_of_mass": state.center_of_mass,
+        "momentum_linear": state.momentum.linear,
+    }
+    for name, array in quantities.items():
+        assert np.shares_memory(array, buffer), name
+        assert not array.flags.writeable, name
+    assert state.gjm is state.gjm  # made once
+    assert not state.q.flags.writeable
 
 
 def test_zero_rates_by_default():
@@ -122,10 +138,12 @@ def test_a_pass_that_disagrees_with_pinocchio_is_refused(monkeypatch):
         def __init__(self, **arrays):
             self._inner = real(**arrays)
 
-        def at(self, q, v):
-            values = list(self._inner.at(q, v))
-            values[6] = values[6] * (1.0 + 1e-6)  # J*
-            return tuple(values)
+            self.layout, self.size = self._inner.layout, self._inner.size
+
+        def at(self, q, v, out):
+            self._inner.at(q, v, out)
+            start, shape = next(slot[1:] for slot in self.layout if slot[0] == "gjm")
+            out[start : start + np.prod(shape)] *= 1.0 + 1e-6  # J*
 
     module = type("Module", (), {"PeriodDynamics": Skewed, "PINOCCHIO_VERSION": "0.0.0"})
     monkeypatch.setattr(gjmctl.period_dynamics, "compiled", module)
