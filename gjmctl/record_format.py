@@ -18,14 +18,21 @@ import numpy as np
 from gjmctl.exceptions import RunRecordError
 
 #: Channel name -> (shape after the step axis, unit, meaning). ``n``: arm joints,
-#: ``nq``/``nv``: Pinocchio sizes, ``m``: robots (1 for a single robot).
+#: ``nq``/``nv``: Pinocchio sizes, ``m``: robots (1 for a single robot). Every channel
+#: holds the plant's true state; what the controllers measured, when ``[digital]`` sensor
+#: effects corrupt it, is in :data:`gjmctl.sim.digital.DIGITAL_CHANNELS`.
 CHANNELS: dict[str, tuple[str, str, str]] = {
     "time": ("", "s", "time kT of the control step"),
     "q": ("nq", "m, -, rad", "Pinocchio configuration [p_B, quat_B, θ]"),
     "v": ("nv", "m/s, rad/s", "Pinocchio velocity [v_B (local), ω_B (local), θ̇]"),
-    "theta_dot": ("n", "rad/s", "measured joint rates"),
+    "theta_dot": ("n", "rad/s", "joint rates of the plant (true: [digital] noise is not in them)"),
     "torque_command": ("n", "N·m", "torque computed by the controller at kT"),
-    "torque_applied": ("n", "N·m", "torque the plant received over [kT, (k+1)T)"),
+    "torque_applied": (
+        "n",
+        "N·m",
+        "torque the plant received over [kT, (k+1)T): the delayed, clipped command "
+        "([digital]); with a fractional delay f over [kT + fT, (k+1)T), the previous row's before",
+    ),
     "rate_command": ("n", "rad/s", "joint-rate command of velocity servos at kT (NaN if none)"),
     "target_position": ("3", "m", "desired position p_T(k) of the controlled frame"),
     "target_rotation": ("3x3", "-", "desired orientation A_T(k)"),
