@@ -54,11 +54,15 @@ duration = 2.0
 plant = "torque"
 max_step = 0.0025
 """
-#: Simulated length of each bisection run [s] and bisection steps: 7 halvings of a ±30 %
-#: bracket leave it 0.5 % wide, well inside the 10 % the design must meet.
-BISECTION_RUN, BISECTION_STEPS, BRACKET = 1.5, 7, 0.3
-#: Windows the joint-rate envelope is taken over in :func:`diverges`.
-WINDOWS = 8
+#: Control periods of each bisection run (1.4 s for robot A near its boundary, 10 s at planar3's
+#: 0.05 s: the cost is per step) and bisection steps: 7 halvings of a ±30 % bracket leave it 0.5 %
+#: wide, well inside the 10 % the design must meet.
+BISECTION_PERIODS, BISECTION_STEPS, BRACKET = 200, 7, 0.3
+#: Periods per window of the joint-rate envelope in :func:`diverges`, and the windows that hold
+#: the start transient (with a delay, the response to the start peaks a period or more late).
+WINDOW, START_WINDOWS = 8, 2
+#: Length of the run the design reads in these tests [s].
+DESIGN_RUN = 1.5
 
 
 def same_roots(matrix: np.ndarray, roots: np.ndarray, tolerance: float) -> bool:
@@ -198,30 +202,35 @@ def _record(scenario: Scenario) -> gjmctl.RunRecord:
 
 
 def diverges(record: gjmctl.RunRecord) -> bool:
-    """Whether the joint rates carry a growing oscillation.
+    """Whether the joint rates carry a growing oscillation (not a fixed threshold).
 
     The second difference θ̇(k+1) − 2θ̇(k) + θ̇(k−1) removes the smooth motion and keeps the
-    sampled loop's oscillation; the run starts with a jump (a step target), so the first of
-    :data:`WINDOWS` windows holds the start transient. The oscillation grew if a later window's
-    envelope exceeds the first's (a run stopped by the loop's divergence check grew too).
+    sampled loop's oscillation; its envelope is taken over windows of :data:`WINDOW` periods.
+    Each run starts with a jump (a step target), so the first :data:`START_WINDOWS` windows hold
+    the start transient: the oscillation grew if a later window's envelope exceeds theirs (a run
+    stopped by the loop's divergence check grew too).
     """
     if not record.complete:
         return True
     wiggle = np.abs(np.diff(record["v"][:, 6:], 2, axis=0)).max(axis=1)
-    envelope = np.array([part.max() for part in np.array_split(wiggle, WINDOWS)])
-    return bool(envelope[1:].max() > envelope[0])
+    windows = np.array_split(wiggle, max(START_WINDOWS + 1, len(wiggle) // WINDOW))
+    envelope = np.array([window.max() for window in windows])
+    return bool(envelope[START_WINDOWS:].max() > envelope[:START_WINDOWS].max())
 
 
 def bisected(scenario: Scenario, predicted: float, field: str) -> float:
     """The boundary in T (``field = "period"``) or in s (``"scale"``) found in simulation."""
 
     def trial(value: float) -> Scenario:
+        period = value if field == "period" else scenario.simulation.period
         change = (
             {"simulation.period": value}
             if field == "period"
             else scaled_gains(scenario.controller, value)
         )
-        return scenario.with_overrides({**change, "simulation.duration": BISECTION_RUN})
+        return scenario.with_overrides(
+            {**change, "simulation.duration": BISECTION_PERIODS * period}
+        )
 
     low, high = (1.0 - BRACKET) * predicted, (1.0 + BRACKET) * predicted
     assert not diverges(_record(trial(low))) and diverges(_record(trial(high)))
@@ -231,14 +240,23 @@ def bisected(scenario: Scenario, predicted: float, field: str) -> float:
     return 0.5 * (low + high)
 
 
-def _stiff_planar() -> Scenario:
-    # Robot B near its target (a 0.01 rad step of two joints), k = 1e6 against K = 5e3: the
-    # stiffness bound T < 2K/k (0.01 s) comes long before μ = 2 (0.049 s).
+def _planar_near(stiffness: float = 5e4, delay: float = 0.0) -> Scenario:
+    """Robot B with a stationary target near its start (a 0.01 rad step of two joints)."""
     text = gjmctl.load_scenario("planar_case1").text
     text = text.replace("position = [4.831, 3.561, 0.0]", "theta = [-0.79, 1.51, 0.8]")
     text = text.replace('motion = "straight_line"', 'motion = "stationary"')
-    text = text.replace("kL = 5e4", "kL = 1e6").replace("kA = 5e4", "kA = 1e6")
-    return parse_scenario(text)
+    text = text.replace("kL = 5e4", f"kL = {stiffness}").replace("kA = 5e4", f"kA = {stiffness}")
+    return parse_scenario(text).with_overrides({"digital.delay": delay})
+
+
+def _panda_moderate() -> Scenario:
+    gains = {
+        "controller.kL": 200.0,
+        "controller.kA": 20.0,
+        "controller.KL": 100.0,
+        "controller.KA": 2.0,
+    }
+    return parse_scenario(PANDA_PAPER_GAINS).with_overrides(gains)
 
 
 @pytest.mark.parametrize(
@@ -250,40 +268,35 @@ def _stiff_planar() -> Scenario:
             "damping margin",
             id="sixdof",
         ),
+        pytest.param(_planar_near, "period", "damping margin", id="planar3"),
+        # k = 1e6 against K = 5e3: the stiffness bound T < 2K/k (0.01 s) comes long before
+        # μ = 2 (0.049 s), and only the radius sees it.
+        pytest.param(lambda: _planar_near(1e6), "period", "spectral radius", id="planar3-stiff"),
+        pytest.param(_panda_moderate, "scale", "damping margin", id="panda"),
+        # A one-period delay: about μ < 1, half the period of μ < 2.
         pytest.param(
-            lambda: gjmctl.load_scenario("planar_case1").with_overrides(
-                {"target.motion": "stationary"}
+            lambda: gjmctl.load_scenario("sixdof_fast_wrist").with_overrides(
+                {"digital.delay": 1.0}
             ),
             "period",
-            "damping margin",
-            id="planar3",
+            "spectral radius",
+            id="sixdof-delay1",
         ),
-        pytest.param(_stiff_planar, "period", "spectral radius", id="planar3-stiff"),
         pytest.param(
-            lambda: parse_scenario(PANDA_PAPER_GAINS).with_overrides(
-                {
-                    "controller.kL": 200.0,
-                    "controller.kA": 20.0,
-                    "controller.KL": 100.0,
-                    "controller.KA": 2.0,
-                }
-            ),
-            "scale",
-            "damping margin",
-            id="panda",
+            lambda: _planar_near(delay=0.5), "period", "spectral radius", id="planar3-delay0.5"
         ),
     ],
 )
 def test_the_predicted_boundary_is_within_10_percent_of_the_simulated_one(scenario, field, bound):
-    # The issue's tolerance: 10 %. Measured (docs/experiments.md#design): 0.2–5 %.
+    # The issue's tolerance: 10 %. Measured (docs/experiments.md#design): 0.2–1.2 %.
     scenario = scenario()
-    design = design_scenario(scenario, duration=BISECTION_RUN).design
+    design = design_scenario(scenario, duration=DESIGN_RUN).design
     assert design.bound == bound
     predicted = getattr(design.largest, field)
     true = bisected(scenario, predicted, field)
     assert abs(true / predicted - 1.0) < 0.1
-    if bound == "spectral radius":  # μ alone would be far off here
-        assert abs(true / getattr(design.by_damping_margin, field) - 1.0) > 0.5
+    if bound == "spectral radius":  # μ < 2 alone would be far off here
+        assert abs(true / getattr(design.by_damping_margin, field) - 1.0) > 0.25
 
 
 def test_a_mounted_arm_with_the_papers_gains_gets_settings_that_converge():

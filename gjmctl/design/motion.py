@@ -5,12 +5,14 @@ A run that diverges keeps its configurations up to the divergence
 (:class:`~gjmctl.exceptions.DivergenceError` ``.record``), but those end in
 the divergence itself; the run is then repeated with its gains scaled down
 (:mod:`gjmctl.design.scaling`) from the μ it met, until one runs through, and
-that run's motion is used. :func:`motion_profile` evaluates any robot model
-(the scenario's, or a dispersed one) at the configurations of a motion.
+that run's motion is used (and only its warnings, e.g. joint limits, are told).
+:func:`motion_profile` evaluates any robot model (the scenario's, or a dispersed
+one) at the configurations of a motion.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -102,13 +104,19 @@ def run_motion(scenario: Scenario, duration: float | None = None) -> Motion:
     for _ in range(ATTEMPTS):
         overrides = {**base, **(scaled_gains(scenario.controller, scale) if scale != 1 else {})}
         attempt = scenario.with_overrides(overrides) if overrides else scenario
-        try:
-            record = run(build(attempt))
-        except DivergenceError as error:
-            last = error.record
-            diverged.append(str(last.meta.get("status")))
-            scale *= _retry_factor(last)
-            continue
+        with warnings.catch_warnings(record=True) as caught:  # told for the run that is used
+            warnings.simplefilter("always")
+            try:
+                record = run(build(attempt))
+            except DivergenceError as error:
+                last = error.record
+                diverged.append(str(last.meta.get("status")))
+                scale *= _retry_factor(last)
+                continue
+        for warning in caught:
+            warnings.warn_explicit(
+                warning.message, warning.category, warning.filename, warning.lineno
+            )
         return Motion(record["time"], record["q"], scale, tuple(diverged))
     raise DivergenceError(
         f"{scenario.where}: every run diverged, the last with the gains scaled by {scale:.3g}: "
