@@ -45,8 +45,10 @@ def plot_design(result: ScenarioDesign, output: str | Path | None = None) -> Fig
     margin_axes.set_ylabel("μ [-]")
     margin_axes.set_ylim(bottom=0.0)
     delay = f", delay {design.delay:g} T" if design.delay else ""
-    radius_axes.plot(time, design.radius, color="C1", label=f"ρ (ZOH linearization{delay})")
-    radius_axes.axhline(1.0, color="C3", label="limit ρ = 1")
+    radius_axes.axhline(1.0, color="C3", linestyle=":", label="limit ρ = 1")
+    radius_axes.plot(
+        time, design.radius, color="C1", zorder=3, label=f"ρ (ZOH linearization{delay})"
+    )
     radius_axes.set_ylabel("ρ [-]")
     determinant_axes.plot(time, profile.determinant, color="C2")
     determinant_axes.axhline(0.0, color="0.5", linewidth=0.8)
