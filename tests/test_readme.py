@@ -36,8 +36,8 @@ def test_every_bundled_scenario_is_in_the_readme():
 PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
 
 
-def test_the_readme_has_its_four_python_examples():
-    assert len(PYTHON_EXAMPLES) == 4
+def test_the_readme_has_its_five_python_examples():
+    assert len(PYTHON_EXAMPLES) == 5
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))
@@ -68,6 +68,10 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["summary"].momentum_drift < 1e-8  # the plant, not the law, keeps it
         assert (tmp_path / "pd.npz").is_file() and (tmp_path / "pd.html").is_file()
         assert "meshcat" in (tmp_path / "pd.html").read_text().lower()
+    elif "design_scenario" in PYTHON_EXAMPLES[index]:  # the design, its suggestion written, run
+        assert namespace["design"].bound == "damping margin"
+        assert namespace["design"].suggested.scale == pytest.approx(0.576, abs=1e-3)
+        assert namespace["record"].complete and (tmp_path / "designed.toml").is_file()
     else:  # the sweep: 3 gains × 20 random starts, and its figure
         table = namespace["table"]
         assert len(table) == 60 and all(row["status"] == "done" for row in table)
