@@ -41,6 +41,12 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
         default=CHANGES[0],
         help="what the suggested scenario sets: the gains at T, or T (gains)",
     )
+    parser.add_argument(
+        "--delay-region",
+        action="store_true",
+        help="instead: the stable region over T and the delay, runs against the predicted "
+        "boundary (with --figure; about a minute)",
+    )
 
 
 def run_design(arguments: argparse.Namespace) -> None:
@@ -50,6 +56,11 @@ def run_design(arguments: argparse.Namespace) -> None:
         GjmctlError: A bad scenario or output (checked before the runs).
         DivergenceError: Every run of the scenario diverged, even scaled down.
     """
+    if arguments.delay_region:
+        from gjmctl.design.region_command import run_delay_region
+
+        run_delay_region(arguments)
+        return
     scenario = load_scenario(arguments.scenario)
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
     check_output(output, "suggested scenario")
