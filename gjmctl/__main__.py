@@ -297,11 +297,11 @@ def _add_sweep_command(commands: argparse._SubParsersAction) -> None:
 
 
 def _design(arguments: argparse.Namespace) -> int:
-    from gjmctl.design.command import run_design
+    from gjmctl.design.dispersed import run_dispersed_design
     from gjmctl.exceptions import DivergenceError
 
     try:
-        run_design(arguments)
+        run_dispersed_design(arguments)  # gjmctl design, and the answer for --dispersion N
     except DivergenceError as exc:  # every run of the scenario diverged, even scaled down
         _say(f"gjmctl: error: {exc}")
         return RUN_FAILED
@@ -309,12 +309,12 @@ def _design(arguments: argparse.Namespace) -> int:
 
 
 def _add_design_command(commands: argparse._SubParsersAction) -> None:
-    from gjmctl.design.command import add_design_arguments
+    from gjmctl.design.dispersed import add_design_arguments
 
     design = commands.add_parser(
         "design", help="choose T and the gains from mu along a scenario's motion"
     )
-    add_design_arguments(design)
+    add_design_arguments(design)  # gjmctl.design.command's, and --dispersion N
     design.set_defaults(handler=_design)
 
 

@@ -1,0 +1,197 @@
+"""Design for a dispersion: one T and one gain scale for N sampled plant models (§dispersed-design).
+
+The scenario's ``[dispersion]`` spreads, with seeds ``seed, seed + 1, …`` (the
+models a sweep of ``dispersion.seed`` over those values simulates), give N
+dispersed models (:mod:`gjmctl.dispersion`). Each is evaluated along the
+nominal motion (the configurations of a run of the scenario without its
+dispersion) with the nominal law's gains, and gets its own boundaries
+(:func:`~gjmctl.design.bounds.boundaries`); the answer for the dispersion is
+the smallest of them, its model named as the worst sample.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+from typing import NamedTuple
+
+from gjmctl.design import command
+from gjmctl.design.bounds import DEFAULT_MARGIN, MARGIN_LIMIT, Boundary, Design, boundaries
+from gjmctl.design.motion import motion_profile, sample
+from gjmctl.design.suggest import SAMPLES, ScenarioDesign, design_scenario
+from gjmctl.dispersion import Spreads, dispersed_robot
+from gjmctl.exceptions import ScenarioError
+from gjmctl.sim.build import build
+from gjmctl.sim.spec import Scenario, load_scenario
+
+#: Sampled models when none is said.
+DEFAULT_MODELS = 20
+
+
+class SampledModel(NamedTuple):
+    """One dispersed model's design along the nominal motion."""
+
+    seed: int
+    """Its ``[dispersion] seed``."""
+    design: Design
+    """Its μ, radius and boundaries at the scenario's T with the nominal gains."""
+
+
+class DispersedDesign(NamedTuple):
+    """The design of a scenario for N sampled models of its dispersion (§dispersed-design)."""
+
+    nominal: ScenarioDesign
+    """The nominal model's design (its motion is the one every model is evaluated along)."""
+    samples: tuple[SampledModel, ...]
+    """Each sampled model's design, in seed order."""
+
+    @property
+    def worst(self) -> SampledModel:
+        """The sample whose boundary (the bound each uses) is the smallest."""
+        return min(self.samples, key=lambda model: model.design.largest.period)
+
+    @property
+    def peak_damping_margin(self) -> float:
+        """Largest μ over the samples and the motion, at T with the given gains [-]."""
+        return max(model.design.peak_damping_margin for model in self.samples)
+
+    @property
+    def keeps_margin(self) -> bool:
+        """Whether μ < 2 for all N sampled models along the motion at the given T and gains."""
+        return self.peak_damping_margin < MARGIN_LIMIT
+
+    @property
+    def largest(self) -> Boundary:
+        """The largest period (given gains) and gain scale (given T) stable for every sample."""
+        return self.worst.design.largest
+
+    @property
+    def suggested(self) -> Boundary:
+        """The margin m times :attr:`largest`."""
+        margin = self.nominal.design.margin
+        return Boundary(margin * self.largest.period, margin * self.largest.scale)
+
+
+def sampled_spreads(scenario: Scenario) -> Spreads:
+    """The scenario's ``[dispersion]`` as :class:`~gjmctl.dispersion.Spreads`.
+
+    Raises:
+        ScenarioError: The scenario has no ``[dispersion]`` section.
+    """
+    if scenario.dispersion is None:
+        raise ScenarioError(
+            f"{scenario.where}: a design for a dispersion needs a [dispersion] section (the "
+            "spreads to sample models from; keys: mass, com, inertia, base_mass, base_com, "
+            "base_inertia, seed)"
+        )
+    return Spreads(**dataclasses.asdict(scenario.dispersion))
+
+
+def check_models(models: int) -> int:
+    """N, the number of sampled models: a whole number ≥ 1.
+
+    Raises:
+        ScenarioError: Not a whole number ≥ 1.
+    """
+    if isinstance(models, bool) or not isinstance(models, int) or models < 1:
+        raise ScenarioError(
+            f"the number of sampled models must be a whole number ≥ 1, got {models!r}"
+        )
+    return models
+
+
+def design_dispersed(
+    source: str | Path | Scenario,
+    models: int = DEFAULT_MODELS,
+    margin: float = DEFAULT_MARGIN,
+    delay: float | None = None,
+    duration: float | None = None,
+    samples: int = SAMPLES,
+    seeds: tuple[int, ...] | None = None,
+) -> DispersedDesign:
+    """Whether the scenario's T and gains keep μ < 2 for N sampled models, and the worst one.
+
+    Args:
+        source: A scenario with a ``[dispersion]`` section (name, path or :class:`Scenario`).
+        models: N, the number of sampled models (seeds ``seed`` … ``seed + N − 1``).
+        margin: The design margin m in (0, 1].
+        delay: Computation delay d ≥ 0 [periods]; default the scenario's.
+        duration: Length of the nominal run whose motion is used [s]; default the scenario's.
+        samples: Configurations of the motion evaluated at most.
+        seeds: The seeds to sample instead of ``seed`` … ``seed + N − 1``.
+
+    Raises:
+        ScenarioError: No ``[dispersion]``, N < 1, or a scenario the design does not cover.
+        GainError: A bad margin or delay.
+        DivergenceError: Every nominal run of the scenario diverged, even scaled down.
+    """
+    scenario = source if isinstance(source, Scenario) else load_scenario(source)
+    spreads = sampled_spreads(scenario)
+    if seeds is None:
+        check_models(models)
+        seeds = tuple(range(spreads.seed, spreads.seed + models))
+    nominal_scenario = dataclasses.replace(scenario, dispersion=None)
+    nominal = design_scenario(nominal_scenario, margin, delay, duration, samples=samples)
+    setup = build(nominal_scenario)
+    motion = sample(nominal.motion, samples)
+    period, design = scenario.simulation.period, nominal.design
+    results = []
+    for seed in seeds:
+        robot, _ = dispersed_robot(setup.robot, spreads._replace(seed=seed))
+        profile = motion_profile(robot, setup.controller, motion, period)
+        results.append(SampledModel(seed, boundaries(profile, period, design.delay, margin)))
+    return DispersedDesign(nominal, tuple(results))
+
+
+def report(result: DispersedDesign) -> list[str]:
+    """The lines ``gjmctl design --dispersion N`` prints."""
+    worst, largest, suggested = result.worst, result.largest, result.suggested
+    design = result.nominal.design
+    verdict = "keep" if result.keeps_margin else "do not keep"
+    return [
+        f"  dispersion: T = {design.period:g} s and these gains {verdict} mu < 2 for all "
+        f"{len(result.samples)} sampled models (peak mu {result.peak_damping_margin:.3f})",
+        f"  worst sample: seed {worst.seed}, peak mu {worst.design.peak_damping_margin:.3f} at "
+        f"t = {worst.design.peak_time:.2f} s; used: {worst.design.bound}",
+        f"  largest T for all {largest.period:.4g} s (s {largest.scale:.4g}); suggested, "
+        f"margin {design.margin:g}: T {suggested.period:.4g} s or s {suggested.scale:.4g}",
+    ]
+
+
+def add_design_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``gjmctl design`` (:mod:`gjmctl.design.command`) and ``--dispersion N``."""
+    command.add_design_arguments(parser)
+    parser.add_argument(
+        "--dispersion",
+        type=int,
+        metavar="N",
+        help="also answer for N models sampled from the scenario's [dispersion] (seeds "
+        "seed .. seed+N-1)",
+    )
+
+
+def run_dispersed_design(arguments: argparse.Namespace) -> None:
+    """``gjmctl design`` (:func:`~gjmctl.design.command.run_design`), and :func:`report` after.
+
+    The report is for ``--dispersion N`` sampled models, and only with it.
+
+    Raises:
+        ScenarioError: The scenario has no ``[dispersion]`` or N < 1 (before any run).
+    """
+    if arguments.dispersion is None:
+        command.run_design(arguments)
+        return
+    scenario = load_scenario(arguments.scenario)
+    sampled_spreads(scenario)
+    check_models(arguments.dispersion)
+    command.run_design(arguments)
+    result = design_dispersed(
+        scenario,
+        arguments.dispersion,
+        arguments.margin,
+        arguments.delay,
+        arguments.duration,
+    )
+    for line in report(result):
+        print(line)
