@@ -362,3 +362,17 @@ def test_cooperative_keys_are_refused_where_they_mean_nothing():
         _setup("coop_tracking", {"digital.base_pose_noise": [1e-3, 1e-3]})
     with pytest.raises(ScenarioError, match=r"torque_limit has 2 entries.*9.*3"):
         _setup("coop_tracking", {"digital.torque_limit": [1.0, 2.0]})
+
+
+def test_a_robot_that_breaks_down_drops_its_delayed_commands():
+    record = gjmctl.run_scenario(
+        "coop_singular",
+        simulation__duration=0.3,
+        coop__faults=[{"robot": 2, "time": 0.2, "mode": "limp"}],
+        digital__delay=2.0,
+    )
+    k = int(np.searchsorted(record["time"], 0.2 - 1e-9))
+    command, applied = record["torque_command"][:, 6:], record["torque_applied"][:, 6:]
+    assert np.all(np.abs(command[k - 2 : k]) > 0)  # computed before the fault, still delayed
+    assert np.array_equal(applied[k:-1], np.zeros_like(applied[k:-1]))
+    assert np.array_equal(applied[2:k], command[: k - 2])  # robot 3 before: two periods late

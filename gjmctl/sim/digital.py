@@ -12,6 +12,8 @@ each off by default:
   velocity servos the delay acts on the rate commands, each computed at a T1
   instant from the measurement there, in the same way: dT later, i.e. d·T/T1
   servo periods (each rate command, not only the torque law's τ(k), waits dT).
+  A cooperative robot that breaks down gets zero torque at once (its commands
+  still in the delay are dropped).
 * **Actuator limits**: ``torque_limit`` [N·m] clips each applied joint torque
   (torque plant), ``rate_limit`` [rad/s] each applied rate command (velocity
   servos). The record keeps what the controller computed (``torque_command``)
