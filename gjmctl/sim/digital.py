@@ -20,7 +20,7 @@ each off by default:
   and what the plant received (``torque_applied`` = clip(delayed command)).
 * **Sensors** (noise and encoder quantization, :mod:`gjmctl.sim.sensors`):
   the controllers see corrupted measurements, the plant and the record the
-  true state.
+  true state (the recorded μ(k) is the controller's, from its measurement).
 
 The implicit discrete-model plant (7) evaluates the law inside its own step,
 at the new state: none of these effects has a meaning there, and a
