@@ -208,7 +208,14 @@ def test_a_sweep_over_the_seed_gives_one_recorded_model_a_point():
         expected = disperse(robot.model, Spreads(**SPREADS, seed=seed))
         assert [b["mass"] for b in meta["bodies"]] == [b.applied.mass for b in expected.bodies]
         models.append(np.array([b["mass"] for b in meta["bodies"]]))
+        # The table's row holds the point's peak μ on its plant, read from its record.
+        plant_margin = np.nanmax(result.record["plant_damping_margin"])
+        assert result.row["peak_plant_damping_margin"] == plant_margin
+        assert plant_margin != result.row["peak_damping_margin"]
     assert len({tuple(m) for m in models}) == 3
+    nominal = load_scenario("sixdof_basic").with_overrides({"simulation.duration": 0.05})
+    plain = run_point(nominal, expand(nominal, {"controller.kL": "150"})[0])
+    assert np.isnan(plain.row["peak_plant_damping_margin"])  # no dispersion, no plant μ
 
 
 def test_a_velocity_servo_plant_moves_its_base_by_the_dispersed_momentum_balance():

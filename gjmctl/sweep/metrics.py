@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gjmctl.record import RunRecord, summarize
+from gjmctl.record import RunRecord, peak, summarize
 
 #: Settling band: ‖e_L‖ ≤ max(SETTLING_RELATIVE · ‖e_L(0)‖, SETTLING_ABSOLUTE).
 SETTLING_RELATIVE = 0.01
@@ -20,6 +20,7 @@ METRICS = (
     "peak_torque",
     "momentum_drift",
     "peak_damping_margin",
+    "peak_plant_damping_margin",
     "simulated_time",
     "wall_time",
 )
@@ -40,6 +41,8 @@ class SweepMetrics(NamedTuple):
     """max_k of the largest |P| or |L| component [kg·m/s, kg·m²/s]."""
     peak_damping_margin: float
     """max_k μ(k) [-]."""
+    peak_plant_damping_margin: float
+    """max_k μ(k) on the plant's dispersed model (§dispersion; NaN without a dispersion) [-]."""
     simulated_time: float
     """Last recorded time [s]."""
 
@@ -91,5 +94,6 @@ def metrics(record: RunRecord | None) -> SweepMetrics:
         peak_torque=float(np.nanmax(torque)) if np.isfinite(torque).any() else math.nan,
         momentum_drift=summary.momentum_drift,
         peak_damping_margin=summary.peak_damping_margin,
+        peak_plant_damping_margin=peak(record.channels.get("plant_damping_margin", [])),
         simulated_time=summary.simulated_time,
     )
