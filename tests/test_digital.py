@@ -152,6 +152,8 @@ def test_servo_rates_are_delayed_clipped_and_integrated_exactly():
         simulation__duration=1.0,
         digital__delay=0.5,
         digital__rate_limit=limit,
+        digital__theta_dot_noise=1e-4,  # in the commands only: the relations below still hold
+        digital__encoder_resolution=1e-5,
     )
     commanded = record["rate_command"][:-1]
     applied = np.clip(commanded, -limit, limit)
