@@ -61,6 +61,7 @@ DIGITAL_CHANNELS: dict[str, tuple[str, str, str]] = {
 }
 
 _PER_JOINT = ("theta_noise", "theta_dot_noise", "encoder_resolution", "torque_limit", "rate_limit")
+_FLOATING = ("base_pose_noise", "base_twist_noise", "object_pose_noise", "object_twist_noise")
 
 
 def check_digital(where: str, sections: dict[str, Any]) -> None:
@@ -116,9 +117,6 @@ def check_digital(where: str, sections: dict[str, Any]) -> None:
         )
 
 
-_FLOATING = ("base_pose_noise", "base_twist_noise", "object_pose_noise", "object_twist_noise")
-
-
 def _on(value: Any) -> bool:
     """Whether a ``[digital]`` value turns its effect on (not ``None``, not all zero)."""
     if value is None:
@@ -132,14 +130,12 @@ class DigitalSettings:
 
     Attributes:
         delay: Computation delay d [periods T].
-        joints: Number of joints of each robot (record order).
         torque_limit: Per-joint |τ| limit [N·m] (record order), or ``None``.
         rate_limit: Per-joint |θ̇_d| limit [rad/s] (record order), or ``None``.
         sensors: Noise and quantization of the measurements.
     """
 
     delay: float = 0.0
-    joints: tuple[int, ...] = ()
     torque_limit: np.ndarray | None = None
     rate_limit: np.ndarray | None = None
     sensors: SensorSettings = field(default_factory=SensorSettings)
@@ -189,7 +185,7 @@ def digital_settings(
             the valid lengths).
     """
     if spec is None:
-        return DigitalSettings(joints=tuple(joints))
+        return IDEAL
     values = {key: _per_joint(getattr(spec, key), key, where, joints) for key in _PER_JOINT}
     sensors = SensorSettings(
         seed=spec.seed,
@@ -201,9 +197,7 @@ def digital_settings(
         joints=tuple(joints),
         rebuild=rebuild,
     )
-    return DigitalSettings(
-        spec.delay, tuple(joints), values["torque_limit"], values["rate_limit"], sensors
-    )
+    return DigitalSettings(spec.delay, values["torque_limit"], values["rate_limit"], sensors)
 
 
 def _floating(spec: Any, kind: str, cooperative: bool) -> tuple[float, float] | None:
@@ -248,7 +242,7 @@ class DelayLine:
     def push(self, command: list[np.ndarray]) -> list[tuple[float, list[np.ndarray]]]:
         """Add the command of this instant; the (part of the period, command) the plant holds."""
         queue = self._queue
-        queue.append(command)
+        queue.append([np.array(c, dtype=float) for c in command])  # a law may reuse its arrays
         early = queue.popleft()
         late = queue[0]
         if self.fraction == 0.0:
