@@ -156,8 +156,8 @@ def sampled_spectral_radius(
     """Spectral radius of law (18)'s sampled loop at ``state`` (§sampled-linearization) [-].
 
     The loop is expected stable while it is < 1. On the damping loop alone and
-    without delay this is the bound μ < 2 of §damping-margin; with stiffness it
-    moves by about T k / K, and a one-period delay turns it into μ < 1.
+    without delay this is the bound μ < 2 of §damping-margin; stiffness adds the
+    bound T < 2K/k of one mode, and a one-period delay turns μ < 2 into μ < 1.
 
     Args:
         state: The configuration (uses J*, H*).
