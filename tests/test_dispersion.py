@@ -215,7 +215,8 @@ def test_a_sweep_over_the_seed_gives_one_recorded_model_a_point():
     assert len({tuple(m) for m in models}) == 3
     nominal = load_scenario("sixdof_basic").with_overrides({"simulation.duration": 0.05})
     plain = run_point(nominal, expand(nominal, {"controller.kL": "150"})[0])
-    assert np.isnan(plain.row["peak_plant_damping_margin"])  # no dispersion, no plant μ
+    # Without a dispersion the plant's model is the nominal one: the same μ.
+    assert plain.row["peak_plant_damping_margin"] == plain.row["peak_damping_margin"]
 
 
 def test_a_velocity_servo_plant_moves_its_base_by_the_dispersed_momentum_balance():

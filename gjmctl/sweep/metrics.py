@@ -42,7 +42,7 @@ class SweepMetrics(NamedTuple):
     peak_damping_margin: float
     """max_k μ(k) [-]."""
     peak_plant_damping_margin: float
-    """max_k μ(k) on the plant's dispersed model (§dispersion; NaN without a dispersion) [-]."""
+    """max_k μ(k) on the plant's model (§dispersion): the dispersed one's, else the same μ [-]."""
     simulated_time: float
     """Last recorded time [s]."""
 
@@ -94,6 +94,8 @@ def metrics(record: RunRecord | None) -> SweepMetrics:
         peak_torque=float(np.nanmax(torque)) if np.isfinite(torque).any() else math.nan,
         momentum_drift=summary.momentum_drift,
         peak_damping_margin=summary.peak_damping_margin,
-        peak_plant_damping_margin=peak(record.channels.get("plant_damping_margin", [])),
+        peak_plant_damping_margin=peak(record["plant_damping_margin"])
+        if "plant_damping_margin" in record.channels
+        else summary.peak_damping_margin,
         simulated_time=summary.simulated_time,
     )
