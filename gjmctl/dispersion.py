@@ -36,6 +36,7 @@ DISPERSION_CHANNELS: dict[str, tuple[str, str, str]] = {
         "-",
         "μ(k) of the controller's gains on the plant's dispersed model, docs/theory.md#dispersion",
     ),
+    "robot_plant_damping_margin": ("m", "-", "[coop] each robot's μʰ(k) on the plant's model"),
 }
 #: A nominal second moment of mass below −this × tr I_c breaks the triangle inequality.
 TRIANGLE_TOLERANCE = 1e-9
@@ -155,6 +156,15 @@ class Dispersion(NamedTuple):
         }
 
 
+def robots_meta(dispersions: list[Dispersion]) -> dict[str, Any]:
+    """A cooperative record's ``meta["dispersion"]``: the spreads, and each robot's own entry."""
+    return {
+        "distribution": DISTRIBUTION,
+        **dispersions[0].spreads._asdict(),
+        "robots": [dispersion.as_meta() for dispersion in dispersions],
+    }
+
+
 def mass_radius(body: BodyInertia) -> float:
     """ρ = √(tr I_c / 2m), the RMS distance of the body's mass from its CoM [m]."""
     return float(np.sqrt(max(np.trace(body.inertia), 0.0) / (2.0 * body.mass)))
@@ -201,7 +211,12 @@ def body_names(model: pin.Model) -> list[str]:
     return names
 
 
-def disperse(model: pin.Model, spreads: Spreads, source: str = "the model") -> Dispersion:
+def disperse(
+    model: pin.Model,
+    spreads: Spreads,
+    source: str = "the model",
+    rng: np.random.Generator | None = None,
+) -> Dispersion:
     """The model with every body's mass, CoM and inertia drawn around its own (§dispersion).
 
     The draws are 7 uniform numbers in [−1, 1] per body (base first, in joint
@@ -214,13 +229,16 @@ def disperse(model: pin.Model, spreads: Spreads, source: str = "the model") -> D
         model: The nominal model (free flyer first); not modified.
         spreads: The relative spreads (each in [0, 1)) and the seed.
         source: What the model is, for messages.
+        rng: Draw from this generator instead (the next robot of a cooperative
+            system continues the previous one's draws, :func:`dispersed_robots`).
 
     Raises:
         ModelError: A nominal inertia to disperse breaks the triangle inequality.
     """
     dispersed = model.copy()
     names = body_names(model)
-    draws = np.random.default_rng(spreads.seed).uniform(-1.0, 1.0, (len(names), DRAWS_PER_BODY))
+    rng = np.random.default_rng(spreads.seed) if rng is None else rng
+    draws = rng.uniform(-1.0, 1.0, (len(names), DRAWS_PER_BODY))
     bodies = []
     for index, (name, u) in enumerate(zip(names, draws, strict=True), start=1):
         base = index == 1
@@ -262,7 +280,9 @@ def applied_model(model: pin.Model, meta: dict[str, Any]) -> pin.Model:
     return rebuilt
 
 
-def dispersed_robot(robot: Robot, spreads: Spreads) -> tuple[Robot, Dispersion]:
+def dispersed_robot(
+    robot: Robot, spreads: Spreads, rng: np.random.Generator | None = None
+) -> tuple[Robot, Dispersion]:
     """The robot on a dispersed copy of its model (the plant's robot), and what was applied.
 
     Raises:
@@ -270,6 +290,21 @@ def dispersed_robot(robot: Robot, spreads: Spreads) -> tuple[Robot, Dispersion]:
             dispersed mass matrix is too ill-conditioned to simulate.
     """
     where = f"{robot.source} dispersed with seed {spreads.seed}"
-    dispersion = disperse(robot.model, spreads, robot.source)
+    dispersion = disperse(robot.model, spreads, robot.source, rng)
     check_conditioning(dispersion.model, where)
     return robot.with_model(dispersion.model), dispersion
+
+
+def dispersed_robots(robots: list[Robot], spreads: Spreads) -> tuple[list[Robot], list[Dispersion]]:
+    """Each robot of a cooperative system on its own dispersed model, from one seed.
+
+    Robot h's draws follow robot h − 1's from one ``numpy.random.default_rng(seed)``,
+    so robot 0's are those of a single-robot run with the same seed; every
+    robot gets its own model, also where the nominal robots share one.
+
+    Raises:
+        ModelError: As :func:`dispersed_robot`.
+    """
+    rng = np.random.default_rng(spreads.seed)
+    pairs = [dispersed_robot(robot, spreads, rng) for robot in robots]
+    return [robot for robot, _ in pairs], [dispersion for _, dispersion in pairs]

@@ -15,6 +15,8 @@ dispersion code:
   run's; a velocity-servo plant moves its base by the dispersed model's momentum balance;
 * ``plant_damping_margin`` is the law's μ on the rebuilt model;
 * a sweep over ``dispersion.seed`` gives one different, recorded model per point;
+* cooperative: each robot its own documented draws, the plant's tree the tree of the robots
+  rebuilt from the record (CRBA bit for bit), its momentum conserved, not the nominal tree's;
 * hypothesis: over spreads and seeds no invalid inertia (triangle inequalities, positive
   definiteness) is ever made.
 """
@@ -248,9 +250,58 @@ def test_bad_dispersions_are_named(overrides, message):
     assert message in str(caught.value)
 
 
-def test_a_cooperative_dispersion_is_refused_by_name():
-    with pytest.raises(ScenarioError, match=r"\[dispersion\] is for single-robot scenarios"):
-        load_scenario("coop_basic").with_overrides({"dispersion.mass": 0.1})
+@pytest.fixture(scope="module")
+def cooperative():
+    """A dispersed 1 s of coop_basic (three robots holding a disc) and its setup."""
+    setup = build(dispersed_scenario("coop_basic", 1.0, **SPREADS))
+    return setup, run(setup)
+
+
+def test_each_cooperating_robot_gets_its_own_recorded_plant(cooperative):
+    setup, record = cooperative
+    entries = record.meta["dispersion"]["robots"]
+    nominal = setup.system.system
+    # Robot h's draws follow robot h − 1's from one generator (robot 0's: a single robot's).
+    counts = [len(robot.model.inertias) - 1 for robot in nominal.robots]
+    draws = np.random.default_rng(SEED).uniform(-1.0, 1.0, (sum(counts), 7))
+    first = np.cumsum([0, *counts])
+    for h, entry in enumerate(entries):
+        prefix = ["base_"] + [""] * (counts[h] - 1)
+        spreads = np.array([SPREADS[f"{p}mass"] for p in prefix])
+        nominal_masses = np.array([b["nominal"]["mass"] for b in entry["bodies"]])
+        expected = nominal_masses * (1.0 + spreads * draws[first[h] : first[h + 1], 0])
+        np.testing.assert_allclose([b["mass"] for b in entry["bodies"]], expected, rtol=ROUNDING)
+    # The plant's tree is the tree of the robots rebuilt from the record (bit for bit).
+    rebuilt_robots = [
+        robot.with_model(rebuilt(robot, {"dispersion": entry}))
+        for robot, entry in zip(nominal.robots, entries, strict=True)
+    ]
+    tree = gjmctl.coop.assemble(rebuilt_robots, nominal.obj, nominal.grasps).model
+    plant_tree = setup.plant.system.model
+    q = record["tree_q"][-1]
+    ours = pin.crba(tree, tree.createData(), q)
+    np.testing.assert_array_equal(pin.crba(plant_tree, plant_tree.createData(), q), ours)
+    assert np.abs(ours - pin.crba(nominal.model, nominal.model.createData(), q)).max() > 1.0
+
+
+def test_the_cooperative_record_conserves_the_plant_trees_momentum(cooperative):
+    setup, record = cooperative
+    momentum = np.hstack([record["momentum_linear"], record["momentum_angular"]])
+    assert np.abs(momentum).max() < 1e-8  # the plant's: rounding (measured 8e-11)
+    nominal = setup.system.system.state_from_qv(record["tree_q"][-1], record["tree_v"][-1])
+    assert np.abs(np.concatenate(nominal.tree.momentum)).max() > 1.0  # measured 25
+    # μ of each robot's law on the plant's tree, the peak of them recorded beside the nominal.
+    per_robot = record["robot_plant_damping_margin"]
+    np.testing.assert_array_equal(record["plant_damping_margin"], per_robot.max(axis=1))
+    assert np.abs(per_robot - record["robot_damping_margin"]).max() > 1e-3
+
+
+def test_zero_spreads_reproduce_the_cooperative_run_bit_for_bit():
+    dispersed = run(build(dispersed_scenario("coop_basic", 0.3, seed=4)))
+    plain = gjmctl.run_scenario("coop_basic", simulation__duration=0.3)
+    for name, values in plain.channels.items():
+        np.testing.assert_array_equal(dispersed[name], values, err_msg=name)
+    np.testing.assert_array_equal(dispersed["plant_damping_margin"], plain["damping_margin"])
 
 
 def test_a_nominal_inertia_that_breaks_the_triangle_inequality_is_not_dispersed():

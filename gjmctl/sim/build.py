@@ -21,13 +21,14 @@ from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.faults import check_faults
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
 from gjmctl.coop.two_rate import CoopTwoRateConverter
-from gjmctl.dispersion import Spreads, dispersed_robot
+from gjmctl.dispersion import Spreads, dispersed_robot, dispersed_robots, robots_meta
 from gjmctl.exceptions import GjmctlError, ScenarioError
 from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.sim.digital import digital_settings
+from gjmctl.sim.dispersed import DispersedCoopSystem, DispersedRobotSystem
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import TargetSpec
@@ -114,7 +115,7 @@ def _single(scenario: Scenario) -> Setup:
         )
     digital = digital_settings(scenario.digital, scenario.where, [robot.n], robot.dynamics.state)
     return Setup(
-        RobotSystem(robot, None if plant_robot is robot else plant_robot),
+        RobotSystem(robot) if plant_robot is robot else DispersedRobotSystem(robot, plant_robot),
         [law],
         trajectory,
         plant,
@@ -191,31 +192,38 @@ def _cooperative(scenario: Scenario) -> Setup:
     object_pose = Pose.from_rpy(
         spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0)
     )
-    start = system.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
+    plant_system, plant_robots, meta = system, robots, scenario_meta(scenario)
+    if scenario.dispersion is not None:  # the plant's models only (§dispersion)
+        spreads = Spreads(**dataclasses.asdict(scenario.dispersion))
+        plant_robots, dispersions = dispersed_robots(robots, spreads)
+        plant_system = assemble(plant_robots, obj, system.grasps)
+        meta["dispersion"] = robots_meta(dispersions)
+    start = plant_system.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
     trajectory = _trajectory(robots[0], scenario.target, start.tree.frame_pose, None)
     period = simulation.period
-    laws = [
-        DistributedLaw(
-            system, h, _law(scenario, robots[h], trajectory), shares[h], damping=spec.damping
-        )
-        for h in range(count)
-    ]
-    meta = scenario_meta(scenario)
+    laws = _distributed_laws(scenario, system, robots, trajectory, shares)
+    plant_laws = (  # the same laws on the plant's tree: their μ is the plant's
+        laws
+        if plant_system is system
+        else _distributed_laws(scenario, plant_system, plant_robots, trajectory, shares)
+    )
     if simulation.plant == "torque":
         for key in ("observer_time_constant", "object_wrench"):
             if getattr(spec, key) is not None:
                 raise ScenarioError(
                     f"{scenario.where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
                 )
-        plant: Any = CoopTorquePlant(system, max_step=simulation.max_step or period)
+        plant: Any = CoopTorquePlant(plant_system, max_step=simulation.max_step or period)
         controllers: list[Controller] = list(laws)
     else:
-        controllers, plant = _velocity_servo(scenario, system, laws, bool(faults))
+        controllers, plant = _velocity_servo(scenario, plant_system, laws, bool(faults))
         meta["observer_time_constant"] = spec.observer_time_constant or 1.0
         meta["object_wrench"] = plant.object_wrench.tolist()
     digital = digital_settings(scenario.digital, scenario.where, [r.n for r in robots], None)
     return Setup(
-        CoopRobotsSystem(system, shares, faults),
+        CoopRobotsSystem(system, shares, faults)
+        if plant_system is system
+        else DispersedCoopSystem(system, shares, faults, plant_system, plant_laws),
         controllers,
         trajectory,
         plant,
@@ -226,6 +234,18 @@ def _cooperative(scenario: Scenario) -> Setup:
         simulation.rate_period if simulation.plant == "velocity_servo" else None,
         digital=digital,
     )
+
+
+def _distributed_laws(
+    scenario: Scenario, system: Any, robots: list[Robot], trajectory: Trajectory, shares: list
+) -> list[DistributedLaw]:
+    """Robot h's law (18) or (38) with its distributed GJM (45)(46) on ``system``, for each h."""
+    return [
+        DistributedLaw(
+            system, h, _law(scenario, robot, trajectory), shares[h], damping=scenario.coop.damping
+        )
+        for h, robot in enumerate(robots)
+    ]
 
 
 def _velocity_servo(

@@ -232,8 +232,8 @@ def _stepper(
             for h, (c, m) in enumerate(zip(controllers, measurements, strict=True))
         ]
         plant_margins = [  # μ of the same gains on the plant's dispersed model (§dispersion)
-            _margin(c, m, period)
-            for c, m in zip(controllers, system.plant_measurements(measured), strict=False)
+            np.nan if h in broken else _margin(c, m, period)
+            for h, (c, m) in enumerate(system.on_plant(measured, controllers))
         ]
         values = StepValues(outputs, torques, applied, rates, margins, estimates, plant_margins)
         row = system.row(t, measured, target, values)

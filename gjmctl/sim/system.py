@@ -81,25 +81,18 @@ class StepValues(NamedTuple):
     estimates: np.ndarray | None
     """Each robot's observer estimate f̂ʰ(k), shape (m, 6), or ``None``."""
     plant_margins: list[float]
-    """μ(k) of each controller on the plant's (dispersed) model; empty without a dispersion."""
+    """μ(k) of each robot on the plant's dispersed model (§dispersion); empty without one."""
 
 
 class RobotSystem:
     """One free-floating robot with one controller.
 
-    With a dispersion (§dispersion) the controller measures with the nominal
-    ``robot`` and the plant simulates ``plant_robot``: the record's momentum
-    and CoM are then the plant's (the conserved ones), and it adds the
-    channels of :data:`~gjmctl.dispersion.DISPERSION_CHANNELS`.
-
     Args:
-        robot: The robot (the controller's model).
-        plant_robot: The same robot on the plant's dispersed model, or ``None``.
+        robot: The robot.
     """
 
-    def __init__(self, robot: Robot, plant_robot: Robot | None = None) -> None:
+    def __init__(self, robot: Robot) -> None:
         self.robot = robot
-        self.plant_robot = plant_robot
         self.count = 1
         self.n = robot.n
         self.locked: frozenset[int] = frozenset()
@@ -128,11 +121,9 @@ class RobotSystem:
         """The one controller sees the whole state."""
         return [measured]
 
-    def plant_measurements(self, measured: State) -> list[State]:
-        """The state on the plant's dispersed model at the same q, v (none without a dispersion)."""
-        if self.plant_robot is None:
-            return []
-        return [self.plant_robot.dynamics.state(measured.q, measured.v)]
+    def on_plant(self, measured: State, controllers: list) -> list[tuple[Any, State]]:
+        """(law, measurement) pairs whose μ is the plant model's (§dispersion): none here."""
+        return []
 
     def stack(self, commands: list[np.ndarray]) -> np.ndarray:
         """The plant's command: the one robot's."""
@@ -147,10 +138,8 @@ class RobotSystem:
         pose = measured.frame_pose
         singular = measured.singularity
         base = measured.base_pose
-        physical = measured if self.plant_robot is None else self.plant_measurements(measured)[0]
-        momentum = physical.momentum
+        momentum = measured.momentum
         error = pose_error(pose.rotation, pose.position, target.rotation, target.position)
-        extra = {"plant_damping_margin": values.plant_margins[0]} if values.plant_margins else {}
         return {
             "time": t,
             "q": measured.q,
@@ -169,12 +158,11 @@ class RobotSystem:
             "damping_margin": values.margins[0],
             "momentum_linear": momentum.linear,
             "momentum_angular": momentum.angular,
-            "center_of_mass": physical.center_of_mass,
+            "center_of_mass": measured.center_of_mass,
             "gjm_determinant": (singular.determinant,),
             "gjm_min_singular": (singular.smallest_singular_value,),
             "base_position": base.translation,
             "base_rotation": base.rotation,
-            **extra,
         }
 
 
@@ -207,6 +195,8 @@ class CoopRobotsSystem:
         self.locked: set[int] = set()
         self._object_wrench = np.zeros(6)
         self._last: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.physical = system
+        """The tree whose branches' momenta give the observed wrench (the plant's)."""
 
     def begin(self, plant: Any) -> None:
         """Start a run: no robot broken or locked yet."""
@@ -236,8 +226,8 @@ class CoopRobotsSystem:
         """Robot h sees the object (pose, twist) and its own joints only."""
         return [measure(measured, h) for h in range(self.count)]
 
-    def plant_measurements(self, measured: CoopState) -> list:
-        """None: a cooperative plant is never dispersed."""
+    def on_plant(self, measured: CoopState, controllers: list) -> list[tuple[Any, Any]]:
+        """(law, measurement) pairs whose μ is the plant model's (§dispersion): none here."""
         return []
 
     def stack(self, commands: list[np.ndarray]) -> np.ndarray:
@@ -349,7 +339,7 @@ class CoopRobotsSystem:
         momenta = np.array(
             [
                 np.concatenate(branch.robot.dynamics.state(q, v).momentum)
-                for branch, q, v in zip(self.system.branches, qs, vs, strict=True)
+                for branch, q, v in zip(self.physical.branches, qs, vs, strict=True)
             ]
         )
         last, self._last = self._last, (t, momenta, centre.copy())

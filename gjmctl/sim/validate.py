@@ -14,7 +14,7 @@ law's own gains, all it needs of them), and the sizes that keep a run bounded:
 * at most :data:`MAX_ROBOTS` cooperating robots;
 * ``dense_samples`` only on a single robot's held-torque plant, at most
   :data:`MAX_DENSE_SAMPLES`;
-* ``[dispersion]`` spreads below 1, a single robot, not on the discrete-model plant.
+* ``[dispersion]`` spreads below 1, not on the discrete-model plant.
 
 Each failure is a :class:`~gjmctl.exceptions.ScenarioError` naming the file
 (or the override) and the ``[section] key``.
@@ -94,11 +94,6 @@ def _check_dispersion(where: str, sections: dict[str, Any]) -> None:
             f"{where}: [dispersion] needs plant = 'torque' or 'velocity_servo': the discrete "
             "model (7) evaluates the law on its own states, so the controller would see the "
             "dispersed model"
-        )
-    if "coop" in sections:
-        raise ScenarioError(
-            f"{where}: [dispersion] is for single-robot scenarios; a [coop] run cannot disperse "
-            "its robots' inertias yet"
         )
 
 
