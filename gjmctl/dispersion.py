@@ -9,7 +9,8 @@ of what it applied. Every dispersed body is physically valid by construction:
 a positive mass, and an inertia whose principal moments keep the triangle
 inequalities (its second moments of mass stay non-negative), positive
 definite where the nominal one is. :func:`dispersed_robot` puts a robot on
-the dispersed model (the plant's robot; the controller keeps the nominal one).
+the dispersed model (the plant's robot; the controller keeps the nominal one),
+:func:`dispersed_robots` each robot of a cooperative system on its own.
 """
 
 from __future__ import annotations
@@ -103,11 +104,9 @@ class BodyDispersion(NamedTuple):
     """The model's values."""
     applied: BodyInertia
     """The values the dispersed model has."""
-    draws: np.ndarray
-    """The uniform numbers u in [−1, 1] drawn for it, shape (7,) (:data:`DRAWS_PER_BODY`)."""
 
     def relative(self) -> dict[str, Any]:
-        """The applied deviations in units of their spreads' bounds (each within ±spread).
+        """The applied relative deviations, each within ± its spread.
 
         ``mass``: m'/m − 1; ``com``: (c' − c)/ρ per coordinate; ``inertia``:
         λ'_i/λ_i − 1 of the nominal principal moments λ_i (0 where λ_i = 0).
@@ -256,12 +255,14 @@ def disperse(
             inertia=inertia,
         )
         dispersed.inertias[index] = applied.to_pin()
-        bodies.append(BodyDispersion(name, model.names[index], index, nominal, applied, u))
+        bodies.append(BodyDispersion(name, model.names[index], index, nominal, applied))
     return Dispersion(dispersed, tuple(bodies), spreads)
 
 
 def applied_model(model: pin.Model, meta: dict[str, Any]) -> pin.Model:
     """The dispersed model rebuilt from a record's ``meta["dispersion"]`` on the nominal model.
+
+    For robot h of a cooperative record, pass ``meta["dispersion"]["robots"][h]``.
 
     Raises:
         ModelError: The bodies do not match the model's joints.
