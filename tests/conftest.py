@@ -17,6 +17,24 @@ SATELLITE = gjmctl.BaseBody(mass=2000.0, inertia=(1933.0, 1936.0, 2537.0), size=
 ROBOT_NAMES = ("sixdof", "planar3", "ur5", "panda")
 #: Random configurations per robot in the property tests.
 SAMPLES = 50
+#: A short scenario on robot A with the paper's gains (law (18)), for tests that edit one key.
+SIXDOF_SCENARIO = """
+[robot]
+model = "sixdof"
+[initial]
+theta = [-0.5, -1.0, 2.0, 0.0, 0.57, 0.0]
+[target]
+theta = [0.5, -0.6, 1.6, 0.0, 0.57, 0.0]
+[controller]
+law = "transpose"
+kL = 150.0
+kA = 150.0
+KL = [300.0, 150.0, 600.0]
+KA = [10.0, 10.0, 50.0]
+[simulation]
+period = 0.01
+duration = 1.0
+"""
 
 
 @functools.cache

@@ -21,6 +21,7 @@ from gjmctl.sim import run_scenario
 from gjmctl.sim.build import DEFAULT_BASE
 from gjmctl.sim.spec import parse_scenario
 from gjmctl.trajectory import StationaryTarget, StraightLine
+from tests.conftest import SIXDOF_SCENARIO
 
 THETA = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.6, 0.8])
 #: Gains that suit the Panda at T = 0.01 s (μ = 0.30 at THETA without D).
@@ -210,14 +211,14 @@ def test_zero_joint_damping_leaves_a_run_unchanged():
 )
 def test_bad_joint_damping_is_a_scenario_error(value: str, message: str):
     """Each bad value is refused once, naming the scenario and the key."""
-    text = SIXDOF.replace("kA = 150.0", f"kA = 150.0\njoint_damping = {value}")
+    text = SIXDOF_SCENARIO.replace("kA = 150.0", f"kA = 150.0\njoint_damping = {value}")
     with pytest.raises(ScenarioError, match="joint_damping") as caught:
         run_scenario(parse_scenario(text), simulation__duration=0.01)
     assert message in str(caught.value)
 
 
 def test_the_inverse_law_refuses_joint_damping():
-    text = SIXDOF.replace('law = "transpose"', 'law = "inverse"').replace(
+    text = SIXDOF_SCENARIO.replace('law = "transpose"', 'law = "inverse"').replace(
         "kA = 150.0", "kA = 150.0\njoint_damping = 1.0"
     )
     with pytest.raises(ScenarioError, match=r"\['joint_damping'\] do not apply to law = 'inverse'"):
@@ -227,25 +228,6 @@ def test_the_inverse_law_refuses_joint_damping():
 def test_joint_damping_matrix_refuses_a_matrix_in_python():
     with pytest.raises(GainError, match="joint_damping must be a number >= 0 or a list of 7"):
         TransposeLaw(panda(), **GAINS, joint_damping=np.eye(7))
-
-
-SIXDOF = """
-[robot]
-model = "sixdof"
-[initial]
-theta = [-0.5, -1.0, 2.0, 0.0, 0.5707963267948966, 0.0]
-[target]
-theta = [0.5, -0.6, 1.6, 0.0, 0.5707963267948966, 0.0]
-[controller]
-law = "transpose"
-kL = 150.0
-kA = 150.0
-KL = [300.0, 150.0, 600.0]
-KA = [10.0, 10.0, 50.0]
-[simulation]
-period = 0.01
-duration = 1.0
-"""
 
 
 def test_a_cooperative_scenario_takes_joint_damping():

@@ -10,24 +10,9 @@ import gjmctl
 from gjmctl.exceptions import ScenarioError
 from gjmctl.sim import build
 from gjmctl.sim.spec import bundled_scenarios, load_scenario, parse_scenario
+from tests.conftest import SIXDOF_SCENARIO
 
-MINIMAL = """
-[robot]
-model = "sixdof"
-[initial]
-theta = [-0.5, -1.0, 2.0, 0.0, 0.57, 0.0]
-[target]
-theta = [0.5, -0.6, 1.6, 0.0, 0.57, 0.0]
-[controller]
-law = "transpose"
-kL = 150.0
-kA = 150.0
-KL = [300.0, 150.0, 600.0]
-KA = [10.0, 10.0, 50.0]
-[simulation]
-period = 0.01
-duration = 1.0
-"""
+MINIMAL = SIXDOF_SCENARIO
 
 
 def write(tmp_path, text):
