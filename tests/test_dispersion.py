@@ -325,7 +325,8 @@ def valid(inertia: np.ndarray) -> bool:
     return moments.min() > 0.0 and moments[2] <= moments[0] + moments[1] + slack
 
 
-@settings(max_examples=60, deadline=None)
+# Derandomized (as tests/fuzz.py's ci profile): the same examples on every run.
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)
 @given(
     st.sampled_from(sorted(ROBOTS)),
     st.tuples(*[spread] * 6),
@@ -357,7 +358,7 @@ def inertias(draw):
     return rotation @ np.diag(seconds.sum() - seconds) @ rotation.T
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
 @given(inertias(), st.tuples(*[st.floats(1e-3, 2.0)] * 3))
 def test_scaled_second_moments_never_break_the_triangle_inequalities(inertia, factors):
     scaled = scale_second_moments(inertia, np.array(factors), "a test body")
