@@ -39,15 +39,16 @@ class DispersedRobotSystem(RobotSystem):
     def __init__(self, robot: Robot, plant_robot: Robot) -> None:
         super().__init__(robot)
         self.plant_robot = plant_robot
+        self._last: tuple[State, State] | None = None
 
     def on_plant(self, measured: State, controllers: list) -> list[tuple[Any, State]]:
         """The controller and the state on the plant's model at the same q, v."""
-        return [(controllers[0], self.plant_robot.dynamics.state(measured.q, measured.v))]
+        return [(controllers[0], self._plant_state(measured))]
 
     def row(self, t: float, measured: State, target: Target, values: StepValues) -> dict:
         """The nominal row with the plant's momentum, CoM and μ (module doc)."""
         row = super().row(t, measured, target, values)
-        plant = self.plant_robot.dynamics.state(measured.q, measured.v)
+        plant = self._plant_state(measured)
         momentum = plant.momentum
         row.update(
             momentum_linear=momentum.linear,
@@ -56,6 +57,13 @@ class DispersedRobotSystem(RobotSystem):
             plant_damping_margin=values.plant_margins[0],
         )
         return row
+
+    def _plant_state(self, measured: State) -> State:
+        """The plant model's state at the measured q, v, made once per step for μ and the row."""
+        # Kept speed trick: one dynamics pass less a step, 9 % of sixdof_dispersed's run time.
+        if self._last is None or self._last[0] is not measured:
+            self._last = (measured, self.plant_robot.dynamics.state(measured.q, measured.v))
+        return self._last[1]
 
 
 class DispersedCoopSystem(CoopRobotsSystem):
