@@ -297,7 +297,7 @@ def _add_sweep_command(commands: argparse._SubParsersAction) -> None:
 
 
 def _design(arguments: argparse.Namespace) -> int:
-    from gjmctl.design.dispersed import run_dispersed_design
+    from gjmctl.design.dispersed_command import run_dispersed_design
     from gjmctl.exceptions import DivergenceError
 
     try:
@@ -309,7 +309,7 @@ def _design(arguments: argparse.Namespace) -> int:
 
 
 def _add_design_command(commands: argparse._SubParsersAction) -> None:
-    from gjmctl.design.dispersed import add_design_arguments
+    from gjmctl.design.dispersed_command import add_design_arguments
 
     design = commands.add_parser(
         "design", help="choose T and the gains from mu along a scenario's motion"

@@ -21,7 +21,8 @@ import pytest
 
 import gjmctl
 from gjmctl.__main__ import main
-from gjmctl.design.dispersed import design_dispersed, report
+from gjmctl.design.dispersed import design_dispersed
+from gjmctl.design.dispersed_command import report
 from gjmctl.exceptions import DivergenceError, ScenarioError
 from gjmctl.sim import load_scenario
 from gjmctl.sweep import expand, run_point
@@ -89,3 +90,22 @@ def test_the_command_prints_the_answer_and_refuses_a_scenario_without_one(result
     # The command goes through the same function (it refuses before any run).
     assert main(["design", "sixdof_basic", "--dispersion", "2"]) == 2
     assert "needs a [dispersion] section" in capsys.readouterr().err
+    assert main(["design", "sixdof_dispersed", "--dispersion-figure", "mu.png"]) == 2
+    assert "--dispersion-figure FIG needs --dispersion N" in capsys.readouterr().err
+
+
+def test_the_figure_draws_every_models_mu_and_names_the_worst(result, tmp_path):
+    from gjmctl.viz.dispersion_plot import plot_dispersed_design
+
+    path = tmp_path / "dispersion.png"
+    figure = plot_dispersed_design(result, path)
+    assert path.stat().st_size > 10_000
+    margins = figure.axes[0]
+    lines = {line.get_label(): line for line in margins.get_lines()}
+    worst = lines[f"worst: seed {result.worst.seed}"]
+    np.testing.assert_array_equal(worst.get_ydata(), result.worst.profile.damping_margin)
+    np.testing.assert_array_equal(
+        lines["nominal model"].get_ydata(), result.nominal.profile.damping_margin
+    )
+    drawn = [line for line in margins.get_lines() if len(line.get_ydata()) > 2]
+    assert len(drawn) == len(SEEDS) + 1  # every sample and the nominal model

@@ -11,14 +11,12 @@ the smallest of them, its model named as the worst sample.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from pathlib import Path
 from typing import NamedTuple
 
-from gjmctl.design import command
 from gjmctl.design.bounds import DEFAULT_MARGIN, MARGIN_LIMIT, Boundary, Design, boundaries
-from gjmctl.design.motion import motion_profile, sample
+from gjmctl.design.motion import MotionProfile, motion_profile, sample
 from gjmctl.design.suggest import SAMPLES, ScenarioDesign, design_scenario
 from gjmctl.dispersion import Spreads, dispersed_robot
 from gjmctl.exceptions import ScenarioError
@@ -34,6 +32,8 @@ class SampledModel(NamedTuple):
 
     seed: int
     """Its ``[dispersion] seed``."""
+    profile: MotionProfile
+    """μ and the frozen loops of its model along the nominal motion."""
     design: Design
     """Its μ, radius and boundaries at the scenario's T with the nominal gains."""
 
@@ -140,58 +140,7 @@ def design_dispersed(
     for seed in seeds:
         robot, _ = dispersed_robot(setup.robot, spreads._replace(seed=seed))
         profile = motion_profile(robot, setup.controller, motion, period)
-        results.append(SampledModel(seed, boundaries(profile, period, design.delay, margin)))
+        results.append(
+            SampledModel(seed, profile, boundaries(profile, period, design.delay, margin))
+        )
     return DispersedDesign(nominal, tuple(results))
-
-
-def report(result: DispersedDesign) -> list[str]:
-    """The lines ``gjmctl design --dispersion N`` prints."""
-    worst, largest, suggested = result.worst, result.largest, result.suggested
-    design = result.nominal.design
-    verdict = "keep" if result.keeps_margin else "do not keep"
-    return [
-        f"  dispersion: T = {design.period:g} s and these gains {verdict} mu < 2 for all "
-        f"{len(result.samples)} sampled models (peak mu {result.peak_damping_margin:.3f})",
-        f"  worst sample: seed {worst.seed}, peak mu {worst.design.peak_damping_margin:.3f} at "
-        f"t = {worst.design.peak_time:.2f} s; used: {worst.design.bound}",
-        f"  largest T for all {largest.period:.4g} s (s {largest.scale:.4g}); suggested, "
-        f"margin {design.margin:g}: T {suggested.period:.4g} s or s {suggested.scale:.4g}",
-    ]
-
-
-def add_design_arguments(parser: argparse.ArgumentParser) -> None:
-    """The arguments of ``gjmctl design`` (:mod:`gjmctl.design.command`) and ``--dispersion N``."""
-    command.add_design_arguments(parser)
-    parser.add_argument(
-        "--dispersion",
-        type=int,
-        metavar="N",
-        help="also answer for N models sampled from the scenario's [dispersion] (seeds "
-        "seed .. seed+N-1)",
-    )
-
-
-def run_dispersed_design(arguments: argparse.Namespace) -> None:
-    """``gjmctl design`` (:func:`~gjmctl.design.command.run_design`), and :func:`report` after.
-
-    The report is for ``--dispersion N`` sampled models, and only with it.
-
-    Raises:
-        ScenarioError: The scenario has no ``[dispersion]`` or N < 1 (before any run).
-    """
-    if arguments.dispersion is None:
-        command.run_design(arguments)
-        return
-    scenario = load_scenario(arguments.scenario)
-    sampled_spreads(scenario)
-    check_models(arguments.dispersion)
-    command.run_design(arguments)
-    result = design_dispersed(
-        scenario,
-        arguments.dispersion,
-        arguments.margin,
-        arguments.delay,
-        arguments.duration,
-    )
-    for line in report(result):
-        print(line)
