@@ -8,19 +8,16 @@ each on first use, a few NumPy or Pinocchio calls apiece; a
 :class:`DynamicsPass` gets them all from one call of the compiled
 ``gjmctl._native.PeriodDynamics`` (native/period_dynamics.cpp: one CRBA, one
 RNEA, the frame Jacobian and the same products in Eigen), which writes them
-into one buffer, and hands out :class:`PassedState` s that read each quantity
-from that buffer when it is first asked for.
+into one buffer, and hands out :class:`PassedState` s whose quantities are
+views of that buffer.
 """
 
 from __future__ import annotations
 
-from functools import cached_property
-from typing import Any
-
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.dynamics import FramePose, Momentum, SingularityMeasures, State, _Centroidal, _measures
+from gjmctl.dynamics import FramePose, Momentum, State, _Centroidal, _measures
 from gjmctl.exceptions import ModelError
 from gjmctl.native import compiled, model_arrays, warn_missing
 
@@ -63,8 +60,6 @@ class DynamicsPass:
         self._model, self._data, self._frame_id, self._rows = model, data, frame_id, rows
         self._name = name
         self._compiled = None
-        self._slots: dict[str, tuple[slice, tuple[int, ...]]] = {}
-        self._size = 0
         if compiled is None:
             warn_missing()
             return
@@ -78,12 +73,13 @@ class DynamicsPass:
             )
         except ValueError as error:
             raise ModelError(f"the compiled dynamics cannot hold {name}: {error}") from error
-        # Each quantity's slice of the output buffer and its shape.
-        self._slots = {
-            slot: (slice(start, start + int(np.prod(shape))), shape)
-            for slot, start, shape in self._compiled.layout
-        }
-        self._size = self._compiled.size
+        layout = self._compiled.layout
+        if tuple(slot[0] for slot in layout) != PASS_QUANTITIES:
+            raise ModelError(
+                f"the compiled module's dynamics pass gives {[slot[0] for slot in layout]}, "
+                f"not {list(PASS_QUANTITIES)}: reinstall gjmctl (pip install --force-reinstall "
+                "--no-deps gjmctl)"
+            )
         self._check()
 
     def __reduce__(self) -> tuple[type, tuple]:
@@ -106,14 +102,12 @@ class DynamicsPass:
         model = self._model
         if self._compiled is None:
             return State(model, self._data, self._frame_id, self._rows, q, v, theta_dot)
-        buffer = np.empty(self._size)
         if v is not None:
-            self._compiled.at(q, v, buffer)
+            views = self._compiled.at(q, v)
         else:
             rates = np.zeros(model.nv - 6) if theta_dot is None else theta_dot
-            self._compiled.at_zero_momentum(q, rates, buffer)
-        buffer.setflags(write=False)  # so is every quantity: they are views of it
-        return PassedState(q, buffer, self._slots)
+            views = self._compiled.at_zero_momentum(q, rates)
+        return PassedState(q, views)
 
     def _check(self) -> None:
         """Compare the compiled pass with the Python state at a random state.
@@ -150,74 +144,79 @@ class DynamicsPass:
                 )
 
 
-class _FromPass:
-    """A quantity of a :class:`PassedState`: its view of the pass's buffer, made on first use."""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    def __get__(self, state: PassedState | None, owner: type) -> Any:
-        if state is None:
-            return self
-        value = state._part(self.name.lstrip("_"))
-        state.__dict__[self.name] = value  # found first next time, as a cached_property's value
-        return value
+#: The quantities of ``PeriodDynamics.layout``, in its order (checked when a pass is made).
+PASS_QUANTITIES = (
+    "v",
+    "mass_matrix",
+    "frame_rotation",
+    "frame_position",
+    "frame_jacobian",
+    "coupling",
+    "gjm",
+    "reduced_inertia",
+    "nonlinear_effects",
+    "reduced_bias",
+    "frame_twist",
+    "center_of_mass",
+    "momentum_linear",
+    "momentum_angular",
+    "kinetic_energy",
+    "singular_values",
+    "determinant",
+)
 
 
 class PassedState(State):
     """A :class:`State` whose quantities all come from one compiled pass.
 
     The pass wrote them into one read-only buffer; each quantity is a view of
-    it, made the first time it is asked for, so a state whose caller wants J*
-    alone pays for J* alone. Same attributes and values as the Python state
-    (tested in ``tests/test_native.py``); it never touches the robot's
-    ``pin.Data``, so :class:`State`'s initializer (which does) is not called.
+    it (made by the compiled module), all in place from the start
+    (:class:`State` would compute them on first use). Same attributes and
+    values as the Python state (tested in ``tests/test_native.py``); it never
+    touches the robot's ``pin.Data``, so :class:`State`'s initializer (which
+    does) is not called.
 
     Args:
         q: Configuration, shape (nq,) (copied).
-        buffer: What ``PeriodDynamics.at`` wrote.
-        slots: Each quantity's slice of ``buffer`` and its shape.
+        views: What ``PeriodDynamics.at`` returns: the views, in
+            :data:`PASS_QUANTITIES` order.
     """
 
-    v = _FromPass()
-    mass_matrix = _FromPass()
-    _frame_jacobian = _FromPass()
-    coupling = _FromPass()
-    gjm = _FromPass()
-    reduced_inertia = _FromPass()
-    nonlinear_effects = _FromPass()
-    reduced_bias = _FromPass()
-    frame_twist = _FromPass()
-
-    def __init__(
-        self, q: np.ndarray, buffer: np.ndarray, slots: dict[str, tuple[slice, tuple[int, ...]]]
-    ) -> None:
-        self.q = q = np.array(q, dtype=float)
+    def __init__(self, q: np.ndarray, views: list[np.ndarray]) -> None:
+        (
+            v,
+            mass,
+            rotation,
+            position,
+            jacobian,
+            coupling,
+            gjm,
+            reduced_inertia,
+            bias,
+            reduced_bias,
+            twist,
+            center,
+            linear,
+            angular,
+            energy,
+            singular_values,
+            determinant,
+        ) = views
+        q = np.array(q, dtype=float)
         q.setflags(write=False)
-        self._buffer, self._slots = buffer, slots
-
-    def _part(self, name: str) -> np.ndarray:
-        """The view of quantity ``name`` in the buffer."""
-        where, shape = self._slots[name]
-        return self._buffer[where].reshape(shape)
-
-    @cached_property
-    def frame_pose(self) -> FramePose:
-        """Pose (A_E, p_E) of the controlled frame in I."""
-        return FramePose(self._part("frame_rotation"), self._part("frame_position"))
-
-    @cached_property
-    def _centroidal(self) -> _Centroidal:
-        """CoM and momentum about the inertial origin (the pass's, from M v)."""
-        momentum = Momentum(self._part("momentum_linear"), self._part("momentum_angular"))
-        return _Centroidal(self._part("center_of_mass"), momentum)
-
-    @cached_property
-    def kinetic_energy(self) -> float:
-        """Kinetic energy ½ vᵀ M v [J]."""
-        return float(self._part("kinetic_energy")[0])
-
-    @cached_property
-    def singularity(self) -> SingularityMeasures:
-        """Determinant, smallest singular value and manipulability of J* (§singularity-measures)."""
-        return _measures(self._part("singular_values"), self._part("determinant")[0])
+        self.__dict__.update(  # where functools.cached_property finds its values first
+            q=q,
+            v=v,
+            mass_matrix=mass,
+            frame_pose=FramePose(rotation, position),
+            _frame_jacobian=jacobian,
+            coupling=coupling,
+            gjm=gjm,
+            reduced_inertia=reduced_inertia,
+            nonlinear_effects=bias,
+            reduced_bias=reduced_bias,
+            frame_twist=twist,
+            _centroidal=_Centroidal(center, Momentum(linear, angular)),
+            kinetic_energy=float(energy[0]),
+            singularity=_measures(singular_values, determinant[0]),
+        )

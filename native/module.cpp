@@ -6,12 +6,34 @@
 #include "period_dynamics.hpp"
 
 #include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 namespace py = pybind11;
 
 namespace {
+
+/// The quantities of ``pass`` at one state, computed by ``fill`` into one new buffer, as
+/// read-only NumPy views of it (one per slot of the layout, in its order).
+template <class Fill>
+py::list views(const gjmctl::PeriodDynamics& pass, Fill fill) {
+  py::array_t<double> buffer(pass.size());
+  fill(Eigen::Map<Eigen::VectorXd>(buffer.mutable_data(), pass.size()));
+  py::detail::array_proxy(buffer.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  constexpr py::ssize_t item = sizeof(double);
+  py::list out;
+  for (const gjmctl::Slot& slot : pass.layout()) {
+    const double* start = buffer.data() + slot.offset;
+    if (slot.vector) {  // the views inherit the buffer's flags: read-only
+      out.append(py::array_t<double>({slot.rows}, {item}, start, buffer));
+    } else {
+      out.append(py::array_t<double>({slot.rows, slot.cols}, {slot.cols * item, item}, start,
+                                     buffer));
+    }
+  }
+  return out;
+}
 
 gjmctl::ModelArrays arrays(std::vector<std::string> kinds, std::vector<int> parents,
                            std::vector<Eigen::Vector3d> axes,
@@ -101,10 +123,20 @@ PYBIND11_MODULE(_native, module) {
             return slots;
           },
           "(name, offset, shape) of each quantity in the output buffer (C order).")
-      .def_property_readonly("size", &PeriodDynamics::size, "Values in the output buffer.")
-      .def("at", &PeriodDynamics::at, py::arg("q"), py::arg("v"), py::arg("out").noconvert(),
-           "The quantities at (q, v), written into ``out`` (a float64 vector of ``size``).")
-      .def("at_zero_momentum", &PeriodDynamics::at_zero_momentum, py::arg("q"),
-           py::arg("theta_dot"), py::arg("out").noconvert(),
-           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
+      .def(
+          "at",
+          [](PeriodDynamics& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v) {
+            return views(self, [&](Eigen::Ref<Eigen::VectorXd> out) { self.at(q, v, out); });
+          },
+          py::arg("q"), py::arg("v"),
+          "The quantities at (q, v): read-only views of one buffer, in the layout's order.")
+      .def(
+          "at_zero_momentum",
+          [](PeriodDynamics& self, const gjmctl::VectorRef& q,
+             const gjmctl::VectorRef& theta_dot) {
+            return views(self,
+                         [&](Eigen::Ref<Eigen::VectorXd> out) { self.at_zero_momentum(q, theta_dot, out); });
+          },
+          py::arg("q"), py::arg("theta_dot"),
+          "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
 }

@@ -100,7 +100,7 @@ def test_a_compiled_state_reads_everything_from_one_read_only_buffer():
     robot = robot_named("sixdof")
     state = robot.state(np.full(6, 0.3), np.full(6, 0.1))
     assert isinstance(state, PassedState)
-    buffer = state._buffer
+    buffer = state.v.base
     quantities = {
         "v": state.v,
         "mass_matrix": state.mass_matrix,
@@ -138,12 +138,12 @@ def test_a_pass_that_disagrees_with_pinocchio_is_refused(monkeypatch):
         def __init__(self, **arrays):
             self._inner = real(**arrays)
 
-            self.layout, self.size = self._inner.layout, self._inner.size
+            self.layout = self._inner.layout
 
-        def at(self, q, v, out):
-            self._inner.at(q, v, out)
-            start, shape = next(slot[1:] for slot in self.layout if slot[0] == "gjm")
-            out[start : start + np.prod(shape)] *= 1.0 + 1e-6  # J*
+        def at(self, q, v):
+            views = self._inner.at(q, v)
+            views[6] = views[6] * (1.0 + 1e-6)  # J*
+            return views
 
     module = type("Module", (), {"PeriodDynamics": Skewed, "PINOCCHIO_VERSION": "0.0.0"})
     monkeypatch.setattr(gjmctl.period_dynamics, "compiled", module)
