@@ -186,16 +186,7 @@ def _run(arguments: argparse.Namespace) -> int:
             return INTERRUPTED
     summary = summarize(record)
     print(f"{scenario.name}: {record.meta['status']}, record {output}")
-    print(
-        f"  final |e_L| {summary.final_position_error:.3e} m, "
-        f"|e_A| {summary.final_orientation_error:.3e}"
-    )
-    print(f"  peak |tau| {np.array2string(summary.peak_torque, precision=2)} N·m")
-    print(
-        f"  momentum drift {summary.momentum_drift:.2e}, CoM drift {summary.com_drift:.2e} m, "
-        f"peak mu {summary.peak_damping_margin:.3f}"
-    )
-    print(f"  wall time {summary.wall_time:.2f} s, {summary.real_time_factor:.1f}x real time")
+    print("\n".join(summary.lines()))
     return 0
 
 

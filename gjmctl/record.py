@@ -240,7 +240,10 @@ class RunSummary(NamedTuple):
     final_orientation_error: float
     """‖e_A‖ at the last step [-]."""
     peak_torque: np.ndarray
-    """max_k |τ_i(k)| per joint, shape (n,) [N·m]."""
+    """max_k |τ_i(k)| of the commanded torque per joint, shape (n,) [N·m]."""
+    peak_applied_torque: np.ndarray
+    """max_k |τ_i(k)| of the torque the plant received (after a delay or limits), per
+    joint, shape (n,); NaN for a joint that received none (velocity servos, locked) [N·m]."""
     momentum_drift: float
     """max_k of the largest |P| or |L| component [kg·m/s, kg·m²/s]."""
     com_drift: float
@@ -257,12 +260,28 @@ class RunSummary(NamedTuple):
         """Simulated seconds per wall-clock second."""
         return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
 
+    def lines(self) -> list[str]:
+        """The summary as ``gjmctl run`` prints it (the applied torque where it differs)."""
+        torque = f"  peak |tau| {np.array2string(self.peak_torque, precision=2)} N·m"
+        applied = self.peak_applied_torque
+        if np.isfinite(applied).any() and not np.allclose(applied, self.peak_torque):
+            torque += f" commanded, {np.array2string(applied, precision=2)} N·m applied"
+        return [
+            f"  final |e_L| {self.final_position_error:.3e} m, "
+            f"|e_A| {self.final_orientation_error:.3e}",
+            torque,
+            f"  momentum drift {self.momentum_drift:.2e}, CoM drift {self.com_drift:.2e} m, "
+            f"peak mu {self.peak_damping_margin:.3f}",
+            f"  wall time {self.wall_time:.2f} s, {self.real_time_factor:.1f}x real time",
+        ]
+
 
 _SUMMARY_CHANNELS = (
     "time",
     "position_error",
     "orientation_error",
     "torque_command",
+    "torque_applied",
     "momentum_linear",
     "momentum_angular",
     "center_of_mass",
@@ -285,12 +304,21 @@ def summarize(record: RunRecord) -> RunSummary:
         final_position_error=float(np.linalg.norm(record["position_error"][-1])),
         final_orientation_error=float(np.linalg.norm(record["orientation_error"][-1])),
         peak_torque=np.nanmax(np.abs(record["torque_command"]), axis=0),
+        peak_applied_torque=_column_peaks(record["torque_applied"]),
         momentum_drift=float(np.abs(momentum).max()),
         com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
         peak_damping_margin=peak(record["damping_margin"]),
         simulated_time=float(record["time"][-1]),
         wall_time=_number(record.meta.get("wall_time")),
     )
+
+
+def _column_peaks(values: np.ndarray) -> np.ndarray:
+    """max_k |x_i(k)| of each column, NaN for a column without a finite value."""
+    magnitude = np.abs(np.asarray(values, dtype=float))
+    finite = np.isfinite(magnitude)
+    largest = np.where(finite, magnitude, -np.inf).max(axis=0, initial=-np.inf)
+    return np.where(finite.any(axis=0), largest, np.nan)
 
 
 def _number(value: Any) -> float:

@@ -143,6 +143,25 @@ def test_applied_torque_is_the_clipped_command_and_never_above_the_limit():
     assert record.meta["digital"]["torque_limit"] == limits
 
 
+def test_the_run_summary_names_the_applied_torque_where_it_differs():
+    """The summary's applied peaks are the record's, at or below the limits; none on servos."""
+    limits = np.array([40.0, 60.0, 30.0, 5.0, 5.0, 2.0])
+    limited = gjmctl.summarize(
+        gjmctl.run_scenario("sixdof_basic", simulation__duration=0.5, digital__torque_limit=limits)
+    )
+    assert np.all(limited.peak_applied_torque <= limits)
+    assert np.any(limited.peak_torque > limits)
+    assert "applied" in limited.lines()[1]
+    plain = gjmctl.summarize(gjmctl.run_scenario("sixdof_basic", simulation__duration=0.5))
+    np.testing.assert_array_equal(plain.peak_applied_torque, plain.peak_torque)  # held as sent
+    assert "applied" not in plain.lines()[1]
+    servo = gjmctl.summarize(
+        gjmctl.run_scenario("planar_tracking_velocity_once", simulation__duration=0.1)
+    )
+    assert np.isnan(servo.peak_applied_torque).all()  # the servos receive rates, no torque
+    assert "applied" not in servo.lines()[1]
+
+
 def test_servo_rates_are_delayed_clipped_and_integrated_exactly():
     # Ideal servos, T1 = T: over period j the joints move at u_(j-1) for T/2, then u_j
     # (d = 1/2), u the clipped rate commands; the plant's θ̇ at (j+1)T is u_j.

@@ -116,3 +116,19 @@ def test_spec_round_trips_through_toml(name):
     again = parse_scenario(scenario.to_toml(), scenario.path)
     assert again.to_dict() == scenario.to_dict()
     assert dataclasses.replace(again, text="") == dataclasses.replace(scenario, text="")
+
+
+def test_numpy_values_are_overrides_like_lists_and_numbers():
+    """Arrays and NumPy scalars (what a user computes with) override as lists and numbers."""
+    import numpy as np
+
+    scenario = parse_scenario(MINIMAL)
+    with_numpy = scenario.with_overrides(
+        {"controller.KL": np.array([300.0, 150.0, 600.0]), "controller.kL": np.float64(120.0)}
+    )
+    with_python = scenario.with_overrides(
+        {"controller.KL": [300.0, 150.0, 600.0], "controller.kL": 120.0}
+    )
+    assert with_numpy == with_python
+    matrix = scenario.with_overrides({"controller.KL": 300.0 * np.eye(3)})
+    assert matrix == scenario.with_overrides({"controller.KL": (300.0 * np.eye(3)).tolist()})

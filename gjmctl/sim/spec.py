@@ -275,11 +275,11 @@ def _table(spec: Any) -> dict[str, Any]:
 
 
 def _plain(value: Any) -> Any:
-    """Tuples as lists and NumPy scalars as Python numbers, as TOML writers want them."""
+    """Tuples and NumPy arrays as lists, NumPy scalars as Python numbers (for TOML writers)."""
     if isinstance(value, tuple | list):
         return [_plain(item) for item in value]
     if isinstance(value, dict):
         return {key: _plain(item) for key, item in value.items()}
-    if hasattr(value, "item") and not isinstance(value, str):
-        return value.item()
+    if hasattr(value, "tolist") and not isinstance(value, str):  # a NumPy array or scalar
+        return _plain(value.tolist())
     return value
