@@ -186,12 +186,13 @@ def plain_file_name(name: str, suffix: str, default: str = "run") -> str:
     return stem + suffix
 
 
-def check_output(path: str | os.PathLike, what: str = "output") -> Path:
+def check_output(path: str | os.PathLike, what: str = "output", example: str = "run.npz") -> Path:
     """Check that ``path`` can be written as a regular file; returns the file that will be written.
 
     An existing path must be a regular file (a symbolic link is followed) and
     writable; a missing one needs its nearest existing folder to be a folder
     that a file can be created in (missing folders are created when writing).
+    ``example`` is the file name a message suggests inside a folder given instead.
 
     Raises:
         OutputError: The path is a folder, a FIFO, a device, ... or cannot be written.
@@ -207,7 +208,7 @@ def check_output(path: str | os.PathLike, what: str = "output") -> Path:
     if info is not None:
         if stat.S_ISDIR(info.st_mode):
             raise OutputError(
-                f"{what} {given} is a folder; give a file name, e.g. {given / 'run.npz'}"
+                f"{what} {given} is a folder; give a file name, e.g. {given / example}"
             )
         if not stat.S_ISREG(info.st_mode):
             raise OutputError(

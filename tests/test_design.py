@@ -358,3 +358,16 @@ def test_design_refuses_what_it_does_not_cover_in_one_line(arguments, message, t
     error = capsys.readouterr().err
     assert message in error and error.count("\n") == 1
     assert not (tmp_path / "x.toml").exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "example"), [("-o", "designed.toml"), ("--figure", "figure.png")]
+)
+def test_a_folder_given_for_an_output_is_refused_with_a_fitting_file_name(
+    option, example, tmp_path, capsys
+):
+    """Before any run: the message suggests a file of the right kind inside the folder."""
+    arguments = ["design", "sixdof_basic", "-o", str(tmp_path / "x.toml"), option, str(tmp_path)]
+    assert main(arguments) == 2
+    error = capsys.readouterr().err
+    assert f"is a folder; give a file name, e.g. {tmp_path / example}" in error

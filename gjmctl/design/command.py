@@ -63,9 +63,9 @@ def run_design(arguments: argparse.Namespace) -> None:
         return
     scenario = load_scenario(arguments.scenario)
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
-    check_output(output, "suggested scenario")
+    check_output(output, "suggested scenario", "designed.toml")
     if arguments.figure is not None:
-        check_output(arguments.figure, "figure")
+        check_output(arguments.figure, "figure", "figure.png")
     result = design_scenario(scenario, arguments.margin, arguments.delay, arguments.duration)
     write_scenario(suggested_scenario(result, arguments.change), output)
     design, motion = result.design, result.motion

@@ -72,7 +72,7 @@ def run_dispersed_design(arguments: argparse.Namespace) -> None:
     check_models(arguments.dispersion)
     figure = arguments.dispersion_figure
     if figure is not None:
-        check_output(figure, "figure")
+        check_output(figure, "figure", "figure.png")
     command.run_design(arguments)
     result = design_dispersed(
         scenario,

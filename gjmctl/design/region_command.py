@@ -25,7 +25,7 @@ def run_delay_region(arguments: argparse.Namespace) -> None:
     """
     scenario = load_scenario(arguments.scenario)
     if arguments.figure is not None:
-        check_output(arguments.figure, "figure")
+        check_output(arguments.figure, "figure", "figure.png")
     region = delay_region(scenario)
     runs = len(region.runs)
     stable = sum(run.stable for run in region.runs)
