@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <robot name="planar3">
-  <!-- gjmctl model "robot B" (method.md section 8, Fig. 4 / Table of Fig. 4 of
+  <!-- gjmctl model "robot B" (docs/theory.md#experiments; Fig. 4 and its table in
        Sagara and Taira): planar 3-DOF free-floating space robot holding a disc.
        The root link is the base; gjmctl adds the free-flyer root joint itself.
        Plane of motion: the base x-y plane (z = 0); all joint axes along z.

@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <robot name="planar3_arm">
-  <!-- gjmctl model "robot B without object" (method.md sections 7-8): the planar
+  <!-- gjmctl model "robot B without object" (docs/theory.md#experiments): the planar
        3-DOF free-floating space robot of planar3.urdf without the held disc,
        for the cooperative (distributed GJM) scenarios, where the object is a
        separate body. The root link is the base; gjmctl adds the free-flyer

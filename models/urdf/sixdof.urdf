@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <robot name="sixdof">
-  <!-- gjmctl model "robot A" (method.md section 8, Fig. 2 and Table 1 of
+  <!-- gjmctl model "robot A" (docs/theory.md#experiments; Fig. 2 and Table 1 of
        Sagara and Taira): 6-DOF free-floating space robot.
        The root link is the base; gjmctl adds the free-flyer root joint itself.
        Conventions (our choice, the paper's figure is not fully legible):
