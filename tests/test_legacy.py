@@ -2,7 +2,9 @@
 
 ``tests/fixtures/legacy`` holds files written by commit 38ae9c2 (format
 ``gjmctl-run-1``): ``sixdof_basic`` shortened to 0.5 s and ``coop_velocity``
-shortened to 0.2 s. The sweep folder beside them is tested in the sweep tests.
+shortened to 0.2 s, run with today's scenario and URDF wording (comments and
+descriptions only; every channel within 5e-13 of the first files that commit
+wrote). The sweep folder beside them is tested in the sweep tests.
 """
 
 from __future__ import annotations

@@ -2,9 +2,12 @@
 
 ``fixtures/legacy/sweep_v1`` was written by ``gjmctl sweep sixdof_fast_wrist
 --set controller.kL=1e4,2e4,4e4 --set simulation.duration=0.3 --workers 1``
-before the package was split: kL = 1e4 diverged (failed), the other two are
-done, and all three left a row file and a (partial or whole) record. The
-tests work on a copy of it.
+before the package was split (main 38ae9c2): kL = 1e4 diverged (failed), the
+other two are done, and all three left a row file and a (partial or whole)
+record. It was written again by the same commit with the scenario's
+description reworded (it no longer cites a file outside this repository), so
+it still differs from today's bundled text in words only. The tests work on a
+copy of it.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from gjmctl.sweep import METRICS, SweepTable, load_sweep, metrics, sweep
 LEGACY = Path(__file__).parent / "fixtures" / "legacy" / "sweep_v1"
 LEGACY_SETS = {"controller.kL": "1e4,2e4,4e4", "simulation.duration": "0.3"}
 #: kL = 1e4 (diverged), 2e4, 4e4, in grid order.
-LEGACY_IDS = ("c9ec8e0857c71b55", "241c3c944f7c4059", "2ca563815c331340")
+LEGACY_IDS = ("e62ae5de10e8a9e6", "e2a9cfec7379629c", "ec150ebf33ab3eec")
 #: A re-run point against the row main wrote (same code path, reordered arithmetic allowed).
 RTOL = 1e-9
 #: The rerun point against the row the old plant wrote (see test_legacy_folder_resumes).
