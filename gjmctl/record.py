@@ -303,7 +303,7 @@ def summarize(record: RunRecord) -> RunSummary:
     return RunSummary(
         final_position_error=float(np.linalg.norm(record["position_error"][-1])),
         final_orientation_error=float(np.linalg.norm(record["orientation_error"][-1])),
-        peak_torque=np.nanmax(np.abs(record["torque_command"]), axis=0),
+        peak_torque=_column_peaks(record["torque_command"]),
         peak_applied_torque=_column_peaks(record["torque_applied"]),
         momentum_drift=float(np.abs(momentum).max()),
         com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
@@ -314,11 +314,11 @@ def summarize(record: RunRecord) -> RunSummary:
 
 
 def _column_peaks(values: np.ndarray) -> np.ndarray:
-    """max_k |x_i(k)| of each column, NaN for a column without a finite value."""
+    """max_k |x_i(k)| of each column ignoring NaN (as :func:`peak`), NaN for an all-NaN column."""
     magnitude = np.abs(np.asarray(values, dtype=float))
-    finite = np.isfinite(magnitude)
-    largest = np.where(finite, magnitude, -np.inf).max(axis=0, initial=-np.inf)
-    return np.where(finite.any(axis=0), largest, np.nan)
+    given = ~np.isnan(magnitude)
+    largest = np.where(given, magnitude, -np.inf).max(axis=0, initial=-np.inf)
+    return np.where(given.any(axis=0), largest, np.nan)
 
 
 def _number(value: Any) -> float:
