@@ -29,6 +29,7 @@ find_package(pybind11 REQUIRED CONFIG)
 # both would only lengthen the build (measured: same RK4 step time).
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_native native/module.cpp native/model.cpp native/plant_rk4.cpp
+                    native/task_law.cpp native/control_period.cpp
                     native/period_dynamics.cpp)
 target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls

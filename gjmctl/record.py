@@ -17,6 +17,7 @@ and a ``status`` message.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Sequence
@@ -181,6 +182,34 @@ class Recorder:
         for name, value in row.items():
             arrays[name][count] = value
         self._count = count + 1
+
+    def table(self, columns: Sequence[tuple[str, int, tuple[int, ...]]], width: int) -> np.ndarray:
+        """Rows for a writer that fills a whole row at once (the compiled period).
+
+        The channels become column ranges of one (capacity, width) array: channel
+        ``name`` is ``table[:, offset:offset + size]`` seen with its ``shape``.
+        Rows count once :meth:`wrote` says so; :meth:`append` is not used then.
+
+        Args:
+            columns: (name, offset, shape) of every channel (``shape`` ``()``: a scalar).
+            width: Values in a row.
+
+        Returns:
+            The (capacity, width) array to write rows into.
+        """
+        rows = self._capacity
+        table = np.full((rows, width), np.nan)
+        self._arrays = {
+            name: table[:, offset].reshape(rows)
+            if shape == ()
+            else table[:, offset : offset + math.prod(shape)].reshape(rows, *shape)
+            for name, offset, shape in columns
+        }
+        return table
+
+    def wrote(self, count: int) -> None:
+        """The first ``count`` rows of :meth:`table` are written."""
+        self._count = count
 
     def record(self, complete: bool, status: str) -> RunRecord:
         """The record of the steps appended so far."""

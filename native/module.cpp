@@ -1,9 +1,12 @@
 // gjmctl._native, the package's one compiled module: pybind11 bindings of
-// plant_rk4.hpp (the torque plants' RK4 loop) and period_dynamics.hpp
-// (the per-period dynamics quantities). Python wrappers: gjmctl.native.
+// plant_rk4.hpp (the torque plants' RK4 loop), period_dynamics.hpp (the
+// per-period dynamics quantities), task_law.hpp (law (18)/(38)) and
+// control_period.hpp (a whole control period). Python wrappers: gjmctl.native.
 
-#include "plant_rk4.hpp"
+#include "control_period.hpp"
 #include "period_dynamics.hpp"
+#include "plant_rk4.hpp"
+#include "task_law.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -44,6 +47,115 @@ gjmctl::ModelArrays arrays(std::vector<std::string> kinds, std::vector<int> pare
   return {std::move(kinds),  std::move(parents),  std::move(axes),
           std::move(placements), std::move(masses), std::move(levers),
           std::move(inertias), std::move(armature), gravity};
+}
+
+/// The TaskLaw of the keyword arguments gjmctl.control.transpose.TransposeLaw.kernel gives.
+gjmctl::TaskLaw task_law(std::vector<int> linear_rows, std::vector<int> angular_rows,
+                         std::vector<int> linear_axes, std::vector<int> angular_axes,
+                         double position_stiffness, double orientation_stiffness,
+                         Eigen::MatrixXd linear_damping, Eigen::MatrixXd angular_damping,
+                         double position_limit, double orientation_limit, double alpha_linear,
+                         double alpha_angular, double gamma_linear, double gamma_angular,
+                         double max_linear_speed, double max_angular_speed,
+                         Eigen::MatrixXd joint_damping) {
+  return gjmctl::TaskLaw(
+      {std::move(linear_rows), std::move(angular_rows), std::move(linear_axes),
+       std::move(angular_axes)},
+      {position_stiffness, orientation_stiffness, std::move(linear_damping),
+       std::move(angular_damping), position_limit, orientation_limit, alpha_linear,
+       alpha_angular, gamma_linear, gamma_angular, max_linear_speed, max_angular_speed,
+       std::move(joint_damping)});
+}
+
+gjmctl::TaskTarget task_target(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& position,
+                               const Eigen::Vector3d& linear_velocity,
+                               const Eigen::Vector3d& angular_velocity) {
+  return {rotation, position, linear_velocity, angular_velocity};
+}
+
+void bind_control_period(py::module_& module) {
+  using gjmctl::ControlPeriod;
+  using gjmctl::TaskLaw;
+  py::class_<TaskLaw>(module, "TaskLaw")
+      .def(py::init(&task_law), py::arg("linear_rows"), py::arg("angular_rows"),
+           py::arg("linear_axes"), py::arg("angular_axes"), py::arg("position_stiffness"),
+           py::arg("orientation_stiffness"), py::arg("linear_damping"),
+           py::arg("angular_damping"), py::arg("position_limit"), py::arg("orientation_limit"),
+           py::arg("alpha_linear"), py::arg("alpha_angular"), py::arg("gamma_linear"),
+           py::arg("gamma_angular"), py::arg("max_linear_speed"), py::arg("max_angular_speed"),
+           py::arg("joint_damping"),
+           "Law (18)/(38) on a task space (gjmctl.control.transpose.TransposeLaw.kernel).")
+      .def(
+          "command",
+          [](const TaskLaw& self, const Eigen::MatrixXd& gjm, const Eigen::VectorXd& theta_dot,
+             const Eigen::Matrix3d& frame_rotation, const Eigen::Vector3d& frame_position,
+             const Eigen::MatrixXd& reduced_inertia, const Eigen::Matrix3d& target_rotation,
+             const Eigen::Vector3d& target_position, const Eigen::Vector3d& linear_velocity,
+             const Eigen::Vector3d& angular_velocity) {
+            const gjmctl::LawOutput out = self.command(
+                gjm, theta_dot, frame_rotation, frame_position, reduced_inertia,
+                task_target(target_rotation, target_position, linear_velocity, angular_velocity));
+            return py::make_tuple(out.torque, out.position_error, out.orientation_error,
+                                  out.lyapunov);
+          },
+          py::arg("gjm"), py::arg("theta_dot"), py::arg("frame_rotation"),
+          py::arg("frame_position"), py::arg("reduced_inertia"), py::arg("target_rotation"),
+          py::arg("target_position"), py::arg("target_linear_velocity"),
+          py::arg("target_angular_velocity"), "(τ_d, e_L, e_A, W) at one instant.")
+      .def("margin", &TaskLaw::margin, py::arg("reduced_inertia"), py::arg("gjm"),
+           py::arg("period"), "μ with the nominal damping (and D).");
+  py::class_<ControlPeriod>(module, "ControlPeriod")
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
+                       Eigen::Matrix4d frame_placement, std::vector<int> rows,
+                       const TaskLaw& law, double period, double step, int steps,
+                       double diverged_rate) {
+             return new ControlPeriod(arrays(kinds, parents, axes, placements, masses, levers,
+                                             inertias, armature, gravity),
+                                      frame_joint, frame_placement, std::move(rows), law, period,
+                                      step, steps, diverged_rate);
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
+           py::arg("rows"), py::arg("law"), py::arg("period"), py::arg("step"),
+           py::arg("steps"), py::arg("diverged_rate"),
+           "A run's control periods: the model of gjmctl.native.model_arrays (robot and "
+           "plant), its controlled frame and task rows, the law, T, the RK4 steps.")
+      .def_property_readonly(
+          "columns",
+          [](const ControlPeriod& self) {
+            py::list columns;
+            for (const gjmctl::Column& column : self.columns()) {
+              columns.append(py::make_tuple(column.name, column.offset, py::tuple(py::cast(column.shape))));
+            }
+            return columns;
+          },
+          "(name, offset, shape) of each record channel in a row.")
+      .def_property_readonly("width", &ControlPeriod::width, "Values in a record row.")
+      .def("set_state", &ControlPeriod::set_state, py::arg("q"), py::arg("v"),
+           "Set the plant state (q, v) of the next step.")
+      .def(
+          "step",
+          [](ControlPeriod& self, Eigen::Ref<Eigen::VectorXd> row, double time,
+             const Eigen::Matrix3d& target_rotation, const Eigen::Vector3d& target_position,
+             const Eigen::Vector3d& linear_velocity, const Eigen::Vector3d& angular_velocity,
+             bool advance) {
+            return static_cast<int>(self.step(
+                time,
+                task_target(target_rotation, target_position, linear_velocity, angular_velocity),
+                advance, row));
+          },
+          py::arg("row"), py::arg("time"), py::arg("target_rotation"),
+          py::arg("target_position"), py::arg("target_linear_velocity"),
+          py::arg("target_angular_velocity"), py::arg("advance"),
+          "Step k: the record row into ``row``, then (``advance``) the plant to (k+1)T; "
+          "0 running, 1 non-finite state, 2 joint rates above the divergence rate.")
+      .def_property_readonly("q", &ControlPeriod::q, "The plant configuration.")
+      .def_property_readonly("v", &ControlPeriod::v, "The plant velocity.");
 }
 
 }  // namespace
@@ -139,4 +251,5 @@ PYBIND11_MODULE(_native, module) {
           },
           py::arg("q"), py::arg("theta_dot"),
           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
+  bind_control_period(module);
 }

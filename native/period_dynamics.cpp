@@ -203,9 +203,13 @@ Eigen::Index PeriodDynamics::size() const {
 
 void PeriodDynamics::at(const VectorRef& q, const VectorRef& v, Eigen::Ref<VectorXd> out) {
   check_size("out", out.size(), size());
+  PeriodQuantities computed = quantities(q, v);
+  write(computed, layout_, out);
+}
+
+PeriodQuantities PeriodDynamics::quantities(const VectorRef& q, const VectorRef& v) {
   const VectorXd velocity = v;
-  PeriodQuantities quantities = pass_->at(q, &velocity, nullptr);
-  write(quantities, layout_, out);
+  return pass_->at(q, &velocity, nullptr);
 }
 
 void PeriodDynamics::at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot,

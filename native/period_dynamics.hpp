@@ -78,6 +78,9 @@ class PeriodDynamics {
   /// The quantities at (q, v), written into ``out`` (layout()).
   void at(const VectorRef& q, const VectorRef& v, Eigen::Ref<VectorXd> out);
 
+  /// The same quantities at (q, v), as they are computed (for compiled callers).
+  PeriodQuantities quantities(const VectorRef& q, const VectorRef& v);
+
   /// The same at q with the joint rates θ̇ and zero momentum: v_B = −X θ̇ (2).
   void at_zero_momentum(const VectorRef& q, const VectorRef& theta_dot, Eigen::Ref<VectorXd> out);
 

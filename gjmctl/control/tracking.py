@@ -15,7 +15,7 @@ are not.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -110,6 +110,18 @@ class TrackingLaw(TransposeLaw):
             linear=_ratio(float(np.linalg.norm(target.linear_velocity)), self.v_max),
             angular=_ratio(float(np.linalg.norm(target.angular_velocity)), self.w_max),
         )
+
+    def kernel_arguments(self) -> dict[str, Any]:
+        """This law as the compiled ``TaskLaw``'s arguments: law (18)'s and the schedule (38)."""
+        return {
+            **super().kernel_arguments(),
+            "alpha_linear": self.alphaL,
+            "alpha_angular": self.alphaA,
+            "gamma_linear": self.gammaL,
+            "gamma_angular": self.gammaA,
+            "max_linear_speed": self.v_max,
+            "max_angular_speed": self.w_max,
+        }
 
     def gains_at(self, target: Target) -> Gains:
         """k_L(k), k_A(k), K_L(k), K_A(k) of eq. (38) for ``target``."""

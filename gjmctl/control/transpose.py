@@ -17,7 +17,7 @@ configurations (§inverse-law). An optional joint damping D = diag(d_i) adds
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -192,6 +192,34 @@ class TransposeLaw(Controller):
         damping = self.task_gains(gains).damping
         joint_damping = self.joint_damping if self.damps_joints else None
         return joint_damped_margin(reduced_inertia, gjm, damping, joint_damping, period)
+
+    def kernel_arguments(self) -> dict[str, Any]:
+        """This law as the keyword arguments of the compiled ``gjmctl._native.TaskLaw``.
+
+        The compiled law (native/task_law.cpp) is the arithmetic of :meth:`command`
+        and :meth:`damping_margin` in C++, for the compiled control period
+        (:mod:`gjmctl.sim.compiled_period`); law (18) is (38) with no schedule.
+        """
+        split, gains = self.split, self.gains
+        return {
+            "linear_rows": list(split.linear_rows),
+            "angular_rows": list(split.angular_rows),
+            "linear_axes": list(split.linear_axes),
+            "angular_axes": list(split.angular_axes),
+            "position_stiffness": gains.position_stiffness,
+            "orientation_stiffness": gains.orientation_stiffness,
+            "linear_damping": gains.linear_damping,
+            "angular_damping": gains.angular_damping,
+            "position_limit": self.eL_max,
+            "orientation_limit": self.eA_max,
+            "alpha_linear": 0.0,
+            "alpha_angular": 0.0,
+            "gamma_linear": 0.0,
+            "gamma_angular": 0.0,
+            "max_linear_speed": 0.0,
+            "max_angular_speed": 0.0,
+            "joint_damping": self.joint_damping if self.damps_joints else np.zeros((0, 0)),
+        }
 
 
 def transpose_torque(

@@ -17,7 +17,8 @@ from gjmctl.control.base import Controller
 from gjmctl.exceptions import ScenarioError
 from gjmctl.record import RunRecord
 from gjmctl.sim.build import build
-from gjmctl.sim.loop import DIVERGED_RATE, Setup, run
+from gjmctl.sim.divergence import DIVERGED_RATE
+from gjmctl.sim.loop import Setup, run
 from gjmctl.sim.spec import Scenario, bundled_scenarios, load_scenario, parse_scenario
 
 

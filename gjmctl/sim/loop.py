@@ -15,18 +15,24 @@ q and v, and the target at kT:
 4. the system writes the record row: what it measured, the pose error and
    twist it computes itself, and the controllers' commands, W and μ.
 
+Where a setup allows it (one robot, law (18) or (38) as bundled, the
+held-torque plant, no servos, dense output or digital effects), steps 1–4 are
+one compiled call (:mod:`gjmctl.sim.compiled_period`), whose records equal
+those of the Python step to rounding.
+
 A setup's ``digital`` effects (:mod:`gjmctl.sim.digital`) sit between the
 two: the controllers see the measurements through its sensors (noise,
 quantization) and the plant holds their commands delayed and clipped; the
 record keeps the true state.
 
-A run that diverges (a non-finite state, or joint rates above
-:data:`DIVERGED_RATE`) stops with :class:`~gjmctl.exceptions.DivergenceError`,
-an interrupted one (Ctrl-C) with ``KeyboardInterrupt``; both carry or save
-the partial record (``complete: false``), saved first to the output path if
-one was given — or, if that write fails, to the temporary folder
-(``record.path``, ``record.save_error``). The output is checked before the
-run starts; a joint that leaves its URDF limits is noted in the record and
+A run that diverges (:mod:`gjmctl.sim.divergence`: a non-finite state, or
+joint rates above ``DIVERGED_RATE``) stops with
+:class:`~gjmctl.exceptions.DivergenceError`, an interrupted one (Ctrl-C) with
+``KeyboardInterrupt``; both carry or save the partial record
+(``complete: false``), saved first to the output path if one was given — or,
+if that write fails, to the temporary folder (``record.path``,
+``record.save_error``). The output is checked before the run starts; a joint
+that leaves its URDF limits is noted in the record and
 warned about once (:mod:`gjmctl.sim.limits`).
 """
 
@@ -47,14 +53,12 @@ from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
 from gjmctl.files import check_output
 from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
-from gjmctl.robot import all_finite
+from gjmctl.sim.compiled_period import compiled_stepper
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
+from gjmctl.sim.divergence import divergence
 from gjmctl.sim.limits import note_joint_limits
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
-
-#: Joint rates above this [rad/s] mean the run has diverged.
-DIVERGED_RATE = 1e3
 
 
 @dataclass(frozen=True)
@@ -140,7 +144,7 @@ def run(
     meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta()}
     recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
     system.begin(plant)
-    step_once = _stepper(setup, recorder, steps)
+    step_once = compiled_stepper(setup, recorder, steps) or _stepper(setup, recorder, steps)
     started = time.perf_counter()
     name = setup.meta.get("scenario_name", "run")
 
@@ -155,8 +159,7 @@ def run(
     step = 0
     try:
         for step in range(steps + 1):
-            state, margin = step_once(step)
-            cause = _divergence(state, margin)
+            cause = step_once(step)
             if cause is not None:
                 message = f"diverged at t = {(step + 1) * period:.3f} s: {cause}"
                 raise DivergenceError(f"{name}: {message}", finish(False, message))
@@ -174,10 +177,12 @@ def run(
     return finish(True, "complete")
 
 
-def _stepper(
-    setup: Setup, recorder: Recorder, steps: int
-) -> Callable[[int], tuple[PlantState, float]]:
-    """One control step k: record it, advance the plant to (k+1)T, return (state, μ(k))."""
+def _stepper(setup: Setup, recorder: Recorder, steps: int) -> Callable[[int], str | None]:
+    """One control step k: record it, advance the plant to (k+1)T, say why it diverged if it did.
+
+    The reference step, for every setup; :func:`~gjmctl.sim.compiled_period.compiled_stepper`
+    takes the same step in one compiled call where it applies.
+    """
     system, plant, controllers, period = (
         setup.system,
         setup.plant,
@@ -193,7 +198,7 @@ def _stepper(
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
 
-    def step_once(step: int) -> tuple[PlantState, float]:
+    def step_once(step: int) -> str | None:
         nonlocal state
         t = step * period
         state = system.prepare(state, t, plant)
@@ -246,7 +251,7 @@ def _stepper(
                 dense_theta_dot=inside[1],
             )
         recorder.append(**row)
-        return state, peak(margins)
+        return divergence(state, peak(margins))
 
     return step_once
 
@@ -297,14 +302,3 @@ def _margin(controller: Controller, measurement: Any, period: float) -> float:
     """μ(k) of a controller at its measurement, NaN for one that states none."""
     damping_margin = getattr(controller, "damping_margin", None)
     return np.nan if damping_margin is None else float(damping_margin(measurement, period))
-
-
-def _divergence(state: PlantState, margin: float) -> str | None:
-    """Why the state counts as diverged, or ``None`` while it does not."""
-    if not (all_finite(state.q) and all_finite(state.v)):
-        return "non-finite state"
-    if np.abs(state.v[6:]).max(initial=0.0) > DIVERGED_RATE:
-        return (
-            f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {margin:.2f})"
-        )
-    return None

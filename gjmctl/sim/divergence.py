@@ -1,0 +1,39 @@
+"""When a run counts as diverged, and what its record's status says then.
+
+A run diverges when the plant's state stops being finite or a joint rate
+exceeds :data:`DIVERGED_RATE`. Both the loop's Python step
+(:mod:`gjmctl.sim.loop`) and the compiled period (:mod:`gjmctl.sim.compiled_period`)
+stop on these two conditions and word them the same way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gjmctl.plant import PlantState
+from gjmctl.robot import all_finite
+
+#: Joint rates above this [rad/s] mean the run has diverged.
+DIVERGED_RATE = 1e3
+
+NON_FINITE = "non-finite state"
+"""The cause of a state with a NaN or an infinity."""
+
+
+def too_fast(margin: float) -> str:
+    """The cause of joint rates above :data:`DIVERGED_RATE`, with μ(k) of the last step."""
+    return f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {margin:.2f})"
+
+
+def divergence(state: PlantState, margin: float) -> str | None:
+    """Why ``state`` counts as diverged, or ``None`` while it does not.
+
+    Args:
+        state: The plant state at (k+1)T.
+        margin: μ(k) of step k (for the message).
+    """
+    if not (all_finite(state.q) and all_finite(state.v)):
+        return NON_FINITE
+    if np.abs(state.v[6:]).max(initial=0.0) > DIVERGED_RATE:
+        return too_fast(margin)
+    return None

@@ -1,0 +1,159 @@
+// The control period of control_period.hpp: the loop's step, in its order.
+
+#include "control_period.hpp"
+
+#include "model.hpp"
+
+#include <Eigen/Geometry>
+
+#include <limits>
+#include <utility>
+
+namespace gjmctl {
+
+namespace {
+
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// The row's channels for a robot of nq, nv (n = nv − 6 joints).
+std::vector<Column> row_columns(Eigen::Index nq, Eigen::Index nv) {
+  const Eigen::Index n = nv - 6;
+  const std::vector<std::pair<const char*, std::vector<Eigen::Index>>> shapes = {
+      {"time", {}},
+      {"q", {nq}},
+      {"v", {nv}},
+      {"theta_dot", {n}},
+      {"torque_command", {n}},
+      {"torque_applied", {n}},
+      {"rate_command", {n}},
+      {"target_position", {3}},
+      {"target_rotation", {3, 3}},
+      {"target_linear_velocity", {3}},
+      {"target_angular_velocity", {3}},
+      {"frame_position", {3}},
+      {"frame_rotation", {3, 3}},
+      {"frame_twist", {6}},
+      {"position_error", {3}},
+      {"orientation_error", {3}},
+      {"lyapunov", {}},
+      {"damping_margin", {}},
+      {"momentum_linear", {3}},
+      {"momentum_angular", {3}},
+      {"center_of_mass", {3}},
+      {"gjm_determinant", {1}},
+      {"gjm_min_singular", {1}},
+      {"base_position", {3}},
+      {"base_rotation", {3, 3}},
+  };
+  std::vector<Column> columns;
+  Eigen::Index offset = 0;
+  for (const auto& [name, shape] : shapes) {
+    Eigen::Index size = 1;
+    for (Eigen::Index extent : shape) size *= extent;
+    columns.push_back({name, offset, size, shape});
+    offset += size;
+  }
+  return columns;
+}
+
+/// Writes the channels in the order of row_columns (each matrix row by row).
+class RowWriter {
+ public:
+  explicit RowWriter(Eigen::Ref<VectorXd> row) : at_(row.data()) {}
+  void scalar(double value) { *at_++ = value; }
+  template <class Matrix>
+  void matrix(const Matrix& value) {
+    Eigen::Map<RowMajor>(at_, value.rows(), value.cols()) = value;
+    at_ += value.size();
+  }
+  void fill(Eigen::Index size, double value) {
+    Eigen::Map<VectorXd>(at_, size).setConstant(value);
+    at_ += size;
+  }
+
+ private:
+  double* at_;
+};
+
+}  // namespace
+
+ControlPeriod::ControlPeriod(const ModelArrays& arrays, int frame_joint,
+                             const Eigen::Matrix4d& frame_placement, std::vector<int> rows,
+                             TaskLaw law, double period, double step, int steps,
+                             double diverged_rate)
+    : dynamics_(arrays, frame_joint, frame_placement, std::move(rows)),
+      plant_(arrays),
+      law_(std::move(law)),
+      period_(period),
+      step_(step),
+      diverged_rate_(diverged_rate),
+      steps_(steps),
+      q_(VectorXd::Zero(plant_.nq())),
+      v_(VectorXd::Zero(plant_.nv())),
+      columns_(row_columns(plant_.nq(), plant_.nv())) {}
+
+Eigen::Index ControlPeriod::width() const {
+  const Column& last = columns_.back();
+  return last.offset + last.size;
+}
+
+void ControlPeriod::set_state(const VectorRef& q, const VectorRef& v) {
+  check_size("q", q.size(), q_.size());
+  check_size("v", v.size(), v_.size());
+  q_ = q;
+  v_ = v;
+}
+
+StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advance,
+                               Eigen::Ref<VectorXd> row) {
+  check_size("row", row.size(), width());
+  const Eigen::Index n = v_.size() - 6;
+  const PeriodQuantities state = dynamics_.quantities(q_, v_);
+  const VectorXd theta_dot = v_.tail(n);
+  const LawOutput out = law_.command(state.gjm, theta_dot, state.frame_rotation,
+                                     state.frame_position, state.reduced_inertia, target);
+  const double margin = law_.margin(state.reduced_inertia, state.gjm, period_);
+
+  RowWriter write(row);
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  write.scalar(time);
+  write.matrix(q_);
+  write.matrix(v_);
+  write.matrix(theta_dot);
+  write.matrix(out.torque);
+  if (advance) {  // held over [kT, (k+1)T); the last instant sends none
+    write.matrix(out.torque);
+  } else {
+    write.fill(n, none);
+  }
+  write.fill(n, none);  // no rate command on a torque plant
+  write.matrix(target.position);
+  write.matrix(target.rotation);
+  write.matrix(target.linear_velocity);
+  write.matrix(target.angular_velocity);
+  write.matrix(state.frame_position);
+  write.matrix(state.frame_rotation);
+  write.matrix(state.frame_twist);
+  write.matrix(out.position_error);
+  write.matrix(out.orientation_error);
+  write.scalar(out.lyapunov);
+  write.scalar(margin);
+  write.matrix(state.momentum_linear);
+  write.matrix(state.momentum_angular);
+  write.matrix(state.center_of_mass);
+  write.scalar(state.determinant);
+  write.scalar(state.singular_values(state.singular_values.size() - 1));
+  write.matrix(q_.head<3>());
+  // The base quaternion (x, y, z, w) of q as its rotation matrix.
+  write.matrix(Eigen::Quaterniond(q_(6), q_(3), q_(4), q_(5)).toRotationMatrix());
+
+  if (!advance) return StepStatus::running;
+  auto [q, v] = plant_.advance(q_, v_, out.torque, step_, steps_);
+  q_ = std::move(q);
+  v_ = std::move(v);
+  if (!q_.allFinite() || !v_.allFinite()) return StepStatus::non_finite;
+  if (v_.tail(n).cwiseAbs().maxCoeff() > diverged_rate_) return StepStatus::too_fast;
+  return StepStatus::running;
+}
+
+}  // namespace gjmctl

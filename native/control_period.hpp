@@ -1,0 +1,71 @@
+// gjmctl._native: one whole control period of a single robot on the held-torque
+// plant, compiled: the step the simulation loop (gjmctl.sim.loop) takes at every
+// kT, for the bundled transpose-type laws (gjmctl.sim.compiled_period chooses it;
+// the loop's Python step is the reference it is tested against).
+//
+// At kT, from the plant's (q, v): the per-period dynamics (period_dynamics.hpp),
+// law (18)/(38) (task_law.hpp), μ(k), the record row, then the plant's RKMK4
+// steps to (k+1)T with the torque held (plant_rk4.hpp). Every piece is one of
+// the module's own, called as the Python loop calls them; only the Python
+// bookkeeping between them is gone.
+
+#pragma once
+
+#include "period_dynamics.hpp"
+#include "plant_rk4.hpp"
+#include "task_law.hpp"
+
+#include <string>
+#include <vector>
+
+namespace gjmctl {
+
+/// One record channel's place in a row: ``size`` values from ``offset``, of
+/// shape ``shape`` (empty: a scalar), row by row.
+struct Column {
+  std::string name;
+  Eigen::Index offset, size;
+  std::vector<Eigen::Index> shape;
+};
+
+/// How a step ended.
+enum class StepStatus : int {
+  running = 0,    ///< the plant state is finite and its joint rates below the limit
+  non_finite = 1,  ///< q or v at (k+1)T is not finite
+  too_fast = 2,    ///< some |θ̇_i| at (k+1)T exceeds the divergence rate
+};
+
+/// The control periods of one run: a robot, its law, the held-torque plant.
+class ControlPeriod {
+ public:
+  /// ``frame_joint``, ``frame_placement``, ``rows``: as PeriodDynamics; ``period``
+  /// T [s]; each period is ``steps`` RKMK4 steps of ``step`` seconds; a joint
+  /// rate above ``diverged_rate`` [rad/s] ends the run.
+  ControlPeriod(const ModelArrays& arrays, int frame_joint, const Eigen::Matrix4d& frame_placement,
+                std::vector<int> rows, TaskLaw law, double period, double step, int steps,
+                double diverged_rate);
+
+  /// The record row's channels, in gjmctl.sim.system.RobotSystem.row's order.
+  const std::vector<Column>& columns() const { return columns_; }
+  Eigen::Index width() const;
+
+  /// The plant state (q, v) of the next step.
+  void set_state(const VectorRef& q, const VectorRef& v);
+  const VectorXd& q() const { return q_; }
+  const VectorXd& v() const { return v_; }
+
+  /// Step k at time ``time``: writes the record row into ``row`` and, with
+  /// ``advance``, moves the plant to (k+1)T (the last instant has no period).
+  StepStatus step(double time, const TaskTarget& target, bool advance, Eigen::Ref<VectorXd> row);
+
+ private:
+  PeriodDynamics dynamics_;
+  HeldTorqueRK4 plant_;
+  TaskLaw law_;
+  double period_, step_, diverged_rate_;
+  int steps_;
+  VectorXd q_, v_;
+  std::vector<Column> columns_;
+};
+
+}  // namespace gjmctl
