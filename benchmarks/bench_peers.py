@@ -6,7 +6,8 @@ period), numbers from ``scenarios/sixdof_basic.toml``. Each script sets up its
 model, initial state and target inside its timed call, as ``run_scenario`` does.
 
 * ``gjmctl``: ``run_scenario("sixdof_basic")`` in memory, all 25 record
-  channels; ``gjmctl npz``: the same, the ``.npz`` written to ``tmp_path``.
+  channels (one compiled call a period, :mod:`gjmctl.sim.compiled_period`);
+  ``gjmctl npz``: the same, the ``.npz`` written to ``tmp_path``.
 * ``mujoco`` (a), MuJoCo + NumPy: robot A's MJCF from the URDF
   (:func:`benchmarks.bench_control.mujoco_model`: free base, zero gravity, no
   contacts or constraints), ``mj_step`` with ``mjINT_RK4`` at the plant's step.
@@ -22,7 +23,9 @@ model, initial state and target inside its timed call, as ``run_scenario`` does.
 Both peers record five channels per period into preallocated arrays (time, θ,
 τ, e_L = p_T − p_E, e_A: eq. (8)(16), unsaturated) and share :func:`transpose_law`.
 The plain tests check them against gjmctl (tolerances in their docstrings);
-:func:`test_rounds` times all routes and the controller step from Python in
+:func:`test_rounds` times all routes and the controller step from Python (``step gjmctl``:
+:class:`gjmctl.control.CompiledLaw` from the measured q, v, one compiled call with the public
+state's input checks; ``step gjmctl State``: ``robot.state_from_qv`` then the Python law) in
 interleaved rounds; :func:`test_target` asserts the issue's targets on the medians.
 
 Run: ``python -m pytest benchmarks/bench_peers.py --benchmark-only -s``.
@@ -45,6 +48,7 @@ import pinocchio as pin
 import pytest
 
 from benchmarks.bench_control import ROBOT, TARGET, TRANSPOSE, Q, V, mujoco_model, transpose_step
+from gjmctl.control import CompiledLaw
 from gjmctl.plant import rk4_step
 from gjmctl.sim import bundled_scenarios, run_scenario
 
@@ -65,6 +69,8 @@ TOLERANCE = 1e-8  # relative, the issue's bound for (b) at STEP and (a) at STEP 
 SANITY = 1e-6  # the timed runs' outputs, relative: they computed the experiment
 CHECKED = ("torque", "e_L", "e_A")  # the issue's quantities, see difference()
 STEP_CALLS, ROUNDS = 300, 5
+#: The controller step as a user's own loop calls it: law (18) from the measured (q, v).
+COMPILED = CompiledLaw(TRANSPOSE)
 #: name: (route, reference route, ratio at most, None if met, else the ratio measured: an xfail)
 TARGETS = {
     "gjmctl / mujoco": ("gjmctl", "mujoco", 0.8, "2.3-2.7x"),
@@ -289,10 +295,11 @@ def test_bare_rk4_step_is_gjmctls() -> None:
 
 
 def test_controller_steps_agree() -> None:
-    """The bare controller step gives gjmctl's torque at the mid-run state (rounding: 1e-12)."""
+    """The bare step and CompiledLaw give gjmctl's torque at the mid-run state (rounding: 1e-12)."""
     model, data, frame = bare_model()
     torque = bare_control(model, data, frame, Q, V, (TARGET.rotation, TARGET.position))[0]
-    np.testing.assert_allclose(torque, transpose_step(), rtol=1e-12, atol=1e-12 * abs(torque).max())
+    for route in (torque, COMPILED.torque(Q, V, TARGET)):
+        np.testing.assert_allclose(route, transpose_step(), rtol=0, atol=1e-12 * abs(torque).max())
 
 
 def test_bare_agrees() -> None:
@@ -345,7 +352,8 @@ def one_round(output) -> None:
         **({"mujoco": mujoco_script} if HAVE_MUJOCO else {}),
     }
     steps = {  # state from the measured q, v, then law (18), torque out
-        "step gjmctl": lambda: TRANSPOSE.command(ROBOT.state_from_qv(Q, V), TARGET).torque,
+        "step gjmctl": lambda: COMPILED.torque(Q, V, TARGET),
+        "step gjmctl State": lambda: TRANSPOSE.command(ROBOT.state_from_qv(Q, V), TARGET).torque,
         "step bare": lambda: bare_control(model, data, frame, Q, V, target)[0],
     }
     turn, order, times = len(SAMPLES) % len(runs), list(runs), {}

@@ -188,7 +188,9 @@ def scale_second_moments(inertia: np.ndarray, factors: np.ndarray, where: str) -
     """
     moments, axes = np.linalg.eigh(inertia)
     seconds = 0.5 * moments.sum() - moments
-    if seconds.min() < -TRIANGLE_TOLERANCE * moments.sum():
+    # Rounding: relative to the moments, and absolute below the normal floats (a subnormal
+    # inertia's eigenvalues are off by 5e-324, where the relative bound underflows to 0).
+    if seconds.min() < -(TRIANGLE_TOLERANCE * moments.sum() + np.finfo(float).tiny):
         raise ModelError(
             f"{where}: its inertia's principal moments {moments.tolist()} kg·m² break the "
             "triangle inequality (λ_i ≤ λ_j + λ_k); no physical body has it, so it cannot be "

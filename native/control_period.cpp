@@ -6,7 +6,9 @@
 
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 namespace gjmctl {
@@ -77,13 +79,54 @@ class RowWriter {
 
 }  // namespace
 
+/// The public state's tolerance on the base quaternion's norm (gjmctl.checks).
+constexpr double quaternion_tolerance = 1e-9;
+/// Joint rates [rad/s] above which the kinetic energy must be finite (gjmctl.checks).
+constexpr double rate_checked = 1e3;
+
+TaskController::TaskController(const ModelArrays& arrays, int frame_joint,
+                               const Eigen::Matrix4d& frame_placement, std::vector<int> rows,
+                               TaskLaw law)
+    : dynamics_(arrays, frame_joint, frame_placement, std::move(rows)),
+      law_(std::move(law)),
+      nq_(dynamics_.nq()),
+      nv_(dynamics_.nv()) {}
+
+std::pair<PeriodQuantities, LawOutput> TaskController::at(const VectorRef& q, const VectorRef& v,
+                                                          const TaskTarget& target) {
+  PeriodQuantities state = dynamics_.quantities(q, v);
+  const VectorXd theta_dot = v.tail(nv_ - 6);
+  LawOutput out = law_.command(state.gjm, theta_dot, state.frame_rotation, state.frame_position,
+                               state.reduced_inertia, target);
+  return {std::move(state), std::move(out)};
+}
+
+LawOutput TaskController::checked(const VectorRef& q, const VectorRef& v,
+                                  const TaskTarget& target) {
+  check_size("q", q.size(), nq_);
+  check_size("v", v.size(), nv_);
+  if (!q.allFinite()) throw std::invalid_argument("q is not finite");
+  if (!v.allFinite()) throw std::invalid_argument("v is not finite");
+  if (!(std::abs(q.segment<4>(3).norm() - 1.0) <= quaternion_tolerance)) {
+    throw std::invalid_argument("q[3:7] is not a unit quaternion");
+  }
+  auto [state, out] = at(q, v, target);
+  if (v.tail(nv_ - 6).cwiseAbs().maxCoeff() > rate_checked && !std::isfinite(state.kinetic_energy)) {
+    throw std::invalid_argument("the kinetic energy is not finite");
+  }
+  return out;
+}
+
+double TaskController::margin(const PeriodQuantities& state, double period) const {
+  return law_.margin(state.reduced_inertia, state.gjm, period);
+}
+
 ControlPeriod::ControlPeriod(const ModelArrays& arrays, int frame_joint,
                              const Eigen::Matrix4d& frame_placement, std::vector<int> rows,
                              TaskLaw law, double period, double step, int steps,
                              double diverged_rate)
-    : dynamics_(arrays, frame_joint, frame_placement, std::move(rows)),
+    : controller_(arrays, frame_joint, frame_placement, std::move(rows), std::move(law)),
       plant_(arrays),
-      law_(std::move(law)),
       period_(period),
       step_(step),
       diverged_rate_(diverged_rate),
@@ -108,18 +151,15 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
                                Eigen::Ref<VectorXd> row) {
   check_size("row", row.size(), width());
   const Eigen::Index n = v_.size() - 6;
-  const PeriodQuantities state = dynamics_.quantities(q_, v_);
-  const VectorXd theta_dot = v_.tail(n);
-  const LawOutput out = law_.command(state.gjm, theta_dot, state.frame_rotation,
-                                     state.frame_position, state.reduced_inertia, target);
-  const double margin = law_.margin(state.reduced_inertia, state.gjm, period_);
+  const auto [state, out] = controller_.at(q_, v_, target);
+  const double margin = controller_.margin(state, period_);
 
   RowWriter write(row);
   const double none = std::numeric_limits<double>::quiet_NaN();
   write.scalar(time);
   write.matrix(q_);
   write.matrix(v_);
-  write.matrix(theta_dot);
+  write.matrix(v_.tail(n));
   write.matrix(out.torque);
   if (advance) {  // held over [kT, (k+1)T); the last instant sends none
     write.matrix(out.torque);

@@ -16,6 +16,7 @@
 #include "task_law.hpp"
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gjmctl {
@@ -33,6 +34,34 @@ enum class StepStatus : int {
   running = 0,    ///< the plant state is finite and its joint rates below the limit
   non_finite = 1,  ///< q or v at (k+1)T is not finite
   too_fast = 2,    ///< some |θ̇_i| at (k+1)T exceeds the divergence rate
+};
+
+/// Law (18)/(38) of one robot from its measured (q, v): the pass, then the law.
+class TaskController {
+ public:
+  /// ``frame_joint``, ``frame_placement``, ``rows``: as PeriodDynamics.
+  TaskController(const ModelArrays& arrays, int frame_joint, const Eigen::Matrix4d& frame_placement,
+                 std::vector<int> rows, TaskLaw law);
+
+  /// The state at (q, v) and the law's output there (no input checks: the loop's).
+  std::pair<PeriodQuantities, LawOutput> at(const VectorRef& q, const VectorRef& v,
+                                            const TaskTarget& target);
+
+  /// The law's output at (q, v), after the public state's checks (gjmctl.checks):
+  /// sizes, finite values, a unit base quaternion, a finite kinetic energy
+  /// where the rates are large. Throws std::invalid_argument naming the fault.
+  LawOutput checked(const VectorRef& q, const VectorRef& v, const TaskTarget& target);
+
+  /// μ(k) at a state of at() (§damping-margin).
+  double margin(const PeriodQuantities& state, double period) const;
+
+  int nq() const { return nq_; }
+  int nv() const { return nv_; }
+
+ private:
+  PeriodDynamics dynamics_;
+  TaskLaw law_;
+  int nq_, nv_;
 };
 
 /// The control periods of one run: a robot, its law, the held-torque plant.
@@ -59,9 +88,8 @@ class ControlPeriod {
   StepStatus step(double time, const TaskTarget& target, bool advance, Eigen::Ref<VectorXd> row);
 
  private:
-  PeriodDynamics dynamics_;
+  TaskController controller_;
   HeldTorqueRK4 plant_;
-  TaskLaw law_;
   double period_, step_, diverged_rate_;
   int steps_;
   VectorXd q_, v_;

@@ -73,8 +73,14 @@ gjmctl::TaskTarget task_target(const Eigen::Matrix3d& rotation, const Eigen::Vec
   return {rotation, position, linear_velocity, angular_velocity};
 }
 
+py::tuple law_output(const gjmctl::LawOutput& out) {
+  return py::make_tuple(out.torque, out.position_error, out.axes_error, out.orientation_error,
+                        out.lyapunov);
+}
+
 void bind_control_period(py::module_& module) {
   using gjmctl::ControlPeriod;
+  using gjmctl::TaskController;
   using gjmctl::TaskLaw;
   py::class_<TaskLaw>(module, "TaskLaw")
       .def(py::init(&task_law), py::arg("linear_rows"), py::arg("angular_rows"),
@@ -95,15 +101,57 @@ void bind_control_period(py::module_& module) {
             const gjmctl::LawOutput out = self.command(
                 gjm, theta_dot, frame_rotation, frame_position, reduced_inertia,
                 task_target(target_rotation, target_position, linear_velocity, angular_velocity));
-            return py::make_tuple(out.torque, out.position_error, out.orientation_error,
-                                  out.lyapunov);
+            return law_output(out);
           },
           py::arg("gjm"), py::arg("theta_dot"), py::arg("frame_rotation"),
           py::arg("frame_position"), py::arg("reduced_inertia"), py::arg("target_rotation"),
           py::arg("target_position"), py::arg("target_linear_velocity"),
-          py::arg("target_angular_velocity"), "(τ_d, e_L, e_A, W) at one instant.")
+          py::arg("target_angular_velocity"), "(τ_d, e_L, E_A, e_A, W) at one instant.")
       .def("margin", &TaskLaw::margin, py::arg("reduced_inertia"), py::arg("gjm"),
            py::arg("period"), "μ with the nominal damping (and D).");
+  py::class_<TaskController>(module, "TaskController")
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
+                       Eigen::Matrix4d frame_placement, std::vector<int> rows,
+                       const TaskLaw& law) {
+             return new TaskController(arrays(kinds, parents, axes, placements, masses, levers,
+                                              inertias, armature, gravity),
+                                       frame_joint, frame_placement, std::move(rows), law);
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
+           py::arg("rows"), py::arg("law"),
+           "Law (18)/(38) of one robot from its measured (q, v) (gjmctl.control.CompiledLaw).")
+      .def(
+          "command",
+          [](TaskController& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v,
+             const Eigen::Matrix3d& target_rotation, const Eigen::Vector3d& target_position,
+             const Eigen::Vector3d& linear_velocity, const Eigen::Vector3d& angular_velocity) {
+            return law_output(self.checked(
+                q, v,
+                task_target(target_rotation, target_position, linear_velocity, angular_velocity)));
+          },
+          py::arg("q"), py::arg("v"), py::arg("target_rotation"), py::arg("target_position"),
+          py::arg("target_linear_velocity"), py::arg("target_angular_velocity"),
+          "(τ_d, e_L, E_A, e_A, W) at the measured (q, v), after the public state's checks.")
+      .def(
+          "torque",
+          [](TaskController& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v,
+             const Eigen::Matrix3d& target_rotation, const Eigen::Vector3d& target_position,
+             const Eigen::Vector3d& linear_velocity, const Eigen::Vector3d& angular_velocity) {
+            return self
+                .checked(q, v,
+                         task_target(target_rotation, target_position, linear_velocity,
+                                     angular_velocity))
+                .torque;
+          },
+          py::arg("q"), py::arg("v"), py::arg("target_rotation"), py::arg("target_position"),
+          py::arg("target_linear_velocity"), py::arg("target_angular_velocity"),
+          "τ_d at the measured (q, v), after the public state's checks [N·m].");
   py::class_<ControlPeriod>(module, "ControlPeriod")
       .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
                        std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,

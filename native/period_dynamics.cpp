@@ -201,6 +201,9 @@ Eigen::Index PeriodDynamics::size() const {
   return last.offset + last.rows * last.cols;
 }
 
+int PeriodDynamics::nq() const { return pass_->model.nq; }
+int PeriodDynamics::nv() const { return pass_->model.nv; }
+
 void PeriodDynamics::at(const VectorRef& q, const VectorRef& v, Eigen::Ref<VectorXd> out) {
   check_size("out", out.size(), size());
   PeriodQuantities computed = quantities(q, v);

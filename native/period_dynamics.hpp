@@ -75,6 +75,10 @@ class PeriodDynamics {
   /// Values in the output buffer (the sum of the slots' sizes).
   Eigen::Index size() const;
 
+  /// The model's configuration and velocity sizes.
+  int nq() const;
+  int nv() const;
+
   /// The quantities at (q, v), written into ``out`` (layout()).
   void at(const VectorRef& q, const VectorRef& v, Eigen::Ref<VectorXd> out);
 

@@ -86,6 +86,7 @@ LawOutput TaskLaw::command(const MatrixXd& gjm, const VectorXd& theta_dot,
   LawOutput out;
   out.position_error = target.position - frame_position;
   const Eigen::Matrix3d axes = target.rotation - frame_rotation;
+  out.axes_error = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(axes.data());  // column by column
   const Eigen::Matrix3d turn = target.rotation * frame_rotation.transpose();
   out.orientation_error = 0.5 * Eigen::Vector3d(turn(2, 1) - turn(1, 2), turn(0, 2) - turn(2, 0),
                                                 turn(1, 0) - turn(0, 1));

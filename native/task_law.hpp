@@ -51,6 +51,7 @@ struct TaskTarget {
 struct LawOutput {
   VectorXd torque;                    ///< τ_d [N·m]
   Eigen::Vector3d position_error;     ///< e_L [m]
+  Eigen::Matrix<double, 9, 1> axes_error;  ///< E_A = [n_T − n_E; s_T − s_E; a_T − a_E] [-]
   Eigen::Vector3d orientation_error;  ///< e_A [-]
   double lyapunov;                    ///< W(k) with the scheduled k_L, k_A [J]
 };

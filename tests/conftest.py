@@ -74,6 +74,18 @@ def relative_error(actual: np.ndarray, expected: np.ndarray) -> float:
     return float(np.abs(np.asarray(actual) - expected).max()) / scale
 
 
+@pytest.fixture
+def python_loop(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Runs take the loop's Python step only (gjmctl.sim.compiled_period is tested against it).
+
+    For tests that compare, bit for bit, a run the compiled period would take with one it
+    cannot (dense output, a dispersed plant): both then take the same Python step.
+    """
+    import gjmctl.sim.loop
+
+    monkeypatch.setattr(gjmctl.sim.loop, "compiled_stepper", lambda *args: None)
+
+
 @pytest.fixture(params=ROBOT_NAMES)
 def robot(request: pytest.FixtureRequest) -> gjmctl.Robot:
     """Each robot of :data:`ROBOT_NAMES` in turn (spatial task)."""

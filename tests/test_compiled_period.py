@@ -185,7 +185,7 @@ def test_compiled_law_is_the_python_law(name: str, tracking: bool, seed: int, da
         pose.R, state.frame_pose.position + rng.normal(0, 0.3, 3), *rng.normal(size=(2, 3))
     )
     expected = law.command(state, target)
-    torque, position_error, orientation_error, lyapunov = compiled.TaskLaw(
+    torque, position_error, axes_error, orientation_error, lyapunov = compiled.TaskLaw(
         **law.kernel_arguments()
     ).command(
         state.gjm,
@@ -198,6 +198,7 @@ def test_compiled_law_is_the_python_law(name: str, tracking: bool, seed: int, da
     scale = max(1.0, float(np.abs(expected.torque).max()))
     np.testing.assert_allclose(torque, expected.torque, rtol=0, atol=LAW_TOLERANCE * scale)
     np.testing.assert_allclose(position_error, expected.error.position, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(axes_error, expected.error.axes, rtol=0, atol=1e-14)
     np.testing.assert_allclose(orientation_error, expected.error.orientation, rtol=0, atol=1e-14)
     assert lyapunov == pytest.approx(expected.lyapunov, rel=LAW_TOLERANCE)
     margin = compiled.TaskLaw(**law.kernel_arguments()).margin(

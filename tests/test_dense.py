@@ -91,11 +91,12 @@ def test_a_run_replays_inside_its_periods_and_plots():
     assert len(lines) == 2 + 3  # the dense rate, the samples, one held rate per period
 
 
-def test_a_scenario_records_the_samples_inside_its_periods():
+def test_a_scenario_records_the_samples_inside_its_periods(python_loop):
     """[simulation] dense_samples = 20: the record's dense channels are the plant's dense output.
 
     The run itself is unchanged (the same plant steps: every channel equal to the run
-    without samples), the first sample of each period is the state at kT, and the
+    without samples, bit for bit, both through the loop's Python step, which dense output
+    always takes), the first sample of each period is the state at kT, and the
     samples are what advance_dense gives from the recorded state and torque.
     """
     from gjmctl.dense import DENSE_CHANNELS

@@ -28,7 +28,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import gjmctl
@@ -173,7 +173,7 @@ def test_the_plant_margin_is_the_laws_mu_on_the_dispersed_model(dispersed):
         assert mixed == pytest.approx(record["plant_damping_margin"][k], rel=0.01)
 
 
-def test_zero_spreads_reproduce_the_nominal_run_bit_for_bit():
+def test_zero_spreads_reproduce_the_nominal_run_bit_for_bit(python_loop):
     setup = build(dispersed_scenario("sixdof_basic", 0.5, seed=11))
     pairs = zip(setup.plant.robot.model.inertias, setup.robot.model.inertias, strict=True)
     for ours, theirs in pairs:
@@ -360,6 +360,10 @@ def inertias(draw):
 
 @settings(max_examples=200, deadline=None, derandomize=True, database=None)
 @given(inertias(), st.tuples(*[st.floats(1e-3, 2.0)] * 3))
+@example(  # subnormal moments: their rounding (5e-324) is absolute, not relative (found once)
+    inertia=np.array([[5e-324, 0.0, -5e-324], [0.0, 5e-324, -5e-324], [-5e-324, -5e-324, 1e-323]]),
+    factors=(1.0, 1.0, 1.0),
+)
 def test_scaled_second_moments_never_break_the_triangle_inequalities(inertia, factors):
     scaled = scale_second_moments(inertia, np.array(factors), "a test body")
     moments, new = np.linalg.eigvalsh(inertia), np.linalg.eigvalsh(scaled)

@@ -36,8 +36,8 @@ def test_every_bundled_scenario_is_in_the_readme():
 PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
 
 
-def test_the_readme_has_its_five_python_examples():
-    assert len(PYTHON_EXAMPLES) == 5
+def test_the_readme_has_its_six_python_examples():
+    assert len(PYTHON_EXAMPLES) == 6
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))
@@ -68,6 +68,11 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["summary"].momentum_drift < 1e-8  # the plant, not the law, keeps it
         assert (tmp_path / "pd.npz").is_file() and (tmp_path / "pd.html").is_file()
         assert "meshcat" in (tmp_path / "pd.html").read_text().lower()
+    elif "CompiledLaw" in PYTHON_EXAMPLES[index]:  # law (18) from (q, v) in one call
+        robot, q, v, target = (namespace[name] for name in ("robot", "q", "v", "target"))
+        expected = namespace["law"].command(robot.state_from_qv(q, v), target).torque
+        np.testing.assert_allclose(namespace["torque"], expected, rtol=0, atol=1e-12 * 100)
+        assert np.abs(expected).max() > 1.0  # the target is away: a real torque, not zeros
     elif "design_scenario" in PYTHON_EXAMPLES[index]:  # the design, its suggestion written, run
         assert namespace["design"].bound == "damping margin"
         assert namespace["design"].suggested.scale == pytest.approx(0.576, abs=1e-3)

@@ -8,10 +8,13 @@ One law per module, one interface (:class:`Controller`, in ``base.py``):
 * :class:`TwoRateConverter` — joint-rate commands at T1 = T/n from either
   law, for velocity-servo joints (40);
 * :class:`InverseLaw` — the baseline through the inverse of the GJM, with a
-  damped-least-squares variant (§inverse-law).
+  damped-least-squares variant (§inverse-law);
+* :class:`CompiledLaw` — law (18) or (38) straight from a measured (q, v), in
+  one compiled call, for control loops of your own.
 """
 
 from gjmctl.control.base import Controller, ControlOutput, Target
+from gjmctl.control.compiled import CompiledLaw
 from gjmctl.control.inverse import InverseLaw
 from gjmctl.control.task import TaskError, TaskSplit, lyapunov, split_task, task_error
 from gjmctl.control.tracking import SpeedRatios, TrackingLaw
@@ -19,6 +22,7 @@ from gjmctl.control.transpose import Gains, TransposeLaw
 from gjmctl.control.two_rate import TwoRateConverter
 
 __all__ = [
+    "CompiledLaw",
     "ControlOutput",
     "Controller",
     "Gains",

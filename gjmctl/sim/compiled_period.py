@@ -29,7 +29,6 @@ from gjmctl.control.transpose import TransposeLaw
 from gjmctl.native import compiled, model_arrays
 from gjmctl.plant import TorquePlant, rk4_steps
 from gjmctl.record import Recorder
-from gjmctl.sim.digital import IDEAL
 from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
 from gjmctl.sim.system import RobotSystem
 
@@ -50,7 +49,7 @@ def applies(setup: Any) -> bool:
         and isinstance(plant._loop, compiled.HeldTorqueRK4)
         and setup.rate_period is None
         and not setup.dense_samples
-        and setup.digital is IDEAL
+        and setup.digital.ideal
     )
 
 

@@ -140,6 +140,12 @@ class DigitalSettings:
     rate_limit: np.ndarray | None = None
     sensors: SensorSettings = field(default_factory=SensorSettings)
 
+    @property
+    def ideal(self) -> bool:
+        """Whether no effect is on (every key off: the loop of an ideal controller)."""
+        limits = (self.torque_limit, self.rate_limit)
+        return self.delay == 0.0 and all(x is None for x in limits) and not self.sensors.active
+
     def meta(self) -> dict[str, Any]:
         """The record's ``meta["digital"]``: every effect as applied (``None``/0 when off)."""
         listed = {

@@ -1,0 +1,99 @@
+"""CompiledLaw (the law from the measured q, v in one compiled call) against the Python law.
+
+Both compute the state with the same compiled pass, so they differ only by the
+order of the law's few dozen operations: rounding, 1e-12 of the torque's size
+(measured ≤ 1e-15 relative).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gjmctl.control.compiled as compiled_law
+from gjmctl.control import TrackingLaw, TransposeLaw
+from gjmctl.control.base import Target
+from gjmctl.control.compiled import CompiledLaw
+from gjmctl.exceptions import ControllerError, StateError
+from tests.conftest import random_pose, random_states, robot_named
+
+GAINS = {"kL": 150.0, "kA": 150.0, "KL": 300.0, "KA": 10.0, "eL_max": 0.2, "eA_max": 0.3}
+SCHEDULE = {"alphaL": 2.0, "alphaA": 1.0, "gammaL": 0.3, "gammaA": 0.2, "v_max": 0.5, "w_max": 0.4}
+
+
+def laws(robot):
+    """Law (18) with saturations and joint damping, and law (38) with its schedule."""
+    return [
+        TransposeLaw(robot, **GAINS, joint_damping=0.3),
+        TrackingLaw(robot, **GAINS, **SCHEDULE),
+    ]
+
+
+def targets(rng: np.random.Generator, robot, count: int):
+    """Targets near and far (saturations on and off), moving (ρ in (0, 1]) or not."""
+    for k in range(count):
+        pose = random_pose(rng)
+        speed = rng.normal(size=(2, 3)) * (k % 3)
+        yield Target(pose.R, pose.p * 0.1 * (k % 4), *speed)
+
+
+@pytest.mark.parametrize("name", ["sixdof", "planar3", "ur5"])
+def test_compiled_law_gives_the_python_laws_output(name: str) -> None:
+    """τ_d, e_L, E_A, e_A and W at 20 random states and targets each, both laws."""
+    robot = robot_named(name)
+    rng = np.random.default_rng(3)
+    for law in laws(robot):
+        fast = CompiledLaw(law)
+        states = random_states(robot, seed=5, count=20)
+        for (_, state), target in zip(states, targets(rng, robot, 20), strict=True):
+            ours = fast.command(state.q, state.v, target)
+            expected = law.command(robot.state_from_qv(state.q, state.v), target)
+            scale = max(1.0, float(np.abs(expected.torque).max()))
+            np.testing.assert_allclose(ours.torque, expected.torque, rtol=0, atol=1e-12 * scale)
+            np.testing.assert_array_equal(fast.torque(state.q, state.v, target), ours.torque)
+            for part in ("position", "axes", "orientation"):
+                mine, theirs = getattr(ours.error, part), getattr(expected.error, part)
+                np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-14)
+            assert ours.lyapunov == pytest.approx(expected.lyapunov, rel=1e-12)
+
+
+def test_bad_states_get_the_public_states_errors() -> None:
+    """Wrong sizes, NaN, a non-unit quaternion: the messages of Robot.state_from_qv."""
+    robot = robot_named("sixdof")
+    law = CompiledLaw(laws(robot)[0])
+    state = next(random_states(robot, count=1))[1]
+    target = Target(np.eye(3), np.zeros(3), np.zeros(3), np.zeros(3))
+    q, v = state.q.copy(), state.v.copy()
+    cases = {
+        "13": (q[:-1], v),
+        "v[8] = nan": (q, np.where(np.arange(v.size) == 8, np.nan, v)),
+        "unit quaternion": (np.concatenate((q[:3], 2 * q[3:7], q[7:])), v),
+    }
+    for message, (bad_q, bad_v) in cases.items():
+        with pytest.raises(StateError) as caught:
+            law.torque(bad_q, bad_v, target)
+        with pytest.raises(StateError) as reference:
+            robot.state_from_qv(bad_q, bad_v)
+        assert str(caught.value) == str(reference.value)
+        assert message in str(caught.value)
+    np.testing.assert_array_equal(law.torque(list(q), list(v), target), law.torque(q, v, target))
+
+
+def test_a_subclass_is_refused_and_the_python_law_runs_without_the_module(monkeypatch) -> None:
+    """A user's subclass may change the law: refused by name. Without gjmctl._native: Python."""
+
+    class Mine(TransposeLaw):
+        pass
+
+    robot = robot_named("planar3")
+    with pytest.raises(ControllerError, match="not a Mine"):
+        CompiledLaw(Mine(robot, 10.0, 10.0, 1.0, 1.0))
+    law = laws(robot)[1]
+    state = next(random_states(robot, count=1))[1]
+    target = Target(np.eye(3), np.ones(3), np.ones(3), np.zeros(3))
+    with_module = CompiledLaw(law).torque(state.q, state.v, target)
+    monkeypatch.setattr(compiled_law, "compiled", None)
+    python = CompiledLaw(law)
+    expected = law.command(robot.state_from_qv(state.q, state.v), target).torque
+    np.testing.assert_array_equal(python.torque(state.q, state.v, target), expected)
+    np.testing.assert_allclose(with_module, expected, rtol=0, atol=1e-12 * abs(expected).max())
