@@ -73,10 +73,10 @@ STEP_CALLS, ROUNDS = 300, 5
 COMPILED = CompiledLaw(TRANSPOSE)
 #: name: (route, reference route, ratio at most, None if met, else the ratio measured: an xfail)
 TARGETS = {
-    "gjmctl / mujoco": ("gjmctl", "mujoco", 0.8, "2.3-2.7x"),
-    "gjmctl / bare": ("gjmctl", "bare", 0.5, "1.4-1.6x"),
-    "gjmctl npz / mujoco": ("gjmctl npz", "mujoco", 1.0, "2.7-3.3x"),
-    "controller step gjmctl / bare": ("step gjmctl", "step bare", 0.5, "1.5-1.7x"),
+    "gjmctl / mujoco": ("gjmctl", "mujoco", 0.8, None),
+    "gjmctl / bare": ("gjmctl", "bare", 0.5, None),
+    "gjmctl npz / mujoco": ("gjmctl npz", "mujoco", 1.0, None),
+    "controller step gjmctl / bare": ("step gjmctl", "step bare", 0.5, None),
 }
 
 

@@ -121,23 +121,39 @@ double TaskController::margin(const PeriodQuantities& state, double period) cons
   return law_.margin(state.reduced_inertia, state.gjm, period);
 }
 
+HeldTorquePeriod::HeldTorquePeriod(const ModelArrays& arrays, double step, int steps)
+    : rk4_(arrays), step_(step), steps_(steps) {}
+
+PlantPeriod HeldTorquePeriod::advance(const VectorXd& q, const VectorXd& v,
+                                      const PeriodQuantities&, const VectorXd& torque) {
+  auto [q_next, v_next] = rk4_.advance(q, v, torque, step_, steps_);
+  return {std::move(q_next), std::move(v_next), VectorXd()};
+}
+
 ControlPeriod::ControlPeriod(const ModelArrays& arrays, int frame_joint,
                              const Eigen::Matrix4d& frame_placement, std::vector<int> rows,
-                             TaskLaw law, double period, double step, int steps,
+                             TaskLaw law, std::shared_ptr<PeriodPlant> plant, double period,
                              double diverged_rate)
     : controller_(arrays, frame_joint, frame_placement, std::move(rows), std::move(law)),
-      plant_(arrays),
+      plant_(std::move(plant)),
       period_(period),
-      step_(step),
       diverged_rate_(diverged_rate),
-      steps_(steps),
-      q_(VectorXd::Zero(plant_.nq())),
-      v_(VectorXd::Zero(plant_.nv())),
-      columns_(row_columns(plant_.nq(), plant_.nv())) {}
+      q_(VectorXd::Zero(controller_.nq())),
+      v_(VectorXd::Zero(controller_.nv())),
+      columns_(row_columns(controller_.nq(), controller_.nv())) {
+  if (!plant_) throw std::invalid_argument("the control period needs a plant");
+}
 
 Eigen::Index ControlPeriod::width() const {
   const Column& last = columns_.back();
   return last.offset + last.size;
+}
+
+Eigen::Index ControlPeriod::offset_of(const std::string& name) const {
+  for (const Column& column : columns_) {
+    if (column.name == name) return column.offset;
+  }
+  throw std::logic_error("no record channel " + name);
 }
 
 void ControlPeriod::set_state(const VectorRef& q, const VectorRef& v) {
@@ -161,12 +177,10 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   write.matrix(v_);
   write.matrix(v_.tail(n));
   write.matrix(out.torque);
-  if (advance) {  // held over [kT, (k+1)T); the last instant sends none
-    write.matrix(out.torque);
-  } else {
-    write.fill(n, none);
-  }
-  write.fill(n, none);  // no rate command on a torque plant
+  // Only the plant knows the rest of the row's commands: they are written after it.
+  double* const applied = row.data() + offset_of("torque_applied");
+  double* const rates = row.data() + offset_of("rate_command");
+  write.fill(2 * n, none);  // the last instant holds nothing, and a torque plant no rate
   write.matrix(target.position);
   write.matrix(target.rotation);
   write.matrix(target.linear_velocity);
@@ -188,9 +202,14 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   write.matrix(Eigen::Quaterniond(q_(6), q_(3), q_(4), q_(5)).toRotationMatrix());
 
   if (!advance) return StepStatus::running;
-  auto [q, v] = plant_.advance(q_, v_, out.torque, step_, steps_);
-  q_ = std::move(q);
-  v_ = std::move(v);
+  PlantPeriod moved = plant_->advance(q_, v_, state, out.torque);
+  if (plant_->holds_torque()) {  // held over [kT, (k+1)T)
+    Eigen::Map<VectorXd>(applied, n) = out.torque;
+  } else {  // the servos received rate commands, the first recorded
+    Eigen::Map<VectorXd>(rates, n) = moved.first_rate;
+  }
+  q_ = std::move(moved.q);
+  v_ = std::move(moved.v);
   if (!q_.allFinite() || !v_.allFinite()) return StepStatus::non_finite;
   if (v_.tail(n).cwiseAbs().maxCoeff() > diverged_rate_) return StepStatus::too_fast;
   return StepStatus::running;

@@ -1,11 +1,12 @@
-// gjmctl._native: one whole control period of a single robot on the held-torque
-// plant, compiled: the step the simulation loop (gjmctl.sim.loop) takes at every
-// kT, for the bundled transpose-type laws (gjmctl.sim.compiled_period chooses it;
-// the loop's Python step is the reference it is tested against).
+// gjmctl._native: one whole control period of a single robot, compiled: the
+// step the simulation loop (gjmctl.sim.loop) takes at every kT, for the bundled
+// transpose-type laws (gjmctl.sim.compiled_period chooses it; the loop's Python
+// step is the reference it is tested against).
 //
 // At kT, from the plant's (q, v): the per-period dynamics (period_dynamics.hpp),
-// law (18)/(38) (task_law.hpp), μ(k), the record row, then the plant's RKMK4
-// steps to (k+1)T with the torque held (plant_rk4.hpp). Every piece is one of
+// law (18)/(38) (task_law.hpp), μ(k), the record row, then the plant to (k+1)T:
+// its RKMK4 steps with the torque held (plant_rk4.hpp) or, on velocity servos,
+// the two-rate conversion's period. Every piece is one of
 // the module's own, called as the Python loop calls them; only the Python
 // bookkeeping between them is gone.
 
@@ -15,6 +16,7 @@
 #include "plant_rk4.hpp"
 #include "task_law.hpp"
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -64,15 +66,45 @@ class TaskController {
   int nq_, nv_;
 };
 
-/// The control periods of one run: a robot, its law, the held-torque plant.
+/// Where one period [kT, (k+1)T) of the plant takes the state, and what the record keeps of it.
+struct PlantPeriod {
+  VectorXd q, v;        ///< the state at (k+1)T
+  VectorXd first_rate;  ///< the period's first rate command (velocity servos), else empty
+};
+
+/// A plant as the control period drives it: one period at a time, from the law's output.
+class PeriodPlant {
+ public:
+  virtual ~PeriodPlant() = default;
+  /// The plant over [kT, (k+1)T) from (q, v), measured as ``state``, with τ(k) = ``torque``.
+  virtual PlantPeriod advance(const VectorXd& q, const VectorXd& v,
+                              const PeriodQuantities& state, const VectorXd& torque) = 0;
+  /// Whether the joints receive the torque (recorded as applied) rather than rate commands.
+  virtual bool holds_torque() const = 0;
+};
+
+/// The held-torque plant (gjmctl.plant.TorquePlant): ``steps`` RKMK4 steps of ``step`` s.
+class HeldTorquePeriod : public PeriodPlant {
+ public:
+  HeldTorquePeriod(const ModelArrays& arrays, double step, int steps);
+  PlantPeriod advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
+                      const VectorXd& torque) override;
+  bool holds_torque() const override { return true; }
+
+ private:
+  HeldTorqueRK4 rk4_;
+  double step_;
+  int steps_;
+};
+
+/// The control periods of one run: a robot, its law, its plant.
 class ControlPeriod {
  public:
   /// ``frame_joint``, ``frame_placement``, ``rows``: as PeriodDynamics; ``period``
-  /// T [s]; each period is ``steps`` RKMK4 steps of ``step`` seconds; a joint
-  /// rate above ``diverged_rate`` [rad/s] ends the run.
+  /// T [s]; a joint rate above ``diverged_rate`` [rad/s] ends the run.
   ControlPeriod(const ModelArrays& arrays, int frame_joint, const Eigen::Matrix4d& frame_placement,
-                std::vector<int> rows, TaskLaw law, double period, double step, int steps,
-                double diverged_rate);
+                std::vector<int> rows, TaskLaw law, std::shared_ptr<PeriodPlant> plant,
+                double period, double diverged_rate);
 
   /// The record row's channels, in gjmctl.sim.system.RobotSystem.row's order.
   const std::vector<Column>& columns() const { return columns_; }
@@ -88,10 +120,12 @@ class ControlPeriod {
   StepStatus step(double time, const TaskTarget& target, bool advance, Eigen::Ref<VectorXd> row);
 
  private:
+  /// Where channel ``name`` starts in a row.
+  Eigen::Index offset_of(const std::string& name) const;
+
   TaskController controller_;
-  HeldTorqueRK4 plant_;
-  double period_, step_, diverged_rate_;
-  int steps_;
+  std::shared_ptr<PeriodPlant> plant_;
+  double period_, diverged_rate_;
   VectorXd q_, v_;
   std::vector<Column> columns_;
 };

@@ -152,6 +152,24 @@ void bind_control_period(py::module_& module) {
           py::arg("q"), py::arg("v"), py::arg("target_rotation"), py::arg("target_position"),
           py::arg("target_linear_velocity"), py::arg("target_angular_velocity"),
           "τ_d at the measured (q, v), after the public state's checks [N·m].");
+  py::class_<gjmctl::PeriodPlant, std::shared_ptr<gjmctl::PeriodPlant>>(
+      module, "PeriodPlant", "A plant as ControlPeriod drives it, one period at a time.");
+  py::class_<gjmctl::HeldTorquePeriod, gjmctl::PeriodPlant,
+             std::shared_ptr<gjmctl::HeldTorquePeriod>>(module, "HeldTorquePeriod")
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity, double step, int steps) {
+             return std::make_shared<gjmctl::HeldTorquePeriod>(
+                 arrays(kinds, parents, axes, placements, masses, levers, inertias, armature,
+                        gravity),
+                 step, steps);
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"), py::arg("step"), py::arg("steps"),
+           "The held-torque plant's period: ``steps`` RKMK4 steps of ``step`` seconds.");
   py::class_<ControlPeriod>(module, "ControlPeriod")
       .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
                        std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
@@ -159,20 +177,20 @@ void bind_control_period(py::module_& module) {
                        std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
                        Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
                        Eigen::Matrix4d frame_placement, std::vector<int> rows,
-                       const TaskLaw& law, double period, double step, int steps,
-                       double diverged_rate) {
+                       const TaskLaw& law, std::shared_ptr<gjmctl::PeriodPlant> plant,
+                       double period, double diverged_rate) {
              return new ControlPeriod(arrays(kinds, parents, axes, placements, masses, levers,
                                              inertias, armature, gravity),
-                                      frame_joint, frame_placement, std::move(rows), law, period,
-                                      step, steps, diverged_rate);
+                                      frame_joint, frame_placement, std::move(rows), law,
+                                      std::move(plant), period, diverged_rate);
            }),
            py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
            py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
            py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
-           py::arg("rows"), py::arg("law"), py::arg("period"), py::arg("step"),
-           py::arg("steps"), py::arg("diverged_rate"),
-           "A run's control periods: the model of gjmctl.native.model_arrays (robot and "
-           "plant), its controlled frame and task rows, the law, T, the RK4 steps.")
+           py::arg("rows"), py::arg("law"), py::arg("plant"), py::arg("period"),
+           py::arg("diverged_rate"),
+           "A run's control periods: the robot's model (gjmctl.native.model_arrays), its "
+           "controlled frame and task rows, the law, the plant, T.")
       .def_property_readonly(
           "columns",
           [](const ControlPeriod& self) {

@@ -71,16 +71,16 @@ def compiled_stepper(
         return None
     robot, period = setup.system.robot, setup.period
     frame = robot.model.frames[robot.frame_id]
+    arrays = model_arrays(robot.model)
     substeps = rk4_steps(period, setup.plant.max_step)
     kernel = compiled.ControlPeriod(
-        **model_arrays(robot.model),
+        **arrays,
         frame_joint=frame.parentJoint,
         frame_placement=frame.placement.homogeneous,
         rows=list(robot.rows),
         law=compiled.TaskLaw(**setup.controllers[0].kernel_arguments()),
+        plant=compiled.HeldTorquePeriod(**arrays, step=period / substeps, steps=substeps),
         period=period,
-        step=period / substeps,
-        steps=substeps,
         diverged_rate=DIVERGED_RATE,
     )
     kernel.set_state(setup.initial.q, setup.initial.v)
