@@ -22,14 +22,14 @@ execute_process(
   OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(pybind11 REQUIRED CONFIG)
 
-# Small translation units, compiled in parallel: three on Pinocchio (the model,
-# the RK4 loop, the per-period dynamics) and the pybind11 bindings, which see
-# no Pinocchio header (see native/model_arrays.hpp). No link-time
+# Small translation units, compiled in parallel: four on Pinocchio (the model,
+# the RK4 loops, the per-period dynamics, the servo period) and two of pybind11
+# bindings, which see no Pinocchio header (see native/model_arrays.hpp). No link-time
 # optimization and -O2: the arithmetic that matters is in libpinocchio, and
 # both would only lengthen the build (measured: same RK4 step time).
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_native native/module.cpp native/model.cpp native/plant_rk4.cpp
-                    native/period_dynamics.cpp)
+                    native/period_dynamics.cpp native/servo_period.cpp native/servo_period_bindings.cpp)
 target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
 # (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the

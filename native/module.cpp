@@ -4,6 +4,7 @@
 
 #include "plant_rk4.hpp"
 #include "period_dynamics.hpp"
+#include "servo_period.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -139,4 +140,5 @@ PYBIND11_MODULE(_native, module) {
           },
           py::arg("q"), py::arg("theta_dot"),
           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
+  gjmctl::bind_servo_period(module);
 }

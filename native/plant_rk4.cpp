@@ -8,6 +8,7 @@
 
 #include "plant_rk4.hpp"
 #include "model.hpp"
+#include "servo_kinematics.hpp"
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
@@ -111,23 +112,51 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const 
   return {q, v};
 }
 
-struct ServoRK4::Kinematics {
-  explicit Kinematics(const ModelArrays& arrays) : data(build(model, arrays)) {}
+ZeroMomentum::ZeroMomentum(const ModelArrays& arrays) : data(build(model, arrays)) {}
 
-  /// v = [−M_bb⁻¹ M_bj θ̇; θ̇] at q: one CRBA (its upper triangle) and a 6 × 6 solve.
-  VectorXd velocity(const VectorXd& q, const VectorXd& theta_dot) {
-    const Eigen::Index n = model.nv - 6;
-    pinocchio::crba(model, data, VectorRef(q), pinocchio::Convention::WORLD);
-    const Eigen::Matrix<double, 6, 6> base =
-        data.M.topLeftCorner<6, 6>().selfadjointView<Eigen::Upper>();
-    VectorXd v(model.nv);
-    v.head(6) = -base.llt().solve(data.M.topRightCorner(6, n) * theta_dot);
-    v.tail(n) = theta_dot;
-    return v;
-  }
+void ZeroMomentum::at(const VectorXd& q) {
+  pinocchio::crba(model, data, VectorRef(q), pinocchio::Convention::WORLD);
+  base.compute(data.M.topLeftCorner<6, 6>().selfadjointView<Eigen::Upper>());
+}
 
-  pinocchio::Model model;  // filled by build() before data is made from it
-  pinocchio::Data data;
+VectorXd ZeroMomentum::velocity(const VectorXd& theta_dot) const {
+  const Eigen::Index n = model.nv - 6;
+  VectorXd v(model.nv);
+  v.head(6) = -base.solve(data.M.topRightCorner(6, n) * theta_dot);
+  v.tail(n) = theta_dot;
+  return v;
+}
+
+VectorXd ServoResponse::at(double t) const {
+  if (time_constant == 0.0) return command;
+  return command + (start - command) * std::exp(-t / time_constant);
+}
+
+void servo_rk4_step(ZeroMomentum& k, VectorXd& q, ServoResponse& servo, double step) {
+  VectorXd stage(k.model.nq), theta;
+  // The velocity at q ∘ exp(Θ) with the servos' rates a time t into the step.
+  auto velocity = [&](const VectorXd& coordinates, double t) {
+    pinocchio::integrate(k.model, q, coordinates, stage);
+    k.at(stage);
+    return k.velocity(servo.at(t));
+  };
+  // RKMK4, the steps of gjmctl.integrator.lie_rk4_step with ξ = v(q, θ̇(t)).
+  const VectorXd k1 = step * k.velocity(servo.at(0.0));
+  theta = 0.5 * k1;
+  const VectorXd k2 = step * algebra_rate(theta, velocity(theta, 0.5 * step));
+  theta = 0.5 * k2;
+  const VectorXd k3 = step * algebra_rate(theta, velocity(theta, 0.5 * step));
+  theta = k3;
+  const VectorXd k4 = step * algebra_rate(theta, velocity(theta, step));
+  pinocchio::integrate(k.model, q, VectorXd((k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0), stage);
+  q = stage;
+  k.at(q);
+  servo.start = servo.at(step);
+}
+
+// The plant's model and scratch data: the shared kinematics, under the name plant_rk4.hpp gives.
+struct ServoRK4::Kinematics : ZeroMomentum {
+  using ZeroMomentum::ZeroMomentum;
 };
 
 ServoRK4::ServoRK4(const ModelArrays& arrays)
@@ -136,45 +165,28 @@ ServoRK4::ServoRK4(const ModelArrays& arrays)
 ServoRK4::~ServoRK4() = default;
 
 VectorXd ServoRK4::velocity(const VectorRef& q, const VectorRef& theta_dot) {
-  Kinematics& k = *kinematics_;
+  ZeroMomentum& k = *kinematics_;
   check_size("q", q.size(), k.model.nq);
   check_size("theta_dot", theta_dot.size(), k.model.nv - 6);
-  return k.velocity(q, theta_dot);
+  k.at(q);
+  return k.velocity(theta_dot);
 }
 
 std::pair<VectorXd, VectorXd> ServoRK4::advance(const VectorRef& q0, const VectorRef& theta_dot,
                                                 const VectorRef& command, double time_constant,
                                                 double step, int steps) {
-  Kinematics& k = *kinematics_;
-  const Eigen::Index nv = k.model.nv, n = nv - 6;
+  ZeroMomentum& k = *kinematics_;
+  const Eigen::Index n = k.model.nv - 6;
   check_size("q", q0.size(), k.model.nq);
   check_size("theta_dot", theta_dot.size(), n);
   check_size("command", command.size(), n);
   if (steps < 1) throw std::invalid_argument("steps must be at least 1");
   if (!(time_constant >= 0.0)) throw std::invalid_argument("time_constant must be >= 0");
-  VectorXd q = q0, start = theta_dot, stage(k.model.nq), theta(nv), k1, k2, k3, k4;
-  // θ̇ a time t into the step: the servo's response to the held command.
-  auto servo = [&](double t) -> VectorXd {
-    if (time_constant == 0.0) return command;
-    return command + (start - command) * std::exp(-t / time_constant);
-  };
-  auto integrate = [&](const VectorXd& dq) {
-    pinocchio::integrate(k.model, q, dq, stage);
-    return stage;
-  };
-  // RKMK4, the steps of gjmctl.integrator.lie_rk4_step with ξ = v(q, θ̇(t)).
-  for (int i = 0; i < steps; ++i) {
-    k1 = step * k.velocity(q, servo(0.0));
-    theta = 0.5 * k1;
-    k2 = step * algebra_rate(theta, k.velocity(integrate(theta), servo(0.5 * step)));
-    theta = 0.5 * k2;
-    k3 = step * algebra_rate(theta, k.velocity(integrate(theta), servo(0.5 * step)));
-    theta = k3;
-    k4 = step * algebra_rate(theta, k.velocity(integrate(theta), servo(step)));
-    q = integrate((k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0);
-    start = servo(step);
-  }
-  return {q, k.velocity(q, start)};
+  VectorXd q = q0;
+  ServoResponse servo{command, time_constant, theta_dot};
+  k.at(q);
+  for (int i = 0; i < steps; ++i) servo_rk4_step(k, q, servo, step);
+  return {q, k.velocity(servo.start)};
 }
 
 }  // namespace gjmctl

@@ -125,6 +125,11 @@ class TwoRateConverter(Controller):
         return self._torque
 
     @property
+    def held_inverse(self) -> np.ndarray | None:
+        """H(k)⁻¹, held with τ(k) over the period (eq. (40)); ``None`` before the first T."""
+        return self._inverse
+
+    @property
     def estimate(self) -> np.ndarray | None:
         """The estimator's latest estimate (f̂ʰ [N, N·m]), or ``None`` without one."""
         return None if self.estimator is None else self.estimator.estimate

@@ -50,6 +50,7 @@ from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.robot import all_finite
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.limits import note_joint_limits
+from gjmctl.sim.servo_period import compiled_servo_period
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
 
@@ -192,6 +193,7 @@ def _stepper(
     no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
+    compiled_servos = compiled_servo_period(setup)  # None: the Python route, _servo_period
 
     def step_once(step: int) -> tuple[PlantState, float]:
         nonlocal state
@@ -212,6 +214,8 @@ def _stepper(
                 held = digital.torques(torques, broken)[-1][1]
                 dense = advance_dense(plant, state, system.stack(held), period, samples)
                 state, applied = dense.state, _applied(system, held, none)
+            elif compiled_servos is not None:
+                state, rates, estimates = compiled_servos(state, measured)
             elif setup.rate_period is not None:
                 state, rates, estimates = _servo_period(setup, state, measurements, digital)
             elif plant.implicit:
