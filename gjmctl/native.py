@@ -7,6 +7,8 @@
   RK4 loops (:mod:`gjmctl.plant`);
 * ``PeriodDynamics`` — every dynamics quantity of a control period in one call
   (:class:`gjmctl.period_dynamics.DynamicsPass`);
+* ``ServoPeriod`` — a single robot's control period on velocity servos: the rate
+  commands of eq. (40) and the servo plant's steps (:mod:`gjmctl.sim.servo_period`);
 * ``damping_margin`` — μ (:func:`gjmctl.control.task.sampled_damping_margin`).
 
 All are optional: without the module gjmctl computes the same quantities in

@@ -51,7 +51,8 @@ class ServoPeriod {
   /// measurement), with τ(k) = ``torque`` [N·m] and H*(k)⁻¹ = ``inverse``
   /// held: the state at (k+1)T and the first rate command.
   ServoPeriodResult advance(const VectorRef& q, const VectorRef& v, const VectorRef& bias,
-                            const VectorRef& torque, const Eigen::Ref<const Eigen::MatrixXd>& inverse);
+                            const VectorRef& torque,
+                            const Eigen::Ref<const Eigen::MatrixXd>& inverse);
 
  private:
   struct Loop;  // the shared servo kinematics (servo_kinematics.hpp), in servo_period.cpp

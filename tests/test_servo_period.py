@@ -24,7 +24,6 @@ import pytest
 import gjmctl.sim.servo_period as servo_period
 from gjmctl.control import TwoRateConverter
 from gjmctl.sim import build, run
-from gjmctl.sim.loop import _servo_period
 from gjmctl.sim.servo_period import CompiledServoPeriod, compiled_servo_period
 from gjmctl.sim.spec import load_scenario
 
@@ -68,17 +67,28 @@ def test_one_period_is_the_python_route(name: str, overrides: dict) -> None:
     compiled = compiled_servo_period(setup)
     assert compiled is not None
     system, converter, state = setup.system, setup.controller, setup.initial
-    digital = setup.digital.start(setup.period, setup.rate_period)
     for k in range(40):
         measured = system.measure(state)
         converter.command(measured, setup.trajectory.target(k * setup.period))
         ours, rate, estimates = compiled(state, measured)
-        state, first, _ = _servo_period(setup, state, [measured], digital)
+        state, first = _python_period(setup, state, measured)
         assert estimates is None
         for mine, theirs in ((ours.q, state.q), (ours.v, state.v), (rate, first)):
             scale = np.abs(theirs).max()
             np.testing.assert_allclose(mine, theirs, rtol=0, atol=PER_PERIOD * scale)
     assert np.abs(state.v[6:]).max() > 1e-4  # the joints move
+
+
+def _python_period(setup, state, measured):
+    """The loop's Python route without [digital] effects: eq. (40) and the plant at each T1."""
+    system, converter, plant = setup.system, setup.controller, setup.plant
+    first = None
+    for _ in range(converter.substeps):
+        rate = converter.rate_command(measured)
+        first = rate if first is None else first
+        state = plant.advance(state, rate, setup.rate_period)
+        measured = system.measure(state)
+    return state, first
 
 
 @pytest.mark.parametrize("case", sorted(RUNS))
