@@ -8,7 +8,8 @@
 // integrates q̇ = q·v(q, θ̇(t)) alone. Each evaluation at a new configuration
 // costs one CRBA: ZeroMomentum keeps M(q) and the factor of M_bb until the
 // next, so that whoever needs them at the same q (the next step's first
-// stage, the velocity returned, c* of eq. (40)) reuses them.
+// stage, the velocity returned, c* of eq. (40)) reuses them: two CRBAs a T1
+// fewer, 5–10 % of a planar_tracking_velocity period (docs/performance.md).
 
 #pragma once
 
