@@ -1,4 +1,6 @@
-// The Pinocchio side of the plants' RK4 loops (see plant_rk4.hpp).
+// The Pinocchio side of the plants' RK4 loops (see plant_rk4.hpp), and the
+// velocity-servo plant's kinematics and step (servo_kinematics.hpp), which
+// ServoRK4 shares with ServoPeriod.
 //
 // aba and integrate are called with exactly the argument types that the pin
 // wheel's libpinocchio_default instantiates (Eigen::Ref<const VectorXd> for
@@ -111,6 +113,8 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const 
   }
   return {q, v};
 }
+
+// --- the velocity-servo plant (servo_kinematics.hpp) ---
 
 ZeroMomentum::ZeroMomentum(const ModelArrays& arrays) : data(build(model, arrays)) {}
 
