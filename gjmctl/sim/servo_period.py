@@ -20,8 +20,9 @@ servos, or between the plant and the measurement:
 * ``gjmctl._native`` is built;
 * one robot (a :class:`~gjmctl.sim.system.RobotSystem` that measures the
   plant's state on its own model), whose plant is that robot's
-  :class:`~gjmctl.plant.VelocityServoPlant` — not a dispersed plant model
-  (§dispersion): c* is the controller's model, the steps the plant's;
+  :class:`~gjmctl.plant.VelocityServoPlant` — not a dispersed plant
+  (§dispersion), whose c* would be the controller's model and whose steps the
+  plant's: the compiled period shares one model's CRBA between them;
 * its controller is a :class:`~gjmctl.control.TwoRateConverter` of eq. (40)
   itself: no disturbance estimator (the cooperative converters' observers
   (50) update at every T1) and the one-robot model of eq. (40);
