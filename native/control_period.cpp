@@ -5,6 +5,7 @@
 #include "model.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 
 #include <cmath>
 #include <limits>
@@ -128,6 +129,19 @@ PlantPeriod HeldTorquePeriod::advance(const VectorXd& q, const VectorXd& v,
                                       const PeriodQuantities&, const VectorXd& torque) {
   auto [q_next, v_next] = rk4_.advance(q, v, torque, step_, steps_);
   return {std::move(q_next), std::move(v_next), VectorXd()};
+}
+
+ServoTwoRatePeriod::ServoTwoRatePeriod(const ModelArrays& arrays, double time_constant,
+                                       double fast_period, int substeps, int steps)
+    : servos_(arrays, time_constant, fast_period, substeps, steps) {}
+
+PlantPeriod ServoTwoRatePeriod::advance(const VectorXd& q, const VectorXd& v,
+                                        const PeriodQuantities& state, const VectorXd& torque) {
+  // H*(k) is held for the period's n rate commands: inverted once, as the converter does
+  // (TwoRateConverter.command; symmetric positive definite, well conditioned).
+  const Eigen::MatrixXd inverse = state.reduced_inertia.inverse();
+  ServoPeriodResult out = servos_.advance(q, v, state.reduced_bias, torque, inverse);
+  return {std::move(out.q), std::move(out.v), std::move(out.first_rate)};
 }
 
 ControlPeriod::ControlPeriod(const ModelArrays& arrays, int frame_joint,

@@ -14,6 +14,7 @@
 
 #include "period_dynamics.hpp"
 #include "plant_rk4.hpp"
+#include "servo_period.hpp"
 #include "task_law.hpp"
 
 #include <memory>
@@ -95,6 +96,23 @@ class HeldTorquePeriod : public PeriodPlant {
   HeldTorqueRK4 rk4_;
   double step_;
   int steps_;
+};
+
+/// Velocity servos under the two-rate conversion (40) (gjmctl.plant.VelocityServoPlant
+/// with gjmctl.control.TwoRateConverter): τ(k) and H*(k)⁻¹ held over the period's
+/// n = T/T1 rate commands (servo_period.hpp).
+class ServoTwoRatePeriod : public PeriodPlant {
+ public:
+  /// ``time_constant`` [s] of the servos (0: ideal); a period is ``substeps`` T1 =
+  /// ``fast_period`` [s], each ``steps`` RKMK4 steps.
+  ServoTwoRatePeriod(const ModelArrays& arrays, double time_constant, double fast_period,
+                     int substeps, int steps);
+  PlantPeriod advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
+                      const VectorXd& torque) override;
+  bool holds_torque() const override { return false; }
+
+ private:
+  ServoPeriod servos_;
 };
 
 /// The control periods of one run: a robot, its law, its plant.

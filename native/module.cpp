@@ -1,11 +1,13 @@
 // gjmctl._native, the package's one compiled module: pybind11 bindings of
 // plant_rk4.hpp (the torque plants' RK4 loop), period_dynamics.hpp (the
 // per-period dynamics quantities), task_law.hpp (law (18)/(38)) and
-// control_period.hpp (a whole control period). Python wrappers: gjmctl.native.
+// control_period.hpp (a whole control period); servo_period_bindings.cpp binds
+// servo_period.hpp (a velocity-servo period). Python wrappers: gjmctl.native.
 
 #include "control_period.hpp"
 #include "period_dynamics.hpp"
 #include "plant_rk4.hpp"
+#include "servo_period.hpp"
 #include "task_law.hpp"
 
 #include <pybind11/eigen.h>
@@ -170,6 +172,25 @@ void bind_control_period(py::module_& module) {
            py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
            py::arg("gravity"), py::arg("step"), py::arg("steps"),
            "The held-torque plant's period: ``steps`` RKMK4 steps of ``step`` seconds.");
+  py::class_<gjmctl::ServoTwoRatePeriod, gjmctl::PeriodPlant,
+             std::shared_ptr<gjmctl::ServoTwoRatePeriod>>(module, "ServoTwoRatePeriod")
+      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
+                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
+                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
+                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
+                       Eigen::Matrix<double, 6, 1> gravity, double time_constant,
+                       double fast_period, int substeps, int steps) {
+             return std::make_shared<gjmctl::ServoTwoRatePeriod>(
+                 arrays(kinds, parents, axes, placements, masses, levers, inertias, armature,
+                        gravity),
+                 time_constant, fast_period, substeps, steps);
+           }),
+           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
+           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
+           py::arg("gravity"), py::arg("time_constant"), py::arg("fast_period"),
+           py::arg("substeps"), py::arg("steps"),
+           "Velocity servos under the two-rate conversion (40): a period of ``substeps`` "
+           "T1 = ``fast_period`` [s], each ``steps`` RKMK4 steps (ServoPeriod).");
   py::class_<ControlPeriod>(module, "ControlPeriod")
       .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
                        std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
@@ -318,4 +339,5 @@ PYBIND11_MODULE(_native, module) {
           py::arg("q"), py::arg("theta_dot"),
           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
   bind_control_period(module);
+  gjmctl::bind_servo_period(module);
 }

@@ -25,12 +25,14 @@ from tests.conftest import SIXDOF_SCENARIO, random_pose, robot_named
 
 pytestmark = pytest.mark.skipif(compiled is None, reason="gjmctl._native is not built")
 
-#: The bundled scenarios the compiled period runs (one robot, law (18)/(38), torque plant).
+#: The bundled scenarios the compiled period runs (one robot, law (18)/(38), either plant).
 COMPILED = {
     "planar_case1",
     "planar_case2",
     "planar_case3",
     "planar_tracking",
+    "planar_tracking_velocity",
+    "planar_tracking_velocity_once",
     "singularity_transpose",
     "sixdof_basic",
     "sixdof_fast_wrist",
@@ -109,6 +111,16 @@ def test_a_whole_run_with_joint_damping_and_its_npz_agree(tmp_path) -> None:
     assert_records_agree(ours, reference)
     with np.load(tmp_path / "compiled.npz") as saved:
         np.testing.assert_array_equal(saved["torque_command"], ours["torque_command"])
+
+
+def test_first_order_servos_agree() -> None:
+    """planar_tracking_velocity with servos of time constant 5 ms (their response in the stages)."""
+    setup = setup_of(
+        "planar_tracking_velocity",
+        **{"simulation.duration": 2.0, "simulation.servo_time_constant": 0.005},
+    )
+    assert applies(setup) and setup.plant.time_constant == 0.005
+    assert_records_agree(run(setup), python_run(setup))
 
 
 def test_a_diverging_run_stops_alike_and_keeps_the_same_partial_record() -> None:

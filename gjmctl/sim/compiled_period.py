@@ -1,22 +1,25 @@
 """The loop's control step as one compiled call, where a setup allows it.
 
-For one robot under a bundled transpose-type law (18) or (38) on the
-held-torque plant, the loop's step (:func:`gjmctl.sim.loop._stepper`: the
-measured state, the law, μ(k), the record row, the plant's RKMK4 steps to
-(k+1)T) is a fixed sequence of the compiled module's own pieces with Python
-bookkeeping between them. ``gjmctl._native.ControlPeriod``
-(native/control_period.cpp) takes the whole sequence in one call and writes
-the row straight into the record's arrays (:meth:`gjmctl.record.Recorder.table`);
-the law's arithmetic is ``gjmctl._native.TaskLaw`` (native/task_law.cpp),
-given by :meth:`gjmctl.control.TransposeLaw.kernel_arguments`.
+For one robot under a bundled transpose-type law (18) or (38), the loop's
+step (:func:`gjmctl.sim.loop._stepper`: the measured state, the law, μ(k),
+the record row, the plant to (k+1)T) is a fixed sequence of the compiled
+module's own pieces with Python bookkeeping between them.
+``gjmctl._native.ControlPeriod`` (native/control_period.cpp) takes the whole
+sequence in one call and writes the row straight into the record's arrays
+(:meth:`gjmctl.record.Recorder.table`). The law's arithmetic is
+``gjmctl._native.TaskLaw`` (native/task_law.cpp), given by
+:meth:`gjmctl.control.TransposeLaw.kernel_arguments`; the plant is the
+held-torque plant's RKMK4 steps or, on velocity servos, the two-rate
+conversion's period (40) (native/servo_period.cpp).
 
 It applies only where it computes exactly what the Python step computes
 (tests/test_compiled_period.py compares whole records): a
-:class:`~gjmctl.sim.system.RobotSystem`, a :class:`~gjmctl.control.TransposeLaw`
+:class:`~gjmctl.sim.system.RobotSystem`; a :class:`~gjmctl.control.TransposeLaw`
 or :class:`~gjmctl.control.TrackingLaw` itself (not a subclass, which may
-change the law), a :class:`~gjmctl.plant.TorquePlant` on the same robot with
-the compiled RK4 loop, no velocity servos, no dense output and no digital
-effects. Anything else takes the Python step.
+change the law), on velocity servos inside a plain
+:class:`~gjmctl.control.TwoRateConverter`; a :class:`~gjmctl.plant.TorquePlant`
+or :class:`~gjmctl.plant.VelocityServoPlant` on the same robot; no dense output
+and no digital effect. Anything else takes the Python step.
 """
 
 from __future__ import annotations
@@ -24,33 +27,64 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from gjmctl.control.tracking import TrackingLaw
+from gjmctl.control.compiled import COMPILED_LAWS
 from gjmctl.control.transpose import TransposeLaw
+from gjmctl.control.two_rate import TwoRateConverter, robot_model
 from gjmctl.native import compiled, model_arrays
-from gjmctl.plant import TorquePlant, rk4_steps
+from gjmctl.plant import TorquePlant, VelocityServoPlant, rk4_steps
 from gjmctl.record import Recorder
 from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
 from gjmctl.sim.system import RobotSystem
 
-#: The laws the compiled period computes (exactly these classes).
-COMPILED_LAWS = (TransposeLaw, TrackingLaw)
+
+def compiled_law(setup: Any) -> TransposeLaw | None:
+    """The law the compiled period computes for ``setup``, ``None`` where it computes none.
+
+    On a torque plant the controller itself; on velocity servos the law inside a plain
+    :class:`~gjmctl.control.TwoRateConverter` of eq. (40) (no estimator, the one-robot model).
+    """
+    if compiled is None or type(setup.system) is not RobotSystem or len(setup.controllers) != 1:
+        return None
+    law = setup.controllers[0]
+    if setup.rate_period is not None:
+        plain = type(law) is TwoRateConverter and law.estimator is None
+        if not (plain and law.model is robot_model):
+            return None
+        law = law.law
+    return law if type(law) in COMPILED_LAWS else None
+
+
+def compiled_plant(setup: Any) -> Any | None:
+    """The setup's plant as ``gjmctl._native.ControlPeriod`` drives it, or ``None``.
+
+    The held-torque plant's RKMK4 steps a period (``HeldTorquePeriod``), or the velocity
+    servos' n = T/T1 rate commands (40) and steps (``ServoTwoRatePeriod``), on the robot's
+    own model (a dispersed plant model, dense output or a digital effect: ``None``).
+    """
+    plant, robot = setup.plant, setup.system.robot
+    if plant.robot is not robot or setup.dense_samples or not setup.digital.ideal:
+        return None
+    arrays = model_arrays(robot.model)
+    if type(plant) is TorquePlant and setup.rate_period is None:
+        if not isinstance(plant._loop, compiled.HeldTorqueRK4):
+            return None
+        steps = rk4_steps(setup.period, plant.max_step)
+        return compiled.HeldTorquePeriod(**arrays, step=setup.period / steps, steps=steps)
+    if type(plant) is VelocityServoPlant and setup.rate_period is not None:
+        converter = setup.controllers[0]
+        return compiled.ServoTwoRatePeriod(
+            **arrays,
+            time_constant=plant.time_constant,
+            fast_period=converter.fast_period,
+            substeps=converter.substeps,
+            steps=rk4_steps(converter.fast_period, plant.max_step),
+        )
+    return None
 
 
 def applies(setup: Any) -> bool:
     """Whether ``setup`` runs on the compiled period (module doc)."""
-    plant = setup.plant
-    return (
-        compiled is not None
-        and type(setup.system) is RobotSystem
-        and len(setup.controllers) == 1
-        and type(setup.controllers[0]) in COMPILED_LAWS
-        and type(plant) is TorquePlant
-        and plant.robot is setup.system.robot
-        and isinstance(plant._loop, compiled.HeldTorqueRK4)
-        and setup.rate_period is None
-        and not setup.dense_samples
-        and setup.digital.ideal
-    )
+    return compiled_law(setup) is not None and compiled_plant(setup) is not None
 
 
 def compiled_stepper(
@@ -67,19 +101,19 @@ def compiled_stepper(
         ``step_once(k)``: writes row k, advances the plant to (k+1)T unless
         k = ``steps``, and returns why the run diverged, or ``None``.
     """
-    if not applies(setup):
+    law = compiled_law(setup)
+    plant = None if law is None else compiled_plant(setup)
+    if plant is None:
         return None
     robot, period = setup.system.robot, setup.period
     frame = robot.model.frames[robot.frame_id]
-    arrays = model_arrays(robot.model)
-    substeps = rk4_steps(period, setup.plant.max_step)
     kernel = compiled.ControlPeriod(
-        **arrays,
+        **model_arrays(robot.model),
         frame_joint=frame.parentJoint,
         frame_placement=frame.placement.homogeneous,
         rows=list(robot.rows),
-        law=compiled.TaskLaw(**setup.controllers[0].kernel_arguments()),
-        plant=compiled.HeldTorquePeriod(**arrays, step=period / substeps, steps=substeps),
+        law=compiled.TaskLaw(**law.kernel_arguments()),
+        plant=plant,
         period=period,
         diverged_rate=DIVERGED_RATE,
     )
