@@ -1,13 +1,16 @@
-"""Speed of a single robot on velocity servos: ``planar_tracking_velocity``, both servo routes.
+"""Speed of a single robot on velocity servos: ``planar_tracking_velocity``, three routes.
 
 ``planar_tracking_velocity`` (law (38) at T = 0.01 s, velocity servos, the
-two-rate conversion (40) at T1 = 0.001 s, 15 s simulated) runs its servo
-periods on the compiled :class:`gjmctl.sim.servo_period.CompiledServoPeriod`
-where ``gjmctl._native`` is built (``compiled``), and on the loop's Python
-route (``python``: :meth:`~gjmctl.control.TwoRateConverter.rate_command` and
-:meth:`~gjmctl.plant.VelocityServoPlant.advance` at each T1; forced here by
-hiding the compiled class). :func:`test_rounds` times, in interleaved rounds
-after a warm-up round:
+two-rate conversion (40) at T1 = 0.001 s, 15 s simulated) runs where
+``gjmctl._native`` is built on the compiled control period
+(:mod:`gjmctl.sim.compiled_period`: law, record row and the servo period in one
+call a period; ``compiled``). Two routes are forced here for comparison: the
+loop's Python step with the compiled servo period
+(:class:`gjmctl.sim.servo_period.CompiledServoPeriod`; ``servo period``), and
+the Python step with the Python servo period
+(:meth:`~gjmctl.control.TwoRateConverter.rate_command` and
+:meth:`~gjmctl.plant.VelocityServoPlant.advance` at each T1; ``python``).
+:func:`test_rounds` times, in interleaved rounds after a warm-up round:
 
 * the whole run on each route (``run_scenario``, in memory);
 * one compiled servo period from a state 3 s into the run (``period``: the
@@ -29,6 +32,7 @@ import timeit
 
 import pytest
 
+import gjmctl.sim.loop as loop
 import gjmctl.sim.servo_period as servo_period
 from gjmctl.sim import build, run_scenario
 from gjmctl.sim.servo_period import compiled_servo_period
@@ -40,7 +44,7 @@ NAME = "planar_tracking_velocity"
 SETUP = build(load_scenario(NAME))
 TARGET_REAL_TIME_FACTOR = 40.0  # at least, the compiled route
 #: None if the target is met, else the factor measured (the target test is then an xfail).
-MISSED: str | None = "35-37x"
+MISSED: str | None = None
 ROUNDS = 5
 PERIOD_CALLS = 200
 WARMUP_TIME = 3.0  # [s] into the run: the state the servo period is timed from
@@ -62,18 +66,25 @@ def _period_call() -> object:
     return lambda: compiled(state, measured)
 
 
-def _python_run() -> float:
-    """The run on the Python route; returns its simulated time [s]."""
-    hidden, servo_period.ServoPeriod = servo_period.ServoPeriod, None
+def _forced_run(servos: bool) -> float:
+    """The run on the loop's Python step, its servo periods compiled or not; simulated [s]."""
+    stepper, loop.compiled_stepper = loop.compiled_stepper, lambda *args: None
+    hidden = servo_period.ServoPeriod
+    if not servos:
+        servo_period.ServoPeriod = None
     try:
         return float(run_scenario(NAME)["time"][-1])
     finally:
-        servo_period.ServoPeriod = hidden
+        loop.compiled_stepper, servo_period.ServoPeriod = stepper, hidden
 
 
 def one_round(period: object) -> None:
     """Each route's run once, in an order rotated every round, then the servo period."""
-    runs = {"compiled": lambda: float(run_scenario(NAME)["time"][-1]), "python": _python_run}
+    runs = {
+        "compiled": lambda: float(run_scenario(NAME)["time"][-1]),
+        "servo period": lambda: _forced_run(servos=True),
+        "python": lambda: _forced_run(servos=False),
+    }
     turn, order, times = len(SAMPLES) % len(runs), list(runs), {}
     for route in order[turn:] + order[:turn]:
         start = time.perf_counter()
@@ -100,17 +111,19 @@ def test_rounds(benchmark, capsys: pytest.CaptureFixture[str]) -> None:
         return  # --benchmark-disable: one untimed round
     benchmark.extra_info.update(found)
     simulated = found["simulated"]
+    routes = ("compiled", "servo period", "python")
     lines = [
         f"{route}: {found[route]:.3f} s for {simulated:g} s simulated, "
         f"{simulated / found[route]:.1f}x real time"
-        for route in ("compiled", "python")
+        for route in routes
     ]
     periods = simulated / SETUP.period
+    per_period = (f"{route} {found[route] / periods * 1e6:.1f} µs" for route in routes)
     lines += [
-        f"run per period: compiled {found['compiled'] / periods * 1e6:.1f} µs, "
-        f"python {found['python'] / periods * 1e6:.1f} µs",
-        f"compiled servo period: {found['period'] * 1e6:.1f} µs",
-        f"run python / compiled: {found['python'] / found['compiled']:.2f}x",
+        "run per period: " + ", ".join(per_period),
+        f"compiled servo period alone: {found['period'] * 1e6:.1f} µs",
+        f"run python / compiled: {found['python'] / found['compiled']:.2f}x, "
+        f"servo period / compiled: {found['servo period'] / found['compiled']:.2f}x",
     ]
     with capsys.disabled():
         print(f"\nbench_servo, medians of {ROUNDS} interleaved rounds:\n  " + "\n  ".join(lines))
