@@ -34,7 +34,7 @@ Elsewhere it returns ``None`` and the loop runs the Python route.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -45,7 +45,6 @@ from gjmctl.sim.system import RobotSystem
 
 if TYPE_CHECKING:
     from gjmctl.dynamics import State
-    from gjmctl.sim.loop import Setup
 
 #: The compiled servo period (gjmctl._native), or ``None`` when it is not built.
 ServoPeriod = None if compiled is None else compiled.ServoPeriod
@@ -90,8 +89,12 @@ class CompiledServoPeriod:
         return PlantState(q, v), rate, None
 
 
-def compiled_servo_period(setup: Setup) -> CompiledServoPeriod | None:
-    """The compiled servo period of ``setup`` where it applies (module doc), else ``None``."""
+def compiled_servo_period(setup: Any) -> CompiledServoPeriod | None:
+    """The compiled servo period of ``setup`` where it applies (module doc), else ``None``.
+
+    Args:
+        setup: A :class:`gjmctl.sim.loop.Setup` (which imports this module: not named here).
+    """
     system, plant, controllers = setup.system, setup.plant, setup.controllers
     if ServoPeriod is None or setup.rate_period is None or len(controllers) != 1:
         return None
