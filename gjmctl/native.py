@@ -54,27 +54,30 @@ def warn_missing() -> None:
     )
 
 
-def model_arrays(model: pin.Model) -> dict[str, Any]:
-    """Joints 1.. of ``model`` as the arrays the compiled classes rebuild it from.
+def model_arrays(model: pin.Model) -> Any:
+    """Joints 1.. of ``model`` as the ``gjmctl._native.ModelArrays`` of the compiled classes.
 
-    Joint kinds (``shortname()``), parents, axes (of unaligned revolute
-    joints; zero otherwise), placements (homogeneous 4×4), body inertias
-    (mass [kg], centre of mass [m], rotational inertia [kg·m²] in the joint
-    frame), armature and gravity: every model quantity CRBA, RNEA and ABA read.
+    Every compiled class rebuilds its model from one (its first argument), so
+    this needs the compiled module. Joint kinds (``shortname()``), parents,
+    axes (of unaligned revolute joints; zero otherwise), placements
+    (homogeneous 4×4), body inertias (mass [kg], centre of mass [m],
+    rotational inertia [kg·m²] in the joint frame), armature and gravity:
+    every model quantity CRBA, RNEA and ABA read.
     """
     joints = range(1, model.njoints)
     kinds = [model.joints[i].shortname() for i in joints]
-    return {
-        "kinds": kinds,
-        "parents": [model.parents[i] for i in joints],
-        "axes": [
-            model.joints[i].extract().axis if kind == "JointModelRevoluteUnaligned" else np.zeros(3)
-            for i, kind in zip(joints, kinds, strict=True)
-        ],
-        "placements": [model.jointPlacements[i].homogeneous for i in joints],
-        "masses": [model.inertias[i].mass for i in joints],
-        "levers": [model.inertias[i].lever for i in joints],
-        "inertias": [model.inertias[i].inertia for i in joints],
-        "armature": model.armature,
-        "gravity": model.gravity.vector,
-    }
+    axes = [
+        model.joints[i].extract().axis if kind == "JointModelRevoluteUnaligned" else np.zeros(3)
+        for i, kind in zip(joints, kinds, strict=True)
+    ]
+    return compiled.ModelArrays(
+        kinds=kinds,
+        parents=[model.parents[i] for i in joints],
+        axes=axes,
+        placements=[model.jointPlacements[i].homogeneous for i in joints],
+        masses=[model.inertias[i].mass for i in joints],
+        levers=[model.inertias[i].lever for i in joints],
+        inertias=[model.inertias[i].inertia for i in joints],
+        armature=model.armature,
+        gravity=model.gravity.vector,
+    )

@@ -66,7 +66,7 @@ class DynamicsPass:
         frame = model.frames[frame_id]
         try:
             self._compiled = compiled.PeriodDynamics(
-                **model_arrays(model),
+                model_arrays(model),
                 frame_joint=frame.parentJoint,
                 frame_placement=frame.placement.homogeneous,
                 rows=list(rows),

@@ -144,7 +144,7 @@ def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldT
         warn_missing()
         return PythonHeldTorqueRK4(model)
     try:
-        loop = HeldTorqueRK4(**model_arrays(model))
+        loop = HeldTorqueRK4(model_arrays(model))
     except ValueError as error:
         raise ModelError(f"the compiled plant cannot hold {name}: {error}") from error
     ours = loop.acceleration(q, v, force[6:])
@@ -257,7 +257,7 @@ def servo_loop(model: pin.Model) -> Any:
     if compiled is None:
         warn_missing()
         return PythonServoRK4(model)
-    return compiled.ServoRK4(**model_arrays(model))
+    return compiled.ServoRK4(model_arrays(model))
 
 
 class VelocityServoPlant:

@@ -112,20 +112,9 @@ void bind_control_period(py::module_& module) {
       .def("margin", &TaskLaw::margin, py::arg("reduced_inertia"), py::arg("gjm"),
            py::arg("period"), "μ with the nominal damping (and D).");
   py::class_<TaskController>(module, "TaskController")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
-                       Eigen::Matrix4d frame_placement, std::vector<int> rows,
-                       const TaskLaw& law) {
-             return new TaskController(arrays(kinds, parents, axes, placements, masses, levers,
-                                              inertias, armature, gravity),
-                                       frame_joint, frame_placement, std::move(rows), law);
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
+      .def(py::init<const gjmctl::ModelArrays&, int, const Eigen::Matrix4d&, std::vector<int>,
+                    TaskLaw>(),
+           py::arg("model"), py::arg("frame_joint"), py::arg("frame_placement"),
            py::arg("rows"), py::arg("law"),
            "Law (18)/(38) of one robot from its measured (q, v) (gjmctl.control.CompiledLaw).")
       .def(
@@ -158,56 +147,20 @@ void bind_control_period(py::module_& module) {
       module, "PeriodPlant", "A plant as ControlPeriod drives it, one period at a time.");
   py::class_<gjmctl::HeldTorquePeriod, gjmctl::PeriodPlant,
              std::shared_ptr<gjmctl::HeldTorquePeriod>>(module, "HeldTorquePeriod")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity, double step, int steps) {
-             return std::make_shared<gjmctl::HeldTorquePeriod>(
-                 arrays(kinds, parents, axes, placements, masses, levers, inertias, armature,
-                        gravity),
-                 step, steps);
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), py::arg("step"), py::arg("steps"),
+      .def(py::init<const gjmctl::ModelArrays&, double, int>(),
+           py::arg("model"), py::arg("step"), py::arg("steps"),
            "The held-torque plant's period: ``steps`` RKMK4 steps of ``step`` seconds.");
   py::class_<gjmctl::ServoTwoRatePeriod, gjmctl::PeriodPlant,
              std::shared_ptr<gjmctl::ServoTwoRatePeriod>>(module, "ServoTwoRatePeriod")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity, double time_constant,
-                       double fast_period, int substeps, int steps) {
-             return std::make_shared<gjmctl::ServoTwoRatePeriod>(
-                 arrays(kinds, parents, axes, placements, masses, levers, inertias, armature,
-                        gravity),
-                 time_constant, fast_period, substeps, steps);
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), py::arg("time_constant"), py::arg("fast_period"),
+      .def(py::init<const gjmctl::ModelArrays&, double, double, int, int>(),
+           py::arg("model"), py::arg("time_constant"), py::arg("fast_period"),
            py::arg("substeps"), py::arg("steps"),
            "Velocity servos under the two-rate conversion (40): a period of ``substeps`` "
            "T1 = ``fast_period`` [s], each ``steps`` RKMK4 steps (ServoPeriod).");
   py::class_<ControlPeriod>(module, "ControlPeriod")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
-                       Eigen::Matrix4d frame_placement, std::vector<int> rows,
-                       const TaskLaw& law, std::shared_ptr<gjmctl::PeriodPlant> plant,
-                       double period, double diverged_rate) {
-             return new ControlPeriod(arrays(kinds, parents, axes, placements, masses, levers,
-                                             inertias, armature, gravity),
-                                      frame_joint, frame_placement, std::move(rows), law,
-                                      std::move(plant), period, diverged_rate);
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
+      .def(py::init<const gjmctl::ModelArrays&, int, const Eigen::Matrix4d&, std::vector<int>,
+                    TaskLaw, std::shared_ptr<gjmctl::PeriodPlant>, double, double>(),
+           py::arg("model"), py::arg("frame_joint"), py::arg("frame_placement"),
            py::arg("rows"), py::arg("law"), py::arg("plant"), py::arg("period"),
            py::arg("diverged_rate"),
            "A run's control periods: the robot's model (gjmctl.native.model_arrays), its "
@@ -252,18 +205,15 @@ PYBIND11_MODULE(_native, module) {
   using gjmctl::PeriodDynamics;
   module.doc() = "gjmctl's compiled parts on Pinocchio's library (see gjmctl.native).";
   module.attr("PINOCCHIO_VERSION") = gjmctl::pinocchio_version();
+  py::class_<gjmctl::ModelArrays>(module, "ModelArrays")
+      .def(py::init(&arrays), py::arg("kinds"), py::arg("parents"), py::arg("axes"),
+           py::arg("placements"), py::arg("masses"), py::arg("levers"), py::arg("inertias"),
+           py::arg("armature"), py::arg("gravity"),
+           "A Pinocchio model's joints 1.. as plain arrays, what every compiled class "
+           "rebuilds its model from (gjmctl.native.model_arrays).");
   py::class_<HeldTorqueRK4>(module, "HeldTorqueRK4")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity) {
-             return new HeldTorqueRK4(arrays(kinds, parents, axes, placements, masses, levers,
-                                             inertias, armature, gravity));
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"),
+      .def(py::init<const gjmctl::ModelArrays&>(),
+           py::arg("model"),
            "Rebuild a free-flyer-rooted model from its joints 1.. "
            "(the lists of gjmctl.native.model_arrays).")
       .def_property_readonly("nq", &HeldTorqueRK4::nq)
@@ -274,17 +224,8 @@ PYBIND11_MODULE(_native, module) {
            py::arg("step"), py::arg("steps"),
            "``steps`` RK4 steps of ``step`` seconds with the joint torques held; returns (q, v).");
   py::class_<gjmctl::ServoRK4>(module, "ServoRK4")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity) {
-             return new gjmctl::ServoRK4(arrays(kinds, parents, axes, placements, masses,
-                                                levers, inertias, armature, gravity));
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), "The velocity-servo plant's RK4 loop on a model_arrays model.")
+      .def(py::init<const gjmctl::ModelArrays&>(),
+           py::arg("model"), "The velocity-servo plant's RK4 loop on a model_arrays model.")
       .def("velocity", &gjmctl::ServoRK4::velocity, py::arg("q"), py::arg("theta_dot"),
            "v = [−M_bb⁻¹ M_bj θ̇; θ̇] at q (zero momentum, eq. (2)).")
       .def("advance", &gjmctl::ServoRK4::advance, py::arg("q"), py::arg("theta_dot"),
@@ -294,19 +235,8 @@ PYBIND11_MODULE(_native, module) {
              py::arg("gjm"), py::arg("damping"), py::arg("period"),
              "μ = T λ_max(H*⁻¹ Jᵀ K J) (gjmctl.control.task.sampled_damping_margin).");
   py::class_<PeriodDynamics>(module, "PeriodDynamics")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity, int frame_joint,
-                       Eigen::Matrix4d frame_placement, std::vector<int> rows) {
-             return new PeriodDynamics(arrays(kinds, parents, axes, placements, masses, levers,
-                                              inertias, armature, gravity),
-                                       frame_joint, frame_placement, std::move(rows));
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), py::arg("frame_joint"), py::arg("frame_placement"),
+      .def(py::init<const gjmctl::ModelArrays&, int, const Eigen::Matrix4d&, std::vector<int>>(),
+           py::arg("model"), py::arg("frame_joint"), py::arg("frame_placement"),
            py::arg("rows"),
            "The model of gjmctl.native.model_arrays, its controlled frame (parent joint, "
            "placement) and task rows.")

@@ -17,20 +17,8 @@ namespace gjmctl {
 
 void bind_servo_period(py::module_& module) {
   py::class_<ServoPeriod>(module, "ServoPeriod")
-      .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
-                       std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,
-                       std::vector<double> masses, std::vector<Eigen::Vector3d> levers,
-                       std::vector<Eigen::Matrix3d> inertias, Eigen::VectorXd armature,
-                       Eigen::Matrix<double, 6, 1> gravity, double time_constant,
-                       double fast_period, int substeps, int steps) {
-             ModelArrays arrays{std::move(kinds),      std::move(parents), std::move(axes),
-                                std::move(placements), std::move(masses),  std::move(levers),
-                                std::move(inertias),   std::move(armature), gravity};
-             return new ServoPeriod(arrays, time_constant, fast_period, substeps, steps);
-           }),
-           py::arg("kinds"), py::arg("parents"), py::arg("axes"), py::arg("placements"),
-           py::arg("masses"), py::arg("levers"), py::arg("inertias"), py::arg("armature"),
-           py::arg("gravity"), py::arg("time_constant"), py::arg("fast_period"),
+      .def(py::init<const ModelArrays&, double, double, int, int>(), py::arg("model"),
+           py::arg("time_constant"), py::arg("fast_period"),
            py::arg("substeps"), py::arg("steps"),
            "The model of gjmctl.native.model_arrays on velocity servos of time constant "
            "[s]; a period is ``substeps`` T1 = ``fast_period`` [s], each ``steps`` RKMK4 steps.")

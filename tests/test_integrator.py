@@ -139,7 +139,7 @@ def test_python_step_is_fourth_order_in_base_and_joints(problem):
 def test_compiled_loop_is_fourth_order_and_is_the_python_step(problem):
     loop = pytest.importorskip("gjmctl._native")
     robot, q, v, force, _ = problem
-    compiled = loop.HeldTorqueRK4(**model_arrays(robot.model))
+    compiled = loop.HeldTorqueRK4(model_arrays(robot.model))
 
     def final(per_second: int) -> np.ndarray:
         steps = round(DURATION * per_second)
@@ -157,7 +157,7 @@ def test_compiled_servo_loop_is_the_python_one(problem, time_constant):
     """ServoRK4 against PythonServoRK4: the same stages (rounding: 1e-12 of the state)."""
     native = pytest.importorskip("gjmctl._native")
     robot, q, v, _, _ = problem
-    compiled = native.ServoRK4(**model_arrays(robot.model))
+    compiled = native.ServoRK4(model_arrays(robot.model))
     python = PythonServoRK4(robot.model)
     command = np.array([0.4, -0.3, 0.5, 0.2, -0.6, 0.3])
     ours = compiled.advance(q, v[6:], command, time_constant, 0.001, 10)

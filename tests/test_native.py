@@ -135,8 +135,8 @@ def test_a_pass_that_disagrees_with_pinocchio_is_refused(monkeypatch):
     real = gjmctl.period_dynamics.compiled.PeriodDynamics
 
     class Skewed:
-        def __init__(self, **arrays):
-            self._inner = real(**arrays)
+        def __init__(self, *model, **frame):
+            self._inner = real(*model, **frame)
 
             self.layout = self._inner.layout
 

@@ -52,7 +52,7 @@ class CompiledLaw:
         if compiled is not None:
             frame = robot.model.frames[robot.frame_id]
             self._kernel = compiled.TaskController(
-                **model_arrays(robot.model),
+                model_arrays(robot.model),
                 frame_joint=frame.parentJoint,
                 frame_placement=frame.placement.homogeneous,
                 rows=list(robot.rows),

@@ -69,11 +69,11 @@ def compiled_plant(setup: Any) -> Any | None:
         if not isinstance(plant._loop, compiled.HeldTorqueRK4):
             return None
         steps = rk4_steps(setup.period, plant.max_step)
-        return compiled.HeldTorquePeriod(**arrays, step=setup.period / steps, steps=steps)
+        return compiled.HeldTorquePeriod(arrays, step=setup.period / steps, steps=steps)
     if type(plant) is VelocityServoPlant and setup.rate_period is not None:
         converter = setup.controllers[0]
         return compiled.ServoTwoRatePeriod(
-            **arrays,
+            arrays,
             time_constant=plant.time_constant,
             fast_period=converter.fast_period,
             substeps=converter.substeps,
@@ -108,7 +108,7 @@ def compiled_stepper(
     robot, period = setup.system.robot, setup.period
     frame = robot.model.frames[robot.frame_id]
     kernel = compiled.ControlPeriod(
-        **model_arrays(robot.model),
+        model_arrays(robot.model),
         frame_joint=frame.parentJoint,
         frame_placement=frame.placement.homogeneous,
         rows=list(robot.rows),

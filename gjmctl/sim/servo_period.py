@@ -62,7 +62,7 @@ class CompiledServoPeriod:
         self.converter = converter
         steps = rk4_steps(converter.fast_period, plant.max_step)  # as plant.advance over T1
         self._period = ServoPeriod(
-            **model_arrays(plant.robot.model),
+            model_arrays(plant.robot.model),
             time_constant=plant.time_constant,
             fast_period=converter.fast_period,
             substeps=converter.substeps,
