@@ -29,7 +29,8 @@ find_package(pybind11 REQUIRED CONFIG)
 # both would only lengthen the build (measured: same RK4 step time).
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_native native/module.cpp native/model.cpp native/plant_rk4.cpp
-                    native/period_dynamics.cpp)
+                    native/period_dynamics.cpp
+                    native/coop.cpp native/coop_bindings.cpp)
 target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
 # (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the

@@ -4,6 +4,7 @@
 
 #include "plant_rk4.hpp"
 #include "period_dynamics.hpp"
+#include "coop.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -53,6 +54,7 @@ PYBIND11_MODULE(_native, module) {
   using gjmctl::PeriodDynamics;
   module.doc() = "gjmctl's compiled parts on Pinocchio's library (see gjmctl.native).";
   module.attr("PINOCCHIO_VERSION") = gjmctl::pinocchio_version();
+  gjmctl::bind_coop(module);
   py::class_<HeldTorqueRK4>(module, "HeldTorqueRK4")
       .def(py::init([](std::vector<std::string> kinds, std::vector<int> parents,
                        std::vector<Eigen::Vector3d> axes, std::vector<Eigen::Matrix4d> placements,

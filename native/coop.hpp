@@ -1,0 +1,121 @@
+// gjmctl._native: the cooperative system's per-robot models and its velocity-servo
+// plant, compiled (optional: without them gjmctl.coop computes the same in Python,
+// the reference they are tested against).
+//
+// Robot h's controller knows robot h's branch of the cooperative tree (its chain
+// reversed, hand welded to a *massless* object root, base a free leaf) and its
+// share A_h of the object (docs/theory.md#cooperative). From one CRBA on that
+// branch come, at period T, its distributed GJM Jʰ (45)(46) and the reduced
+// inertia H*ʰ of robot h plus its share (§share-reduced-inertia), and, with one
+// RNEA more, at every T1 its share model Hʰ, cʰ, ζʰ (47) (gjmctl.coop.two_rate).
+// From Python each is twenty or thirty small NumPy operations around one
+// Pinocchio call; here each is one call.
+//
+// The plant (gjmctl.coop.plant.CoopVelocityServoPlant) integrates the whole tree
+// with ideal joint velocity servos: the root (object) twist from the momentum
+// balance M_rr ν_r = h_loc − M_rj θ̇, the momentum [P; L] driven by the external
+// wrench on the object, by RKMK4 (gjmctl.integrator.lie_rk4_step).
+
+#pragma once
+
+#include "model_arrays.hpp"
+
+#include <memory>
+#include <utility>
+#include <vector>
+
+namespace gjmctl {
+
+using Eigen::MatrixXd;
+using Matrix3Ref = Eigen::Ref<const Eigen::Matrix3d>;
+using Vector3Ref = Eigen::Ref<const Eigen::Vector3d>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+/// Robot h's distributed GJM and reduced inertia at one measurement
+/// (gjmctl.coop.distributed.DistributedGjm and DistributedLaw.reduced_inertia).
+struct DistributedQuantities {
+  MatrixXd gjm;              ///< Jʰ on the task rows (rows × n_h), eq. (46)
+  MatrixXd full;             ///< Jʰ with all six rows (6 × n_h)
+  MatrixXd h_tilde;          ///< H̃_hs = H_hs + A_h H_0s (6 × 6), eq. (45)
+  MatrixXd h_hm;             ///< H_hm (6 × n_h), eq. (43), robot θ order
+  double determinant;        ///< det Jʰ when square, else NaN
+  double smallest_singular;  ///< σ_min(Jʰ) on the task rows
+  MatrixXd reduced_inertia;  ///< H*ʰ of robot h plus its share (n_h × n_h)
+};
+
+/// Robot h's share model Hʰ ζ̇ʰ + cʰ = uʰ (47) at one measurement
+/// (gjmctl.coop.two_rate.share_model): ζʰ = [ξ_0; θ̇ʰ].
+struct ShareQuantities {
+  MatrixXd inertia;  ///< Hʰ (6 + n_h square), symmetric positive definite
+  VectorXd bias;     ///< cʰ (6 + n_h)
+  VectorXd velocity; ///< ζʰ = [ξ_0 (world axes); θ̇ʰ (robot order)]
+};
+
+/// Robot h's branch and share: its distributed quantities and share model.
+class ShareModel {
+ public:
+  /// Rebuild robot h's branch (root = massless object, joints θʰ reversed);
+  /// ``share``: the diagonal of A_h; the object's mass m_0 [kg] and inertia
+  /// I_0 about its CoM in object axes [kg·m²]; the point of interest's
+  /// position in the object frame [m]; the task's twist rows.
+  ShareModel(const ModelArrays& branch, const Vector6d& share, double object_mass,
+             const Eigen::Matrix3d& object_inertia, const Eigen::Vector3d& poi,
+             std::vector<int> rows);
+  ~ShareModel();
+  ShareModel(const ShareModel&) = delete;
+  ShareModel& operator=(const ShareModel&) = delete;
+
+  /// n_h, robot h's number of joints.
+  int joints() const;
+
+  /// Jʰ, H̃_hs, H_hm, det, σ_min and H*ʰ at the object pose (R, r_0) and θʰ.
+  DistributedQuantities distributed(const Matrix3Ref& rotation, const Vector3Ref& position,
+                                    const VectorRef& theta);
+
+  /// Hʰ, cʰ, ζʰ at the object pose (R, r_0), its twist ξ_0 and robot h's joints.
+  ShareQuantities share_model(const Matrix3Ref& rotation, const Vector3Ref& position,
+                              const VectorRef& twist, const VectorRef& theta,
+                              const VectorRef& theta_dot);
+
+ private:
+  struct Branch;  // the pinocchio::Model and Data, in coop.cpp
+  std::unique_ptr<Branch> branch_;
+};
+
+/// RKMK4 of q̇ = q·ν(q, θ̇, [P; L]), d[P; L]/dt = [F; τ + r_0 × F] for the whole
+/// cooperative tree with the joint rates θ̇ held (ideal velocity servos).
+class CoopServoRK4 {
+ public:
+  explicit CoopServoRK4(const ModelArrays& tree);
+  ~CoopServoRK4();
+  CoopServoRK4(const CoopServoRK4&) = delete;
+  CoopServoRK4& operator=(const CoopServoRK4&) = delete;
+
+  /// [P; L] of the tree at (q, v): world axes, L about the inertial origin.
+  Vector6d momentum(const VectorRef& q, const VectorRef& v);
+
+  /// The tree's v with joint rates ``rates`` (tree order) and momentum [P; L].
+  VectorXd velocity(const VectorRef& q, const VectorRef& rates, const Vector6d& momentum);
+
+  /// ``steps`` RKMK4 steps of length ``step`` from (q, v) (its momentum the
+  /// start's) under the held ``rates`` and the constant object ``wrench``
+  /// [F; τ] (world axes, about the object CoM); returns (q, v) at the end.
+  std::pair<VectorXd, VectorXd> advance(const VectorRef& q, const VectorRef& v,
+                                        const VectorRef& rates, const Vector6d& wrench,
+                                        double step, int steps);
+
+ private:
+  struct Tree;  // the pinocchio::Model and Data, in coop.cpp
+  std::unique_ptr<Tree> tree_;
+};
+
+}  // namespace gjmctl
+
+namespace pybind11 {
+class module_;
+}
+
+namespace gjmctl {
+/// Bind ShareModel and CoopServoRK4 into ``module`` (coop_bindings.cpp).
+void bind_coop(pybind11::module_& module);
+}  // namespace gjmctl
