@@ -300,4 +300,102 @@ std::pair<VectorXd, VectorXd> CoopServoRK4::advance(const VectorRef& q0, const V
   return {q, t.velocity(q, rates, x)};
 }
 
+CoopServoPeriod::CoopServoPeriod(const ModelArrays& tree, const std::vector<ModelArrays>& branches,
+                                 const std::vector<Vector6d>& shares,
+                                 const std::vector<std::vector<int>>& v_indices,
+                                 const std::vector<Eigen::Matrix<double, 6, 6>>& nominal_inertias,
+                                 double object_mass, const Eigen::Matrix3d& object_inertia,
+                                 const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
+                                 double fast_period, int substeps, double step, int steps)
+    : plant_(std::make_unique<CoopServoRK4>(tree)),
+      v_indices_(v_indices),
+      nominal_(nominal_inertias),
+      mask_(Vector6d::Zero()),
+      decay_(decay),
+      fast_period_(fast_period),
+      step_(step),
+      substeps_(substeps),
+      steps_(steps),
+      n_(0) {
+  const std::size_t count = branches.size();
+  if (shares.size() != count || v_indices.size() != count || nominal_inertias.size() != count) {
+    throw std::invalid_argument("need one branch, share, index list and H̄_0 per robot");
+  }
+  if (substeps < 1 || steps < 1) throw std::invalid_argument("substeps and steps must be >= 1");
+  for (std::size_t h = 0; h < count; ++h) {
+    models_.push_back(std::make_unique<ShareModel>(branches[h], shares[h], object_mass,
+                                                   object_inertia, poi, rows));
+    check_size("v_indices", static_cast<Eigen::Index>(v_indices[h].size()),
+               models_.back()->joints());
+    n_ += models_.back()->joints();
+  }
+  for (int row : rows) mask_[row] = 1.0;  // rows checked by ShareModel
+}
+
+CoopServoPeriod::~CoopServoPeriod() = default;
+
+std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> CoopServoPeriod::run(
+    const VectorRef& q0, const VectorRef& v0, const std::vector<VectorXd>& torques,
+    std::vector<ObserverState>& observers, const Vector6d& wrench) {
+  const std::size_t count = models_.size();
+  if (torques.size() != count || observers.size() != count) {
+    throw std::invalid_argument("need one torque and one observer per robot");
+  }
+  VectorXd q = q0, v = v0, rates(n_), first(n_);
+  MatrixXd estimates(count, 6);
+  std::vector<MatrixXd> inverses(count);
+  for (int k1 = 0; k1 < substeps_; ++k1) {
+    // Every robot's measurement at this T1 instant: the object (A4) and its own joints.
+    const Eigen::Matrix3d rotation = Eigen::Quaterniond(q.segment<4>(3)).toRotationMatrix();
+    Vector6d twist;
+    twist << rotation * v.head<3>(), rotation * v.segment<3>(3);
+    Eigen::Index offset = 0;
+    for (std::size_t h = 0; h < count; ++h) {
+      const std::vector<int>& index = v_indices_[h];
+      const Eigen::Index n = static_cast<Eigen::Index>(index.size());
+      check_size("torque", torques[h].size(), n);
+      VectorXd theta(n), theta_dot(n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        theta[i] = q[index[i] + 1];
+        theta_dot[i] = v[index[i]];
+      }
+      ShareQuantities model =
+          models_[h]->share_model(rotation, q.head<3>(), twist, theta, theta_dot);
+      // H(k) is held over the period: inverted at kT (TwoRateConverter.command).
+      if (k1 == 0) inverses[h] = model.inertia.inverse();
+      // (50) on the model residual over the last T1 (ShareObserver.observe).
+      ObserverState& observer = observers[h];
+      if (observer.has_last) {
+        const ShareQuantities& last = observer.last;
+        const VectorXd rate = (model.velocity - last.velocity) / fast_period_;
+        const MatrixXd inertia =
+            0.5 * (model.inertia.topRows<6>() + last.inertia.topRows<6>());
+        const Vector6d residual =
+            inertia * rate + 0.5 * (model.bias.head<6>() + last.bias.head<6>());
+        const Vector6d hand = rate.head<6>() - nominal_[h].partialPivLu().solve(residual);
+        const Vector6d acceleration =
+            (model.velocity.head<6>() - last.velocity.head<6>()) / fast_period_;
+        const Vector6d mismatch = nominal_[h] * (acceleration - hand);
+        observer.estimate =
+            decay_ * observer.estimate + (1.0 - decay_) * mismatch.cwiseProduct(mask_);
+      }
+      // (48): ζ_d = ζ − T1 H⁻¹(k) (c − [f̂; τ_d]); its joint rows are the command.
+      VectorXd u(6 + n);
+      u << observer.estimate, torques[h];
+      const VectorXd step = inverses[h] * (model.bias - u);
+      const VectorXd command = model.velocity.tail(n) - fast_period_ * step.tail(n);
+      for (Eigen::Index i = 0; i < n; ++i) rates[index[i] - 6] = command[i];
+      if (k1 == 0) {
+        first.segment(offset, n) = command;
+        estimates.row(static_cast<Eigen::Index>(h)) = observer.estimate.transpose();
+      }
+      offset += n;
+      observer.last = std::move(model);
+      observer.has_last = true;
+    }
+    std::tie(q, v) = plant_->advance(q, v, rates, wrench, step_, steps_);
+  }
+  return {q, v, first, estimates};
+}
+
 }  // namespace gjmctl

@@ -21,6 +21,7 @@
 #include "model_arrays.hpp"
 
 #include <memory>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -109,6 +110,54 @@ class CoopServoRK4 {
   std::unique_ptr<Tree> tree_;
 };
 
+/// Robot h's disturbance observer (50) and its share model at the last T1 instant
+/// (gjmctl.coop.two_rate.ShareObserver).
+struct ObserverState {
+  Vector6d estimate;          ///< f̂ʰ [N, N·m], world axes, about the object CoM
+  bool has_last = false;      ///< whether a share model was stored (not before the first T1)
+  ShareQuantities last;       ///< Hʰ, cʰ, ζʰ at the previous T1 instant
+};
+
+/// One control period T of the cooperative loop on velocity servos: at each of
+/// the n = T/T1 instants every robot's observer update (50) and rate command
+/// (48) from its share model (47), then one T1 of the servo plant
+/// (gjmctl.sim.loop._servo_period with the converters of gjmctl.coop.two_rate).
+class CoopServoPeriod {
+ public:
+  /// ``tree``: the plant's tree; per robot h its branch, the diagonal of A_h,
+  /// the tree v indices of θ̇ʰ (robot order; the q index of θʰ_i is its v index
+  /// plus one) and H̄_0ʰ (49); the object, poi and task rows as for
+  /// ShareModel; the observer's decay a = exp(−T1/T_f); n = T/T1; the plant's
+  /// RK4 ``step`` and ``steps`` per T1.
+  CoopServoPeriod(const ModelArrays& tree, const std::vector<ModelArrays>& branches,
+                  const std::vector<Vector6d>& shares,
+                  const std::vector<std::vector<int>>& v_indices,
+                  const std::vector<Eigen::Matrix<double, 6, 6>>& nominal_inertias,
+                  double object_mass, const Eigen::Matrix3d& object_inertia,
+                  const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
+                  double fast_period, int substeps, double step, int steps);
+  ~CoopServoPeriod();
+
+  /// The period from the tree's (q, v) at kT with each robot's held torque
+  /// τ_dʰ(k) and observer ``observers`` (updated in place), under the object
+  /// wrench. Returns (q, v) at (k+1)T, the first T1 rate commands (robot by
+  /// robot, each in its θ order) and the estimates right after their update at kT.
+  std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> run(const VectorRef& q, const VectorRef& v,
+                                                         const std::vector<VectorXd>& torques,
+                                                         std::vector<ObserverState>& observers,
+                                                         const Vector6d& wrench);
+
+ private:
+  std::vector<std::unique_ptr<ShareModel>> models_;
+  std::unique_ptr<CoopServoRK4> plant_;
+  std::vector<std::vector<int>> v_indices_;
+  std::vector<Eigen::Matrix<double, 6, 6>> nominal_;
+  Vector6d mask_;
+  double decay_, fast_period_, step_;
+  int substeps_, steps_;
+  Eigen::Index n_;  // Σ n_h
+};
+
 }  // namespace gjmctl
 
 namespace pybind11 {
@@ -116,6 +165,6 @@ class module_;
 }
 
 namespace gjmctl {
-/// Bind ShareModel and CoopServoRK4 into ``module`` (coop_bindings.cpp).
+/// Bind ShareModel, CoopServoRK4 and CoopServoPeriod into ``module`` (coop_bindings.cpp).
 void bind_coop(pybind11::module_& module);
 }  // namespace gjmctl

@@ -25,6 +25,19 @@ ModelArrays model_arrays(py::dict arrays) {
           arrays["gravity"].cast<Vector6d>()};
 }
 
+/// An ObserverState from (f̂ʰ, None) or (f̂ʰ, (Hʰ, cʰ, ζʰ)).
+ObserverState observer_state(const py::handle& item) {
+  const py::tuple pair = item.cast<py::tuple>();
+  ObserverState state;
+  state.estimate = pair[0].cast<Vector6d>();
+  if (!pair[1].is_none()) {
+    const py::tuple last = pair[1].cast<py::tuple>();
+    state.has_last = true;
+    state.last = {last[0].cast<MatrixXd>(), last[1].cast<VectorXd>(), last[2].cast<VectorXd>()};
+  }
+  return state;
+}
+
 }  // namespace
 
 void bind_coop(py::module_& module) {
@@ -71,6 +84,46 @@ void bind_coop(py::module_& module) {
            py::arg("wrench"), py::arg("step"), py::arg("steps"),
            "``steps`` RKMK4 steps with the joint rates held and a constant object wrench; "
            "returns (q, v).");
+  py::class_<CoopServoPeriod>(module, "CoopServoPeriod")
+      .def(py::init([](py::dict tree, py::list branches, std::vector<Vector6d> shares,
+                       std::vector<std::vector<int>> v_indices,
+                       std::vector<Eigen::Matrix<double, 6, 6>> nominal_inertias,
+                       double object_mass, const Eigen::Matrix3d& object_inertia,
+                       const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
+                       double fast_period, int substeps, double step, int steps) {
+             std::vector<ModelArrays> arrays;
+             for (const py::handle& branch : branches) arrays.push_back(model_arrays(branch.cast<py::dict>()));
+             return new CoopServoPeriod(model_arrays(tree), arrays, shares, v_indices,
+                                        nominal_inertias, object_mass, object_inertia, poi,
+                                        std::move(rows), decay, fast_period, substeps, step,
+                                        steps);
+           }),
+           py::arg("tree"), py::arg("branches"), py::arg("shares"), py::arg("v_indices"),
+           py::arg("nominal_inertias"), py::arg("object_mass"), py::arg("object_inertia"),
+           py::arg("poi"), py::arg("rows"), py::arg("decay"), py::arg("fast_period"),
+           py::arg("substeps"), py::arg("step"), py::arg("steps"),
+           "The plant's tree, each robot's branch, share diagonal, tree v indices and H̄_0ʰ; "
+           "the object, poi, task rows; the observer's decay, T1, T/T1 and the RK4 steps.")
+      .def(
+          "run",
+          [](CoopServoPeriod& self, const VectorRef& q, const VectorRef& v,
+             const std::vector<VectorXd>& torques, py::list observers, const Vector6d& wrench) {
+            std::vector<ObserverState> states;
+            for (const py::handle& item : observers) states.push_back(observer_state(item));
+            auto [q1, v1, first, estimates] = self.run(q, v, torques, states, wrench);
+            py::list out;
+            for (const ObserverState& state : states) {
+              out.append(py::make_tuple(
+                  state.estimate,
+                  py::make_tuple(state.last.inertia, state.last.bias, state.last.velocity)));
+            }
+            return py::make_tuple(q1, v1, first, estimates, out);
+          },
+          py::arg("q"), py::arg("v"), py::arg("torques"), py::arg("observers"),
+          py::arg("wrench"),
+          "One period from (q, v) with the held torques and the observers "
+          "[(f̂ʰ, None | (Hʰ, cʰ, ζʰ))]; returns (q, v, first rates, estimates at kT, "
+          "observers after the period).");
 }
 
 }  // namespace gjmctl

@@ -47,6 +47,7 @@ from gjmctl.coop.distributed import (
     object_momentum_coefficient,
     poi_matrix,
 )
+from gjmctl.coop.share_pass import share_pass
 from gjmctl.coop.state import CoopState
 from gjmctl.coop.system import CooperativeSystem
 from gjmctl.dynamics import FramePose
@@ -142,6 +143,8 @@ class DistributedLaw(Controller):
         if damping not in DAMPING_TWISTS:
             raise UnknownNameError("damping twist", damping, DAMPING_TWISTS)
         self.damping = damping
+        self.compiled = share_pass(system, self.index, self.share)
+        """Robot h's compiled :class:`~gjmctl.coop.share_pass.SharePass`, ``None`` without it."""
         self._last: tuple[RobotMeasurement, RobotOutput] | None = None
 
     def poi_pose(self, measurement: RobotMeasurement) -> FramePose:
@@ -153,9 +156,7 @@ class DistributedLaw(Controller):
         """τʰ(k) of eq. (18)/(38) with Jʰ in place of J* for robot h's ``measurement``."""
         law, split = self.law, self.law.split
         gains = law.gains_at(target)
-        gjm = distributed_gjm(
-            self.system, self.index, measurement.object_pose, measurement.theta, self.share
-        )
+        gjm, inertia = self.quantities(measurement)
         pose = self.poi_pose(measurement)
         errors = pose_task_error(
             pose.rotation, pose.position, target, split, law.eL_max, law.eA_max
@@ -168,12 +169,24 @@ class DistributedLaw(Controller):
             ]
         torque = transpose_torque(gjm.gjm, twist, errors, law.task_gains(gains))
         torque = law.damp_joints(torque, measurement.theta_dot)  # − D θ̇ʰ (§joint-damping)
-        inertia = self.reduced_inertia(measurement)
         value = pose_energy(errors, split, gains.position_stiffness, gains.orientation_stiffness)
         value += float(measurement.theta_dot @ inertia @ measurement.theta_dot)
         output = RobotOutput(torque, errors.error, value, gjm, twist, inertia)
         self._last = (measurement, output)
         return output
+
+    def quantities(self, measurement: RobotMeasurement) -> tuple[DistributedGjm, np.ndarray]:
+        """Jʰ (46) and H*ʰ at robot h's measurement: one compiled call where it is built.
+
+        Without the compiled module, :func:`~gjmctl.coop.distributed.distributed_gjm` and
+        :meth:`reduced_inertia` (the reference the compiled call is tested against).
+        """
+        if self.compiled is not None:
+            return self.compiled.distributed(measurement)
+        gjm = distributed_gjm(
+            self.system, self.index, measurement.object_pose, measurement.theta, self.share
+        )
+        return gjm, self.reduced_inertia(measurement)
 
     def reduced_inertia(self, measurement: RobotMeasurement) -> np.ndarray:
         """H*ʰ of robot h plus its share A_h of the object (module doc), shape (n_h, n_h)."""
@@ -201,10 +214,8 @@ class DistributedLaw(Controller):
         last = self._last
         if last is not None and last[0] is measurement:  # Jʰ, H*ʰ of this very measurement
             return self.margin(last[1].gjm.gjm, last[1].reduced_inertia, period, target)
-        gjm = distributed_gjm(
-            self.system, self.index, measurement.object_pose, measurement.theta, self.share
-        ).gjm
-        return self.margin(gjm, self.reduced_inertia(measurement), period, target)
+        gjm, inertia = self.quantities(measurement)
+        return self.margin(gjm.gjm, inertia, period, target)
 
     def margin(
         self,

@@ -23,6 +23,7 @@ object has made it (zero without one).
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -30,6 +31,7 @@ import pinocchio as pin
 from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
 from gjmctl.integrator import lie_rk4_step
+from gjmctl.native import compiled, model_arrays, warn_missing
 from gjmctl.plant import PlantState, held_torque_loop, rk4_step, rk4_steps
 
 
@@ -135,6 +137,92 @@ class CoopTorquePlant:
         return PlantState(q, v)
 
 
+class PythonCoopServoRK4:
+    """The cooperative velocity-servo RK4 loop in Python: :func:`~gjmctl.integrator.lie_rk4_step`.
+
+    What :class:`CoopVelocityServoPlant` uses when ``gjmctl._native`` is not
+    built, and the reference its compiled ``CoopServoRK4`` is tested against:
+    the same methods, the same stages in the same order.
+
+    Args:
+        model: The cooperative tree (root joint a free flyer: the object).
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self.model = model
+        self._data = model.createData()
+
+    def _root_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M_rr (symmetric) and M_rj: the root rows of the tree's mass matrix."""
+        mass = pin.crba(self.model, self._data, q)
+        return mass[:6, :6], mass[:6, 6:]
+
+    def momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """[P; L] at (q, v): world axes, L about the inertial origin [kg·m/s, kg·m²/s].
+
+        ``[P; L] = T h_loc``: ``P = R h_lin``, ``L = r_0 × P + R h_ang``.
+        """
+        rr, rj = self._root_rows(q)
+        local = rr @ v[:6] + rj @ v[6:]
+        rotation = pin.Quaternion(q[3:7]).matrix()
+        linear = rotation @ local[:3]
+        return np.concatenate([linear, _cross(q[:3], linear) + rotation @ local[3:]])
+
+    def velocity(self, q: np.ndarray, rates: np.ndarray, momentum: np.ndarray) -> np.ndarray:
+        """Tree ``v`` with joint rates ``rates`` (tree order) and momentum ``[P; L]``.
+
+        ``h_loc = T⁻¹ [P; L] = [Rᵀ P; Rᵀ (L − r_0 × P)]``, then
+        ``ν_r = M_rr⁻¹ (h_loc − M_rj θ̇)``.
+        """
+        rr, rj = self._root_rows(q)
+        rotation_t = pin.Quaternion(q[3:7]).matrix().T
+        linear = momentum[:3]
+        local = np.concatenate(
+            [rotation_t @ linear, rotation_t @ (momentum[3:] - _cross(q[:3], linear))]
+        )
+        return np.concatenate([np.linalg.solve(rr, local - rj @ rates), rates])
+
+    def advance(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        rates: np.ndarray,
+        wrench: np.ndarray,
+        step: float,
+        steps: int,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``steps`` RKMK4 steps of ``step`` [s] from (q, v) under the held ``rates``.
+
+        The momentum [P; L] starts at (q, v)'s and changes at
+        ``[F; τ + r_0 × F]`` for the object wrench ``wrench`` = [F; τ] (world
+        axes, about the object CoM); returns (q, v) at the end.
+        """
+        q = np.asarray(q, dtype=float)
+        momentum = self.momentum(q, np.asarray(v, dtype=float))
+        wrench_free = not np.any(wrench)
+        no_change = np.zeros(6)
+
+        def field(q: np.ndarray, momentum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """(q̇'s velocity, the momentum's rate): constant momentum without a wrench."""
+            force, torque = wrench[:3], wrench[3:]
+            rate = (
+                no_change if wrench_free else np.concatenate([force, torque + _cross(q[:3], force)])
+            )
+            return self.velocity(q, rates, momentum), rate
+
+        for _ in range(steps):
+            q, momentum = lie_rk4_step(self.model, q, momentum, step, field)
+        return q, self.velocity(q, rates, momentum)
+
+
+def coop_servo_loop(model: pin.Model) -> Any:
+    """The cooperative velocity-servo RK4 loop: ``CoopServoRK4`` where built, else Python."""
+    if compiled is None:
+        warn_missing()
+        return PythonCoopServoRK4(model)
+    return compiled.CoopServoRK4(model_arrays(model))
+
+
 class CoopVelocityServoPlant:
     """The cooperative tree with ideal joint velocity servos (§velocity-servo-plant).
 
@@ -153,7 +241,8 @@ class CoopVelocityServoPlant:
     zero for a run that starts at rest, and then ``ν_r = −M_rr⁻¹ M_rj θ̇`` as
     :class:`~gjmctl.plant.VelocityServoPlant` does for one robot). The
     configuration and ``[P; L]`` are integrated together by the Lie-group
-    RK4 of :func:`gjmctl.integrator.lie_rk4_step` with the rates held.
+    RK4 of :func:`gjmctl.integrator.lie_rk4_step` with the rates held,
+    compiled where ``gjmctl._native`` is built (:func:`coop_servo_loop`).
 
     Args:
         system: The cooperative system.
@@ -180,41 +269,19 @@ class CoopVelocityServoPlant:
             )
         self.object_wrench = wrench
         """[F; τ] on the object, world axes, about its CoM [N, N·m]."""
-        self._data = system.model.createData()
+        self._loop = coop_servo_loop(system.model)
 
-    def _root_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """M_rr (symmetric) and M_rj: the root rows of the tree's mass matrix."""
-        mass = pin.crba(self.system.model, self._data, q)
-        return mass[:6, :6], mass[:6, 6:]
+    def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float, np.ndarray]]:
+        """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
+        return CoopVelocityServoPlant, (self.system, self.max_step, self.object_wrench)
 
     def momentum(self, state: PlantState) -> np.ndarray:
-        """[P; L] of a tree state: world axes, L about the inertial origin [kg·m/s, kg·m²/s].
-
-        ``[P; L] = T h_loc``: ``P = R h_lin``, ``L = r_0 × P + R h_ang``.
-        """
-        rr, rj = self._root_rows(state.q)
-        local = rr @ state.v[:6] + rj @ state.v[6:]
-        rotation = pin.Quaternion(state.q[3:7]).matrix()
-        linear = rotation @ local[:3]
-        return np.concatenate([linear, _cross(state.q[:3], linear) + rotation @ local[3:]])
+        """[P; L] of a tree state: world axes, L about the inertial origin [kg·m/s, kg·m²/s]."""
+        return np.asarray(self._loop.momentum(state.q, state.v))
 
     def velocity(self, q: np.ndarray, rates: np.ndarray, momentum: np.ndarray) -> np.ndarray:
-        """Tree ``v`` with joint rates ``rates`` (tree order) and momentum ``[P; L]``.
-
-        ``h_loc = T⁻¹ [P; L] = [Rᵀ P; Rᵀ (L − r_0 × P)]``, then
-        ``ν_r = M_rr⁻¹ (h_loc − M_rj θ̇)``.
-        """
-        rr, rj = self._root_rows(q)
-        rotation_t = pin.Quaternion(q[3:7]).matrix().T
-        linear = momentum[:3]
-        local = np.concatenate(
-            [rotation_t @ linear, rotation_t @ (momentum[3:] - _cross(q[:3], linear))]
-        )
-        return np.concatenate([np.linalg.solve(rr, local - rj @ rates), rates])
-
-    def _momentum_rate(self, q: np.ndarray) -> np.ndarray:
-        force, torque = self.object_wrench[:3], self.object_wrench[3:]
-        return np.concatenate([force, torque + _cross(q[:3], force)])
+        """Tree ``v`` with joint rates ``rates`` (tree order) and momentum ``[P; L]``."""
+        return np.asarray(self._loop.velocity(q, rates, momentum))
 
     def advance(self, state: PlantState, rates: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the joint rates ``rates`` [rad/s] held.
@@ -225,23 +292,16 @@ class CoopVelocityServoPlant:
                 :meth:`CooperativeSystem.stack`), shape (Σ n_h,).
             duration: Hold interval [s].
         """
-        rates = np.asarray(rates, dtype=float)
         steps = rk4_steps(duration, self.max_step)
-        step = duration / steps
-        model = self.system.model
-        q = np.asarray(state.q, dtype=float)
-        momentum = self.momentum(state)
-        wrench_free = not np.any(self.object_wrench)
-        no_change = np.zeros(6)
-
-        def field(q: np.ndarray, momentum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """(q̇'s velocity, the momentum's rate): constant momentum without a wrench."""
-            rate = no_change if wrench_free else self._momentum_rate(q)
-            return self.velocity(q, rates, momentum), rate
-
-        for _ in range(steps):
-            q, momentum = lie_rk4_step(model, q, momentum, step, field)
-        return PlantState(q, self.velocity(q, rates, momentum))
+        q, v = self._loop.advance(
+            state.q,
+            state.v,
+            np.asarray(rates, dtype=float),
+            self.object_wrench,
+            duration / steps,
+            steps,
+        )
+        return PlantState(q, v)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -144,7 +144,8 @@ class ShareObserver:
         self.observer = DisturbanceObserver(
             self.nominal_inertia, fast_period, time_constant, rows=tuple(system.rows)
         )
-        self._last: ReducedModel | None = None
+        self.last: ReducedModel | None = None
+        """The share model at the previous T1 instant (``None`` before the first)."""
 
     @property
     def estimate(self) -> np.ndarray:
@@ -158,14 +159,14 @@ class ShareObserver:
         backward difference of ζʰ (module doc); the first call only stores the
         model.
         """
-        last = self._last
+        last = self.last
         if last is not None:
             rate = (model.velocity - last.velocity) / self.fast_period
             inertia = 0.5 * (model.inertia[:6] + last.inertia[:6])
             residual = inertia @ rate + 0.5 * (model.bias[:6] + last.bias[:6])  # fʰ (module doc)
             hand = rate[:6] - np.linalg.solve(self.nominal_inertia, residual)
             self.observer.update(model.velocity[:6], last.velocity[:6], hand)
-        self._last = model
+        self.last = model
 
 
 class CoopTwoRateConverter(TwoRateConverter):
@@ -190,7 +191,9 @@ class CoopTwoRateConverter(TwoRateConverter):
         self, law: DistributedLaw, period: float, fast_period: float, time_constant: float = 1.0
     ) -> None:
         observer = ShareObserver(law, fast_period, time_constant)
-        super().__init__(law, period, fast_period, partial(share_model, law), observer)
+        # Hʰ, cʰ, ζʰ from one compiled call where built (gjmctl.coop.share_pass), else share_model.
+        model = partial(share_model, law) if law.compiled is None else law.compiled.share_model
+        super().__init__(law, period, fast_period, model, observer)
         self.observer = observer.observer
         """The disturbance observer (50) itself."""
         self.nominal_inertia = observer.nominal_inertia

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
+from gjmctl.coop.servo_period import compiled_servo_period
 from gjmctl.dense import advance_dense
 from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
 from gjmctl.files import check_output
@@ -192,6 +193,12 @@ def _stepper(
     no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
+    # Cooperative velocity servos without digital effects: a period in one compiled call.
+    fused = (
+        None
+        if setup.digital != IDEAL
+        else compiled_servo_period(controllers, plant, setup.rate_period)
+    )
 
     def step_once(step: int) -> tuple[PlantState, float]:
         nonlocal state
@@ -212,6 +219,8 @@ def _stepper(
                 held = digital.torques(torques, broken)[-1][1]
                 dense = advance_dense(plant, state, system.stack(held), period, samples)
                 state, applied = dense.state, _applied(system, held, none)
+            elif fused is not None:
+                state, rates, estimates = fused(state)
             elif setup.rate_period is not None:
                 state, rates, estimates = _servo_period(setup, state, measurements, digital)
             elif plant.implicit:

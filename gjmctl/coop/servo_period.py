@@ -1,0 +1,112 @@
+"""One control period of the cooperative loop on velocity servos, in one compiled call.
+
+On velocity servos the loop (:func:`gjmctl.sim.loop._servo_period`) spends each
+period T in n = T/T1 rounds of: every robot's observer update (50) and rate
+command (48) from its share model (47)
+(:class:`~gjmctl.coop.two_rate.CoopTwoRateConverter`), then one T1 of the
+servo plant (:class:`~gjmctl.coop.plant.CoopVelocityServoPlant`). In Python that
+is ~ 80 small NumPy and Pinocchio calls a T1. :class:`CompiledServoPeriod` runs
+the same rounds, in the same order, in one call of
+``gjmctl._native.CoopServoPeriod`` (the Python route is the reference it is
+tested against, ``tests/test_coop_share_pass.py``). The laws still run in
+Python at kT: it takes each converter's held torque τ_dʰ(k), and it reads and
+writes back each robot's observer state, so the converters stay the single
+record of the run (the last instant's update and the recorded estimates are
+theirs).
+
+:func:`compiled_servo_period` gives it only where it reproduces the Python
+route: the compiled module built, cooperative converters on a cooperative
+velocity-servo plant, and no digital effects (§digital-effects: the delay line
+and sensors sit between the converters and the servos; the loop checks that).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from gjmctl.control.two_rate import ReducedModel
+from gjmctl.coop.plant import CoopVelocityServoPlant
+from gjmctl.coop.two_rate import CoopTwoRateConverter
+from gjmctl.native import compiled, model_arrays
+from gjmctl.plant import PlantState, rk4_steps
+
+
+class CompiledServoPeriod:
+    """Every robot's T1 rounds of one period T and the plant's T1 steps, compiled (module doc).
+
+    Args:
+        converters: Robot h's :class:`CoopTwoRateConverter` at index h.
+        plant: The cooperative velocity-servo plant.
+        rate_period: T1 [s].
+    """
+
+    def __init__(
+        self,
+        converters: Sequence[CoopTwoRateConverter],
+        plant: CoopVelocityServoPlant,
+        rate_period: float,
+    ) -> None:
+        self.converters = list(converters)
+        self.plant = plant
+        laws = [c.law for c in self.converters]
+        system = laws[0].system  # the controllers' model; the plant's tree may differ (§dispersion)
+        first = self.converters[0]
+        steps = rk4_steps(rate_period, plant.max_step)
+        self._period = compiled.CoopServoPeriod(
+            tree=model_arrays(plant.system.model),
+            branches=[model_arrays(system.branch_models[law.index]) for law in laws],
+            shares=[np.diag(law.share) for law in laws],
+            v_indices=[list(law.branch.v_indices) for law in laws],
+            nominal_inertias=[c.nominal_inertia for c in self.converters],
+            object_mass=system.obj.mass,
+            object_inertia=system.obj.inertia_tensor,
+            poi=system.poi.p,
+            rows=list(system.rows),
+            decay=first.observer.decay,
+            fast_period=first.fast_period,
+            substeps=first.substeps,
+            step=rate_period / steps,
+            steps=steps,
+        )
+
+    def __call__(self, state: PlantState) -> tuple[PlantState, np.ndarray, np.ndarray]:
+        """The period from the state at kT (each converter's ``command`` already run at kT).
+
+        Returns:
+            The state at (k+1)T, the first T1 rate commands (robot by robot, each
+            in its θ order) and the observers' estimates f̂ʰ right after their
+            update at kT, shape (m, 6) — what ``_servo_period`` returns.
+        """
+        observers = [c.estimator for c in self.converters]
+        given = [(o.estimate, None if o.last is None else tuple(o.last)) for o in observers]
+        torques = [c.torque for c in self.converters]
+        q, v, first, estimates, after = self._period.run(
+            state.q, state.v, torques, given, self.plant.object_wrench
+        )
+        for observer, (estimate, last) in zip(observers, after, strict=True):
+            observer.observer.estimate = estimate
+            observer.last = ReducedModel(*last)
+        return PlantState(q, v), first, estimates
+
+
+def compiled_servo_period(
+    controllers: Sequence[Any], plant: Any, rate_period: float | None
+) -> CompiledServoPeriod | None:
+    """The compiled period for a run's controllers and plant, or ``None``.
+
+    ``None`` (the loop then runs the Python rounds) without the compiled module,
+    without velocity servos (``rate_period`` ``None``), or for any controllers or
+    plant but cooperative converters on a :class:`CoopVelocityServoPlant`. The
+    loop asks only for runs without digital effects.
+    """
+    if (
+        compiled is None
+        or rate_period is None
+        or not isinstance(plant, CoopVelocityServoPlant)
+        or not all(type(c) is CoopTwoRateConverter for c in controllers)
+    ):
+        return None
+    return CompiledServoPeriod(controllers, plant, rate_period)
