@@ -47,8 +47,13 @@ RELATIVE = 1e-9
 NOISE = {"momentum_linear", "momentum_angular", "center_of_mass"}
 MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
 COM_BOUND = 1e-8  # [m]
-#: A whole bundled scenario and a shortened cooperative one, with their overrides.
-SCENARIOS = {"sixdof_basic": {}, "coop_basic": {"simulation__duration": 0.5}}
+#: A whole bundled scenario and shortened cooperative ones (torques; velocity servos, whose
+#: compiled route is one call a period), with their overrides.
+SCENARIOS = {
+    "sixdof_basic": {},
+    "coop_basic": {"simulation__duration": 0.5},
+    "coop_velocity": {"simulation__duration": 0.3},
+}
 
 #: Run in a fresh interpreter without the compiled module; "always" shows every warn() call.
 WITHOUT_COMPILED = """
