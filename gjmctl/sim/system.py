@@ -189,6 +189,7 @@ class CoopRobotsSystem:
     ) -> None:
         self.system = system
         self.shares = shares
+        self._share_rows = np.array([np.diag(share) for share in shares])  # A_h's diagonals
         self.faults = faults
         self.count = system.count
         self.n = system.n
@@ -350,7 +351,7 @@ class CoopRobotsSystem:
         lever = 0.5 * (centre + previous_centre)
         wrench[:, 3:] -= np.cross(lever, wrench[:, :3])  # M about the object's CoM
         total = self._object_wrench - wrench.sum(axis=0)  # the robots' part of the object's
-        return wrench + np.array([np.diag(share) for share in self.shares]) * total
+        return wrench + self._share_rows * total
 
 
 def _target_row(target: Target) -> dict[str, np.ndarray]:
