@@ -74,7 +74,8 @@ def test_rounds(benchmark, capsys: pytest.CaptureFixture[str]) -> None:
         for name in RUNS
     ]
     with capsys.disabled():
-        print(f"\nbench_coop_runs, medians of {ROUNDS} interleaved rounds:\n  " + "\n  ".join(lines))
+        heading = f"\nbench_coop_runs, medians of {ROUNDS} interleaved rounds:\n  "
+        print(heading + "\n  ".join(lines))
 
 
 @pytest.mark.parametrize("name", [pytest.param(name, marks=_xfail(name)) for name in TARGETS])
