@@ -194,11 +194,8 @@ def _stepper(
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
     # Cooperative velocity servos without digital effects: a period in one compiled call.
-    fused = (
-        None
-        if setup.digital != IDEAL
-        else compiled_servo_period(controllers, plant, setup.rate_period)
-    )
+    ideal = setup.digital is IDEAL
+    fused = compiled_servo_period(controllers, plant, setup.rate_period) if ideal else None
 
     def step_once(step: int) -> tuple[PlantState, float]:
         nonlocal state
