@@ -16,8 +16,8 @@ import pinocchio as pin
 from gjmctl.coop.grasp import GRASP_TOLERANCE, ObjectBody, check_grasp
 from gjmctl.coop.state import CoopState
 from gjmctl.coop.tree import Branch, build_tree
-from gjmctl.dynamics import State
 from gjmctl.exceptions import GraspError, RobotIndexError, StateError, UnknownNameError
+from gjmctl.period_dynamics import DynamicsPass
 from gjmctl.pose import Pose
 from gjmctl.robot import TASK_ROWS, Robot
 
@@ -65,6 +65,10 @@ class CooperativeSystem:
         self.branch_models = tree.branch_models
         self.branch_datas = [m.createData() for m in self.branch_models]
         self.n = self.model.nv - 6
+        self.dynamics = DynamicsPass(
+            self.model, self.data, self.poi_frame_id, self.rows, "the cooperative tree"
+        )
+        """The tree's states, every quantity in one compiled call where it is built."""
         self.column_order = np.concatenate([np.asarray(b.v_indices) - 6 for b in self.branches])
         """Tree joint index (v index − 6) of each entry of θ̇_c."""
 
@@ -155,9 +159,7 @@ class CooperativeSystem:
         """
         q = self.configuration(object_pose, thetas)
         rates = None if theta_dots is None else self.stack(theta_dots, "theta_dot")
-        return CoopState(
-            self, State(self.model, self.data, self.poi_frame_id, self.rows, q, theta_dot=rates)
-        )
+        return CoopState(self, self.dynamics.state(q, theta_dot=rates))
 
     def state_from_qv(self, q: np.ndarray, v: np.ndarray) -> CoopState:
         """A state from a tree configuration and velocity (momentum not imposed)."""
@@ -168,7 +170,7 @@ class CooperativeSystem:
                 f"q and v must have {self.model.nq} and {self.model.nv} entries, "
                 f"got {q.size} and {v.size}"
             )
-        return CoopState(self, State(self.model, self.data, self.poi_frame_id, self.rows, q, v=v))
+        return CoopState(self, self.dynamics.state(q, v))
 
     def branch_configuration(
         self, h: int, object_pose: Pose | pin.SE3, theta: np.ndarray
