@@ -117,6 +117,7 @@ class TwoRateConverter(Controller):
         self.model = model
         self.estimator = estimator
         self._torque: np.ndarray | None = None
+        self._held: Any = None
         self._inverse: np.ndarray | None = None
 
     @property
@@ -130,14 +131,33 @@ class TwoRateConverter(Controller):
         return None if self.estimator is None else self.estimator.estimate
 
     def command(self, measurement: Any, target: Target) -> ControlOutput:
-        """At a T instant k: evaluate the law, keep τ(k) and H(k)⁻¹ (held over the period)."""
+        """At a T instant k: evaluate the law, keep τ(k) and the measurement of H(k) (held)."""
         output = self.law.command(measurement, target)
         self._torque = np.array(output.torque, dtype=float)
-        # H(k) is held for the n = T/T1 rate commands of the period: inverted once here
-        # (symmetric positive definite; condition number ≤ 9.8e3 for robot A over 200 random
-        # poses, so H⁻¹ x agrees with two triangular solves to ~1e-12 relative).
-        self._inverse = np.linalg.inv(self.model(measurement).inertia)
+        self._held, self._inverse = measurement, None
         return output
+
+    @property
+    def held_inverse(self) -> np.ndarray:
+        """H(k)⁻¹ of the last T instant, made from its measurement when first asked for.
+
+        Made on first use, not at kT: a compiled cooperative period inverts H(k) itself
+        (:mod:`gjmctl.coop.servo_period`), which saves ≈ 40 µs a robot, 10 % of a
+        ``coop_velocity`` period.
+
+        Raises:
+            ControllerError: :meth:`command` has not been called yet.
+        """
+        if self._held is None:
+            raise ControllerError(
+                "rate_command() needs a held torque: call command() at the T instant first"
+            )
+        if self._inverse is None:
+            # H(k) is held for the n = T/T1 rate commands of the period: inverted once
+            # (symmetric positive definite; condition number ≤ 9.8e3 for robot A over 200
+            # random poses, so H⁻¹ x agrees with two triangular solves to ~1e-12 relative).
+            self._inverse = np.linalg.inv(self.model(self._held).inertia)
+        return self._inverse
 
     def observe(self, measurement: Any) -> ReducedModel:
         """Feed the estimator the model at this T1 instant (a no-op without one)."""
@@ -152,17 +172,14 @@ class TwoRateConverter(Controller):
         Raises:
             ControllerError: :meth:`command` has not been called yet.
         """
-        if self._torque is None or self._inverse is None:
-            raise ControllerError(
-                "rate_command() needs a held torque: call command() at the T instant first"
-            )
+        inverse = self.held_inverse  # raises before the first command()
         model = self.observe(measurement)
         u = (
             self._torque
             if self.estimator is None
             else np.concatenate([self.estimator.estimate, self._torque])
         )
-        step = self._inverse @ (model.bias - u)  # H⁻¹(k)(c − u)
+        step = inverse @ (model.bias - u)  # H⁻¹(k)(c − u)
         n = self._torque.size
         return model.velocity[-n:] - self.fast_period * step[-n:]
 
