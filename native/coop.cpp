@@ -11,6 +11,7 @@
 
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/spatial/motion.hpp>
 #include <pinocchio/spatial/skew.hpp>
@@ -396,6 +397,82 @@ std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> CoopServoPeriod::run(
     std::tie(q, v) = plant_->advance(q, v, rates, wrench, step_, steps_);
   }
   return {q, v, first, estimates};
+}
+
+struct RobotViews::Models {
+  pinocchio::Model tree;
+  pinocchio::Data tree_data;
+  std::vector<pinocchio::Model> robots;
+  std::vector<pinocchio::Data> datas;
+  std::vector<pinocchio::JointIndex> base_joints;
+  std::vector<pinocchio::SE3> base_placements;
+  std::vector<std::vector<int>> v_indices;
+};
+
+RobotViews::RobotViews(const ModelArrays& tree, const std::vector<ModelArrays>& robots,
+                       const std::vector<int>& base_joints,
+                       const std::vector<Eigen::Matrix4d>& base_placements,
+                       const std::vector<std::vector<int>>& v_indices)
+    : models_(std::make_unique<Models>()) {
+  Models& m = *models_;
+  const std::size_t count = robots.size();
+  if (base_joints.size() != count || base_placements.size() != count ||
+      v_indices.size() != count) {
+    throw std::invalid_argument("need one model, base joint, placement and index list a robot");
+  }
+  m.tree_data = pinocchio::Data(build(m.tree, tree));
+  m.robots.resize(count);
+  for (std::size_t h = 0; h < count; ++h) {
+    m.datas.emplace_back(build(m.robots[h], robots[h]));
+    check_size("v_indices", static_cast<Eigen::Index>(v_indices[h].size()), m.robots[h].nv - 6);
+    if (base_joints[h] < 1 || base_joints[h] >= m.tree.njoints) {
+      throw std::invalid_argument("a base joint is not a joint of the tree");
+    }
+    m.base_joints.push_back(static_cast<pinocchio::JointIndex>(base_joints[h]));
+    m.base_placements.emplace_back(base_placements[h]);
+  }
+  m.v_indices = v_indices;
+}
+
+RobotViews::~RobotViews() = default;
+
+std::tuple<std::vector<VectorXd>, std::vector<VectorXd>, MatrixXd> RobotViews::at(
+    const VectorRef& q, const VectorRef& v) {
+  Models& m = *models_;
+  check_size("q", q.size(), m.tree.nq);
+  check_size("v", v.size(), m.tree.nv);
+  pinocchio::forwardKinematics(m.tree, m.tree_data, q, v);
+  const std::size_t count = m.robots.size();
+  std::vector<VectorXd> qs(count), vs(count);
+  MatrixXd momenta(count, 6);
+  for (std::size_t h = 0; h < count; ++h) {
+    const std::vector<int>& index = m.v_indices[h];
+    const Eigen::Index n = static_cast<Eigen::Index>(index.size());
+    // The robot's root (its model's free flyer) in I, and its twist in its own frame.
+    const pinocchio::JointIndex joint = m.base_joints[h];
+    const pinocchio::SE3& placement = m.base_placements[h];
+    const pinocchio::SE3 root = m.tree_data.oMi[joint] * placement;
+    const pinocchio::Motion twist = placement.actInv(m.tree_data.v[joint]);
+    qs[h].resize(7 + n);
+    vs[h].resize(6 + n);
+    qs[h].head<3>() = root.translation();
+    qs[h].segment<4>(3) = Eigen::Quaterniond(root.rotation()).coeffs();
+    vs[h].head<6>() = twist.toVector();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      qs[h][7 + i] = q[index[i] + 1];
+      vs[h][6 + i] = v[index[i]];
+    }
+    // Its momentum about the origin: Σ_i oMi (I_i v_i) over its own bodies.
+    const pinocchio::Model& model = m.robots[h];
+    pinocchio::Data& data = m.datas[h];
+    pinocchio::forwardKinematics(model, data, VectorRef(qs[h]), VectorRef(vs[h]));
+    pinocchio::Force total = pinocchio::Force::Zero();
+    for (pinocchio::JointIndex i = 1; i < static_cast<pinocchio::JointIndex>(model.njoints); ++i) {
+      total += data.oMi[i].act(model.inertias[i] * data.v[i]);
+    }
+    momenta.row(static_cast<Eigen::Index>(h)) = total.toVector().transpose();
+  }
+  return {qs, vs, momenta};
 }
 
 }  // namespace gjmctl

@@ -158,6 +158,30 @@ class CoopServoPeriod {
   Eigen::Index n_;  // Σ n_h
 };
 
+/// Each robot's own single-robot configuration, velocity and momentum at a state of
+/// the cooperative tree (gjmctl.coop.robot_views): what the record keeps per robot.
+class RobotViews {
+ public:
+  /// ``tree``: the cooperative tree; per robot h its own model (base a free flyer:
+  /// the robot's ``q = [p_B, quat_B, θ]``), the tree joint carrying its base body and
+  /// the placement of its model's root in that joint's frame, and the tree v indices
+  /// of θ̇ʰ (robot order).
+  RobotViews(const ModelArrays& tree, const std::vector<ModelArrays>& robots,
+             const std::vector<int>& base_joints,
+             const std::vector<Eigen::Matrix4d>& base_placements,
+             const std::vector<std::vector<int>>& v_indices);
+  ~RobotViews();
+
+  /// Per robot h at the tree's (q, v): its q, its v (base twist LOCAL) and its
+  /// momentum [P; L] (world axes, L about the inertial origin), row h.
+  std::tuple<std::vector<VectorXd>, std::vector<VectorXd>, MatrixXd> at(const VectorRef& q,
+                                                                        const VectorRef& v);
+
+ private:
+  struct Models;  // the pinocchio::Models and Datas, in coop.cpp
+  std::unique_ptr<Models> models_;
+};
+
 }  // namespace gjmctl
 
 namespace pybind11 {
@@ -165,6 +189,6 @@ class module_;
 }
 
 namespace gjmctl {
-/// Bind ShareModel, CoopServoRK4 and CoopServoPeriod into ``module`` (coop_bindings.cpp).
+/// Bind ShareModel, CoopServoRK4, CoopServoPeriod and RobotViews into ``module`` (coop_bindings.cpp).
 void bind_coop(pybind11::module_& module);
 }  // namespace gjmctl

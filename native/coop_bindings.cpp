@@ -124,6 +124,21 @@ void bind_coop(py::module_& module) {
           "One period from (q, v) with the held torques and the observers "
           "[(f̂ʰ, None | (Hʰ, cʰ, ζʰ))]; returns (q, v, first rates, estimates at kT, "
           "observers after the period).");
+  py::class_<RobotViews>(module, "RobotViews")
+      .def(py::init([](py::dict tree, py::list robots, std::vector<int> base_joints,
+                       std::vector<Eigen::Matrix4d> base_placements,
+                       std::vector<std::vector<int>> v_indices) {
+             std::vector<ModelArrays> arrays;
+             for (const py::handle& robot : robots) arrays.push_back(model_arrays(robot.cast<py::dict>()));
+             return new RobotViews(model_arrays(tree), arrays, base_joints, base_placements,
+                                   v_indices);
+           }),
+           py::arg("tree"), py::arg("robots"), py::arg("base_joints"),
+           py::arg("base_placements"), py::arg("v_indices"),
+           "The tree; each robot's own model, the tree joint of its base body, its model "
+           "root's placement in that joint's frame and the tree v indices of its rates.")
+      .def("at", &RobotViews::at, py::arg("q"), py::arg("v"),
+           "([q_h], [v_h], momenta (m × 6) [P; L] about the origin) at the tree's (q, v).");
 }
 
 }  // namespace gjmctl

@@ -5,7 +5,10 @@
   :meth:`DistributedLaw.reduced_inertia` and :func:`~gjmctl.coop.two_rate.share_model`;
 * ``CoopServoRK4`` against :class:`~gjmctl.coop.plant.PythonCoopServoRK4`;
 * :class:`~gjmctl.coop.servo_period.CompiledServoPeriod` against the loop's
-  Python rounds (``gjmctl.sim.loop._servo_period``) over three periods.
+  Python rounds (``gjmctl.sim.loop._servo_period``) over three periods;
+* :class:`~gjmctl.coop.robot_views.RobotViews` against
+  :func:`~gjmctl.coop.robot_views.single_robot_states` and
+  :func:`~gjmctl.coop.robot_views.robot_momenta`.
 
 Tolerance 1e-12 of each quantity's largest magnitude: the same Pinocchio
 algorithms and the same products in the same order, Eigen's instead of
@@ -26,6 +29,7 @@ import pytest
 from gjmctl.coop.control import DistributedLaw, measure
 from gjmctl.coop.distributed import distributed_gjm
 from gjmctl.coop.plant import PythonCoopServoRK4, coop_servo_loop
+from gjmctl.coop.robot_views import RobotViews, robot_momenta, single_robot_states
 from gjmctl.coop.servo_period import compiled_servo_period
 from gjmctl.coop.share_pass import SharePass
 from gjmctl.coop.two_rate import share_model
@@ -152,3 +156,16 @@ def test_the_compiled_period_is_only_for_cooperative_servos(velocity_setup):
     assert compiled_servo_period(tracking.controllers, tracking.plant, None) is None
     single = build(load_scenario("planar_tracking_velocity"))
     assert compiled_servo_period(single.controllers, single.plant, single.rate_period) is None
+
+
+def test_the_robot_views_are_the_python_ones(moving):
+    """Each robot's q, v (exact: the same Pinocchio kinematics) and momentum, also unpickled."""
+    system = moving.system
+    qs, vs = single_robot_states(moving)
+    momenta = robot_momenta(system, qs, vs)
+    views = RobotViews(system, system)
+    for found in (views.at(moving), pickle.loads(pickle.dumps(views)).at(moving)):
+        for ours, theirs in zip(found.qs + found.vs, qs + vs, strict=True):
+            close(ours, theirs)
+        close(found.momenta, momenta)
+    assert np.abs(momenta).max() > 1e3  # the robots move: the momenta are not zero

@@ -24,6 +24,7 @@ what they alone know (the command, W and μ where they define them).
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -33,6 +34,13 @@ from gjmctl.control.base import ControlOutput, Target
 from gjmctl.coop import CooperativeSystem, CoopState
 from gjmctl.coop.control import measure
 from gjmctl.coop.faults import Fault, broken
+from gjmctl.coop.robot_views import (
+    RobotStates,
+    RobotViews,
+    robot_momenta,
+    robot_views,
+    single_robot_states,
+)
 from gjmctl.dynamics import State
 from gjmctl.plant import PlantState
 from gjmctl.pose_error import pose_error
@@ -280,7 +288,8 @@ class CoopRobotsSystem:
     def row(self, t: float, measured: CoopState, target: Target, values: StepValues) -> dict:
         """One record row (:data:`gjmctl.record.CHANNELS` and :data:`COOP_CHANNELS`)."""
         status = self.broken(t)
-        qs, vs = single_robot_states(measured)
+        states = self._robot_states(measured)
+        qs, vs = states.qs, states.vs
         tree = measured.tree
         pose = tree.frame_pose
         error = pose_error(pose.rotation, pose.position, target.rotation, target.position)
@@ -289,7 +298,7 @@ class CoopRobotsSystem:
         obj = measured.object_pose
         extra = {}
         if values.estimates is not None:
-            observed = self._observed_wrench(t, qs, vs, measured.object_pose.translation)
+            observed = self._observed_wrench(t, states.momenta, measured.object_pose.translation)
             extra = {"observer_wrench": values.estimates, "observed_wrench": observed}
         return {
             "time": t,
@@ -325,9 +334,19 @@ class CoopRobotsSystem:
             **extra,
         }
 
-    def _observed_wrench(
-        self, t: float, qs: list[np.ndarray], vs: list[np.ndarray], centre: np.ndarray
-    ) -> np.ndarray:
+    @cached_property
+    def _views(self) -> RobotViews | None:
+        """The compiled robot views of this system's trees, ``None`` without the module."""
+        return robot_views(self.system, self.physical)
+
+    def _robot_states(self, measured: CoopState) -> RobotStates:
+        """Each robot's own q, v and momentum: one compiled call where it is built."""
+        if self._views is not None:
+            return self._views.at(measured)
+        qs, vs = single_robot_states(measured)
+        return RobotStates(qs, vs, robot_momenta(self.physical, qs, vs))
+
+    def _observed_wrench(self, t: float, momenta: np.ndarray, centre: np.ndarray) -> np.ndarray:
         """fʰ of every robot over the period ending at t (docs/theory.md#observed-wrench).
 
         In space the grasp is the only way the object acts on robot h's
@@ -337,12 +356,6 @@ class CoopRobotsSystem:
         of its two end positions); the object's own balance gives the robots'
         wrench on it as F_ext − Σ_j w_j, of which share A_h is robot h's.
         """
-        momenta = np.array(
-            [
-                np.concatenate(branch.robot.dynamics.state(q, v).momentum)
-                for branch, q, v in zip(self.physical.branches, qs, vs, strict=True)
-            ]
-        )
         last, self._last = self._last, (t, momenta, centre.copy())
         if last is None:
             return np.full((self.count, 6), np.nan)
@@ -361,26 +374,3 @@ def _target_row(target: Target) -> dict[str, np.ndarray]:
         "target_linear_velocity": target.linear_velocity,
         "target_angular_velocity": target.angular_velocity,
     }
-
-
-def single_robot_states(state: CoopState) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Each robot's own single-robot ``q = [p_B, quat_B, θ]`` and ``v = [v_B, ω_B, θ̇]``.
-
-    The base twist is in the base's LOCAL frame, as a free flyer's ``v``; these
-    are what playback and plots draw with each robot's own model.
-    """
-    system = state.system
-    model, data = system.model, system.data
-    pin.forwardKinematics(model, data, state.q, state.v)
-    pin.updateFramePlacements(model, data)
-    qs, vs = [], []
-    for branch, theta, rate in zip(system.branches, state.thetas, state.theta_dots, strict=True):
-        single = branch.robot.model
-        frame = single.frames[single.getFrameId(branch.robot.base_link)]
-        root = data.oMf[branch.base_frame_id] * frame.placement.inverse()
-        twist = frame.placement.act(
-            pin.getFrameVelocity(model, data, branch.base_frame_id, pin.LOCAL)
-        )
-        qs.append(np.concatenate([pin.SE3ToXYZQUAT(root), theta]))
-        vs.append(np.concatenate([twist.vector, rate]))
-    return qs, vs
