@@ -30,7 +30,7 @@ ROUNDS = 5
 #: scenario: simulated duration [s] of the timed run
 RUNS = {"coop_velocity": 1.0, "coop_tracking": 3.0}
 #: scenario: (real-time factor at least, None if met, else the factor measured: an xfail)
-TARGETS = {"coop_velocity": (15.0, "8.2-8.4x"), "coop_tracking": (40.0, "13.5-13.6x")}
+TARGETS = {"coop_velocity": (15.0, "8.8-9.1x"), "coop_tracking": (40.0, "13.4-14.1x")}
 
 SAMPLES: list[dict[str, float]] = []  # one per round: scenario -> wall time [s]
 
