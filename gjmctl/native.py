@@ -8,10 +8,11 @@
 * ``PeriodDynamics`` — every dynamics quantity of a control period in one call
   (:class:`gjmctl.period_dynamics.DynamicsPass`);
 * ``damping_margin`` — μ (:func:`gjmctl.control.task.sampled_damping_margin`);
-* ``ShareModel``, ``CoopServoRK4`` and ``CoopServoPeriod`` — a cooperative robot's
-  Jʰ, H*ʰ and share model (:mod:`gjmctl.coop.share_pass`), the cooperative servo
-  plant's RK4 loop (:mod:`gjmctl.coop.plant`) and a whole period on cooperative
-  velocity servos (:mod:`gjmctl.coop.servo_period`).
+* ``ShareModel``, ``CoopServoRK4``, ``CoopServoPeriod`` and ``RobotViews`` — a
+  cooperative robot's Jʰ, H*ʰ and share model (:mod:`gjmctl.coop.share_pass`), the
+  cooperative servo plant's RK4 loop (:mod:`gjmctl.coop.plant`), a whole period on
+  cooperative velocity servos (:mod:`gjmctl.coop.servo_period`) and each robot's own
+  q, v and momentum for the record (:mod:`gjmctl.coop.robot_views`).
 
 All are optional: without the module gjmctl computes the same quantities in
 Python (the reference the compiled parts are tested against) and warns once per
