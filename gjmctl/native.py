@@ -9,7 +9,16 @@
   (:class:`gjmctl.period_dynamics.DynamicsPass`);
 * ``ServoPeriod`` — a single robot's control period on velocity servos: the rate
   commands of eq. (40) and the servo plant's steps (:mod:`gjmctl.sim.servo_period`);
-* ``damping_margin`` — μ (:func:`gjmctl.control.task.sampled_damping_margin`).
+* ``TaskLaw``, ``TaskController``, ``ControlPeriod`` (with ``HeldTorquePeriod`` and
+  ``ServoTwoRatePeriod``) — law (18)/(38), the law from a measured (q, v)
+  (:class:`gjmctl.control.CompiledLaw`) and a single robot's whole control period
+  (:mod:`gjmctl.sim.compiled_period`);
+* ``damping_margin`` — μ (:func:`gjmctl.control.task.sampled_damping_margin`);
+* ``ShareModel``, ``CoopServoRK4``, ``CoopServoPeriod`` and ``RobotViews`` — a
+  cooperative robot's Jʰ, H*ʰ and share model (:mod:`gjmctl.coop.share_pass`), the
+  cooperative servo plant's RK4 loop (:mod:`gjmctl.coop.plant`), a whole period on
+  cooperative velocity servos (:mod:`gjmctl.coop.servo_period`) and each robot's own
+  q, v and momentum for the record (:mod:`gjmctl.coop.robot_views`).
 
 All are optional: without the module gjmctl computes the same quantities in
 Python (the reference the compiled parts are tested against) and warns once per

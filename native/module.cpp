@@ -6,6 +6,7 @@
 
 #include "control_period.hpp"
 #include "period_dynamics.hpp"
+#include "coop.hpp"
 #include "plant_rk4.hpp"
 #include "servo_period.hpp"
 #include "task_law.hpp"
@@ -211,6 +212,7 @@ PYBIND11_MODULE(_native, module) {
            py::arg("armature"), py::arg("gravity"),
            "A Pinocchio model's joints 1.. as plain arrays, what every compiled class "
            "rebuilds its model from (gjmctl.native.model_arrays).");
+  gjmctl::bind_coop(module);
   py::class_<HeldTorqueRK4>(module, "HeldTorqueRK4")
       .def(py::init<const gjmctl::ModelArrays&>(),
            py::arg("model"),

@@ -47,11 +47,13 @@ RELATIVE = 1e-9
 NOISE = {"momentum_linear", "momentum_angular", "center_of_mass"}
 MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
 COM_BOUND = 1e-8  # [m]
-#: A whole bundled scenario, a shortened cooperative one and a shortened velocity-servo one
-#: (compiled: its servo periods, gjmctl.sim.servo_period), with their overrides.
+#: A whole bundled scenario and shortened ones: cooperative on torques and on velocity servos
+#: (compiled: one call a period, gjmctl.coop.servo_period), a single robot on velocity servos
+#: (compiled: gjmctl.sim.compiled_period), with their overrides.
 SCENARIOS = {
     "sixdof_basic": {},
     "coop_basic": {"simulation__duration": 0.5},
+    "coop_velocity": {"simulation__duration": 0.3},
     "planar_tracking_velocity": {"simulation__duration": 2.0},
 }
 

@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
+from gjmctl.coop import servo_period as coop_servo_period
 from gjmctl.dense import advance_dense
 from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
 from gjmctl.files import check_output
@@ -198,7 +199,12 @@ def _stepper(setup: Setup, recorder: Recorder, steps: int) -> Callable[[int], st
     no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
-    compiled_servos = compiled_servo_period(setup)  # None: the Python route, _servo_period
+    # A period of velocity servos in one compiled call where it computes the Python route's:
+    # one robot (gjmctl.sim.servo_period), or the cooperative robots (gjmctl.coop.servo_period).
+    compiled_servos = compiled_servo_period(setup)
+    coop_servos = None
+    if setup.digital.ideal:
+        coop_servos = coop_servo_period.compiled_servo_period(controllers, plant, setup.rate_period)
 
     def step_once(step: int) -> str | None:
         nonlocal state
@@ -221,6 +227,8 @@ def _stepper(setup: Setup, recorder: Recorder, steps: int) -> Callable[[int], st
                 state, applied = dense.state, _applied(system, held, none)
             elif compiled_servos is not None:
                 state, rates, estimates = compiled_servos(state, measured)
+            elif coop_servos is not None:
+                state, rates, estimates = coop_servos(state)
             elif setup.rate_period is not None:
                 state, rates, estimates = _servo_period(setup, state, measurements, digital)
             elif plant.implicit:

@@ -1,0 +1,121 @@
+// pybind11 bindings of coop.hpp (Python wrappers: gjmctl.coop.compiled).
+
+#include "coop.hpp"
+
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+namespace py = pybind11;
+
+namespace gjmctl {
+
+namespace {
+
+/// An ObserverState from (f̂ʰ, None) or (f̂ʰ, (Hʰ, cʰ, ζʰ)).
+ObserverState observer_state(const py::handle& item) {
+  const py::tuple pair = item.cast<py::tuple>();
+  ObserverState state;
+  state.estimate = pair[0].cast<Vector6d>();
+  if (!pair[1].is_none()) {
+    const py::tuple last = pair[1].cast<py::tuple>();
+    state.has_last = true;
+    state.last = {last[0].cast<MatrixXd>(), last[1].cast<VectorXd>(), last[2].cast<VectorXd>()};
+  }
+  return state;
+}
+
+}  // namespace
+
+void bind_coop(py::module_& module) {
+  py::class_<ShareModel>(module, "ShareModel")
+      .def(py::init<const ModelArrays&, const Vector6d&, double, const Eigen::Matrix3d&,
+                    const Eigen::Vector3d&, std::vector<int>>(),
+           py::arg("branch"), py::arg("share"), py::arg("object_mass"),
+           py::arg("object_inertia"), py::arg("poi"), py::arg("rows"),
+           "Robot h's branch (gjmctl.native.model_arrays), the diagonal of its "
+           "share A_h, the object's mass and inertia, the point of interest and task rows.")
+      .def_property_readonly("joints", &ShareModel::joints)
+      .def(
+          "distributed",
+          [](ShareModel& self, const Matrix3Ref& rotation, const Vector3Ref& position,
+             const VectorRef& theta) {
+            DistributedQuantities d = self.distributed(rotation, position, theta);
+            return py::make_tuple(d.gjm, d.full, d.h_tilde, d.h_hm, d.determinant,
+                                  d.smallest_singular, d.reduced_inertia);
+          },
+          py::arg("rotation"), py::arg("position"), py::arg("theta"),
+          "(Jʰ, Jʰ all rows, H̃_hs, H_hm, det Jʰ, σ_min Jʰ, H*ʰ) at the object pose and θʰ "
+          "(eqs. (43)(45)(46)).")
+      .def(
+          "share_model",
+          [](ShareModel& self, const Matrix3Ref& rotation, const Vector3Ref& position,
+             const VectorRef& twist, const VectorRef& theta, const VectorRef& theta_dot) {
+            ShareQuantities s = self.share_model(rotation, position, twist, theta, theta_dot);
+            return py::make_tuple(s.inertia, s.bias, s.velocity);
+          },
+          py::arg("rotation"), py::arg("position"), py::arg("twist"), py::arg("theta"),
+          py::arg("theta_dot"), "(Hʰ, cʰ, ζʰ) of robot h plus its share (eq. (47)).");
+  py::class_<CoopServoRK4>(module, "CoopServoRK4")
+      .def(py::init<const ModelArrays&>(), py::arg("tree"),
+           "The cooperative tree (gjmctl.native.model_arrays).")
+      .def("momentum", &CoopServoRK4::momentum, py::arg("q"), py::arg("v"),
+           "[P; L] at (q, v): world axes, L about the inertial origin [kg·m/s, kg·m²/s].")
+      .def("velocity", &CoopServoRK4::velocity, py::arg("q"), py::arg("rates"),
+           py::arg("momentum"), "The tree's v with these joint rates and momentum [P; L].")
+      .def("advance", &CoopServoRK4::advance, py::arg("q"), py::arg("v"), py::arg("rates"),
+           py::arg("wrench"), py::arg("step"), py::arg("steps"),
+           "``steps`` RKMK4 steps with the joint rates held and a constant object wrench; "
+           "returns (q, v).");
+  py::class_<CoopServoPeriod>(module, "CoopServoPeriod")
+      .def(py::init([](const ModelArrays& tree, const std::vector<ModelArrays>& branches,
+                       std::vector<Vector6d> shares, std::vector<std::vector<int>> v_indices,
+                       std::vector<Eigen::Matrix<double, 6, 6>> nominal_inertias,
+                       double object_mass, const Eigen::Matrix3d& object_inertia,
+                       const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
+                       double fast_period, int substeps, double step, int steps) {
+             return new CoopServoPeriod(tree, branches, shares, v_indices, nominal_inertias,
+                                        object_mass, object_inertia, poi, std::move(rows), decay,
+                                        fast_period, substeps, step, steps);
+           }),
+           py::arg("tree"), py::arg("branches"), py::arg("shares"), py::arg("v_indices"),
+           py::arg("nominal_inertias"), py::arg("object_mass"), py::arg("object_inertia"),
+           py::arg("poi"), py::arg("rows"), py::arg("decay"), py::arg("fast_period"),
+           py::arg("substeps"), py::arg("step"), py::arg("steps"),
+           "The plant's tree, each robot's branch, share diagonal, tree v indices and H̄_0ʰ; "
+           "the object, poi, task rows; the observer's decay, T1, T/T1 and the RK4 steps.")
+      .def(
+          "run",
+          [](CoopServoPeriod& self, const VectorRef& q, const VectorRef& v,
+             const std::vector<VectorXd>& torques, py::list observers, const Vector6d& wrench) {
+            std::vector<ObserverState> states;
+            for (const py::handle& item : observers) states.push_back(observer_state(item));
+            auto [q1, v1, first, estimates] = self.run(q, v, torques, states, wrench);
+            py::list out;
+            for (const ObserverState& state : states) {
+              out.append(py::make_tuple(
+                  state.estimate,
+                  py::make_tuple(state.last.inertia, state.last.bias, state.last.velocity)));
+            }
+            return py::make_tuple(q1, v1, first, estimates, out);
+          },
+          py::arg("q"), py::arg("v"), py::arg("torques"), py::arg("observers"),
+          py::arg("wrench"),
+          "One period from (q, v) with the held torques and the observers "
+          "[(f̂ʰ, None | (Hʰ, cʰ, ζʰ))]; returns (q, v, first rates, estimates at kT, "
+          "observers after the period).");
+  py::class_<RobotViews>(module, "RobotViews")
+      .def(py::init([](const ModelArrays& tree, const std::vector<ModelArrays>& robots,
+                       std::vector<int> base_joints, std::vector<Eigen::Matrix4d> base_placements,
+                       std::vector<std::vector<int>> v_indices) {
+             return new RobotViews(tree, robots, base_joints, base_placements, v_indices);
+           }),
+           py::arg("tree"), py::arg("robots"), py::arg("base_joints"),
+           py::arg("base_placements"), py::arg("v_indices"),
+           "The tree; each robot's own model, the tree joint of its base body, its model "
+           "root's placement in that joint's frame and the tree v indices of its rates.")
+      .def("at", &RobotViews::at, py::arg("q"), py::arg("v"),
+           "([q_h], [v_h], momenta (m × 6) [P; L] about the origin) at the tree's (q, v).");
+}
+
+}  // namespace gjmctl
