@@ -97,3 +97,34 @@ def test_a_subclass_is_refused_and_the_python_law_runs_without_the_module(monkey
     expected = law.command(robot.state_from_qv(state.q, state.v), target).torque
     np.testing.assert_array_equal(python.torque(state.q, state.v, target), expected)
     np.testing.assert_allclose(with_module, expected, rtol=0, atol=1e-12 * abs(expected).max())
+
+
+def test_the_distributed_law_through_the_compiled_law_is_the_python_one() -> None:
+    """Robot h's law (46) with law (38)'s gains: TaskLaw on Jʰ, H*ʰ and the point of interest.
+
+    At the states of a short coop_tracking run (three robots, the target moving), every
+    robot's τʰ, pose error and Wʰ agree with the Python law's (same tolerance as above).
+    """
+    import copy
+
+    from gjmctl.sim import build, load_scenario, run
+
+    setup = build(load_scenario("coop_tracking").with_overrides({"simulation.duration": 0.5}))
+    record = run(setup)
+    system = setup.system
+    for k in (0, 25, 50):
+        t = float(record["time"][k])
+        target = setup.trajectory.target(t)
+        measured = system.measure(type(setup.initial)(record["tree_q"][k], record["tree_v"][k]))
+        for law, measurement in zip(setup.controllers, system.measurements(measured), strict=True):
+            assert law._kernel is not None
+            python = copy.copy(law)
+            python._kernel = None
+            ours, expected = law.command(measurement, target), python.command(measurement, target)
+            scale = max(1.0, float(np.abs(expected.torque).max()))
+            np.testing.assert_allclose(ours.torque, expected.torque, rtol=0, atol=1e-12 * scale)
+            for part in ("position", "axes", "orientation"):
+                mine, theirs = getattr(ours.error, part), getattr(expected.error, part)
+                np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-14)
+            np.testing.assert_array_equal(ours.poi_twist, expected.poi_twist)
+            assert ours.lyapunov == pytest.approx(expected.lyapunov, rel=1e-12)

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control.base import Controller, Target
+from gjmctl.control.compiled import COMPILED_LAWS
 from gjmctl.control.task import pose_energy, pose_task_error, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
 from gjmctl.coop.distributed import (
@@ -52,6 +53,7 @@ from gjmctl.coop.state import CoopState
 from gjmctl.coop.system import CooperativeSystem
 from gjmctl.dynamics import FramePose
 from gjmctl.exceptions import GainError, UnknownNameError
+from gjmctl.native import compiled
 from gjmctl.pose_error import PoseError
 
 #: Which twist the damping terms act on: robot h's estimate Jʰθ̇ʰ or the measured one.
@@ -145,6 +147,9 @@ class DistributedLaw(Controller):
         self.damping = damping
         self.compiled = share_pass(system, self.index, self.share)
         """Robot h's compiled :class:`~gjmctl.coop.share_pass.SharePass`, ``None`` without it."""
+        self._kernel = None  # the law's arithmetic compiled, where it is law (18)/(38) itself
+        if compiled is not None and type(law) in COMPILED_LAWS and damping == "gjm":
+            self._kernel = compiled.TaskLaw(**law.kernel_arguments())
         self._last: tuple[RobotMeasurement, RobotOutput] | None = None
 
     def poi_pose(self, measurement: RobotMeasurement) -> FramePose:
@@ -154,10 +159,18 @@ class DistributedLaw(Controller):
 
     def command(self, measurement: RobotMeasurement, target: Target) -> RobotOutput:
         """τʰ(k) of eq. (18)/(38) with Jʰ in place of J* for robot h's ``measurement``."""
-        law, split = self.law, self.law.split
-        gains = law.gains_at(target)
         gjm, inertia = self.quantities(measurement)
         pose = self.poi_pose(measurement)
+        if self._kernel is not None:  # the same law, compiled (tests/test_compiled_law.py)
+            torque, position, axes, orientation, value = self._kernel.command(
+                gjm.gjm, measurement.theta_dot, pose.rotation, pose.position, inertia, *target
+            )
+            error, twist = PoseError(position, axes, orientation), gjm.gjm @ measurement.theta_dot
+            output = RobotOutput(torque, error, value, gjm, twist, inertia)
+            self._last = (measurement, output)
+            return output
+        law, split = self.law, self.law.split
+        gains = law.gains_at(target)
         errors = pose_task_error(
             pose.rotation, pose.position, target, split, law.eL_max, law.eA_max
         )
