@@ -22,8 +22,9 @@ execute_process(
   OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(pybind11 REQUIRED CONFIG)
 
-# Small translation units, compiled in parallel: four on Pinocchio (the model,
-# the RK4 loops, the per-period dynamics, the servo period) and two of pybind11
+# Small translation units, compiled in parallel: five on Pinocchio (the model,
+# the RK4 loops, the per-period dynamics, the servo period, the cooperative
+# pieces), two on Eigen alone (the law, the control period) and three of pybind11
 # bindings, which see no Pinocchio header (see native/model_arrays.hpp). No link-time
 # optimization and -O2: the arithmetic that matters is in libpinocchio, and
 # both would only lengthen the build (measured: same RK4 step time).
