@@ -37,16 +37,6 @@ Matrix6d blocks(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, const Eigen:
   return m;
 }
 
-/// Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on the root free flyer, ξ on the joints
-/// (gjmctl.integrator.algebra_rate; the same as plant_rk4.cpp's).
-VectorXd algebra_rate(const VectorXd& theta, const VectorXd& velocity) {
-  const pinocchio::Motion base(theta.head<6>());
-  const pinocchio::Motion once = base.cross(pinocchio::Motion(velocity.head<6>()));
-  VectorXd rate = velocity;
-  rate.head<6>() += 0.5 * once.toVector() + base.cross(once).toVector() / 12.0;
-  return rate;
-}
-
 }  // namespace
 
 struct ShareModel::Branch {

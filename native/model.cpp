@@ -7,6 +7,8 @@
 
 #include "model.hpp"
 
+#include <pinocchio/spatial/motion.hpp>
+
 #include <cstddef>
 #include <stdexcept>
 
@@ -65,6 +67,14 @@ const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays
   model.armature = arrays.armature;
   model.gravity = pinocchio::Motion(arrays.gravity);
   return model;
+}
+
+VectorXd algebra_rate(const VectorXd& theta, const VectorXd& velocity) {
+  const pinocchio::Motion base(theta.head<6>());
+  const pinocchio::Motion once = base.cross(pinocchio::Motion(velocity.head<6>()));
+  VectorXd rate = velocity;
+  rate.head<6>() += 0.5 * once.toVector() + base.cross(once).toVector() / 12.0;
+  return rate;
 }
 
 }  // namespace gjmctl

@@ -15,7 +15,6 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/spatial/motion.hpp>
 
 #include <Eigen/Cholesky>
 
@@ -65,21 +64,6 @@ VectorXd HeldTorqueRK4::acceleration(const VectorRef& q, const VectorRef& v,
   dynamics_->hold(q, v, torque);
   return dynamics_->aba(q, v);
 }
-
-namespace {
-
-/// Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on the root free flyer (the first six
-/// entries, se(3), bracket = Motion::cross), ξ on the joints: the rate of the
-/// Lie-algebra coordinates that RKMK4 integrates (gjmctl.integrator.algebra_rate).
-VectorXd algebra_rate(const VectorXd& theta, const VectorXd& velocity) {
-  const pinocchio::Motion base(theta.head<6>());
-  const pinocchio::Motion once = base.cross(pinocchio::Motion(velocity.head<6>()));
-  VectorXd rate = velocity;
-  rate.head<6>() += 0.5 * once.toVector() + base.cross(once).toVector() / 12.0;
-  return rate;
-}
-
-}  // namespace
 
 std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const VectorRef& v0,
                                                      const VectorRef& torque, double step,
