@@ -30,14 +30,14 @@ ROUNDS = 5
 #: scenario: simulated duration [s] of the timed run
 RUNS = {"coop_velocity": 1.0, "coop_tracking": 3.0}
 #: scenario: (real-time factor at least, None if met, else the factor measured: an xfail)
-TARGETS = {"coop_velocity": (15.0, "8.8-9.1x"), "coop_tracking": (40.0, "13.4-14.1x")}
+TARGETS = {"coop_velocity": (15.0, "10.2-10.7x"), "coop_tracking": (40.0, "17.6-19.0x")}
 
 SAMPLES: list[dict[str, float]] = []  # one per round: scenario -> wall time [s]
 
 
 def _xfail(name: str) -> list[pytest.MarkDecorator]:
     measured = TARGETS[name][1]
-    reason = f"missed: {measured} measured (docs/performance.md, cooperative runs)"
+    reason = f"missed: {measured} measured (docs/performance.md, current status)"
     return [] if measured is None else [pytest.mark.xfail(strict=False, reason=reason)]
 
 
