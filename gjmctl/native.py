@@ -90,3 +90,17 @@ def model_arrays(model: pin.Model) -> Any:
         armature=model.armature,
         gravity=model.gravity.vector,
     )
+
+
+def controlled_frame(model: pin.Model, frame_id: int, rows: tuple[int, ...]) -> dict[str, Any]:
+    """The controlled frame and task as the compiled classes take them (after the model).
+
+    Its parent joint, its placement in that joint's frame (homogeneous 4×4) and the
+    rows of its LOCAL_WORLD_ALIGNED twist the task keeps.
+    """
+    frame = model.frames[frame_id]
+    return {
+        "frame_joint": frame.parentJoint,
+        "frame_placement": frame.placement.homogeneous,
+        "rows": list(rows),
+    }

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from gjmctl.dynamics import FramePose, Momentum, State, _Centroidal, _measures
 from gjmctl.exceptions import ModelError
-from gjmctl.native import compiled, model_arrays, warn_missing
+from gjmctl.native import compiled, controlled_frame, model_arrays, warn_missing
 
 
 class DynamicsPass:
@@ -63,13 +63,9 @@ class DynamicsPass:
         if compiled is None:
             warn_missing()
             return
-        frame = model.frames[frame_id]
         try:
             self._compiled = compiled.PeriodDynamics(
-                model_arrays(model),
-                frame_joint=frame.parentJoint,
-                frame_placement=frame.placement.homogeneous,
-                rows=list(rows),
+                model_arrays(model), **controlled_frame(model, frame_id, rows)
             )
         except ValueError as error:
             raise ModelError(f"the compiled dynamics cannot hold {name}: {error}") from error

@@ -19,7 +19,7 @@ from gjmctl.control.base import ControlOutput, Target
 from gjmctl.control.tracking import TrackingLaw
 from gjmctl.control.transpose import TransposeLaw
 from gjmctl.exceptions import ControllerError, StateError
-from gjmctl.native import compiled, model_arrays
+from gjmctl.native import compiled, controlled_frame, model_arrays
 from gjmctl.pose_error import PoseError
 
 #: The laws whose arithmetic is compiled (exactly these classes: a subclass may change it).
@@ -50,12 +50,9 @@ class CompiledLaw:
         robot = law.robot
         self._kernel = None
         if compiled is not None:
-            frame = robot.model.frames[robot.frame_id]
             self._kernel = compiled.TaskController(
                 model_arrays(robot.model),
-                frame_joint=frame.parentJoint,
-                frame_placement=frame.placement.homogeneous,
-                rows=list(robot.rows),
+                **controlled_frame(robot.model, robot.frame_id, robot.rows),
                 law=compiled.TaskLaw(**law.kernel_arguments()),
             )
 

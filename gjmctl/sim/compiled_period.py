@@ -29,62 +29,74 @@ from typing import Any
 
 from gjmctl.control.compiled import COMPILED_LAWS
 from gjmctl.control.transpose import TransposeLaw
-from gjmctl.control.two_rate import TwoRateConverter, robot_model
-from gjmctl.native import compiled, model_arrays
-from gjmctl.plant import TorquePlant, VelocityServoPlant, rk4_steps
+from gjmctl.native import compiled, controlled_frame, model_arrays
+from gjmctl.plant import TorquePlant, rk4_steps
 from gjmctl.record import Recorder
 from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
+from gjmctl.sim.servo_period import servo_period_applies
 from gjmctl.sim.system import RobotSystem
 
 
 def compiled_law(setup: Any) -> TransposeLaw | None:
     """The law the compiled period computes for ``setup``, ``None`` where it computes none.
 
-    On a torque plant the controller itself; on velocity servos the law inside a plain
-    :class:`~gjmctl.control.TwoRateConverter` of eq. (40) (no estimator, the one-robot model).
+    On a torque plant the controller itself; on velocity servos the law inside the plain
+    :class:`~gjmctl.control.TwoRateConverter` of eq. (40) on the robot's own servo plant,
+    where the compiled servo period applies
+    (:func:`~gjmctl.sim.servo_period.servo_period_applies`).
     """
     if compiled is None or type(setup.system) is not RobotSystem or len(setup.controllers) != 1:
         return None
     law = setup.controllers[0]
     if setup.rate_period is not None:
-        plain = type(law) is TwoRateConverter and law.estimator is None
-        if not (plain and law.model is robot_model):
+        if not servo_period_applies(setup):
             return None
         law = law.law
     return law if type(law) in COMPILED_LAWS else None
 
 
-def compiled_plant(setup: Any) -> Any | None:
-    """The setup's plant as ``gjmctl._native.ControlPeriod`` drives it, or ``None``.
+def plant_applies(setup: Any) -> bool:
+    """Whether ``setup``'s plant runs in the compiled period (module doc).
+
+    The robot's own model (no dispersed plant), no dense output, no digital effect;
+    the held-torque plant with the compiled RK4 loop, or velocity servos (whose plant
+    :func:`compiled_law` has checked).
+    """
+    plant = setup.plant
+    if plant.robot is not setup.system.robot or setup.dense_samples or not setup.digital.ideal:
+        return False
+    if setup.rate_period is not None:
+        return True
+    return type(plant) is TorquePlant and isinstance(plant._loop, compiled.HeldTorqueRK4)
+
+
+def period_plant(setup: Any, model: Any) -> Any:
+    """The setup's plant as ``gjmctl._native.ControlPeriod`` drives it (:func:`plant_applies`).
 
     The held-torque plant's RKMK4 steps a period (``HeldTorquePeriod``), or the velocity
-    servos' n = T/T1 rate commands (40) and steps (``ServoTwoRatePeriod``), on the robot's
-    own model (a dispersed plant model, dense output or a digital effect: ``None``).
+    servos' n = T/T1 rate commands (40) and steps (``ServoTwoRatePeriod``).
+
+    Args:
+        setup: The run's setup.
+        model: The robot's ``gjmctl.native.model_arrays``.
     """
-    plant, robot = setup.plant, setup.system.robot
-    if plant.robot is not robot or setup.dense_samples or not setup.digital.ideal:
-        return None
-    arrays = model_arrays(robot.model)
-    if type(plant) is TorquePlant and setup.rate_period is None:
-        if not isinstance(plant._loop, compiled.HeldTorqueRK4):
-            return None
+    plant = setup.plant
+    if setup.rate_period is None:
         steps = rk4_steps(setup.period, plant.max_step)
-        return compiled.HeldTorquePeriod(arrays, step=setup.period / steps, steps=steps)
-    if type(plant) is VelocityServoPlant and setup.rate_period is not None:
-        converter = setup.controllers[0]
-        return compiled.ServoTwoRatePeriod(
-            arrays,
-            time_constant=plant.time_constant,
-            fast_period=converter.fast_period,
-            substeps=converter.substeps,
-            steps=rk4_steps(converter.fast_period, plant.max_step),
-        )
-    return None
+        return compiled.HeldTorquePeriod(model, step=setup.period / steps, steps=steps)
+    converter = setup.controllers[0]
+    return compiled.ServoTwoRatePeriod(
+        model,
+        time_constant=plant.time_constant,
+        fast_period=converter.fast_period,
+        substeps=converter.substeps,
+        steps=rk4_steps(converter.fast_period, plant.max_step),
+    )
 
 
 def applies(setup: Any) -> bool:
     """Whether ``setup`` runs on the compiled period (module doc)."""
-    return compiled_law(setup) is not None and compiled_plant(setup) is not None
+    return compiled_law(setup) is not None and plant_applies(setup)
 
 
 def compiled_stepper(
@@ -102,18 +114,15 @@ def compiled_stepper(
         k = ``steps``, and returns why the run diverged, or ``None``.
     """
     law = compiled_law(setup)
-    plant = None if law is None else compiled_plant(setup)
-    if plant is None:
+    if law is None or not plant_applies(setup):
         return None
     robot, period = setup.system.robot, setup.period
-    frame = robot.model.frames[robot.frame_id]
+    model = model_arrays(robot.model)
     kernel = compiled.ControlPeriod(
-        model_arrays(robot.model),
-        frame_joint=frame.parentJoint,
-        frame_placement=frame.placement.homogeneous,
-        rows=list(robot.rows),
+        model,
+        **controlled_frame(robot.model, robot.frame_id, robot.rows),
         law=compiled.TaskLaw(**law.kernel_arguments()),
-        plant=plant,
+        plant=period_plant(setup, model),
         period=period,
         diverged_rate=DIVERGED_RATE,
     )

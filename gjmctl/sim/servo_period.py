@@ -89,18 +89,18 @@ class CompiledServoPeriod:
         return PlantState(q, v), rate, None
 
 
-def compiled_servo_period(setup: Any) -> CompiledServoPeriod | None:
-    """The compiled servo period of ``setup`` where it applies (module doc), else ``None``.
+def servo_period_applies(setup: Any) -> bool:
+    """Whether the compiled servo period computes ``setup``'s servo periods (module doc).
 
     Args:
         setup: A :class:`gjmctl.sim.loop.Setup` (which imports this module: not named here).
     """
     system, plant, controllers = setup.system, setup.plant, setup.controllers
     if ServoPeriod is None or setup.rate_period is None or len(controllers) != 1:
-        return None
+        return False
     converter = controllers[0]
     digital = setup.digital
-    applies = (
+    return (
         isinstance(system, RobotSystem)
         and type(system).measure is RobotSystem.measure
         and type(system).measurements is RobotSystem.measurements
@@ -113,4 +113,9 @@ def compiled_servo_period(setup: Any) -> CompiledServoPeriod | None:
         and digital.rate_limit is None
         and not digital.sensors.active
     )
-    return CompiledServoPeriod(converter, plant) if applies else None
+
+
+def compiled_servo_period(setup: Any) -> CompiledServoPeriod | None:
+    """The compiled servo period of ``setup`` where it applies (:func:`servo_period_applies`)."""
+    chosen = servo_period_applies(setup)
+    return CompiledServoPeriod(setup.controllers[0], setup.plant) if chosen else None
