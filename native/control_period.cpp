@@ -89,14 +89,12 @@ TaskController::TaskController(const ModelArrays& arrays, int frame_joint,
                                const Eigen::Matrix4d& frame_placement, std::vector<int> rows,
                                TaskLaw law)
     : dynamics_(arrays, frame_joint, frame_placement, std::move(rows)),
-      law_(std::move(law)),
-      nq_(dynamics_.nq()),
-      nv_(dynamics_.nv()) {}
+      law_(std::move(law)) {}
 
 std::pair<PeriodQuantities, LawOutput> TaskController::at(const VectorRef& q, const VectorRef& v,
                                                           const TaskTarget& target) {
   PeriodQuantities state = dynamics_.quantities(q, v);
-  const VectorXd theta_dot = v.tail(nv_ - 6);
+  const VectorXd theta_dot = v.tail(nv() - 6);
   LawOutput out = law_.command(state.gjm, theta_dot, state.frame_rotation, state.frame_position,
                                state.reduced_inertia, target);
   return {std::move(state), std::move(out)};
@@ -104,15 +102,15 @@ std::pair<PeriodQuantities, LawOutput> TaskController::at(const VectorRef& q, co
 
 LawOutput TaskController::checked(const VectorRef& q, const VectorRef& v,
                                   const TaskTarget& target) {
-  check_size("q", q.size(), nq_);
-  check_size("v", v.size(), nv_);
+  check_size("q", q.size(), nq());
+  check_size("v", v.size(), nv());
   if (!q.allFinite()) throw std::invalid_argument("q is not finite");
   if (!v.allFinite()) throw std::invalid_argument("v is not finite");
   if (!(std::abs(q.segment<4>(3).norm() - 1.0) <= quaternion_tolerance)) {
     throw std::invalid_argument("q[3:7] is not a unit quaternion");
   }
   auto [state, out] = at(q, v, target);
-  if (v.tail(nv_ - 6).cwiseAbs().maxCoeff() > rate_checked && !std::isfinite(state.kinetic_energy)) {
+  if (v.tail(nv() - 6).cwiseAbs().maxCoeff() > rate_checked && !std::isfinite(state.kinetic_energy)) {
     throw std::invalid_argument("the kinetic energy is not finite");
   }
   return out;
@@ -154,7 +152,9 @@ ControlPeriod::ControlPeriod(const ModelArrays& arrays, int frame_joint,
       diverged_rate_(diverged_rate),
       q_(VectorXd::Zero(controller_.nq())),
       v_(VectorXd::Zero(controller_.nv())),
-      columns_(row_columns(controller_.nq(), controller_.nv())) {
+      columns_(row_columns(controller_.nq(), controller_.nv())),
+      applied_offset_(offset_of("torque_applied")),
+      rate_offset_(offset_of("rate_command")) {
   if (!plant_) throw std::invalid_argument("the control period needs a plant");
 }
 
@@ -192,8 +192,8 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   write.matrix(v_.tail(n));
   write.matrix(out.torque);
   // Only the plant knows the rest of the row's commands: they are written after it.
-  double* const applied = row.data() + offset_of("torque_applied");
-  double* const rates = row.data() + offset_of("rate_command");
+  double* const applied = row.data() + applied_offset_;
+  double* const rates = row.data() + rate_offset_;
   write.fill(2 * n, none);  // the last instant holds nothing, and a torque plant no rate
   write.matrix(target.position);
   write.matrix(target.rotation);

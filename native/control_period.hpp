@@ -58,13 +58,12 @@ class TaskController {
   /// μ(k) at a state of at() (§damping-margin).
   double margin(const PeriodQuantities& state, double period) const;
 
-  int nq() const { return nq_; }
-  int nv() const { return nv_; }
+  int nq() const { return dynamics_.nq(); }
+  int nv() const { return dynamics_.nv(); }
 
  private:
   PeriodDynamics dynamics_;
   TaskLaw law_;
-  int nq_, nv_;
 };
 
 /// Where one period [kT, (k+1)T) of the plant takes the state, and what the record keeps of it.
@@ -146,6 +145,7 @@ class ControlPeriod {
   double period_, diverged_rate_;
   VectorXd q_, v_;
   std::vector<Column> columns_;
+  Eigen::Index applied_offset_, rate_offset_;  ///< where the plant's commands go in a row
 };
 
 }  // namespace gjmctl

@@ -51,6 +51,7 @@ TaskLaw::TaskLaw(TaskSpace space, TaskGains gains)
   }
   check_square(gains_.linear_damping, space_.linear_rows.size(), "K_L");
   check_square(gains_.angular_damping, space_.angular_rows.size(), "K_A");
+  nominal_damping_ = damping(1.0, 1.0);
 }
 
 MatrixXd TaskLaw::damping(double linear_scale, double angular_scale) const {
@@ -126,7 +127,7 @@ LawOutput TaskLaw::command(const MatrixXd& gjm, const VectorXd& theta_dot,
 
 double TaskLaw::margin(const MatrixXd& reduced_inertia, const MatrixXd& gjm,
                        double period) const {
-  const MatrixXd nominal = damping(1.0, 1.0);
+  const MatrixXd& nominal = nominal_damping_;
   if (gains_.joint_damping.size() == 0) {
     return damping_margin(reduced_inertia, gjm, nominal, period);
   }

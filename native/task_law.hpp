@@ -77,6 +77,7 @@ class TaskLaw {
   TaskSpace space_;
   TaskGains gains_;
   Eigen::Index rows_;
+  MatrixXd nominal_damping_;  ///< diag(K_L, K_A) unscheduled: μ's damping
 };
 
 }  // namespace gjmctl
