@@ -15,10 +15,11 @@ q and v, and the target at kT:
 4. the system writes the record row: what it measured, the pose error and
    twist it computes itself, and the controllers' commands, W and μ.
 
-Where a setup allows it (one robot, law (18) or (38) as bundled, the
-held-torque plant, no servos, dense output or digital effects), steps 1–4 are
-one compiled call (:mod:`gjmctl.sim.compiled_period`), whose records equal
-those of the Python step to rounding.
+Where a setup allows it (one robot, law (18) or (38) as bundled, on the
+held-torque plant or on velocity servos under the plain two-rate conversion,
+no dense output or digital effects), steps 1–4 are one compiled call
+(:mod:`gjmctl.sim.compiled_period`), whose records equal those of the Python
+step to rounding.
 
 A setup's ``digital`` effects (:mod:`gjmctl.sim.digital`) sit between the
 two: the controllers see the measurements through its sensors (noise,
