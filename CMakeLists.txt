@@ -32,7 +32,7 @@ set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_native native/module.cpp native/model.cpp native/plant_rk4.cpp
                     native/period_dynamics.cpp native/servo_period.cpp
                     native/servo_period_bindings.cpp native/task_law.cpp native/control_period.cpp
-                    native/coop.cpp native/coop_bindings.cpp)
+                    native/coop.cpp native/coop_bindings.cpp native/coop_period.cpp)
 target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
 # (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the

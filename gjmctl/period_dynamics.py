@@ -82,6 +82,11 @@ class DynamicsPass:
         """Pickled as its arguments: the compiled pass is rebuilt where it is unpickled."""
         return type(self), (self._model, self._data, self._frame_id, self._rows, self._name)
 
+    @property
+    def kernel(self) -> object | None:
+        """The compiled ``gjmctl._native.PeriodDynamics``, ``None`` without the module."""
+        return self._compiled
+
     def state(
         self, q: np.ndarray, v: np.ndarray | None = None, theta_dot: np.ndarray | None = None
     ) -> State:

@@ -16,12 +16,10 @@ namespace gjmctl {
 
 namespace {
 
-using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
 /// The row's channels for a robot of nq, nv (n = nv − 6 joints).
 std::vector<Column> row_columns(Eigen::Index nq, Eigen::Index nv) {
   const Eigen::Index n = nv - 6;
-  const std::vector<std::pair<const char*, std::vector<Eigen::Index>>> shapes = {
+  return columns_of({
       {"time", {}},
       {"q", {nq}},
       {"v", {nv}},
@@ -47,36 +45,8 @@ std::vector<Column> row_columns(Eigen::Index nq, Eigen::Index nv) {
       {"gjm_min_singular", {1}},
       {"base_position", {3}},
       {"base_rotation", {3, 3}},
-  };
-  std::vector<Column> columns;
-  Eigen::Index offset = 0;
-  for (const auto& [name, shape] : shapes) {
-    Eigen::Index size = 1;
-    for (Eigen::Index extent : shape) size *= extent;
-    columns.push_back({name, offset, size, shape});
-    offset += size;
-  }
-  return columns;
+  });
 }
-
-/// Writes the channels in the order of row_columns (each matrix row by row).
-class RowWriter {
- public:
-  explicit RowWriter(Eigen::Ref<VectorXd> row) : at_(row.data()) {}
-  void scalar(double value) { *at_++ = value; }
-  template <class Matrix>
-  void matrix(const Matrix& value) {
-    Eigen::Map<RowMajor>(at_, value.rows(), value.cols()) = value;
-    at_ += value.size();
-  }
-  void fill(Eigen::Index size, double value) {
-    Eigen::Map<VectorXd>(at_, size).setConstant(value);
-    at_ += size;
-  }
-
- private:
-  double* at_;
-};
 
 }  // namespace
 
@@ -153,22 +123,12 @@ ControlPeriod::ControlPeriod(const ModelArrays& arrays, int frame_joint,
       q_(VectorXd::Zero(controller_.nq())),
       v_(VectorXd::Zero(controller_.nv())),
       columns_(row_columns(controller_.nq(), controller_.nv())),
-      applied_offset_(offset_of("torque_applied")),
-      rate_offset_(offset_of("rate_command")) {
+      applied_offset_(offset_of(columns_, "torque_applied")),
+      rate_offset_(offset_of(columns_, "rate_command")) {
   if (!plant_) throw std::invalid_argument("the control period needs a plant");
 }
 
-Eigen::Index ControlPeriod::width() const {
-  const Column& last = columns_.back();
-  return last.offset + last.size;
-}
-
-Eigen::Index ControlPeriod::offset_of(const std::string& name) const {
-  for (const Column& column : columns_) {
-    if (column.name == name) return column.offset;
-  }
-  throw std::logic_error("no record channel " + name);
-}
+Eigen::Index ControlPeriod::width() const { return width_of(columns_); }
 
 void ControlPeriod::set_state(const VectorRef& q, const VectorRef& v) {
   check_size("q", q.size(), q_.size());
@@ -184,7 +144,7 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   const auto [state, out] = controller_.at(q_, v_, target);
   const double margin = controller_.margin(state, period_);
 
-  RowWriter write(row);
+  RowWriter write(row.data());
   const double none = std::numeric_limits<double>::quiet_NaN();
   write.scalar(time);
   write.matrix(q_);

@@ -14,6 +14,7 @@
 
 #include "period_dynamics.hpp"
 #include "plant_rk4.hpp"
+#include "record_row.hpp"
 #include "servo_period.hpp"
 #include "task_law.hpp"
 
@@ -23,14 +24,6 @@
 #include <vector>
 
 namespace gjmctl {
-
-/// One record channel's place in a row: ``size`` values from ``offset``, of
-/// shape ``shape`` (empty: a scalar), row by row.
-struct Column {
-  std::string name;
-  Eigen::Index offset, size;
-  std::vector<Eigen::Index> shape;
-};
 
 /// How a step ended.
 enum class StepStatus : int {
@@ -137,9 +130,6 @@ class ControlPeriod {
   StepStatus step(double time, const TaskTarget& target, bool advance, Eigen::Ref<VectorXd> row);
 
  private:
-  /// Where channel ``name`` starts in a row.
-  Eigen::Index offset_of(const std::string& name) const;
-
   TaskController controller_;
   std::shared_ptr<PeriodPlant> plant_;
   double period_, diverged_rate_;

@@ -325,6 +325,63 @@ CoopServoPeriod::CoopServoPeriod(const ModelArrays& tree, const std::vector<Mode
 
 CoopServoPeriod::~CoopServoPeriod() = default;
 
+ShareQuantities CoopServoPeriod::measured_model(std::size_t h, const VectorXd& q,
+                                                const VectorXd& v,
+                                                const Eigen::Matrix3d& rotation,
+                                                const Vector6d& twist) {
+  const std::vector<int>& index = v_indices_[h];
+  const Eigen::Index n = static_cast<Eigen::Index>(index.size());
+  VectorXd theta(n), theta_dot(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    theta[i] = q[index[i] + 1];
+    theta_dot[i] = v[index[i]];
+  }
+  return models_[h]->share_model(rotation, q.head<3>(), twist, theta, theta_dot);
+}
+
+void CoopServoPeriod::update(std::size_t h, const ShareQuantities& model,
+                             ObserverState& observer) const {
+  if (!observer.has_last) return;  // the first instant only stores its model
+  const ShareQuantities& last = observer.last;
+  const VectorXd rate = (model.velocity - last.velocity) / fast_period_;
+  const MatrixXd inertia = 0.5 * (model.inertia.topRows<6>() + last.inertia.topRows<6>());
+  const Vector6d residual = inertia * rate + 0.5 * (model.bias.head<6>() + last.bias.head<6>());
+  const Vector6d hand = rate.head<6>() - nominal_[h].partialPivLu().solve(residual);
+  const Vector6d acceleration =
+      (model.velocity.head<6>() - last.velocity.head<6>()) / fast_period_;
+  const Vector6d mismatch = nominal_[h] * (acceleration - hand);
+  observer.estimate = decay_ * observer.estimate + (1.0 - decay_) * mismatch.cwiseProduct(mask_);
+}
+
+namespace {
+
+/// The object's attitude R and twist ξ_0 = [R v_loc; R ω_loc] at the tree's (q, v) (A4).
+std::pair<Eigen::Matrix3d, Vector6d> object_motion(const VectorXd& q, const VectorXd& v) {
+  const Eigen::Matrix3d rotation = Eigen::Quaterniond(q.segment<4>(3)).toRotationMatrix();
+  Vector6d twist;
+  twist << rotation * v.head<3>(), rotation * v.segment<3>(3);
+  return {rotation, twist};
+}
+
+}  // namespace
+
+MatrixXd CoopServoPeriod::observe(const VectorRef& q_in, const VectorRef& v_in,
+                                  std::vector<ObserverState>& observers) {
+  const std::size_t count = models_.size();
+  if (observers.size() != count) throw std::invalid_argument("need one observer per robot");
+  const VectorXd q = q_in, v = v_in;
+  const auto [rotation, twist] = object_motion(q, v);
+  MatrixXd estimates(count, 6);
+  for (std::size_t h = 0; h < count; ++h) {
+    ShareQuantities model = measured_model(h, q, v, rotation, twist);
+    update(h, model, observers[h]);
+    estimates.row(static_cast<Eigen::Index>(h)) = observers[h].estimate.transpose();
+    observers[h].last = std::move(model);
+    observers[h].has_last = true;
+  }
+  return estimates;
+}
+
 std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> CoopServoPeriod::run(
     const VectorRef& q0, const VectorRef& v0, const std::vector<VectorXd>& torques,
     std::vector<ObserverState>& observers, const Vector6d& wrench) {
@@ -337,39 +394,18 @@ std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> CoopServoPeriod::run(
   std::vector<MatrixXd> inverses(count);
   for (int k1 = 0; k1 < substeps_; ++k1) {
     // Every robot's measurement at this T1 instant: the object (A4) and its own joints.
-    const Eigen::Matrix3d rotation = Eigen::Quaterniond(q.segment<4>(3)).toRotationMatrix();
-    Vector6d twist;
-    twist << rotation * v.head<3>(), rotation * v.segment<3>(3);
+    const auto [rotation, twist] = object_motion(q, v);
     Eigen::Index offset = 0;
     for (std::size_t h = 0; h < count; ++h) {
       const std::vector<int>& index = v_indices_[h];
       const Eigen::Index n = static_cast<Eigen::Index>(index.size());
       check_size("torque", torques[h].size(), n);
-      VectorXd theta(n), theta_dot(n);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        theta[i] = q[index[i] + 1];
-        theta_dot[i] = v[index[i]];
-      }
-      ShareQuantities model =
-          models_[h]->share_model(rotation, q.head<3>(), twist, theta, theta_dot);
+      ShareQuantities model = measured_model(h, q, v, rotation, twist);
       // H(k) is held over the period: inverted at kT (TwoRateConverter.command).
       if (k1 == 0) inverses[h] = model.inertia.inverse();
       // (50) on the model residual over the last T1 (ShareObserver.observe).
       ObserverState& observer = observers[h];
-      if (observer.has_last) {
-        const ShareQuantities& last = observer.last;
-        const VectorXd rate = (model.velocity - last.velocity) / fast_period_;
-        const MatrixXd inertia =
-            0.5 * (model.inertia.topRows<6>() + last.inertia.topRows<6>());
-        const Vector6d residual =
-            inertia * rate + 0.5 * (model.bias.head<6>() + last.bias.head<6>());
-        const Vector6d hand = rate.head<6>() - nominal_[h].partialPivLu().solve(residual);
-        const Vector6d acceleration =
-            (model.velocity.head<6>() - last.velocity.head<6>()) / fast_period_;
-        const Vector6d mismatch = nominal_[h] * (acceleration - hand);
-        observer.estimate =
-            decay_ * observer.estimate + (1.0 - decay_) * mismatch.cwiseProduct(mask_);
-      }
+      update(h, model, observer);
       // (48): ζ_d = ζ − T1 H⁻¹(k) (c − [f̂; τ_d]); its joint rows are the command.
       VectorXd u(6 + n);
       u << observer.estimate, torques[h];
@@ -463,6 +499,12 @@ std::tuple<std::vector<VectorXd>, std::vector<VectorXd>, MatrixXd> RobotViews::a
     momenta.row(static_cast<Eigen::Index>(h)) = total.toVector().transpose();
   }
   return {qs, vs, momenta};
+}
+
+std::vector<std::pair<int, int>> RobotViews::sizes() const {
+  std::vector<std::pair<int, int>> out;
+  for (const pinocchio::Model& model : models_->robots) out.emplace_back(model.nq, model.nv);
+  return out;
 }
 
 }  // namespace gjmctl

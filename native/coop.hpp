@@ -147,7 +147,19 @@ class CoopServoPeriod {
                                                          std::vector<ObserverState>& observers,
                                                          const Vector6d& wrench);
 
+  /// Every robot's observer update (50) at the tree's (q, v) alone: the run's last
+  /// instant, which no period follows. Returns the estimates (m × 6) after it.
+  MatrixXd observe(const VectorRef& q, const VectorRef& v, std::vector<ObserverState>& observers);
+
  private:
+  /// Robot h's share model (47) at the tree's (q, v): its measurement of the object
+  /// (attitude R, twist ξ_0) and of its own joints.
+  ShareQuantities measured_model(std::size_t h, const VectorXd& q, const VectorXd& v,
+                                 const Eigen::Matrix3d& rotation, const Vector6d& twist);
+  /// (50) on robot h's model residual over the last T1, from ``model`` at this instant
+  /// (ShareObserver.observe); nothing before the first stored model.
+  void update(std::size_t h, const ShareQuantities& model, ObserverState& observer) const;
+
   std::vector<std::unique_ptr<ShareModel>> models_;
   std::unique_ptr<CoopServoRK4> plant_;
   std::vector<std::vector<int>> v_indices_;
@@ -176,6 +188,9 @@ class RobotViews {
   /// momentum [P; L] (world axes, L about the inertial origin), row h.
   std::tuple<std::vector<VectorXd>, std::vector<VectorXd>, MatrixXd> at(const VectorRef& q,
                                                                         const VectorRef& v);
+
+  /// (nq, nv) of each robot's own model.
+  std::vector<std::pair<int, int>> sizes() const;
 
  private:
   struct Models;  // the pinocchio::Models and Datas, in coop.cpp

@@ -1,6 +1,8 @@
-// pybind11 bindings of coop.hpp (Python wrappers: gjmctl.coop.compiled).
+// pybind11 bindings of coop.hpp and coop_period.hpp (Python wrappers: gjmctl.coop.share_pass,
+// gjmctl.coop.servo_period, gjmctl.coop.robot_views, gjmctl.sim.coop_period).
 
 #include "coop.hpp"
+#include "coop_period.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
@@ -28,7 +30,7 @@ ObserverState observer_state(const py::handle& item) {
 }  // namespace
 
 void bind_coop(py::module_& module) {
-  py::class_<ShareModel>(module, "ShareModel")
+  py::class_<ShareModel, std::shared_ptr<ShareModel>>(module, "ShareModel")
       .def(py::init<const ModelArrays&, const Vector6d&, double, const Eigen::Matrix3d&,
                     const Eigen::Vector3d&, std::vector<int>>(),
            py::arg("branch"), py::arg("share"), py::arg("object_mass"),
@@ -67,7 +69,7 @@ void bind_coop(py::module_& module) {
            py::arg("wrench"), py::arg("step"), py::arg("steps"),
            "``steps`` RKMK4 steps with the joint rates held and a constant object wrench; "
            "returns (q, v).");
-  py::class_<CoopServoPeriod>(module, "CoopServoPeriod")
+  py::class_<CoopServoPeriod, std::shared_ptr<CoopServoPeriod>>(module, "CoopServoPeriod")
       .def(py::init([](const ModelArrays& tree, const std::vector<ModelArrays>& branches,
                        std::vector<Vector6d> shares, std::vector<std::vector<int>> v_indices,
                        std::vector<Eigen::Matrix<double, 6, 6>> nominal_inertias,
@@ -104,7 +106,7 @@ void bind_coop(py::module_& module) {
           "One period from (q, v) with the held torques and the observers "
           "[(f̂ʰ, None | (Hʰ, cʰ, ζʰ))]; returns (q, v, first rates, estimates at kT, "
           "observers after the period).");
-  py::class_<RobotViews>(module, "RobotViews")
+  py::class_<RobotViews, std::shared_ptr<RobotViews>>(module, "RobotViews")
       .def(py::init([](const ModelArrays& tree, const std::vector<ModelArrays>& robots,
                        std::vector<int> base_joints, std::vector<Eigen::Matrix4d> base_placements,
                        std::vector<std::vector<int>> v_indices) {
@@ -116,6 +118,82 @@ void bind_coop(py::module_& module) {
            "root's placement in that joint's frame and the tree v indices of its rates.")
       .def("at", &RobotViews::at, py::arg("q"), py::arg("v"),
            "([q_h], [v_h], momenta (m × 6) [P; L] about the origin) at the tree's (q, v).");
+}
+
+void bind_coop_period(py::module_& module) {
+  py::class_<CoopPlant, std::shared_ptr<CoopPlant>>(
+      module, "CoopPlant", "A cooperative plant as CoopPeriod drives it, one period at a time.");
+  py::class_<CoopHeldTorque, CoopPlant, std::shared_ptr<CoopHeldTorque>>(module, "CoopHeldTorque")
+      .def(py::init<std::shared_ptr<HeldTorqueRK4>, double, int>(), py::arg("loop"),
+           py::arg("step"), py::arg("steps"),
+           "The tree's held-torque plant: its compiled RK4 loop, ``steps`` steps of ``step`` s "
+           "a period.");
+  py::class_<CoopServoTwoRate, CoopPlant, std::shared_ptr<CoopServoTwoRate>>(module,
+                                                                            "CoopServoTwoRate")
+      .def(py::init([](std::shared_ptr<CoopServoPeriod> period, py::list observers,
+                       const Vector6d& wrench) {
+             std::vector<ObserverState> states;
+             for (const py::handle& item : observers) states.push_back(observer_state(item));
+             return std::make_shared<CoopServoTwoRate>(std::move(period), std::move(states),
+                                                       wrench);
+           }),
+           py::arg("period"), py::arg("observers"), py::arg("wrench"),
+           "The tree on velocity servos: the compiled CoopServoPeriod, the observers at the "
+           "start [(f̂ʰ, None | (Hʰ, cʰ, ζʰ))] and the object wrench [F; τ].");
+  py::class_<CoopPeriod>(module, "CoopPeriod")
+      .def(py::init([](std::shared_ptr<PeriodDynamics> tree, std::shared_ptr<RobotViews> views,
+                       const std::vector<std::shared_ptr<ShareModel>>& models,
+                       const std::vector<TaskLaw>& laws,
+                       const std::vector<std::vector<int>>& v_indices,
+                       const Eigen::Matrix4d& poi, const MatrixXd& shares,
+                       std::shared_ptr<CoopPlant> plant, double period, double diverged_rate) {
+             if (laws.size() != models.size() || v_indices.size() != models.size()) {
+               throw std::invalid_argument("need one share model, law and index list a robot");
+             }
+             std::vector<CoopRobot> robots;
+             for (std::size_t h = 0; h < models.size(); ++h) {
+               robots.push_back({models[h], laws[h], v_indices[h]});
+             }
+             return new CoopPeriod(std::move(tree), std::move(views), std::move(robots), poi,
+                                   shares, std::move(plant), period, diverged_rate);
+           }),
+           py::arg("tree"), py::arg("views"), py::arg("models"), py::arg("laws"),
+           py::arg("v_indices"), py::arg("poi"), py::arg("shares"), py::arg("plant"),
+           py::arg("period"), py::arg("diverged_rate"),
+           "The tree's PeriodDynamics (frame: the point of interest), the RobotViews, per robot "
+           "its ShareModel, TaskLaw and tree v indices; the poi in the object frame (4 × 4), "
+           "the shares' diagonals (m × 6), the plant, T [s] and the divergence rate [rad/s].")
+      .def_property_readonly(
+          "columns",
+          [](const CoopPeriod& self) {
+            py::list columns;
+            for (const Column& column : self.columns()) {
+              columns.append(
+                  py::make_tuple(column.name, column.offset, py::tuple(py::cast(column.shape))));
+            }
+            return columns;
+          },
+          "(name, offset, shape) of each channel in a record row.")
+      .def_property_readonly("width", &CoopPeriod::width, "Values in a record row.")
+      .def("set_state", &CoopPeriod::set_state, py::arg("q"), py::arg("v"),
+           "Set the tree's state (q, v) of the next step.")
+      .def(
+          "step",
+          [](CoopPeriod& self, Eigen::Ref<VectorXd> row, double time,
+             const Eigen::Matrix3d& target_rotation, const Eigen::Vector3d& target_position,
+             const Eigen::Vector3d& linear_velocity, const Eigen::Vector3d& angular_velocity,
+             const std::vector<bool>& broken, bool advance) {
+            const TaskTarget target{target_rotation, target_position, linear_velocity,
+                                    angular_velocity};
+            return static_cast<int>(self.step(time, target, broken, advance, row));
+          },
+          py::arg("row"), py::arg("time"), py::arg("target_rotation"),
+          py::arg("target_position"), py::arg("target_linear_velocity"),
+          py::arg("target_angular_velocity"), py::arg("broken"), py::arg("advance"),
+          "Step k: write the record row, move the plant to (k+1)T with ``advance``; returns "
+          "0 running, 1 a non-finite state, 2 joint rates above the divergence rate.")
+      .def_property_readonly("q", &CoopPeriod::q, "The tree's configuration.")
+      .def_property_readonly("v", &CoopPeriod::v, "The tree's velocity.");
 }
 
 }  // namespace gjmctl

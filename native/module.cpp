@@ -7,6 +7,7 @@
 #include "control_period.hpp"
 #include "period_dynamics.hpp"
 #include "coop.hpp"
+#include "coop_period.hpp"
 #include "plant_rk4.hpp"
 #include "servo_period.hpp"
 #include "task_law.hpp"
@@ -213,7 +214,7 @@ PYBIND11_MODULE(_native, module) {
            "A Pinocchio model's joints 1.. as plain arrays, what every compiled class "
            "rebuilds its model from (gjmctl.native.model_arrays).");
   gjmctl::bind_coop(module);
-  py::class_<HeldTorqueRK4>(module, "HeldTorqueRK4")
+  py::class_<HeldTorqueRK4, std::shared_ptr<HeldTorqueRK4>>(module, "HeldTorqueRK4")
       .def(py::init<const gjmctl::ModelArrays&>(),
            py::arg("model"),
            "Rebuild a free-flyer-rooted model from its joints 1.. "
@@ -236,7 +237,7 @@ PYBIND11_MODULE(_native, module) {
   module.def("damping_margin", &gjmctl::damping_margin, py::arg("reduced_inertia"),
              py::arg("gjm"), py::arg("damping"), py::arg("period"),
              "μ = T λ_max(H*⁻¹ Jᵀ K J) (gjmctl.control.task.sampled_damping_margin).");
-  py::class_<PeriodDynamics>(module, "PeriodDynamics")
+  py::class_<PeriodDynamics, std::shared_ptr<PeriodDynamics>>(module, "PeriodDynamics")
       .def(py::init<const gjmctl::ModelArrays&, int, const Eigen::Matrix4d&, std::vector<int>>(),
            py::arg("model"), py::arg("frame_joint"), py::arg("frame_placement"),
            py::arg("rows"),
@@ -272,4 +273,5 @@ PYBIND11_MODULE(_native, module) {
           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
   bind_control_period(module);
   gjmctl::bind_servo_period(module);
+  gjmctl::bind_coop_period(module);
 }

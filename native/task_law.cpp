@@ -35,6 +35,20 @@ void check_square(const MatrixXd& matrix, std::size_t size, const char* name) {
 
 }  // namespace
 
+PoseErrors pose_errors(const Eigen::Matrix3d& frame_rotation, const Eigen::Vector3d& frame_position,
+                       const Eigen::Matrix3d& target_rotation,
+                       const Eigen::Vector3d& target_position) {
+  // e_L (8), E_A (13) (its nine entries column by column) and e_A (16) = ½ vee(A_T A_Eᵀ − ·ᵀ).
+  PoseErrors out;
+  out.position_error = target_position - frame_position;
+  const Eigen::Matrix3d axes = target_rotation - frame_rotation;
+  out.axes_error = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(axes.data());  // column by column
+  const Eigen::Matrix3d turn = target_rotation * frame_rotation.transpose();
+  out.orientation_error = 0.5 * Eigen::Vector3d(turn(2, 1) - turn(1, 2), turn(0, 2) - turn(2, 0),
+                                                turn(1, 0) - turn(0, 1));
+  return out;
+}
+
 TaskLaw::TaskLaw(TaskSpace space, TaskGains gains)
     : space_(std::move(space)),
       gains_(std::move(gains)),
@@ -83,14 +97,9 @@ LawOutput TaskLaw::command(const MatrixXd& gjm, const VectorXd& theta_dot,
   const double kL = gains_.position_stiffness * (1.0 + gains_.alpha_linear * rho_linear);
   const double kA = gains_.orientation_stiffness * (1.0 + gains_.alpha_angular * rho_angular);
 
-  // e_L (8), E_A (13) (its nine entries column by column) and e_A (16) = ½ vee(A_T A_Eᵀ − ·ᵀ).
   LawOutput out;
-  out.position_error = target.position - frame_position;
-  const Eigen::Matrix3d axes = target.rotation - frame_rotation;
-  out.axes_error = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(axes.data());  // column by column
-  const Eigen::Matrix3d turn = target.rotation * frame_rotation.transpose();
-  out.orientation_error = 0.5 * Eigen::Vector3d(turn(2, 1) - turn(1, 2), turn(0, 2) - turn(2, 0),
-                                                turn(1, 0) - turn(0, 1));
+  static_cast<PoseErrors&>(out) =
+      pose_errors(frame_rotation, frame_position, target.rotation, target.position);
 
   // The task's components of e_L, saturated by (34); e_A saturated by ‖E_A‖ against
   // √2 e_Amax (35), then its task components.
@@ -100,7 +109,7 @@ LawOutput TaskLaw::command(const MatrixXd& gjm, const VectorXd& theta_dot,
     position(i) = out.position_error(space.linear_axes[i]);
   }
   const double position_squared = position.squaredNorm();
-  const double axes_squared = axes.squaredNorm();
+  const double axes_squared = out.axes_error.squaredNorm();
   const VectorXd linear = saturated(position, position_squared, gains_.position_limit);
   const Eigen::Vector3d angular = saturated<Eigen::Vector3d>(
       out.orientation_error, axes_squared, std::sqrt(2.0) * gains_.orientation_limit);

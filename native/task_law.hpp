@@ -47,13 +47,22 @@ struct TaskTarget {
   Eigen::Vector3d position, linear_velocity, angular_velocity;
 };
 
+/// The pose errors of a frame against a target (gjmctl.pose_error.pose_error), unsaturated.
+struct PoseErrors {
+  Eigen::Vector3d position_error;     ///< e_L = p_T − p_E (8) [m]
+  Eigen::Matrix<double, 9, 1> axes_error;  ///< E_A = [n_T − n_E; s_T − s_E; a_T − a_E] (13) [-]
+  Eigen::Vector3d orientation_error;  ///< e_A = ½ Σ_i n_E,i × n_T,i (16) [-]
+};
+
+/// e_L, E_A and e_A of the frame (A_E, p_E) against the target (A_T, p_T).
+PoseErrors pose_errors(const Eigen::Matrix3d& frame_rotation, const Eigen::Vector3d& frame_position,
+                       const Eigen::Matrix3d& target_rotation,
+                       const Eigen::Vector3d& target_position);
+
 /// What the law gives at one instant (the unsaturated errors, as recorded).
-struct LawOutput {
-  VectorXd torque;                    ///< τ_d [N·m]
-  Eigen::Vector3d position_error;     ///< e_L [m]
-  Eigen::Matrix<double, 9, 1> axes_error;  ///< E_A = [n_T − n_E; s_T − s_E; a_T − a_E] [-]
-  Eigen::Vector3d orientation_error;  ///< e_A [-]
-  double lyapunov;                    ///< W(k) with the scheduled k_L, k_A [J]
+struct LawOutput : PoseErrors {
+  VectorXd torque;  ///< τ_d [N·m]
+  double lyapunov;  ///< W(k) with the scheduled k_L, k_A [J]
 };
 
 /// Law (18)/(38) on one task space with one set of gains.

@@ -117,9 +117,9 @@ def test_the_distributed_law_through_the_compiled_law_is_the_python_one() -> Non
         target = setup.trajectory.target(t)
         measured = system.measure(type(setup.initial)(record["tree_q"][k], record["tree_v"][k]))
         for law, measurement in zip(setup.controllers, system.measurements(measured), strict=True):
-            assert law._kernel is not None
+            assert law.kernel is not None
             python = copy.copy(law)
-            python._kernel = None
+            python.kernel = None
             ours, expected = law.command(measurement, target), python.command(measurement, target)
             scale = max(1.0, float(np.abs(expected.torque).max()))
             np.testing.assert_allclose(ours.torque, expected.torque, rtol=0, atol=1e-12 * scale)

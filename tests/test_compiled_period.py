@@ -1,10 +1,13 @@
-"""The compiled control period (gjmctl.sim.compiled_period) against the loop's Python step.
+"""The compiled control periods (gjmctl.sim.compiled_period) against the loop's Python step.
 
-The compiled period calls the same compiled dynamics pass and RK4 loop as the
+The compiled periods call the same compiled dynamics pass and RK4 loop as the
 Python step, so the records can differ only where the law's arithmetic is
 done in another order (native/task_law.cpp against NumPy): by rounding,
 ~1e-16 relative per operation, carried by the closed loop over the run.
-Measured on ``sixdof_basic`` (40 s): at most 2e-14 of each channel's size.
+Measured on ``sixdof_basic`` (40 s): at most 2e-14 of each channel's size; on the
+cooperative scenarios (whose laws run through the same compiled kernel in both
+routes) the records are equal but for the observed wrench, 3e-16 of its size.
+The cooperative period's own cases are in tests/test_coop_period.py.
 """
 
 from __future__ import annotations
@@ -25,8 +28,14 @@ from tests.conftest import SIXDOF_SCENARIO, random_pose, robot_named
 
 pytestmark = pytest.mark.skipif(compiled is None, reason="gjmctl._native is not built")
 
-#: The bundled scenarios the compiled period runs (one robot, law (18)/(38), either plant).
+#: The bundled scenarios the compiled periods run: one robot, law (18)/(38), either plant;
+#: or the cooperative robots under their distributed laws (gjmctl.sim.coop_period).
 COMPILED = {
+    "coop_basic",
+    "coop_singular",
+    "coop_tracking",
+    "coop_velocity",
+    "coop_velocity_basic",
     "planar_case1",
     "planar_case2",
     "planar_case3",

@@ -54,6 +54,13 @@ class Controller(ABC):
     def command(self, state: State, target: Target) -> ControlOutput:
         """The torque command for the measured ``state`` and the ``target`` at kT."""
 
+    def begin(self) -> None:  # noqa: B027 -- not abstract: most laws keep no state
+        """Start a run (:func:`gjmctl.sim.run` calls it first): forget what an earlier run left.
+
+        A law with state of its own (a held torque, an observer's estimate) resets it here,
+        so that every run of a setup starts alike; this default keeps none.
+        """
+
     def damping_margin(self, state: State, period: float, target: Target | None = None) -> float:
         """Sampled damping margin μ(k) (§damping-margin) at ``state`` for period T [s].
 

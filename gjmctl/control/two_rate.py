@@ -54,6 +54,9 @@ class DisturbanceEstimator(Protocol):
     def observe(self, model: ReducedModel) -> None:
         """Update with the model at the current T1 instant."""
 
+    def begin(self) -> None:
+        """Start a run: the estimate it starts from, no earlier model."""
+
 
 def robot_model(state: State) -> ReducedModel:
     """H*, c*, θ̇ of one robot (eq. (3)): the model of eq. (40)."""
@@ -119,6 +122,12 @@ class TwoRateConverter(Controller):
         self._torque: np.ndarray | None = None
         self._held: Any = None
         self._inverse: np.ndarray | None = None
+
+    def begin(self) -> None:
+        """Start a run: no torque held yet, the estimator started afresh."""
+        self._torque = self._held = self._inverse = None
+        if self.estimator is not None:
+            self.estimator.begin()
 
     @property
     def torque(self) -> np.ndarray | None:

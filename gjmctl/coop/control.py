@@ -147,9 +147,11 @@ class DistributedLaw(Controller):
         self.damping = damping
         self.compiled = share_pass(system, self.index, self.share)
         """Robot h's compiled :class:`~gjmctl.coop.share_pass.SharePass`, ``None`` without it."""
-        self._kernel = None  # the law's arithmetic compiled, where it is law (18)/(38) itself
+        self.kernel = None
+        """The law's arithmetic compiled (``gjmctl._native.TaskLaw``) where it is law (18)/(38)
+        itself damping Jʰθ̇ʰ; ``None`` otherwise (the Python law, its reference)."""
         if compiled is not None and type(law) in COMPILED_LAWS and damping == "gjm":
-            self._kernel = compiled.TaskLaw(**law.kernel_arguments())
+            self.kernel = compiled.TaskLaw(**law.kernel_arguments())
         self._last: tuple[RobotMeasurement, RobotOutput] | None = None
 
     def poi_pose(self, measurement: RobotMeasurement) -> FramePose:
@@ -161,8 +163,8 @@ class DistributedLaw(Controller):
         """τʰ(k) of eq. (18)/(38) with Jʰ in place of J* for robot h's ``measurement``."""
         gjm, inertia = self.quantities(measurement)
         pose = self.poi_pose(measurement)
-        if self._kernel is not None:  # the same law, compiled (tests/test_compiled_law.py)
-            torque, position, axes, orientation, value = self._kernel.command(
+        if self.kernel is not None:  # the same law, compiled (tests/test_compiled_law.py)
+            torque, position, axes, orientation, value = self.kernel.command(
                 gjm.gjm, measurement.theta_dot, pose.rotation, pose.position, inertia, *target
             )
             error, twist = PoseError(position, axes, orientation), gjm.gjm @ measurement.theta_dot

@@ -95,6 +95,10 @@ class DisturbanceObserver:
         self.estimate = np.zeros(6)
         """f̂(k1): the current wrench estimate [N, N·m], world axes, about the object CoM."""
 
+    def begin(self) -> None:
+        """Start from f̂ = 0, as the filter of (50) does."""
+        self.estimate = np.zeros(6)
+
     def update(
         self,
         twist: np.ndarray,

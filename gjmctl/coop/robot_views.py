@@ -89,13 +89,14 @@ class RobotViews:
             frame = model.frames[branch.base_frame_id]
             joints.append(frame.parentJoint)
             placements.append((frame.placement * own.placement.inverse()).homogeneous)
-        self._views = compiled.RobotViews(
+        self.kernel = compiled.RobotViews(
             tree=model_arrays(model),
             robots=[model_arrays(branch.robot.model) for branch in physical.branches],
             base_joints=joints,
             base_placements=placements,
             v_indices=[list(branch.v_indices) for branch in system.branches],
         )
+        """The compiled ``gjmctl._native.RobotViews``."""
 
     def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, CooperativeSystem]]:
         """Pickled as its arguments: the compiled views are rebuilt where it is unpickled."""
@@ -103,7 +104,7 @@ class RobotViews:
 
     def at(self, state: CoopState) -> RobotStates:
         """Every robot's own q, v and momentum at ``state``."""
-        return RobotStates(*self._views.at(state.q, state.v))
+        return RobotStates(*self.kernel.at(state.q, state.v))
 
 
 def robot_views(system: CooperativeSystem, physical: CooperativeSystem) -> RobotViews | None:

@@ -55,7 +55,7 @@ class CompiledServoPeriod:
         system = laws[0].system  # the controllers' model; the plant's tree may differ (§dispersion)
         first = self.converters[0]
         steps = rk4_steps(rate_period, plant.max_step)
-        self._period = compiled.CoopServoPeriod(
+        self.kernel = compiled.CoopServoPeriod(
             tree=model_arrays(plant.system.model),
             branches=[model_arrays(system.branch_models[law.index]) for law in laws],
             shares=[np.diag(law.share) for law in laws],
@@ -71,6 +71,16 @@ class CompiledServoPeriod:
             step=rate_period / steps,
             steps=steps,
         )
+        """The compiled ``gjmctl._native.CoopServoPeriod``."""
+
+    @property
+    def observers(self) -> list[Any]:
+        """Each converter's :class:`~gjmctl.coop.two_rate.ShareObserver`, robot h at index h."""
+        return [c.estimator for c in self.converters]
+
+    def observer_states(self) -> list[tuple[np.ndarray, tuple | None]]:
+        """Each observer as the compiled period takes it: (f̂ʰ, ``None`` or (Hʰ, cʰ, ζʰ))."""
+        return [(o.estimate, None if o.last is None else tuple(o.last)) for o in self.observers]
 
     def __call__(self, state: PlantState) -> tuple[PlantState, np.ndarray, np.ndarray]:
         """The period from the state at kT (each converter's ``command`` already run at kT).
@@ -80,13 +90,11 @@ class CompiledServoPeriod:
             in its θ order) and the observers' estimates f̂ʰ right after their
             update at kT, shape (m, 6) — what ``_servo_period`` returns.
         """
-        observers = [c.estimator for c in self.converters]
-        given = [(o.estimate, None if o.last is None else tuple(o.last)) for o in observers]
         torques = [c.torque for c in self.converters]
-        q, v, first, estimates, after = self._period.run(
-            state.q, state.v, torques, given, self.plant.object_wrench
+        q, v, first, estimates, after = self.kernel.run(
+            state.q, state.v, torques, self.observer_states(), self.plant.object_wrench
         )
-        for observer, (estimate, last) in zip(observers, after, strict=True):
+        for observer, (estimate, last) in zip(self.observers, after, strict=True):
             observer.observer.estimate = estimate
             observer.last = ReducedModel(*last)
         return PlantState(q, v), first, estimates

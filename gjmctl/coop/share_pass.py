@@ -36,7 +36,7 @@ class SharePass:
 
     def __init__(self, system: CooperativeSystem, h: int, share: np.ndarray) -> None:
         self.system, self.index, self.share = system, h, share
-        self._model = compiled.ShareModel(
+        self.kernel = compiled.ShareModel(
             model_arrays(system.branch_models[h]),
             np.diag(share),
             system.obj.mass,
@@ -44,6 +44,7 @@ class SharePass:
             system.poi.p,
             list(system.rows),
         )
+        """The compiled ``gjmctl._native.ShareModel`` of robot h's branch and share."""
 
     def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, int, np.ndarray]]:
         """Pickled as its arguments: the compiled model is rebuilt where it is unpickled."""
@@ -56,7 +57,7 @@ class SharePass:
             measurement: A :class:`~gjmctl.coop.control.RobotMeasurement`.
         """
         pose = measurement.object_pose
-        gjm, full, h_tilde, h_hm, determinant, sigma, inertia = self._model.distributed(
+        gjm, full, h_tilde, h_hm, determinant, sigma, inertia = self.kernel.distributed(
             pose.rotation, pose.translation, measurement.theta
         )
         return DistributedGjm(self.index, gjm, full, h_tilde, h_hm, determinant, sigma), inertia
@@ -65,7 +66,7 @@ class SharePass:
         """Hʰ, cʰ and ζʰ of robot h plus its share (eq. (47)) at its measurement."""
         pose = measurement.object_pose
         return ReducedModel(
-            *self._model.share_model(
+            *self.kernel.share_model(
                 pose.rotation,
                 pose.translation,
                 measurement.object_twist,

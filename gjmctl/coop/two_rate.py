@@ -152,6 +152,11 @@ class ShareObserver:
         """f̂ʰ, the latest estimate [N, N·m] (world axes, about the object CoM)."""
         return self.observer.estimate
 
+    def begin(self) -> None:
+        """Start a run: f̂ʰ = 0 and no share model of an earlier instant."""
+        self.observer.begin()
+        self.last = None
+
     def observe(self, model: ReducedModel) -> None:
         """One T1 step (50) with the share model at this T1 instant.
 

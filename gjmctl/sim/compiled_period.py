@@ -20,6 +20,9 @@ change the law), on velocity servos inside a plain
 :class:`~gjmctl.control.TwoRateConverter`; a :class:`~gjmctl.plant.TorquePlant`
 or :class:`~gjmctl.plant.VelocityServoPlant` on the same robot; no dense output
 and no digital effect. Anything else takes the Python step.
+
+Cooperative runs have their own compiled period (:mod:`gjmctl.sim.coop_period`);
+:func:`compiled_stepper` and :func:`applies` answer for both.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from gjmctl.control.transpose import TransposeLaw
 from gjmctl.native import compiled, controlled_frame, model_arrays
 from gjmctl.plant import TorquePlant, rk4_steps
 from gjmctl.record import Recorder
+from gjmctl.sim.coop_period import compiled_coop_stepper, coop_period_applies
 from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
 from gjmctl.sim.servo_period import servo_period_applies
 from gjmctl.sim.system import RobotSystem
@@ -95,8 +99,10 @@ def period_plant(setup: Any, model: Any) -> Any:
 
 
 def applies(setup: Any) -> bool:
-    """Whether ``setup`` runs on the compiled period (module doc)."""
-    return compiled_law(setup) is not None and plant_applies(setup)
+    """Whether ``setup`` runs on a compiled period: one robot's or the cooperative one."""
+    if compiled_law(setup) is not None and plant_applies(setup):
+        return True
+    return coop_period_applies(setup)
 
 
 def compiled_stepper(
@@ -115,7 +121,7 @@ def compiled_stepper(
     """
     law = compiled_law(setup)
     if law is None or not plant_applies(setup):
-        return None
+        return compiled_coop_stepper(setup, recorder, steps)
     robot, period = setup.system.robot, setup.period
     model = model_arrays(robot.model)
     kernel = compiled.ControlPeriod(

@@ -2,7 +2,9 @@
 
 :func:`run` runs any :class:`Setup` — one robot or several holding an object,
 any law (a bundled one or your own :class:`~gjmctl.control.Controller`), any
-plant — and returns a :class:`~gjmctl.record.RunRecord`. At every control
+plant — and returns a :class:`~gjmctl.record.RunRecord`. A run starts with
+every controller's :meth:`~gjmctl.control.Controller.begin` (a held torque or an
+observer's estimate left by an earlier run is forgotten). At every control
 instant kT each controller sees only its measurement built from the plant's
 q and v, and the target at kT:
 
@@ -17,9 +19,10 @@ q and v, and the target at kT:
 
 Where a setup allows it (one robot, law (18) or (38) as bundled, on the
 held-torque plant or on velocity servos under the plain two-rate conversion,
-no dense output or digital effects), steps 1–4 are one compiled call
-(:mod:`gjmctl.sim.compiled_period`), whose records equal those of the Python
-step to rounding.
+no dense output or digital effects; or the cooperative robots under their
+bundled distributed laws, :mod:`gjmctl.sim.coop_period`), steps 1–4 are one
+compiled call (:mod:`gjmctl.sim.compiled_period`), whose records equal those of
+the Python step to rounding.
 
 A setup's ``digital`` effects (:mod:`gjmctl.sim.digital`) sit between the
 two: the controllers see the measurements through its sensors (noise,
@@ -147,6 +150,8 @@ def run(
     meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta()}
     recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
     system.begin(plant)
+    for controller in setup.controllers:  # every run of a setup starts alike
+        controller.begin()
     step_once = compiled_stepper(setup, recorder, steps) or _stepper(setup, recorder, steps)
     started = time.perf_counter()
     name = setup.meta.get("scenario_name", "run")

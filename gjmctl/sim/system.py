@@ -335,14 +335,14 @@ class CoopRobotsSystem:
         }
 
     @cached_property
-    def _views(self) -> RobotViews | None:
+    def views(self) -> RobotViews | None:
         """The compiled robot views of this system's trees, ``None`` without the module."""
         return robot_views(self.system, self.physical)
 
     def _robot_states(self, measured: CoopState) -> RobotStates:
         """Each robot's own q, v and momentum: one compiled call where it is built."""
-        if self._views is not None:
-            return self._views.at(measured)
+        if self.views is not None:
+            return self.views.at(measured)
         qs, vs = single_robot_states(measured)
         return RobotStates(qs, vs, robot_momenta(self.physical, qs, vs))
 

@@ -1,0 +1,154 @@
+"""The cooperative loop's control step as one compiled call, where a setup allows it.
+
+For M robots holding one object under their distributed laws (§distributed-gjm),
+the loop's step (:func:`gjmctl.sim.loop._stepper` with
+:class:`~gjmctl.sim.system.CoopRobotsSystem`: the tree's measured state, every
+robot's measurement and law (18)/(38) with its Jʰ (46), μʰ(k), the record row,
+the plant to (k+1)T) calls the compiled module's pieces one after another with
+Python bookkeeping between them — about 450 µs a period for three robots, of
+which the compiled pieces take about 110. ``gjmctl._native.CoopPeriod``
+(native/coop_period.cpp) takes the same pieces — the very objects the Python
+step calls: the tree's pass, the robot views, each law's share model and
+``TaskLaw``, the plant's RK4 loop or servo period — in one call a period, and
+writes the row straight into the record's arrays
+(:meth:`gjmctl.record.Recorder.table`).
+
+It applies only where it computes exactly what the Python step computes
+(tests/test_coop_period.py compares whole records): a
+:class:`~gjmctl.sim.system.CoopRobotsSystem` whose plant is its own tree (no
+dispersed models); robot h's controller a :class:`~gjmctl.coop.DistributedLaw`
+itself, with a compiled kernel (law (18)/(38) as bundled, ``damping="gjm"``), or
+on velocity servos that law inside a plain
+:class:`~gjmctl.coop.two_rate.CoopTwoRateConverter` with the compiled servo
+period; the held-torque plant with its compiled RK4 loop or the cooperative
+velocity-servo plant; no dense output, no digital effect; breakdowns only of
+mode ``"limp"`` and only under held torques. Anything else takes the Python step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from gjmctl.coop.control import DistributedLaw
+from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
+from gjmctl.coop.servo_period import compiled_servo_period
+from gjmctl.coop.two_rate import CoopTwoRateConverter
+from gjmctl.native import compiled
+from gjmctl.plant import rk4_steps
+from gjmctl.record import Recorder
+from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
+from gjmctl.sim.system import CoopRobotsSystem
+
+
+def coop_laws(setup: Any) -> list[DistributedLaw] | None:
+    """Robot h's law at index h where the compiled period computes them, else ``None``.
+
+    On a torque plant the controllers themselves; on velocity servos the laws inside
+    plain cooperative converters. Each must be a :class:`DistributedLaw` itself with its
+    compiled kernel and share pass, on the system's own tree, robot h at index h.
+    """
+    system = setup.system
+    if compiled is None or type(system) is not CoopRobotsSystem:
+        return None
+    tree = system.system
+    if system.physical is not tree:
+        return None
+    controllers = list(setup.controllers)
+    if setup.rate_period is not None:
+        if not all(type(c) is CoopTwoRateConverter for c in controllers):
+            return None
+        controllers = [c.law for c in controllers]
+    if len(controllers) != tree.count:
+        return None
+    for h, law in enumerate(controllers):
+        if type(law) is not DistributedLaw or law.kernel is None or law.compiled is None:
+            return None
+        if law.system is not tree or law.index != h:
+            return None
+    return controllers
+
+
+def coop_plant(setup: Any) -> Any:
+    """The setup's plant as ``gjmctl._native.CoopPeriod`` drives it, ``None`` where it cannot.
+
+    The held-torque plant's compiled RK4 loop (``CoopHeldTorque``), or the velocity servos'
+    compiled period with the converters' observers as they are at the start
+    (``CoopServoTwoRate``).
+    """
+    plant, tree = setup.plant, setup.system.system
+    if setup.dense_samples or not setup.digital.ideal or plant.system is not tree:
+        return None
+    faults = setup.system.faults
+    if setup.rate_period is None:
+        held = type(plant) is CoopTorquePlant and isinstance(plant._loop, compiled.HeldTorqueRK4)
+        if not held or any(fault.mode != "limp" for fault in faults):
+            return None  # a lock is an impulse, then a constrained plant (gjmctl.coop.plant)
+        steps = rk4_steps(setup.period, plant.max_step)
+        return compiled.CoopHeldTorque(plant._loop, step=setup.period / steps, steps=steps)
+    if type(plant) is not CoopVelocityServoPlant or faults:
+        return None
+    servos = compiled_servo_period(setup.controllers, plant, setup.rate_period)
+    if servos is None:
+        return None
+    return compiled.CoopServoTwoRate(servos.kernel, servos.observer_states(), plant.object_wrench)
+
+
+def coop_period_applies(setup: Any) -> bool:
+    """Whether ``setup`` runs on the compiled cooperative period (module doc)."""
+    return coop_laws(setup) is not None and coop_plant(setup) is not None
+
+
+def compiled_coop_stepper(
+    setup: Any, recorder: Recorder, steps: int
+) -> Callable[[int], str | None] | None:
+    """The cooperative loop's step k as one compiled call, or ``None`` where it does not apply.
+
+    Args:
+        setup: The run's :class:`~gjmctl.sim.loop.Setup`.
+        recorder: The run's recorder, with room for ``steps + 1`` rows.
+        steps: The run's number of periods.
+
+    Returns:
+        ``step_once(k)``: writes row k, advances the plant to (k+1)T unless
+        k = ``steps``, and returns why the run diverged, or ``None``.
+    """
+    laws = coop_laws(setup)
+    plant = None if laws is None else coop_plant(setup)
+    if plant is None:
+        return None
+    system, period = setup.system, setup.period
+    tree = system.system
+    kernel = compiled.CoopPeriod(
+        tree=tree.dynamics.kernel,
+        views=system.views.kernel,
+        models=[law.compiled.kernel for law in laws],
+        laws=[law.kernel for law in laws],
+        v_indices=[list(law.branch.v_indices) for law in laws],
+        poi=tree.poi.to_se3().homogeneous,
+        shares=np.array([np.diag(share) for share in system.shares]),
+        plant=plant,
+        period=period,
+        diverged_rate=DIVERGED_RATE,
+    )
+    kernel.set_state(setup.initial.q, setup.initial.v)
+    columns = kernel.columns
+    table = recorder.table(columns, kernel.width)
+    margin = next(offset for name, offset, _ in columns if name == "damping_margin")
+    target_at, step_of = setup.trajectory.target, kernel.step
+    robots = range(tree.count)
+    intact = [False] * tree.count
+
+    def step_once(step: int) -> str | None:
+        t = step * period
+        rotation, position, linear, angular = target_at(t)
+        broken = [h in system.broken(t) for h in robots] if system.faults else intact
+        status = step_of(table[step], t, rotation, position, linear, angular, broken, step < steps)
+        recorder.wrote(step + 1)
+        if status == 0:  # running
+            return None
+        return NON_FINITE if status == 1 else too_fast(float(table[step, margin]))
+
+    return step_once

@@ -1,0 +1,305 @@
+// The cooperative control period of coop_period.hpp: the loop's step, in its order
+// (gjmctl.sim.loop._stepper with gjmctl.sim.system.CoopRobotsSystem).
+
+#include "coop_period.hpp"
+
+#include "model.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace gjmctl {
+
+namespace {
+
+/// The row's channels for robots of sizes (nq_h, nv_h), a tree of nq, nv and Σ n_h joints.
+std::vector<Column> coop_columns(const std::vector<std::pair<int, int>>& robots, Eigen::Index nq,
+                                 Eigen::Index nv, bool observes) {
+  Eigen::Index robot_q = 0, robot_v = 0;
+  for (const auto& [size_q, size_v] : robots) {
+    robot_q += size_q;
+    robot_v += size_v;
+  }
+  const Eigen::Index n = nv - 6, m = static_cast<Eigen::Index>(robots.size());
+  std::vector<std::pair<std::string, std::vector<Eigen::Index>>> shapes = {
+      {"time", {}},
+      {"q", {robot_q}},
+      {"v", {robot_v}},
+      {"tree_q", {nq}},
+      {"tree_v", {nv}},
+      {"theta_dot", {n}},
+      {"torque_command", {n}},
+      {"torque_applied", {n}},
+      {"rate_command", {n}},
+      {"target_position", {3}},
+      {"target_rotation", {3, 3}},
+      {"target_linear_velocity", {3}},
+      {"target_angular_velocity", {3}},
+      {"frame_position", {3}},
+      {"frame_rotation", {3, 3}},
+      {"frame_twist", {6}},
+      {"position_error", {3}},
+      {"orientation_error", {3}},
+      {"lyapunov", {}},
+      {"damping_margin", {}},
+      {"momentum_linear", {3}},
+      {"momentum_angular", {3}},
+      {"center_of_mass", {3}},
+      {"gjm_determinant", {m}},
+      {"gjm_min_singular", {m}},
+      {"base_position", {m, 3}},
+      {"base_rotation", {m, 3, 3}},
+      {"object_position", {3}},
+      {"object_rotation", {3, 3}},
+      {"object_twist", {6}},
+      {"robot_lyapunov", {m}},
+      {"robot_damping_margin", {m}},
+      {"robot_broken", {m}},
+  };
+  if (observes) {
+    shapes.push_back({"observer_wrench", {m, 6}});
+    shapes.push_back({"observed_wrench", {m, 6}});
+  }
+  return columns_of(shapes);
+}
+
+/// The rotation matrix of the unit quaternion (x, y, z, w) at ``q[3:7]`` (pin.XYZQUATToSE3).
+Eigen::Matrix3d attitude(const VectorXd& q) {
+  return Eigen::Quaterniond(q(6), q(3), q(4), q(5)).toRotationMatrix();
+}
+
+/// The largest value that is not NaN, NaN if all are (gjmctl.record.peak).
+double peak(const VectorXd& values) {
+  double out = std::numeric_limits<double>::quiet_NaN();
+  for (double value : values) {
+    if (!std::isnan(value) && (std::isnan(out) || value > out)) out = value;
+  }
+  return out;
+}
+
+}  // namespace
+
+MatrixXd CoopPlant::last_estimates(const VectorXd&, const VectorXd&) { return {}; }
+
+CoopHeldTorque::CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double step, int steps)
+    : loop_(std::move(loop)), step_(step), steps_(steps) {
+  if (!loop_) throw std::invalid_argument("the held-torque plant needs its RK4 loop");
+}
+
+CoopPlantPeriod CoopHeldTorque::advance(const VectorXd& q, const VectorXd& v,
+                                        const std::vector<VectorXd>&, const VectorXd& stacked) {
+  auto [q_next, v_next] = loop_->advance(q, v, stacked, step_, steps_);
+  return {std::move(q_next), std::move(v_next), VectorXd(), MatrixXd()};
+}
+
+CoopServoTwoRate::CoopServoTwoRate(std::shared_ptr<CoopServoPeriod> period,
+                                   std::vector<ObserverState> observers, const Vector6d& wrench)
+    : period_(std::move(period)), observers_(std::move(observers)), wrench_(wrench) {
+  if (!period_) throw std::invalid_argument("the servo plant needs its compiled period");
+}
+
+CoopPlantPeriod CoopServoTwoRate::advance(const VectorXd& q, const VectorXd& v,
+                                          const std::vector<VectorXd>& torques,
+                                          const VectorXd&) {
+  auto [q_next, v_next, first, estimates] = period_->run(q, v, torques, observers_, wrench_);
+  return {std::move(q_next), std::move(v_next), std::move(first), std::move(estimates)};
+}
+
+MatrixXd CoopServoTwoRate::last_estimates(const VectorXd& q, const VectorXd& v) {
+  return period_->observe(q, v, observers_);
+}
+
+CoopPeriod::CoopPeriod(std::shared_ptr<PeriodDynamics> tree, std::shared_ptr<RobotViews> views,
+                       std::vector<CoopRobot> robots, const Eigen::Matrix4d& poi,
+                       const MatrixXd& shares, std::shared_ptr<CoopPlant> plant, double period,
+                       double diverged_rate)
+    : tree_(std::move(tree)),
+      views_(std::move(views)),
+      robots_(std::move(robots)),
+      poi_rotation_(poi.topLeftCorner<3, 3>()),
+      poi_position_(poi.topRightCorner<3, 1>()),
+      shares_(shares),
+      plant_(std::move(plant)),
+      period_(period),
+      diverged_rate_(diverged_rate),
+      joints_(0) {
+  if (!tree_ || !views_ || !plant_) {
+    throw std::invalid_argument("the cooperative period needs the tree's pass, views and plant");
+  }
+  const std::vector<std::pair<int, int>> sizes = views_->sizes();
+  const Eigen::Index m = static_cast<Eigen::Index>(robots_.size());
+  if (m == 0 || static_cast<Eigen::Index>(sizes.size()) != m) {
+    throw std::invalid_argument("need one view per robot, and at least one robot");
+  }
+  check_size("shares rows", shares_.rows(), m);
+  check_size("shares columns", shares_.cols(), 6);
+  for (const CoopRobot& robot : robots_) {
+    if (!robot.model) throw std::invalid_argument("a robot without its share model");
+    check_size("v_indices", static_cast<Eigen::Index>(robot.v_indices.size()),
+               robot.model->joints());
+    for (int index : robot.v_indices) {
+      if (index < 6 || index >= tree_->nv()) throw std::invalid_argument("v index out of range");
+    }
+    joints_ += robot.model->joints();
+  }
+  check_size("joints", joints_, tree_->nv() - 6);
+  q_ = VectorXd::Zero(tree_->nq());
+  v_ = VectorXd::Zero(tree_->nv());
+  columns_ = coop_columns(sizes, tree_->nq(), tree_->nv(), plant_->observes());
+  applied_offset_ = offset_of(columns_, "torque_applied");
+  rate_offset_ = offset_of(columns_, "rate_command");
+  observer_offset_ = plant_->observes() ? offset_of(columns_, "observer_wrench") : 0;
+}
+
+void CoopPeriod::set_state(const VectorRef& q, const VectorRef& v) {
+  check_size("q", q.size(), q_.size());
+  check_size("v", v.size(), v_.size());
+  q_ = q;
+  v_ = v;
+  has_last_ = false;
+}
+
+MatrixXd CoopPeriod::observed_wrench(double time, const MatrixXd& momenta,
+                                     const Eigen::Vector3d& centre) {
+  const Eigen::Index m = momenta.rows();
+  MatrixXd wrench = MatrixXd::Constant(m, 6, std::numeric_limits<double>::quiet_NaN());
+  if (has_last_) {
+    // w_h: the change of robot h's momentum over the period, moved to the object's CoM
+    // (at the mean of its two end positions); the robots' part of the object's balance,
+    // F_ext − Σ_j w_j, shared by A_h.
+    wrench = (momenta - last_momenta_) / (time - last_time_);
+    const Eigen::Vector3d lever = 0.5 * (centre + last_centre_);
+    for (Eigen::Index h = 0; h < m; ++h) {
+      const Eigen::Vector3d force = wrench.row(h).head<3>().transpose();
+      wrench.row(h).tail<3>() -= lever.cross(force).transpose();
+    }
+    const Vector6d total = plant_->object_wrench() - wrench.colwise().sum().transpose();
+    for (Eigen::Index h = 0; h < m; ++h) {
+      wrench.row(h) += shares_.row(h).cwiseProduct(total.transpose());
+    }
+  }
+  has_last_ = true;
+  last_time_ = time;
+  last_momenta_ = momenta;
+  last_centre_ = centre;
+  return wrench;
+}
+
+StepStatus CoopPeriod::step(double time, const TaskTarget& target,
+                            const std::vector<bool>& broken, bool advance,
+                            Eigen::Ref<VectorXd> row) {
+  check_size("row", row.size(), width());
+  const std::size_t count = robots_.size();
+  if (broken.size() != count) throw std::invalid_argument("need one broken flag per robot");
+  const Eigen::Index m = static_cast<Eigen::Index>(count);
+  const double none = std::numeric_limits<double>::quiet_NaN();
+
+  // The tree's state and every robot's own q, v and momentum.
+  const PeriodQuantities tree = tree_->quantities(q_, v_);
+  const auto [qs, vs, momenta] = views_->at(q_, v_);
+
+  // Robot h's measurement (A4): the object's pose and twist and its own joints; its law.
+  const Eigen::Matrix3d rotation = attitude(q_);
+  const Eigen::Vector3d position = q_.head<3>();
+  Vector6d object_twist;
+  object_twist << rotation * v_.head<3>(), rotation * v_.segment<3>(3);
+  const Eigen::Matrix3d poi_rotation = rotation * poi_rotation_;
+  const Eigen::Vector3d poi_position = rotation * poi_position_ + position;
+  std::vector<VectorXd> torques(count);
+  VectorXd theta_dot_c(joints_), command(joints_), stacked(joints_), determinants(m), singular(m), lyapunovs(m),
+      margins(m), flags(m);
+  double lyapunov = 0.0;
+  Eigen::Index offset = 0;
+  for (std::size_t h = 0; h < count; ++h) {
+    CoopRobot& robot = robots_[h];
+    const Eigen::Index n = static_cast<Eigen::Index>(robot.v_indices.size());
+    VectorXd theta(n), theta_dot(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      theta[i] = q_[robot.v_indices[i] + 1];
+      theta_dot[i] = v_[robot.v_indices[i]];
+    }
+    const DistributedQuantities d = robot.model->distributed(rotation, position, theta);
+    const LawOutput out =
+        robot.law.command(d.gjm, theta_dot, poi_rotation, poi_position, d.reduced_inertia, target);
+    const Eigen::Index k = static_cast<Eigen::Index>(h);
+    torques[h] = broken[h] ? VectorXd(VectorXd::Zero(n)) : out.torque;
+    margins[k] = broken[h] ? none : robot.law.margin(d.reduced_inertia, d.gjm, period_);
+    determinants[k] = d.determinant;
+    singular[k] = d.smallest_singular;
+    lyapunovs[k] = out.lyapunov;
+    flags[k] = broken[h] ? 1.0 : 0.0;
+    if (!broken[h]) lyapunov += out.lyapunov;
+    theta_dot_c.segment(offset, n) = theta_dot;
+    command.segment(offset, n) = torques[h];
+    for (Eigen::Index i = 0; i < n; ++i) stacked[robot.v_indices[i] - 6] = torques[h][i];
+    offset += n;
+  }
+  const double margin = peak(margins);
+  const PoseErrors error = pose_errors(tree.frame_rotation, tree.frame_position, target.rotation,
+                                       target.position);
+
+  RowWriter write(row.data());
+  write.scalar(time);
+  for (const VectorXd& q : qs) write.matrix(q);
+  for (const VectorXd& v : vs) write.matrix(v);
+  write.matrix(q_);
+  write.matrix(v_);
+  write.matrix(theta_dot_c);
+  write.matrix(command);
+  write.fill(2 * joints_, none);  // the plant's commands: written after it, if a period follows
+  write.matrix(target.position);
+  write.matrix(target.rotation);
+  write.matrix(target.linear_velocity);
+  write.matrix(target.angular_velocity);
+  write.matrix(tree.frame_position);
+  write.matrix(tree.frame_rotation);
+  write.matrix(tree.frame_twist);
+  write.matrix(error.position_error);
+  write.matrix(error.orientation_error);
+  write.scalar(lyapunov);
+  write.scalar(margin);
+  write.matrix(tree.momentum_linear);
+  write.matrix(tree.momentum_angular);
+  write.matrix(tree.center_of_mass);
+  write.matrix(determinants);
+  write.matrix(singular);
+  for (const VectorXd& q : qs) write.matrix(q.head<3>());
+  for (const VectorXd& q : qs) write.matrix(attitude(q));
+  write.matrix(position);
+  write.matrix(rotation);
+  write.matrix(object_twist);
+  write.matrix(lyapunovs);
+  write.matrix(margins);
+  write.matrix(flags);
+  if (plant_->observes()) {
+    write.fill(6 * m, none);  // f̂ʰ: after the plant's update at kT
+    write.matrix(observed_wrench(time, momenta, position));
+  }
+  double* const observer = row.data() + observer_offset_;
+
+  if (!advance) {
+    if (plant_->observes()) {
+      Eigen::Map<RowMajorMatrix>(observer, m, 6) = plant_->last_estimates(q_, v_);
+    }
+    return StepStatus::running;
+  }
+  CoopPlantPeriod moved = plant_->advance(q_, v_, torques, stacked);
+  if (plant_->holds_torque()) {  // held over [kT, (k+1)T)
+    Eigen::Map<VectorXd>(row.data() + applied_offset_, joints_) = command;
+  } else {  // the servos received rate commands, the first recorded
+    Eigen::Map<VectorXd>(row.data() + rate_offset_, joints_) = moved.first_rate;
+  }
+  if (plant_->observes()) Eigen::Map<RowMajorMatrix>(observer, m, 6) = moved.estimates;
+  q_ = std::move(moved.q);
+  v_ = std::move(moved.v);
+  if (!q_.allFinite() || !v_.allFinite()) return StepStatus::non_finite;
+  if (v_.tail(joints_).cwiseAbs().maxCoeff() > diverged_rate_) return StepStatus::too_fast;
+  return StepStatus::running;
+}
+
+}  // namespace gjmctl

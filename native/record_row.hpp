@@ -1,0 +1,72 @@
+// gjmctl._native: a record row as the compiled periods write it — one flat
+// row of doubles per control step, each channel a column range of it
+// (gjmctl.record.Recorder.table gives the rows; the channels are its views).
+
+#pragma once
+
+#include <Eigen/Core>
+
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace gjmctl {
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// One record channel's place in a row: ``size`` values from ``offset``, of
+/// shape ``shape`` (empty: a scalar), row by row.
+struct Column {
+  std::string name;
+  Eigen::Index offset, size;
+  std::vector<Eigen::Index> shape;
+};
+
+/// The columns of channels given as (name, shape) in row order.
+inline std::vector<Column> columns_of(
+    const std::vector<std::pair<std::string, std::vector<Eigen::Index>>>& shapes) {
+  std::vector<Column> columns;
+  Eigen::Index offset = 0;
+  for (const auto& [name, shape] : shapes) {
+    Eigen::Index size = 1;
+    for (Eigen::Index extent : shape) size *= extent;
+    columns.push_back({name, offset, size, shape});
+    offset += size;
+  }
+  return columns;
+}
+
+/// Where channel ``name`` starts in a row of ``columns``; throws std::logic_error if absent.
+inline Eigen::Index offset_of(const std::vector<Column>& columns, const std::string& name) {
+  for (const Column& column : columns) {
+    if (column.name == name) return column.offset;
+  }
+  throw std::logic_error("no record channel " + name);
+}
+
+/// Values in a row of ``columns``.
+inline Eigen::Index width_of(const std::vector<Column>& columns) {
+  return columns.empty() ? 0 : columns.back().offset + columns.back().size;
+}
+
+/// Writes a row's channels one after the other (each matrix row by row, C order).
+class RowWriter {
+ public:
+  explicit RowWriter(double* start) : at_(start) {}
+  void scalar(double value) { *at_++ = value; }
+  template <class Matrix>
+  void matrix(const Matrix& value) {
+    Eigen::Map<RowMajorMatrix>(at_, value.rows(), value.cols()) = value;
+    at_ += value.size();
+  }
+  void fill(Eigen::Index size, double value) {
+    Eigen::Map<Eigen::VectorXd>(at_, size).setConstant(value);
+    at_ += size;
+  }
+
+ private:
+  double* at_;
+};
+
+}  // namespace gjmctl
