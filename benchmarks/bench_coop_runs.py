@@ -12,7 +12,9 @@ loaded, system built, run in memory, as a user runs it):
 :func:`test_rounds` times both in interleaved rounds (the order rotated each
 round, a warm-up round left out) and prints the medians; :func:`test_target`
 asserts each target on them. Missed targets are ``xfail(strict=False)`` with
-the value measured when they were last looked at (docs/performance.md).
+the value measured when they were last looked at (docs/performance.md); both are
+met since the compiled cooperative period (gjmctl.sim.coop_period): 21.7x and
+72.8x on a loaded machine, against 10.2-10.7x and 17.6-19.0x before it.
 
 Run: ``python -m pytest benchmarks/bench_coop_runs.py --benchmark-only -s``.
 """
@@ -30,7 +32,7 @@ ROUNDS = 5
 #: scenario: simulated duration [s] of the timed run
 RUNS = {"coop_velocity": 1.0, "coop_tracking": 3.0}
 #: scenario: (real-time factor at least, None if met, else the factor measured: an xfail)
-TARGETS = {"coop_velocity": (15.0, "10.2-10.7x"), "coop_tracking": (40.0, "17.6-19.0x")}
+TARGETS = {"coop_velocity": (15.0, None), "coop_tracking": (40.0, None)}
 
 SAMPLES: list[dict[str, float]] = []  # one per round: scenario -> wall time [s]
 

@@ -18,34 +18,14 @@ namespace {
 
 /// The row's channels for a robot of nq, nv (n = nv − 6 joints).
 std::vector<Column> row_columns(Eigen::Index nq, Eigen::Index nv) {
-  const Eigen::Index n = nv - 6;
-  return columns_of({
-      {"time", {}},
-      {"q", {nq}},
-      {"v", {nv}},
-      {"theta_dot", {n}},
-      {"torque_command", {n}},
-      {"torque_applied", {n}},
-      {"rate_command", {n}},
-      {"target_position", {3}},
-      {"target_rotation", {3, 3}},
-      {"target_linear_velocity", {3}},
-      {"target_angular_velocity", {3}},
-      {"frame_position", {3}},
-      {"frame_rotation", {3, 3}},
-      {"frame_twist", {6}},
-      {"position_error", {3}},
-      {"orientation_error", {3}},
-      {"lyapunov", {}},
-      {"damping_margin", {}},
-      {"momentum_linear", {3}},
-      {"momentum_angular", {3}},
-      {"center_of_mass", {3}},
+  const Shapes state = {{"time", {}}, {"q", {nq}}, {"v", {nv}}};
+  const Shapes measures = {
       {"gjm_determinant", {1}},
       {"gjm_min_singular", {1}},
       {"base_position", {3}},
       {"base_rotation", {3, 3}},
-  });
+  };
+  return columns_of(joined(joined(state, task_channels(nv - 6)), measures));
 }
 
 }  // namespace
@@ -54,6 +34,12 @@ std::vector<Column> row_columns(Eigen::Index nq, Eigen::Index nv) {
 constexpr double quaternion_tolerance = 1e-9;
 /// Joint rates [rad/s] above which the kinetic energy must be finite (gjmctl.checks).
 constexpr double rate_checked = 1e3;
+
+StepStatus status_of(const VectorXd& q, const VectorXd& v, double diverged_rate) {
+  if (!q.allFinite() || !v.allFinite()) return StepStatus::non_finite;
+  if (v.tail(v.size() - 6).cwiseAbs().maxCoeff() > diverged_rate) return StepStatus::too_fast;
+  return StepStatus::running;
+}
 
 TaskController::TaskController(const ModelArrays& arrays, int frame_joint,
                                const Eigen::Matrix4d& frame_placement, std::vector<int> rows,
@@ -184,9 +170,7 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   }
   q_ = std::move(moved.q);
   v_ = std::move(moved.v);
-  if (!q_.allFinite() || !v_.allFinite()) return StepStatus::non_finite;
-  if (v_.tail(n).cwiseAbs().maxCoeff() > diverged_rate_) return StepStatus::too_fast;
-  return StepStatus::running;
+  return status_of(q_, v_, diverged_rate_);
 }
 
 }  // namespace gjmctl

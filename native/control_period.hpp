@@ -32,6 +32,10 @@ enum class StepStatus : int {
   too_fast = 2,    ///< some |θ̇_i| at (k+1)T exceeds the divergence rate
 };
 
+/// How the plant's state (q, v) at (k+1)T ends step k: joint rates v[6:] above
+/// ``diverged_rate`` [rad/s] or a non-finite value end the run (gjmctl.sim.divergence).
+StepStatus status_of(const VectorXd& q, const VectorXd& v, double diverged_rate);
+
 /// Law (18)/(38) of one robot from its measured (q, v): the pass, then the law.
 class TaskController {
  public:

@@ -25,31 +25,11 @@ std::vector<Column> coop_columns(const std::vector<std::pair<int, int>>& robots,
     robot_q += size_q;
     robot_v += size_v;
   }
-  const Eigen::Index n = nv - 6, m = static_cast<Eigen::Index>(robots.size());
-  std::vector<std::pair<std::string, std::vector<Eigen::Index>>> shapes = {
-      {"time", {}},
-      {"q", {robot_q}},
-      {"v", {robot_v}},
-      {"tree_q", {nq}},
-      {"tree_v", {nv}},
-      {"theta_dot", {n}},
-      {"torque_command", {n}},
-      {"torque_applied", {n}},
-      {"rate_command", {n}},
-      {"target_position", {3}},
-      {"target_rotation", {3, 3}},
-      {"target_linear_velocity", {3}},
-      {"target_angular_velocity", {3}},
-      {"frame_position", {3}},
-      {"frame_rotation", {3, 3}},
-      {"frame_twist", {6}},
-      {"position_error", {3}},
-      {"orientation_error", {3}},
-      {"lyapunov", {}},
-      {"damping_margin", {}},
-      {"momentum_linear", {3}},
-      {"momentum_angular", {3}},
-      {"center_of_mass", {3}},
+  const Eigen::Index m = static_cast<Eigen::Index>(robots.size());
+  const Shapes state = {
+      {"time", {}}, {"q", {robot_q}}, {"v", {robot_v}}, {"tree_q", {nq}}, {"tree_v", {nv}},
+  };
+  Shapes measures = {
       {"gjm_determinant", {m}},
       {"gjm_min_singular", {m}},
       {"base_position", {m, 3}},
@@ -62,10 +42,10 @@ std::vector<Column> coop_columns(const std::vector<std::pair<int, int>>& robots,
       {"robot_broken", {m}},
   };
   if (observes) {
-    shapes.push_back({"observer_wrench", {m, 6}});
-    shapes.push_back({"observed_wrench", {m, 6}});
+    measures.push_back({"observer_wrench", {m, 6}});
+    measures.push_back({"observed_wrench", {m, 6}});
   }
-  return columns_of(shapes);
+  return columns_of(joined(joined(state, task_channels(nv - 6)), measures));
 }
 
 /// The rotation matrix of the unit quaternion (x, y, z, w) at ``q[3:7]`` (pin.XYZQUATToSE3).
@@ -297,9 +277,7 @@ StepStatus CoopPeriod::step(double time, const TaskTarget& target,
   if (plant_->observes()) Eigen::Map<RowMajorMatrix>(observer, m, 6) = moved.estimates;
   q_ = std::move(moved.q);
   v_ = std::move(moved.v);
-  if (!q_.allFinite() || !v_.allFinite()) return StepStatus::non_finite;
-  if (v_.tail(joints_).cwiseAbs().maxCoeff() > diverged_rate_) return StepStatus::too_fast;
-  return StepStatus::running;
+  return status_of(q_, v_, diverged_rate_);
 }
 
 }  // namespace gjmctl

@@ -23,9 +23,42 @@ struct Column {
   std::vector<Eigen::Index> shape;
 };
 
+/// Channels as (name, shape) in row order.
+using Shapes = std::vector<std::pair<std::string, std::vector<Eigen::Index>>>;
+
+/// The channels every run records between its state and its model's measures
+/// (gjmctl.record.CHANNELS, ``theta_dot`` to ``center_of_mass``), for n joints.
+inline Shapes task_channels(Eigen::Index n) {
+  return {
+      {"theta_dot", {n}},
+      {"torque_command", {n}},
+      {"torque_applied", {n}},
+      {"rate_command", {n}},
+      {"target_position", {3}},
+      {"target_rotation", {3, 3}},
+      {"target_linear_velocity", {3}},
+      {"target_angular_velocity", {3}},
+      {"frame_position", {3}},
+      {"frame_rotation", {3, 3}},
+      {"frame_twist", {6}},
+      {"position_error", {3}},
+      {"orientation_error", {3}},
+      {"lyapunov", {}},
+      {"damping_margin", {}},
+      {"momentum_linear", {3}},
+      {"momentum_angular", {3}},
+      {"center_of_mass", {3}},
+  };
+}
+
+/// ``first``, then ``then``.
+inline Shapes joined(Shapes first, const Shapes& then) {
+  first.insert(first.end(), then.begin(), then.end());
+  return first;
+}
+
 /// The columns of channels given as (name, shape) in row order.
-inline std::vector<Column> columns_of(
-    const std::vector<std::pair<std::string, std::vector<Eigen::Index>>>& shapes) {
+inline std::vector<Column> columns_of(const Shapes& shapes) {
   std::vector<Column> columns;
   Eigen::Index offset = 0;
   for (const auto& [name, shape] : shapes) {

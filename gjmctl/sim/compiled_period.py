@@ -36,7 +36,8 @@ from gjmctl.native import compiled, controlled_frame, model_arrays
 from gjmctl.plant import TorquePlant, rk4_steps
 from gjmctl.record import Recorder
 from gjmctl.sim.coop_period import compiled_coop_stepper, coop_period_applies
-from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
+from gjmctl.sim.divergence import DIVERGED_RATE
+from gjmctl.sim.kernel_step import kernel_stepper
 from gjmctl.sim.servo_period import servo_period_applies
 from gjmctl.sim.system import RobotSystem
 
@@ -132,19 +133,4 @@ def compiled_stepper(
         period=period,
         diverged_rate=DIVERGED_RATE,
     )
-    kernel.set_state(setup.initial.q, setup.initial.v)
-    columns = kernel.columns
-    table = recorder.table(columns, kernel.width)
-    margin = next(offset for name, offset, _ in columns if name == "damping_margin")
-    target_at, step_of = setup.trajectory.target, kernel.step
-
-    def step_once(step: int) -> str | None:
-        t = step * period
-        rotation, position, linear, angular = target_at(t)
-        status = step_of(table[step], t, rotation, position, linear, angular, step < steps)
-        recorder.wrote(step + 1)
-        if status == 0:  # running
-            return None
-        return NON_FINITE if status == 1 else too_fast(float(table[step, margin]))
-
-    return step_once
+    return kernel_stepper(kernel, setup, recorder, steps)

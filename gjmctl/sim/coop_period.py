@@ -39,7 +39,8 @@ from gjmctl.coop.two_rate import CoopTwoRateConverter
 from gjmctl.native import compiled
 from gjmctl.plant import rk4_steps
 from gjmctl.record import Recorder
-from gjmctl.sim.divergence import DIVERGED_RATE, NON_FINITE, too_fast
+from gjmctl.sim.divergence import DIVERGED_RATE
+from gjmctl.sim.kernel_step import kernel_stepper
 from gjmctl.sim.system import CoopRobotsSystem
 
 
@@ -104,22 +105,15 @@ def coop_period_applies(setup: Any) -> bool:
 def compiled_coop_stepper(
     setup: Any, recorder: Recorder, steps: int
 ) -> Callable[[int], str | None] | None:
-    """The cooperative loop's step k as one compiled call, or ``None`` where it does not apply.
+    """The cooperative loop's step k on ``CoopPeriod``, ``None`` where it does not apply.
 
-    Args:
-        setup: The run's :class:`~gjmctl.sim.loop.Setup`.
-        recorder: The run's recorder, with room for ``steps + 1`` rows.
-        steps: The run's number of periods.
-
-    Returns:
-        ``step_once(k)``: writes row k, advances the plant to (k+1)T unless
-        k = ``steps``, and returns why the run diverged, or ``None``.
+    The step and its arguments are :func:`~gjmctl.sim.kernel_step.kernel_stepper`'s.
     """
     laws = coop_laws(setup)
     plant = None if laws is None else coop_plant(setup)
     if plant is None:
         return None
-    system, period = setup.system, setup.period
+    system = setup.system
     tree = system.system
     kernel = compiled.CoopPeriod(
         tree=tree.dynamics.kernel,
@@ -130,25 +124,17 @@ def compiled_coop_stepper(
         poi=tree.poi.to_se3().homogeneous,
         shares=np.array([np.diag(share) for share in system.shares]),
         plant=plant,
-        period=period,
+        period=setup.period,
         diverged_rate=DIVERGED_RATE,
     )
-    kernel.set_state(setup.initial.q, setup.initial.v)
-    columns = kernel.columns
-    table = recorder.table(columns, kernel.width)
-    margin = next(offset for name, offset, _ in columns if name == "damping_margin")
-    target_at, step_of = setup.trajectory.target, kernel.step
     robots = range(tree.count)
-    intact = [False] * tree.count
+    intact = ([False] * tree.count,)
 
-    def step_once(step: int) -> str | None:
-        t = step * period
-        rotation, position, linear, angular = target_at(t)
-        broken = [h in system.broken(t) for h in robots] if system.faults else intact
-        status = step_of(table[step], t, rotation, position, linear, angular, broken, step < steps)
-        recorder.wrote(step + 1)
-        if status == 0:  # running
-            return None
-        return NON_FINITE if status == 1 else too_fast(float(table[step, margin]))
+    def broken(t: float) -> tuple[list[bool]]:
+        """Which robots are broken (limp) at t."""
+        if not system.faults:
+            return intact
+        now = system.broken(t)
+        return ([h in now for h in robots],)
 
-    return step_once
+    return kernel_stepper(kernel, setup, recorder, steps, broken)
