@@ -11,6 +11,7 @@ setups, breakdowns, divergence, what is left to the Python step, and bad argumen
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
@@ -185,3 +186,13 @@ def test_bad_arguments_are_refused_by_the_compiled_period() -> None:
             [False],
             True,
         )
+
+
+@pytest.mark.parametrize("name", ["coop_tracking", "coop_velocity"])
+def test_a_pickled_cooperative_setup_runs_alike(name: str) -> None:
+    """A setup sent to another process (pickled) rebuilds its compiled parts and runs alike."""
+    setup = setup_of(name, **{"simulation.duration": 0.3})
+    copy = pickle.loads(pickle.dumps(setup))
+    assert coop_period_applies(copy)
+    assert copy.controllers[0] is not setup.controllers[0]
+    assert_records_agree(run(copy), run(setup))

@@ -31,7 +31,7 @@ exact statements about it.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -153,6 +153,10 @@ class DistributedLaw(Controller):
         if compiled is not None and type(law) in COMPILED_LAWS and damping == "gjm":
             self.kernel = compiled.TaskLaw(**law.kernel_arguments())
         self._last: tuple[RobotMeasurement, RobotOutput] | None = None
+
+    def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, int, TransposeLaw, Any, str]]:
+        """Pickled as its arguments: the compiled kernel and share pass are rebuilt."""
+        return DistributedLaw, (self.system, self.index, self.law, self.share, self.damping)
 
     def poi_pose(self, measurement: RobotMeasurement) -> FramePose:
         """Pose (A_E, p_E) of the point of interest from the measured object pose."""
