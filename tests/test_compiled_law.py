@@ -7,6 +7,8 @@ order of the law's few dozen operations: rounding, 1e-12 of the torque's size
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -55,6 +57,19 @@ def test_compiled_law_gives_the_python_laws_output(name: str) -> None:
                 mine, theirs = getattr(ours.error, part), getattr(expected.error, part)
                 np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-14)
             assert ours.lyapunov == pytest.approx(expected.lyapunov, rel=1e-12)
+
+
+def test_a_pickled_compiled_law_gives_the_same_torque() -> None:
+    """Pickled as its law, rebuilt where unpickled (a worker process): the same τ_d."""
+    robot = robot_named("sixdof")
+    fast = CompiledLaw(laws(robot)[1])
+    copy = pickle.loads(pickle.dumps(fast))
+    assert copy is not fast and type(copy.law) is TrackingLaw
+    target = next(targets(np.random.default_rng(4), robot, 2))
+    for _, state in random_states(robot, seed=6, count=3):
+        np.testing.assert_array_equal(
+            copy.torque(state.q, state.v, target), fast.torque(state.q, state.v, target)
+        )
 
 
 def test_bad_states_get_the_public_states_errors() -> None:

@@ -56,6 +56,10 @@ class CompiledLaw:
                 law=compiled.TaskLaw(**law.kernel_arguments()),
             )
 
+    def __reduce__(self) -> tuple[type, tuple[TransposeLaw]]:
+        """Pickled as its law: the compiled controller is rebuilt where it is unpickled."""
+        return CompiledLaw, (self.law,)
+
     def torque(self, q: np.ndarray, v: np.ndarray, target: Target) -> np.ndarray:
         """τ_d of the law at the measured ``q``, ``v`` (eq. (18), or (38) with its schedule).
 
