@@ -5,13 +5,15 @@ the loop's step (:func:`gjmctl.sim.loop._stepper` with
 :class:`~gjmctl.sim.system.CoopRobotsSystem`: the tree's measured state, every
 robot's measurement and law (18)/(38) with its Jʰ (46), μʰ(k), the record row,
 the plant to (k+1)T) calls the compiled module's pieces one after another with
-Python bookkeeping between them — about 450 µs a period for three robots, of
-which the compiled pieces take about 110. ``gjmctl._native.CoopPeriod``
+Python bookkeeping between them: ≈ 570 µs a period for the three robots of
+``coop_tracking``, of which the compiled pieces take ≈ 110 (≈ 980 µs and ≈ 300
+on velocity servos, ``coop_velocity``). ``gjmctl._native.CoopPeriod``
 (native/coop_period.cpp) takes the same pieces — the very objects the Python
 step calls: the tree's pass, the robot views, each law's share model and
 ``TaskLaw``, the plant's RK4 loop or servo period — in one call a period, and
 writes the row straight into the record's arrays
-(:meth:`gjmctl.record.Recorder.table`).
+(:meth:`gjmctl.record.Recorder.table`): ≈ 80 µs a period on ``coop_tracking``,
+≈ 300 µs on ``coop_velocity`` (docs/performance.md).
 
 It applies only where it computes exactly what the Python step computes
 (tests/test_coop_period.py compares whole records): a
