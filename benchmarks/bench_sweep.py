@@ -30,8 +30,8 @@ Run: ``python -m pytest benchmarks/bench_sweep.py --benchmark-only``.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
-import logging
 import statistics
 import tempfile
 import time
@@ -41,6 +41,7 @@ import pytest
 
 from gjmctl.sim import run_scenario
 from gjmctl.sweep import sweep
+from gjmctl.sweep.cluster import local_cluster
 
 TARGET_SPEEDUP = 1.8  # at least: 2 workers' throughput over 1 worker's
 #: None if the target is met, else the speedups measured (test_ratios is then an xfail).
@@ -83,26 +84,18 @@ def workspace():
 
 @pytest.fixture(scope="module")
 def clusters(workspace: Path):
-    """Scheduler address by worker count: warmed-up local clusters of 1 and 2 workers."""
-    from dask.distributed import Client, LocalCluster
+    """Scheduler address by worker count: warmed-up local clusters of 1 and 2 workers.
 
-    started = {}
-    try:
-        for workers in (1, 2):
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address="127.0.0.1:0",  # no fixed port, local only
-                silence_logs=logging.ERROR,
-            )
-            started[workers] = cluster
+    They are the sweep's own local cluster (:func:`gjmctl.sweep.cluster.local_cluster`).
+    """
+    from dask.distributed import Client
+
+    with contextlib.ExitStack() as clusters:
+        started = {workers: clusters.enter_context(local_cluster(workers)) for workers in (1, 2)}
+        for cluster in started.values():
             with Client(cluster) as client:  # warm-up: every worker imports gjmctl, runs once
                 client.run(run_scenario, str(workspace / "scenario.toml"), simulation__duration=0.5)
         yield {workers: cluster.scheduler_address for workers, cluster in started.items()}
-    finally:
-        for cluster in started.values():
-            cluster.close()
 
 
 def _run(workspace: Path, address: str, sets: dict[str, str] = SETS) -> int:

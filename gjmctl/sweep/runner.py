@@ -24,8 +24,9 @@ Failures and lost workers
 
 Where records are saved
     A worker that sees the sweep directory (a local cluster, or a shared file
-    system) saves its point's record and row there itself; otherwise the
-    record travels back and this process saves it.
+    system) saves its point's record and row there itself, and this process
+    reads the row file when the task ends: nothing travels back through Dask.
+    Otherwise the row and the record travel back and this process saves them.
 """
 
 from __future__ import annotations
@@ -34,13 +35,10 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import logging
 import math
-import os
 import time
 import uuid
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -50,6 +48,7 @@ from gjmctl.files import read_text
 from gjmctl.record import RunRecord
 from gjmctl.sim import run_scenario
 from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
+from gjmctl.sweep.cluster import client, cpu_count
 from gjmctl.sweep.metrics import SweepMetrics, metrics
 from gjmctl.sweep.table import FORMAT, SweepTable, jsonable, read_row, write_table, write_text
 from gjmctl.sweep.values import axis_values
@@ -305,74 +304,63 @@ def _run_pending(
     from tqdm import tqdm
 
     directory, session = where
-    folder = str(directory.resolve())
     done = len(rows)
     total = done + len(pending)
     failed = sum(row["status"] != "done" for row in rows.values())
-    workers = workers or max(1, min(_cpu_count(), len(pending)))
+    workers = workers or max(1, min(cpu_count(), len(pending)))
+    count = len(pending)
     with (
-        _client(workers, scheduler) as client,
+        client(workers, scheduler) as connected,
         tqdm(
             total=total, initial=done, desc=scenario.name, unit="point", disable=not progress
         ) as bar,
     ):
-        futures = {
-            client.submit(
-                run_point,
-                scenario,
-                point,
-                folder,
-                session,
-                key=f"gjmctl-point-{point.id}",
-                retries=retries,
-            ): point
-            for point in pending
-        }
+        tasks = connected.map(  # one graph for all points, not one submission each
+            run_point,
+            [scenario] * count,
+            pending,
+            [str(directory.resolve())] * count,
+            [session] * count,
+            key=[f"gjmctl-point-{point.id}" for point in pending],
+            retries=retries,
+        )
+        futures = dict(zip(tasks, pending, strict=True))
         for future in as_completed(futures):
             point = futures.pop(future)
-            try:
-                row, record, saved = future.result()
-            except Exception as exc:  # the cluster's, or a bug in a point: keep the row only
-                message = f"{type(exc).__name__}: {exc} (not saved: re-run the sweep to retry)"
-                nan = dict.fromkeys(SweepMetrics._fields, math.nan)
-                rows[point.id] = _row(point, "failed", message, nan, math.nan)
-            else:
-                if not saved:
-                    _save_point(directory, row, record)
-                rows[point.id] = row
+            rows[point.id] = finished_row(directory, point, future)
             failed += rows[point.id]["status"] != "done"
             bar.set_postfix(failed=failed, refresh=False)
             bar.update(1)
             future.release()
 
 
-@contextmanager
-def _client(workers: int, scheduler: str | None) -> Iterator[Any]:
-    from dask.distributed import Client, LocalCluster
+def finished_row(directory: Path, point: SweepPoint, future: Any) -> dict[str, Any]:
+    """The row of a point whose task has ended, its record saved in ``directory``.
 
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from exc
-        with client:
-            yield client
-        return
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address="127.0.0.1:0",  # no fixed port, local only
-            silence_logs=logging.ERROR,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        yield client
+    A worker that saved the point itself (:func:`run_point`) has written its row
+    file, which is read here instead of fetching the same row through the
+    scheduler. Otherwise the task's :class:`PointResult` is fetched and saved
+    here; a task that raised makes a ``"failed"`` row that leaves no row file
+    (the next run of the sweep retries the point).
 
+    Args:
+        directory: The sweep directory.
+        point: The task's point.
+        future: Its ended Dask future (``status`` and ``result()``).
 
-def _cpu_count() -> int:
+    Returns:
+        The point's row.
+    """
+    if future.status == "finished":
+        row = read_row(directory / "runs" / f"{point.id}.json")
+        if row is not None:
+            return row
     try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+        row, record, saved = future.result()
+    except Exception as exc:  # the cluster's, or a bug in a point: keep the row only
+        message = f"{type(exc).__name__}: {exc} (not saved: re-run the sweep to retry)"
+        nan = dict.fromkeys(SweepMetrics._fields, math.nan)
+        return _row(point, "failed", message, nan, math.nan)
+    if not saved:
+        _save_point(directory, row, record)
+    return row
