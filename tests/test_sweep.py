@@ -27,6 +27,8 @@ import pytest
 import gjmctl
 from gjmctl.__main__ import main
 from gjmctl.sweep import SweepError, expand, metrics, run_point, sweep
+from gjmctl.sweep.cluster import CLUSTER_CONFIG, local_cluster
+from gjmctl.sweep.runner import finished_row
 
 SHORT = """
 name = "short"
@@ -63,15 +65,7 @@ def scenario_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 @pytest.fixture(scope="module")
 def cluster():
-    from dask.distributed import LocalCluster
-
-    with LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address="127.0.0.1:0",  # no fixed port, local only
-        silence_logs=logging.ERROR,
-    ) as local:
+    with local_cluster(2) as local:  # the sweep's own local cluster
         yield local.scheduler_address
 
 
@@ -110,6 +104,68 @@ def test_eight_points_match_single_runs(scenario_files, tmp_path: Path) -> None:
     lines = (tmp_path / "results.csv").read_text().splitlines()
     assert len(lines) == 9
     assert lines[0].split(",")[:3] == ["id", "status", "controller.kL"]
+
+
+# --- rows back from the workers ---------------------------------------------------------------
+
+
+class _EndedTask:
+    """An ended Dask future: its ``status`` and its result or exception, counting fetches."""
+
+    def __init__(self, status: str, result: object = None) -> None:
+        self.status, self._result, self.fetches = status, result, 0
+
+    def result(self) -> object:
+        self.fetches += 1
+        if isinstance(self._result, BaseException):
+            raise self._result
+        return self._result
+
+
+def test_a_row_the_worker_saved_is_read_not_fetched(scenario_files, tmp_path: Path) -> None:
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    (point,) = expand(scenario, {"controller.kL": "5e4"})
+    (tmp_path / "sweep.json").write_text(json.dumps({"session": "mine"}))
+    saved = run_point(scenario, point, str(tmp_path), "mine")  # what the worker did
+    assert saved.saved and saved.record is None
+    task = _EndedTask("finished", saved)
+    row = finished_row(tmp_path, point, task)
+    assert task.fetches == 0
+    assert json.dumps(row) == json.dumps(saved.row)  # the same row, key order and floats
+
+
+def test_a_row_without_a_row_file_is_fetched_and_saved(scenario_files, tmp_path: Path) -> None:
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    (point,) = expand(scenario, {"controller.kL": "5e4"})
+    remote = run_point(scenario, point)  # a worker that does not see the folder
+    task = _EndedTask("finished", remote)
+    row = finished_row(tmp_path, point, task)
+    assert task.fetches == 1 and row == remote.row
+    assert json.loads((tmp_path / "runs" / f"{point.id}.json").read_text()) == row
+    loaded = gjmctl.load_run(tmp_path / row["record"])
+    for channel, values in remote.record.channels.items():
+        np.testing.assert_array_equal(loaded[channel], values, err_msg=channel)
+
+
+def test_a_task_that_raised_is_failed_without_a_row_file(scenario_files, tmp_path: Path) -> None:
+    scenario = gjmctl.load_scenario(scenario_files["short"])
+    (point,) = expand(scenario, {"controller.kL": "5e4"})
+    row = finished_row(tmp_path, point, _EndedTask("error", MemoryError("worker out of memory")))
+    assert row["status"] == "failed" and "MemoryError: worker out of memory" in row["message"]
+    assert math.isnan(row["final_position_error"]) and not (tmp_path / "runs").exists()
+
+
+def test_local_cluster_settings_reach_the_workers(cluster) -> None:
+    from dask.distributed import Client
+
+    def settings() -> dict[str, object]:
+        import dask
+
+        return {key: dask.config.get(key) for key in CLUSTER_CONFIG}
+
+    with Client(cluster) as client:
+        assert list(client.run(settings).values()) == [CLUSTER_CONFIG] * 2
+    assert settings() != CLUSTER_CONFIG  # set for the cluster only, not left in this process
 
 
 # --- resuming -----------------------------------------------------------------------------------
@@ -201,19 +257,10 @@ def test_gain_rejected_by_the_law_is_failed(scenario_files, cluster, tmp_path: P
 
 
 def test_killed_worker_loses_no_point(scenario_files, tmp_path: Path) -> None:
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     killed: dict[str, object] = {}
-    with (
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address="127.0.0.1:0",  # no fixed port, local only
-            silence_logs=logging.CRITICAL,
-        ) as local,
-        Client(local) as observer,
-    ):
+    with local_cluster(2, quiet=logging.CRITICAL) as local, Client(local) as observer:
         pids = observer.run(os.getpid)
 
         def kill_a_busy_worker() -> None:
