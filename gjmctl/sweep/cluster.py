@@ -16,10 +16,11 @@ from typing import Any
 
 from gjmctl.exceptions import SweepError
 
-#: Dask settings of a sweep's local cluster. Both are monitors, not scheduling: results and
-#: retries do not depend on them. With Dask's defaults a 2-worker cluster idles at ≈ 4 % of
-#: a core in this process and ≈ 3.5 % in each worker, time taken from the points when both
-#: cores run one (docs/performance.md, "Where a sweep's time goes").
+#: Dask settings of a sweep's local cluster. All are monitors, not scheduling: results and
+#: retries do not depend on them. An idle 2-worker cluster takes ≈ 4.7 % of a core in this
+#: process (scheduler, nannies) and ≈ 3.3 % in each worker with Dask's defaults, ≈ 1 % and
+#: ≈ 0.4 % with these: time taken from the points when both cores run one
+#: (docs/performance.md, "Where a sweep's time goes").
 CLUSTER_CONFIG: dict[str, Any] = {
     # The event-loop watchdog, which only warns when a loop was blocked for over 3 s, wakes
     # every loop (scheduler, nannies, client, each worker) 50 times a second; once suffices.
@@ -27,6 +28,11 @@ CLUSTER_CONFIG: dict[str, Any] = {
     # The workers' statistical profiler, which samples the running point's stack every
     # 10 ms for the dashboard's profile page, taking the GIL from the point each time.
     "distributed.worker.profile.enabled": False,
+    # The memory checks of the nannies and workers (spill, pause, terminate above the
+    # memory limit), every 100 ms: a point's memory does not grow that fast.
+    "distributed.worker.memory.monitor-interval": "1s",
+    # The CPU, memory and network samples for the dashboard's plots, every 500 ms.
+    "distributed.admin.system-monitor.interval": "2s",
 }
 
 
