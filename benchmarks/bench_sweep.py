@@ -10,11 +10,24 @@ speedup to 1.5–1.7×; 12 s restored 0.3 s points. The compiled control period
 (gjmctl.sim.compiled_period) made those 7× faster, 0.04 s, and the speedup
 1.5× again. Longer runs bring it back only so far, since each point's record
 (4.8 MB at 60 s) grows with its run: at 60 s (0.15 s a point) 1.73–1.86×, at
-120 s (0.27 s) 1.75–1.82×, on a quiet machine.)
+120 s (0.27 s) 1.75–1.82×, on a quiet machine.) The sweep now sends all points as one
+graph, reads the rows its workers saved from their row files instead of fetching them
+through the scheduler, and starts its local cluster with Dask's monitors at a batch job's
+pace (gjmctl.sweep.cluster): the client process (scheduler, nannies, client) burns
+0.12–0.19 s of CPU a sweep instead of 0.15–0.40 s, and an idle worker 0.2–0.6 % of a core
+instead of 3–4 %. What the ratio still loses is mostly not the sweep's: the same
+pure-Python loop takes 0.91–1.53 s of CPU on either of this VM's cores from one minute to
+the next (the host's other tenants), and the 1- and 2-worker rounds run at different
+times; the rest is the tail (one worker idles ≈ 74 ms at the end of 16 points) and ≈ 50 ms
+of serial start and finish (docs/performance.md, "Where a sweep's time goes").
+Measured so, ten runs alternated with ten of the code before: the speedup of the
+medians 1.58–2.08× (median of the runs 1.89×; ≥ 1.8× in five, one at 1.80×) against
+1.49–2.13× (median 1.72×, four) before.
+The clusters are the sweep's own local cluster (gjmctl.sweep.cluster.local_cluster).
 Each cluster is started and warmed up (every worker has imported
 gjmctl and run a point) before it is timed, so the times are those of the
-sweep itself: submitting, simulating, sending records back, saving records
-and the table. Every round writes to a fresh directory (a re-used one would
+sweep itself: submitting, simulating, saving records and rows, and the
+table. Every round writes to a fresh directory (a re-used one would
 be resumed, i.e. skipped).
 
 The last test, :func:`test_ratios`, prints the throughput ratio (2 workers /
@@ -45,7 +58,10 @@ from gjmctl.sweep.cluster import local_cluster
 
 TARGET_SPEEDUP = 1.8  # at least: 2 workers' throughput over 1 worker's
 #: None if the target is met, else the speedups measured (test_ratios is then an xfail).
-MISSED: str | None = "1.72-1.86x since the compiled control period (docstring)"
+MISSED: str | None = (
+    "1.58-2.08x over ten runs (median 1.89x; 1.49-2.13x, median 1.72x, before the sweep's own "
+    "fixes): met in the median, not in every run; the host's core speed drifts (docstring)"
+)
 POINTS = 16
 ROUNDS = 5
 SCENARIO = """

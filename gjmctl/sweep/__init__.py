@@ -12,6 +12,8 @@ One module per concern:
 * :mod:`gjmctl.sweep.metrics` — the headline numbers of a point's record;
 * :mod:`gjmctl.sweep.runner` — points and their ids, one point on a worker,
   the Dask orchestration, resuming and failures;
+* :mod:`gjmctl.sweep.cluster` — the Dask cluster a sweep runs on (a local one
+  of process workers with its settings, or an existing scheduler);
 * :mod:`gjmctl.sweep.table` — the results table (also as a pandas DataFrame)
   and the files of a sweep folder.
 """
