@@ -2,8 +2,9 @@
 
 A sweep's local cluster is Dask's ``LocalCluster`` of process workers with one
 thread each (the Pinocchio bindings hold the GIL, so threads would not run
-points side by side), its dashboard on a free local port, and two monitors a
-batch of simulations has no use for turned down (:data:`CLUSTER_CONFIG`).
+points side by side), its dashboard on a free local port, and Dask's monitors
+slowed to a batch job's pace (:data:`CLUSTER_CONFIG`): the dashboard then has no
+profile page and its resource plots sample every 2 s.
 """
 
 from __future__ import annotations
