@@ -22,7 +22,13 @@ times; the rest is the tail (one worker idles ≈ 74 ms at the end of 16 points)
 of serial start and finish (docs/performance.md, "Where a sweep's time goes").
 Measured so, ten runs alternated with ten of the code before: the speedup of the
 medians 1.58–2.08× (median of the runs 1.89×; ≥ 1.8× in five, one at 1.80×) against
-1.49–2.13× (median 1.72×, four) before.
+1.49–2.13× (median 1.72×, four) before. In interleaved pairs (below) on a quiet machine
+(load 0.6): 1.45–1.94×, median 1.74×. Two processes that each run a pure-Python loop or a
+simulation take 0.97–1.27× their time alone when they run at once on this VM's two cores
+(the host's other tenants), so even perfect overlap would not give 2×; and the sweep's
+own serial parts — ≈ 50 ms of start and finish, the ≈ 74 ms tail, the client process's
+0.12–0.19 s of CPU taken from the workers' cores — cost ≈ 0.2 s of the 2-worker sweep's
+≈ 1.5 s, which alone holds the ratio near 1.8×.
 The clusters are the sweep's own local cluster (gjmctl.sweep.cluster.local_cluster).
 Each cluster is started and warmed up (every worker has imported
 gjmctl and run a point) before it is timed, so the times are those of the
@@ -30,13 +36,14 @@ sweep itself: submitting, simulating, saving records and rows, and the
 table. Every round writes to a fresh directory (a re-used one would
 be resumed, i.e. skipped).
 
-The last test, :func:`test_ratios`, prints the throughput ratio (2 workers /
-1 worker, target ≥ 1.8× on a 2-core machine) from the medians pytest-benchmark
-measured in this same run, and asserts the target. It also prints the ratio
-of the best rounds and a cross-check from interleaved rounds (1, 2, 1, 2),
-less exposed to the machine's load drifting between one benchmark and the
-next. On a machine shared with other jobs the ratio falls with their load:
-two workers need both cores.
+The last test, :func:`test_ratios`, measures the throughput ratio (2 workers /
+1 worker, target ≥ 1.8× on a 2-core machine) as the brief for every speed ratio asks:
+in interleaved rounds of the same run. It times :data:`PAIRS` pairs of sweeps back to
+back — 1 worker then 2, then 2 then 1, and so on — and asserts the median of the pairs'
+ratios. A pair takes ≈ 4.5 s, so the host's drifting core speed (above: minutes) moves
+both of its sweeps alike, where the two pytest-benchmark groups, timed one after the
+other, see it as a change of ratio (their medians are printed too). On a machine shared
+with other jobs the ratio falls with their load: two workers need both cores.
 
 Run: ``python -m pytest benchmarks/bench_sweep.py --benchmark-only``.
 """
@@ -59,11 +66,13 @@ from gjmctl.sweep.cluster import local_cluster
 TARGET_SPEEDUP = 1.8  # at least: 2 workers' throughput over 1 worker's
 #: None if the target is met, else the speedups measured (test_ratios is then an xfail).
 MISSED: str | None = (
-    "1.58-2.08x over ten runs (median 1.89x; 1.49-2.13x, median 1.72x, before the sweep's own "
-    "fixes): met in the median, not in every run; the host's core speed drifts (docstring)"
+    "interleaved pairs: median 1.74x (pairs 1.45-1.94x) on a quiet machine; 1.58-2.08x over ten "
+    "runs of the group medians: the sweep's tail, serial start and client CPU cap it near 1.8x "
+    "and two busy processes run 0-27 % slower each on this VM (docstring)"
 )
 POINTS = 16
 ROUNDS = 5
+PAIRS = 6  # interleaved pairs of sweeps whose median ratio is asserted
 SCENARIO = """
 name = "bench_sweep"
 [robot]
@@ -142,14 +151,17 @@ def _seconds(fixture: object, statistic: str = "median") -> float | None:
     return None if stats is None else getattr(stats.stats, statistic)
 
 
-def _interleaved_medians(workspace: Path, clusters: dict[int, str], rounds: int = 2):
-    samples: dict[int, list[float]] = {1: [], 2: []}
-    for _ in range(rounds):
-        for workers, address in clusters.items():
+def _pair_ratios(workspace: Path, clusters: dict[int, str], pairs: int) -> list[float]:
+    """t(1 worker) / t(2 workers) of ``pairs`` sweeps timed back to back, order alternated."""
+    ratios = []
+    for pair in range(pairs):
+        times = {}
+        for workers in (1, 2) if pair % 2 == 0 else (2, 1):
             started = time.perf_counter()
-            _run(workspace, address)
-            samples[workers].append(time.perf_counter() - started)
-    return {workers: statistics.median(values) for workers, values in samples.items()}
+            _run(workspace, clusters[workers])
+            times[workers] = time.perf_counter() - started
+        ratios.append(times[1] / times[2])
+    return ratios
 
 
 def _report(title: str, medians: dict[int, float]) -> str:
@@ -163,28 +175,24 @@ def _report(title: str, medians: dict[int, float]) -> str:
 
 
 @pytest.mark.xfail(MISSED is not None, reason=f"missed: {MISSED}", strict=False)
-@pytest.mark.benchmark(group="zz speedup cross-check (interleaved rounds, once)")
+@pytest.mark.benchmark(group="zz speedup: interleaved pairs of sweeps")
 def test_ratios(benchmark, workspace: Path, clusters: dict[int, str], capsys) -> None:
     """Print and check the 2-worker speedup of this run (run last: the module's final test).
 
-    The ``benchmark`` fixture is what makes ``--benchmark-only`` run this test;
-    it times the interleaved cross-check once, which is shown in its own group.
+    The ``benchmark`` fixture is what makes ``--benchmark-only`` run this test; it times
+    the interleaved pairs once, shown in their own group.
     """
     check_sweep(workspace, clusters[2])
-    cross_check = benchmark.pedantic(
-        _interleaved_medians, args=(workspace, clusters), rounds=1, iterations=1
+    ratios = benchmark.pedantic(
+        _pair_ratios, args=(workspace, clusters, PAIRS), rounds=1, iterations=1
     )
+    speedup = statistics.median(ratios)
+    benchmark.extra_info["pair_ratios"] = ratios
     medians = {workers: _seconds(RESULTS.get(workers)) for workers in (1, 2)}
-    fastest = {workers: _seconds(RESULTS.get(workers), "min") for workers in (1, 2)}
     with capsys.disabled():
-        print()
-        print(_report("cross-check, interleaved rounds (medians):", cross_check))
-        if None in medians.values():
-            print("pytest-benchmark medians: not all benchmarks ran in this session")
-        else:
-            print(_report("pytest-benchmark medians (primary):", medians))
-            print(_report("pytest-benchmark best rounds (other load only adds time):", fastest))
-    if None in medians.values():
-        pytest.skip("the ratio needs both benchmarks of this module timed in the same run")
-    speedup = medians[1] / medians[2]
+        listed = ", ".join(f"{ratio:.2f}" for ratio in ratios)
+        print(f"\ninterleaved pairs (primary): speedups {listed}")
+        print(f"  median {speedup:.2f}x (target >= {TARGET_SPEEDUP:g}x)")
+        if None not in medians.values():
+            print(_report("pytest-benchmark medians, one group after the other:", medians))
     assert speedup >= TARGET_SPEEDUP, f"2 workers only {speedup:.2f}x the throughput of 1"
