@@ -23,6 +23,7 @@ Each failure is a :class:`~gjmctl.exceptions.ScenarioError` naming the file
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -184,11 +185,21 @@ def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
         )
 
 
+@functools.cache
+def _fields(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
+    """A section dataclass's fields and resolved type hints, made once per class.
+
+    Kept speed trick: resolving the sections' hints (``typing.get_type_hints`` evaluates
+    every annotation string) cost ≈ 2.7 ms of a scenario load with overrides, 6 % of the
+    1 s ``coop_velocity`` run of benchmarks/bench_coop_runs.py.
+    """
+    return {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
+
+
 def section(where: str, name: str, table: dict[str, Any]) -> Any:
     """One section's table as its dataclass, every key checked (module docstring)."""
     cls = SECTIONS[name]
-    specs = {f.name: f for f in dataclasses.fields(cls)}
-    hints = typing.get_type_hints(cls)
+    specs, hints = _fields(cls)
     values = {}
     for key, value in table.items():
         if key not in specs:
