@@ -66,9 +66,9 @@ from gjmctl.sweep.cluster import local_cluster
 TARGET_SPEEDUP = 1.8  # at least: 2 workers' throughput over 1 worker's
 #: None if the target is met, else the speedups measured (test_ratios is then an xfail).
 MISSED: str | None = (
-    "interleaved pairs: median 1.74x (pairs 1.45-1.94x) on a quiet machine; 1.58-2.08x over ten "
-    "runs of the group medians: the sweep's tail, serial start and client CPU cap it near 1.8x "
-    "and two busy processes run 0-27 % slower each on this VM (docstring)"
+    "median of the interleaved pairs 1.74x, 1.82x, 1.80x in three runs (pairs 1.45-1.99x); "
+    "the sweep's tail, serial start and client CPU cap it near 1.8x and two busy processes "
+    "run 0-27 % slower each on this VM (docstring)"
 )
 POINTS = 16
 ROUNDS = 5
