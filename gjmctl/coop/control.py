@@ -149,7 +149,8 @@ class DistributedLaw(Controller):
         """Robot h's compiled :class:`~gjmctl.coop.share_pass.SharePass`, ``None`` without it."""
         self.kernel = None
         """The law's arithmetic compiled (``gjmctl._native.TaskLaw``) where it is law (18)/(38)
-        itself damping Jʰθ̇ʰ; ``None`` otherwise (the Python law, its reference)."""
+        itself damping Jʰθ̇ʰ; ``None`` otherwise (the Python law, its reference). It holds
+        the law's gains as they are here: after changing them, make a new DistributedLaw."""
         if compiled is not None and type(law) in COMPILED_LAWS and damping == "gjm":
             self.kernel = compiled.TaskLaw(**law.kernel_arguments())
         self._last: tuple[RobotMeasurement, RobotOutput] | None = None
