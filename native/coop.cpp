@@ -187,10 +187,15 @@ ShareQuantities ShareModel::share_model(const Matrix3Ref& rotation_in,
 struct CoopServoRK4::Tree {
   explicit Tree(const ModelArrays& arrays) : data(build(model, arrays)), n(model.nv - 6) {}
 
-  /// The root rows of M at q: M_rr (symmetric) and M_rj.
+  /// The root rows of M at q: M_rr (symmetric) and M_rj. Kept speed trick: the CRBA is
+  /// skipped at the configuration of the last call (bit for bit the same q, so the same M),
+  /// which the next T1 starts from: two CRBAs of six a T1, 17–30 µs of a ``coop_velocity``
+  /// period's ≈ 300 (interleaved runs, servo period 197–201 µs against 215–263).
   void root_rows(const VectorXd& q) {
+    if (last_q.size() == q.size() && last_q == q) return;
     pinocchio::crba(model, data, VectorRef(q), pinocchio::Convention::WORLD);
     rr = data.M.topLeftCorner<6, 6>().selfadjointView<Eigen::Upper>();
+    last_q = q;
   }
 
   /// ν_r = M_rr⁻¹ (h_loc − M_rj θ̇), h_loc = [Rᵀ P; Rᵀ (L − r_0 × P)].
@@ -219,6 +224,7 @@ struct CoopServoRK4::Tree {
   pinocchio::Data data;
   Eigen::Index n;
   Eigen::Matrix<double, 6, 6> rr;
+  VectorXd last_q;  ///< where data.M and rr were computed (empty: nowhere yet)
 };
 
 CoopServoRK4::CoopServoRK4(const ModelArrays& tree) : tree_(std::make_unique<Tree>(tree)) {}

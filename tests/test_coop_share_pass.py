@@ -120,6 +120,21 @@ def test_the_compiled_servo_loop_is_the_python_one(moving, wrench):
         close(actual, expected)
 
 
+def test_the_servo_loops_kept_mass_matrix_changes_nothing(moving):
+    """Chained T1 steps reuse the CRBA at the configuration they start from: bit for bit the
+    same as a fresh loop (which has nothing to reuse) at every step."""
+    model = moving.system.model
+    chained = coop_servo_loop(model)
+    q, v = moving.q, moving.v
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        rates = v[6:] + rng.normal(scale=0.05, size=v.size - 6)  # a new command each T1
+        fresh = coop_servo_loop(model).advance(q, v, rates, WRENCH, 0.001, 1)
+        q, v = chained.advance(q, v, rates, WRENCH, 0.001, 1)
+        np.testing.assert_array_equal(q, fresh[0])
+        np.testing.assert_array_equal(v, fresh[1])
+
+
 def test_the_compiled_servo_period_is_the_python_rounds():
     """Three periods of coop_velocity (with an object wrench) by both routes, same states."""
     setups = [build(load_scenario("coop_velocity")) for _ in range(2)]
