@@ -36,7 +36,7 @@ import numpy as np
 
 from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
-from gjmctl.coop.servo_period import compiled_servo_period
+from gjmctl.coop.servo_period import CompiledServoPeriod
 from gjmctl.coop.two_rate import CoopTwoRateConverter
 from gjmctl.native import compiled
 from gjmctl.plant import rk4_steps
@@ -74,34 +74,41 @@ def coop_laws(setup: Any) -> list[DistributedLaw] | None:
     return controllers
 
 
+def coop_plant_applies(setup: Any) -> bool:
+    """Whether ``gjmctl._native.CoopPeriod`` can drive the setup's plant (module doc).
+
+    The system's own tree, no dense output, no digital effect; the held-torque plant with
+    its compiled RK4 loop and no lock (a lock is an impulse, then a constrained plant,
+    :mod:`gjmctl.coop.plant`), or the cooperative velocity-servo plant without faults
+    (whose converters :func:`coop_laws` has checked).
+    """
+    plant, tree, faults = setup.plant, setup.system.system, setup.system.faults
+    if setup.dense_samples or not setup.digital.ideal or plant.system is not tree:
+        return False
+    if setup.rate_period is None:
+        held = type(plant) is CoopTorquePlant and isinstance(plant._loop, compiled.HeldTorqueRK4)
+        return held and all(fault.mode == "limp" for fault in faults)
+    return type(plant) is CoopVelocityServoPlant and not faults
+
+
 def coop_plant(setup: Any) -> Any:
-    """The setup's plant as ``gjmctl._native.CoopPeriod`` drives it, ``None`` where it cannot.
+    """The setup's plant as ``gjmctl._native.CoopPeriod`` drives it (:func:`coop_plant_applies`).
 
     The held-torque plant's compiled RK4 loop (``CoopHeldTorque``), or the velocity servos'
     compiled period with the converters' observers as they are at the start
     (``CoopServoTwoRate``).
     """
-    plant, tree = setup.plant, setup.system.system
-    if setup.dense_samples or not setup.digital.ideal or plant.system is not tree:
-        return None
-    faults = setup.system.faults
+    plant = setup.plant
     if setup.rate_period is None:
-        held = type(plant) is CoopTorquePlant and isinstance(plant._loop, compiled.HeldTorqueRK4)
-        if not held or any(fault.mode != "limp" for fault in faults):
-            return None  # a lock is an impulse, then a constrained plant (gjmctl.coop.plant)
         steps = rk4_steps(setup.period, plant.max_step)
         return compiled.CoopHeldTorque(plant._loop, step=setup.period / steps, steps=steps)
-    if type(plant) is not CoopVelocityServoPlant or faults:
-        return None
-    servos = compiled_servo_period(setup.controllers, plant, setup.rate_period)
-    if servos is None:
-        return None
+    servos = CompiledServoPeriod(setup.controllers, plant, setup.rate_period)
     return compiled.CoopServoTwoRate(servos.kernel, servos.observer_states(), plant.object_wrench)
 
 
 def coop_period_applies(setup: Any) -> bool:
     """Whether ``setup`` runs on the compiled cooperative period (module doc)."""
-    return coop_laws(setup) is not None and coop_plant(setup) is not None
+    return coop_laws(setup) is not None and coop_plant_applies(setup)
 
 
 def compiled_coop_stepper(
@@ -111,11 +118,9 @@ def compiled_coop_stepper(
 
     The step and its arguments are :func:`~gjmctl.sim.kernel_step.kernel_stepper`'s.
     """
-    laws = coop_laws(setup)
-    plant = None if laws is None else coop_plant(setup)
-    if plant is None:
+    if not coop_period_applies(setup):
         return None
-    system = setup.system
+    laws, plant, system = coop_laws(setup), coop_plant(setup), setup.system
     tree = system.system
     kernel = compiled.CoopPeriod(
         tree=tree.dynamics.kernel,
