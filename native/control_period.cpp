@@ -35,6 +35,34 @@ constexpr double quaternion_tolerance = 1e-9;
 /// Joint rates [rad/s] above which the kinetic energy must be finite (gjmctl.checks).
 constexpr double rate_checked = 1e3;
 
+Eigen::Matrix3d attitude(const VectorXd& q) {
+  return Eigen::Quaterniond(q(6), q(3), q(4), q(5)).toRotationMatrix();
+}
+
+void write_task_channels(RowWriter& write, const VectorXd& theta_dot, const VectorXd& torque,
+                         const TaskTarget& target, const PeriodQuantities& state,
+                         const PoseErrors& errors, double lyapunov, double margin) {
+  write.matrix(theta_dot);
+  write.matrix(torque);
+  // Only the plant knows the rest of the row's commands: the last instant holds nothing,
+  // a torque plant gives no rate and servos no applied torque.
+  write.fill(2 * torque.size(), std::numeric_limits<double>::quiet_NaN());
+  write.matrix(target.position);
+  write.matrix(target.rotation);
+  write.matrix(target.linear_velocity);
+  write.matrix(target.angular_velocity);
+  write.matrix(state.frame_position);
+  write.matrix(state.frame_rotation);
+  write.matrix(state.frame_twist);
+  write.matrix(errors.position_error);
+  write.matrix(errors.orientation_error);
+  write.scalar(lyapunov);
+  write.scalar(margin);
+  write.matrix(state.momentum_linear);
+  write.matrix(state.momentum_angular);
+  write.matrix(state.center_of_mass);
+}
+
 StepStatus status_of(const VectorXd& q, const VectorXd& v, double diverged_rate) {
   if (!q.allFinite() || !v.allFinite()) return StepStatus::non_finite;
   if (v.tail(v.size() - 6).cwiseAbs().maxCoeff() > diverged_rate) return StepStatus::too_fast;
@@ -131,42 +159,21 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   const double margin = controller_.margin(state, period_);
 
   RowWriter write(row.data());
-  const double none = std::numeric_limits<double>::quiet_NaN();
   write.scalar(time);
   write.matrix(q_);
   write.matrix(v_);
-  write.matrix(v_.tail(n));
-  write.matrix(out.torque);
-  // Only the plant knows the rest of the row's commands: they are written after it.
-  double* const applied = row.data() + applied_offset_;
-  double* const rates = row.data() + rate_offset_;
-  write.fill(2 * n, none);  // the last instant holds nothing, and a torque plant no rate
-  write.matrix(target.position);
-  write.matrix(target.rotation);
-  write.matrix(target.linear_velocity);
-  write.matrix(target.angular_velocity);
-  write.matrix(state.frame_position);
-  write.matrix(state.frame_rotation);
-  write.matrix(state.frame_twist);
-  write.matrix(out.position_error);
-  write.matrix(out.orientation_error);
-  write.scalar(out.lyapunov);
-  write.scalar(margin);
-  write.matrix(state.momentum_linear);
-  write.matrix(state.momentum_angular);
-  write.matrix(state.center_of_mass);
+  write_task_channels(write, v_.tail(n), out.torque, target, state, out, out.lyapunov, margin);
   write.scalar(state.determinant);
   write.scalar(state.singular_values(state.singular_values.size() - 1));
   write.matrix(q_.head<3>());
-  // The base quaternion (x, y, z, w) of q as its rotation matrix.
-  write.matrix(Eigen::Quaterniond(q_(6), q_(3), q_(4), q_(5)).toRotationMatrix());
+  write.matrix(attitude(q_));  // the base's
 
   if (!advance) return StepStatus::running;
   PlantPeriod moved = plant_->advance(q_, v_, state, out.torque);
   if (plant_->holds_torque()) {  // held over [kT, (k+1)T)
-    Eigen::Map<VectorXd>(applied, n) = out.torque;
+    Eigen::Map<VectorXd>(row.data() + applied_offset_, n) = out.torque;
   } else {  // the servos received rate commands, the first recorded
-    Eigen::Map<VectorXd>(rates, n) = moved.first_rate;
+    Eigen::Map<VectorXd>(row.data() + rate_offset_, n) = moved.first_rate;
   }
   q_ = std::move(moved.q);
   v_ = std::move(moved.v);

@@ -32,6 +32,17 @@ enum class StepStatus : int {
   too_fast = 2,    ///< some |θ̇_i| at (k+1)T exceeds the divergence rate
 };
 
+/// The rotation matrix of the unit quaternion (x, y, z, w) at ``q[3:7]`` (pin.XYZQUATToSE3).
+Eigen::Matrix3d attitude(const VectorXd& q);
+
+/// Writes the channels of task_channels() in their order: θ̇ and τ_d(k); the plant's
+/// commands (``torque_applied``, ``rate_command``) as NaN, for the plant to fill in; the
+/// target; the controlled frame's pose and twist, its momentum and CoM (``state``); its
+/// pose errors; W(k) and μ(k).
+void write_task_channels(RowWriter& write, const VectorXd& theta_dot, const VectorXd& torque,
+                         const TaskTarget& target, const PeriodQuantities& state,
+                         const PoseErrors& errors, double lyapunov, double margin);
+
 /// How the plant's state (q, v) at (k+1)T ends step k: joint rates v[6:] above
 /// ``diverged_rate`` [rad/s] or a non-finite value end the run (gjmctl.sim.divergence).
 StepStatus status_of(const VectorXd& q, const VectorXd& v, double diverged_rate);

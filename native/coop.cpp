@@ -331,18 +331,28 @@ CoopServoPeriod::CoopServoPeriod(const ModelArrays& tree, const std::vector<Mode
 
 CoopServoPeriod::~CoopServoPeriod() = default;
 
-ShareQuantities CoopServoPeriod::measured_model(std::size_t h, const VectorXd& q,
-                                                const VectorXd& v,
-                                                const Eigen::Matrix3d& rotation,
-                                                const Vector6d& twist) {
-  const std::vector<int>& index = v_indices_[h];
-  const Eigen::Index n = static_cast<Eigen::Index>(index.size());
+ObjectMotion object_motion(const VectorXd& q, const VectorXd& v) {
+  ObjectMotion out;
+  out.rotation = Eigen::Quaterniond(q.segment<4>(3)).toRotationMatrix();
+  out.twist << out.rotation * v.head<3>(), out.rotation * v.segment<3>(3);
+  return out;
+}
+
+std::pair<VectorXd, VectorXd> robot_joints(const std::vector<int>& v_indices,
+                                           const VectorRef& q, const VectorRef& v) {
+  const Eigen::Index n = static_cast<Eigen::Index>(v_indices.size());
   VectorXd theta(n), theta_dot(n);
   for (Eigen::Index i = 0; i < n; ++i) {
-    theta[i] = q[index[i] + 1];
-    theta_dot[i] = v[index[i]];
+    theta[i] = q[v_indices[i] + 1];
+    theta_dot[i] = v[v_indices[i]];
   }
-  return models_[h]->share_model(rotation, q.head<3>(), twist, theta, theta_dot);
+  return {std::move(theta), std::move(theta_dot)};
+}
+
+ShareQuantities CoopServoPeriod::measured_model(std::size_t h, const VectorXd& q,
+                                                const VectorXd& v, const ObjectMotion& object) {
+  const auto [theta, theta_dot] = robot_joints(v_indices_[h], q, v);
+  return models_[h]->share_model(object.rotation, q.head<3>(), object.twist, theta, theta_dot);
 }
 
 void CoopServoPeriod::update(std::size_t h, const ShareQuantities& model,
@@ -359,27 +369,16 @@ void CoopServoPeriod::update(std::size_t h, const ShareQuantities& model,
   observer.estimate = decay_ * observer.estimate + (1.0 - decay_) * mismatch.cwiseProduct(mask_);
 }
 
-namespace {
-
-/// The object's attitude R and twist ξ_0 = [R v_loc; R ω_loc] at the tree's (q, v) (A4).
-std::pair<Eigen::Matrix3d, Vector6d> object_motion(const VectorXd& q, const VectorXd& v) {
-  const Eigen::Matrix3d rotation = Eigen::Quaterniond(q.segment<4>(3)).toRotationMatrix();
-  Vector6d twist;
-  twist << rotation * v.head<3>(), rotation * v.segment<3>(3);
-  return {rotation, twist};
-}
-
-}  // namespace
 
 MatrixXd CoopServoPeriod::observe(const VectorRef& q_in, const VectorRef& v_in,
                                   std::vector<ObserverState>& observers) {
   const std::size_t count = models_.size();
   if (observers.size() != count) throw std::invalid_argument("need one observer per robot");
   const VectorXd q = q_in, v = v_in;
-  const auto [rotation, twist] = object_motion(q, v);
+  const ObjectMotion object = object_motion(q, v);
   MatrixXd estimates(count, 6);
   for (std::size_t h = 0; h < count; ++h) {
-    ShareQuantities model = measured_model(h, q, v, rotation, twist);
+    ShareQuantities model = measured_model(h, q, v, object);
     update(h, model, observers[h]);
     estimates.row(static_cast<Eigen::Index>(h)) = observers[h].estimate.transpose();
     observers[h].last = std::move(model);
@@ -400,13 +399,13 @@ std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> CoopServoPeriod::run(
   std::vector<MatrixXd> inverses(count);
   for (int k1 = 0; k1 < substeps_; ++k1) {
     // Every robot's measurement at this T1 instant: the object (A4) and its own joints.
-    const auto [rotation, twist] = object_motion(q, v);
+    const ObjectMotion object = object_motion(q, v);
     Eigen::Index offset = 0;
     for (std::size_t h = 0; h < count; ++h) {
       const std::vector<int>& index = v_indices_[h];
       const Eigen::Index n = static_cast<Eigen::Index>(index.size());
       check_size("torque", torques[h].size(), n);
-      ShareQuantities model = measured_model(h, q, v, rotation, twist);
+      ShareQuantities model = measured_model(h, q, v, object);
       // H(k) is held over the period: inverted at kT (TwoRateConverter.command).
       if (k1 == 0) inverses[h] = model.inertia.inverse();
       // (50) on the model residual over the last T1 (ShareObserver.observe).
@@ -490,10 +489,9 @@ std::tuple<std::vector<VectorXd>, std::vector<VectorXd>, MatrixXd> RobotViews::a
     qs[h].head<3>() = root.translation();
     qs[h].segment<4>(3) = Eigen::Quaterniond(root.rotation()).coeffs();
     vs[h].head<6>() = twist.toVector();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      qs[h][7 + i] = q[index[i] + 1];
-      vs[h][6 + i] = v[index[i]];
-    }
+    const auto [theta, theta_dot] = robot_joints(index, q, v);
+    qs[h].tail(n) = theta;
+    vs[h].tail(n) = theta_dot;
     // Its momentum about the origin: Σ_i oMi (I_i v_i) over its own bodies.
     const pinocchio::Model& model = m.robots[h];
     pinocchio::Data& data = m.datas[h];

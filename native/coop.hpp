@@ -32,6 +32,20 @@ using Matrix3Ref = Eigen::Ref<const Eigen::Matrix3d>;
 using Vector3Ref = Eigen::Ref<const Eigen::Vector3d>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
+/// The object's motion as every robot measures it (A4), from the tree's (q, v).
+struct ObjectMotion {
+  Eigen::Matrix3d rotation;  ///< R, the object's attitude (the root's quaternion q[3:7])
+  Vector6d twist;            ///< ξ_0 = [R v_loc; R ω_loc], world axes [m/s, rad/s]
+};
+
+/// R and ξ_0 at the tree's (q, v).
+ObjectMotion object_motion(const VectorXd& q, const VectorXd& v);
+
+/// Robot h's joint angles θʰ and rates θ̇ʰ, in its own order, from the tree's (q, v):
+/// θ̇ʰ_i = v[v_indices_i] and θʰ_i = q[v_indices_i + 1] (revolute joints after the root).
+std::pair<VectorXd, VectorXd> robot_joints(const std::vector<int>& v_indices,
+                                           const VectorRef& q, const VectorRef& v);
+
 /// Robot h's distributed GJM and reduced inertia at one measurement
 /// (gjmctl.coop.distributed.DistributedGjm and DistributedLaw.reduced_inertia).
 struct DistributedQuantities {
@@ -155,7 +169,7 @@ class CoopServoPeriod {
   /// Robot h's share model (47) at the tree's (q, v): its measurement of the object
   /// (attitude R, twist ξ_0) and of its own joints.
   ShareQuantities measured_model(std::size_t h, const VectorXd& q, const VectorXd& v,
-                                 const Eigen::Matrix3d& rotation, const Vector6d& twist);
+                                 const ObjectMotion& object);
   /// (50) on robot h's model residual over the last T1, from ``model`` at this instant
   /// (ShareObserver.observe); nothing before the first stored model.
   void update(std::size_t h, const ShareQuantities& model, ObserverState& observer) const;

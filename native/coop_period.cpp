@@ -48,11 +48,6 @@ std::vector<Column> coop_columns(const std::vector<std::pair<int, int>>& robots,
   return columns_of(joined(joined(state, task_channels(nv - 6)), measures));
 }
 
-/// The rotation matrix of the unit quaternion (x, y, z, w) at ``q[3:7]`` (pin.XYZQUATToSE3).
-Eigen::Matrix3d attitude(const VectorXd& q) {
-  return Eigen::Quaterniond(q(6), q(3), q(4), q(5)).toRotationMatrix();
-}
-
 /// The largest value that is not NaN, NaN if all are (gjmctl.record.peak).
 double peak(const VectorXd& values) {
   double out = std::numeric_limits<double>::quiet_NaN();
@@ -106,8 +101,7 @@ CoopPeriod::CoopPeriod(std::shared_ptr<PeriodDynamics> tree, std::shared_ptr<Rob
       shares_(shares),
       plant_(std::move(plant)),
       period_(period),
-      diverged_rate_(diverged_rate),
-      joints_(0) {
+      diverged_rate_(diverged_rate) {
   if (!tree_ || !views_ || !plant_) {
     throw std::invalid_argument("the cooperative period needs the tree's pass, views and plant");
   }
@@ -118,6 +112,7 @@ CoopPeriod::CoopPeriod(std::shared_ptr<PeriodDynamics> tree, std::shared_ptr<Rob
   }
   check_size("shares rows", shares_.rows(), m);
   check_size("shares columns", shares_.cols(), 6);
+  Eigen::Index joints = 0;  // Σ n_h, the tree's joints
   for (const CoopRobot& robot : robots_) {
     if (!robot.model) throw std::invalid_argument("a robot without its share model");
     check_size("v_indices", static_cast<Eigen::Index>(robot.v_indices.size()),
@@ -125,9 +120,9 @@ CoopPeriod::CoopPeriod(std::shared_ptr<PeriodDynamics> tree, std::shared_ptr<Rob
     for (int index : robot.v_indices) {
       if (index < 6 || index >= tree_->nv()) throw std::invalid_argument("v index out of range");
     }
-    joints_ += robot.model->joints();
+    joints += robot.model->joints();
   }
-  check_size("joints", joints_, tree_->nv() - 6);
+  check_size("joints", joints, tree_->nv() - 6);
   q_ = VectorXd::Zero(tree_->nq());
   v_ = VectorXd::Zero(tree_->nv());
   columns_ = coop_columns(sizes, tree_->nq(), tree_->nv(), plant_->observes());
@@ -184,42 +179,36 @@ StepStatus CoopPeriod::step(double time, const TaskTarget& target,
   const auto [qs, vs, momenta] = views_->at(q_, v_);
 
   // Robot h's measurement (A4): the object's pose and twist and its own joints; its law.
-  const Eigen::Matrix3d rotation = attitude(q_);
+  const ObjectMotion object = object_motion(q_, v_);
   const Eigen::Vector3d position = q_.head<3>();
-  Vector6d object_twist;
-  object_twist << rotation * v_.head<3>(), rotation * v_.segment<3>(3);
-  const Eigen::Matrix3d poi_rotation = rotation * poi_rotation_;
-  const Eigen::Vector3d poi_position = rotation * poi_position_ + position;
+  const Eigen::Matrix3d poi_rotation = object.rotation * poi_rotation_;
+  const Eigen::Vector3d poi_position = object.rotation * poi_position_ + position;
+  const Eigen::Index n = v_.size() - 6;  // Σ n_h
   std::vector<VectorXd> torques(count);
-  VectorXd theta_dot_c(joints_), command(joints_), stacked(joints_), determinants(m), singular(m), lyapunovs(m),
-      margins(m), flags(m);
+  VectorXd theta_dot_c(n), command(n), stacked(n);
+  VectorXd determinants(m), singular(m), lyapunovs(m), margins(m), flags(m);
   double lyapunov = 0.0;
   Eigen::Index offset = 0;
   for (std::size_t h = 0; h < count; ++h) {
     CoopRobot& robot = robots_[h];
-    const Eigen::Index n = static_cast<Eigen::Index>(robot.v_indices.size());
-    VectorXd theta(n), theta_dot(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      theta[i] = q_[robot.v_indices[i] + 1];
-      theta_dot[i] = v_[robot.v_indices[i]];
-    }
-    const DistributedQuantities d = robot.model->distributed(rotation, position, theta);
+    const auto [theta, theta_dot] = robot_joints(robot.v_indices, q_, v_);
+    const Eigen::Index joints = theta.size();
+    const DistributedQuantities d = robot.model->distributed(object.rotation, position, theta);
     const LawOutput out =
         robot.law.command(d.gjm, theta_dot, poi_rotation, poi_position, d.reduced_inertia, target);
     const Eigen::Index k = static_cast<Eigen::Index>(h);
-    torques[h] = broken[h] ? VectorXd(VectorXd::Zero(n)) : out.torque;
+    torques[h] = broken[h] ? VectorXd(VectorXd::Zero(joints)) : out.torque;
     margins[k] = broken[h] ? none : robot.law.margin(d.reduced_inertia, d.gjm, period_);
     determinants[k] = d.determinant;
     singular[k] = d.smallest_singular;
     lyapunovs[k] = out.lyapunov;
     flags[k] = broken[h] ? 1.0 : 0.0;
     if (!broken[h]) lyapunov += out.lyapunov;
-    theta_dot_c.segment(offset, n) = theta_dot;
-    command.segment(offset, n) = torques[h];
-    for (Eigen::Index i = 0; i < n; ++i) stacked[robot.v_indices[i] - 6] = torques[h][i];
-    offset += n;
+    theta_dot_c.segment(offset, joints) = theta_dot;
+    command.segment(offset, joints) = torques[h];
+    for (Eigen::Index i = 0; i < joints; ++i) stacked[robot.v_indices[i] - 6] = torques[h][i];
+    offset += joints;
   }
-  const double margin = peak(margins);
   const PoseErrors error = pose_errors(tree.frame_rotation, tree.frame_position, target.rotation,
                                        target.position);
 
@@ -229,30 +218,14 @@ StepStatus CoopPeriod::step(double time, const TaskTarget& target,
   for (const VectorXd& v : vs) write.matrix(v);
   write.matrix(q_);
   write.matrix(v_);
-  write.matrix(theta_dot_c);
-  write.matrix(command);
-  write.fill(2 * joints_, none);  // the plant's commands: written after it, if a period follows
-  write.matrix(target.position);
-  write.matrix(target.rotation);
-  write.matrix(target.linear_velocity);
-  write.matrix(target.angular_velocity);
-  write.matrix(tree.frame_position);
-  write.matrix(tree.frame_rotation);
-  write.matrix(tree.frame_twist);
-  write.matrix(error.position_error);
-  write.matrix(error.orientation_error);
-  write.scalar(lyapunov);
-  write.scalar(margin);
-  write.matrix(tree.momentum_linear);
-  write.matrix(tree.momentum_angular);
-  write.matrix(tree.center_of_mass);
+  write_task_channels(write, theta_dot_c, command, target, tree, error, lyapunov, peak(margins));
   write.matrix(determinants);
   write.matrix(singular);
   for (const VectorXd& q : qs) write.matrix(q.head<3>());
   for (const VectorXd& q : qs) write.matrix(attitude(q));
   write.matrix(position);
-  write.matrix(rotation);
-  write.matrix(object_twist);
+  write.matrix(object.rotation);
+  write.matrix(object.twist);
   write.matrix(lyapunovs);
   write.matrix(margins);
   write.matrix(flags);
@@ -270,9 +243,9 @@ StepStatus CoopPeriod::step(double time, const TaskTarget& target,
   }
   CoopPlantPeriod moved = plant_->advance(q_, v_, torques, stacked);
   if (plant_->holds_torque()) {  // held over [kT, (k+1)T)
-    Eigen::Map<VectorXd>(row.data() + applied_offset_, joints_) = command;
+    Eigen::Map<VectorXd>(row.data() + applied_offset_, n) = command;
   } else {  // the servos received rate commands, the first recorded
-    Eigen::Map<VectorXd>(row.data() + rate_offset_, joints_) = moved.first_rate;
+    Eigen::Map<VectorXd>(row.data() + rate_offset_, n) = moved.first_rate;
   }
   if (plant_->observes()) Eigen::Map<RowMajorMatrix>(observer, m, 6) = moved.estimates;
   q_ = std::move(moved.q);

@@ -132,7 +132,6 @@ class CoopPeriod {
   std::shared_ptr<CoopPlant> plant_;
   double period_, diverged_rate_;
   VectorXd q_, v_;
-  Eigen::Index joints_;  ///< Σ n_h
   std::vector<Column> columns_;
   Eigen::Index applied_offset_, rate_offset_, observer_offset_;  ///< written after the plant
   bool has_last_ = false;  ///< the observed wrench's previous instant: time, momenta, centre
