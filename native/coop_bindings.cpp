@@ -1,6 +1,7 @@
 // pybind11 bindings of coop.hpp and coop_period.hpp (Python wrappers: gjmctl.coop.share_pass,
 // gjmctl.coop.servo_period, gjmctl.coop.robot_views, gjmctl.sim.coop_period).
 
+#include "column_list.hpp"
 #include "coop.hpp"
 #include "coop_period.hpp"
 
@@ -165,14 +166,7 @@ void bind_coop_period(py::module_& module) {
            "the shares' diagonals (m × 6), the plant, T [s] and the divergence rate [rad/s].")
       .def_property_readonly(
           "columns",
-          [](const CoopPeriod& self) {
-            py::list columns;
-            for (const Column& column : self.columns()) {
-              columns.append(
-                  py::make_tuple(column.name, column.offset, py::tuple(py::cast(column.shape))));
-            }
-            return columns;
-          },
+          [](const CoopPeriod& self) { return column_list(self.columns()); },
           "(name, offset, shape) of each channel in a record row.")
       .def_property_readonly("width", &CoopPeriod::width, "Values in a record row.")
       .def("set_state", &CoopPeriod::set_state, py::arg("q"), py::arg("v"),

@@ -4,6 +4,7 @@
 // control_period.hpp (a whole control period); servo_period_bindings.cpp binds
 // servo_period.hpp (a velocity-servo period). Python wrappers: gjmctl.native.
 
+#include "column_list.hpp"
 #include "control_period.hpp"
 #include "period_dynamics.hpp"
 #include "coop.hpp"
@@ -169,13 +170,7 @@ void bind_control_period(py::module_& module) {
            "controlled frame and task rows, the law, the plant, T.")
       .def_property_readonly(
           "columns",
-          [](const ControlPeriod& self) {
-            py::list columns;
-            for (const gjmctl::Column& column : self.columns()) {
-              columns.append(py::make_tuple(column.name, column.offset, py::tuple(py::cast(column.shape))));
-            }
-            return columns;
-          },
+          [](const ControlPeriod& self) { return gjmctl::column_list(self.columns()); },
           "(name, offset, shape) of each record channel in a row.")
       .def_property_readonly("width", &ControlPeriod::width, "Values in a record row.")
       .def("set_state", &ControlPeriod::set_state, py::arg("q"), py::arg("v"),
