@@ -32,8 +32,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-
 from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
 from gjmctl.coop.servo_period import CompiledServoPeriod
@@ -129,7 +127,7 @@ def compiled_coop_stepper(
         laws=[law.kernel for law in laws],
         v_indices=[list(law.branch.v_indices) for law in laws],
         poi=tree.poi.to_se3().homogeneous,
-        shares=np.array([np.diag(share) for share in system.shares]),
+        shares=system.share_rows,
         plant=plant,
         period=setup.period,
         diverged_rate=DIVERGED_RATE,

@@ -197,7 +197,8 @@ class CoopRobotsSystem:
     ) -> None:
         self.system = system
         self.shares = shares
-        self._share_rows = np.array([np.diag(share) for share in shares])  # A_h's diagonals
+        self.share_rows = np.array([np.diag(share) for share in shares])
+        """Row h: the diagonal of A_h, shape (m, 6)."""
         self.faults = faults
         self.count = system.count
         self.n = system.n
@@ -364,7 +365,7 @@ class CoopRobotsSystem:
         lever = 0.5 * (centre + previous_centre)
         wrench[:, 3:] -= np.cross(lever, wrench[:, :3])  # M about the object's CoM
         total = self._object_wrench - wrench.sum(axis=0)  # the robots' part of the object's
-        return wrench + self._share_rows * total
+        return wrench + self.share_rows * total
 
 
 def _target_row(target: Target) -> dict[str, np.ndarray]:
