@@ -173,25 +173,26 @@ class DistributedLaw(Controller):
                 gjm.gjm, measurement.theta_dot, pose.rotation, pose.position, inertia, *target
             )
             error, twist = PoseError(position, axes, orientation), gjm.gjm @ measurement.theta_dot
-            output = RobotOutput(torque, error, value, gjm, twist, inertia)
-            self._last = (measurement, output)
-            return output
-        law, split = self.law, self.law.split
-        gains = law.gains_at(target)
-        errors = pose_task_error(
-            pose.rotation, pose.position, target, split, law.eL_max, law.eA_max
-        )
-        if self.damping == "gjm":
-            twist = gjm.gjm @ measurement.theta_dot
         else:
-            twist = (poi_matrix(self.system, measurement.object_pose) @ measurement.object_twist)[
-                list(self.system.rows)
-            ]
-        torque = transpose_torque(gjm.gjm, twist, errors, law.task_gains(gains))
-        torque = law.damp_joints(torque, measurement.theta_dot)  # − D θ̇ʰ (§joint-damping)
-        value = pose_energy(errors, split, gains.position_stiffness, gains.orientation_stiffness)
-        value += float(measurement.theta_dot @ inertia @ measurement.theta_dot)
-        output = RobotOutput(torque, errors.error, value, gjm, twist, inertia)
+            law, split = self.law, self.law.split
+            gains = law.gains_at(target)
+            errors = pose_task_error(
+                pose.rotation, pose.position, target, split, law.eL_max, law.eA_max
+            )
+            if self.damping == "gjm":
+                twist = gjm.gjm @ measurement.theta_dot
+            else:
+                twist = (
+                    poi_matrix(self.system, measurement.object_pose) @ measurement.object_twist
+                )[list(self.system.rows)]
+            torque = transpose_torque(gjm.gjm, twist, errors, law.task_gains(gains))
+            torque = law.damp_joints(torque, measurement.theta_dot)  # − D θ̇ʰ (§joint-damping)
+            value = pose_energy(
+                errors, split, gains.position_stiffness, gains.orientation_stiffness
+            )
+            value += float(measurement.theta_dot @ inertia @ measurement.theta_dot)
+            error = errors.error
+        output = RobotOutput(torque, error, value, gjm, twist, inertia)
         self._last = (measurement, output)
         return output
 
