@@ -3,13 +3,15 @@
 ``planar_tracking_velocity`` (law (38) at T = 0.01 s, velocity servos, the
 two-rate conversion (40) at T1 = 0.001 s, 15 s simulated) runs where
 ``gjmctl._native`` is built on the compiled control period
-(:mod:`gjmctl.sim.compiled_period`: law, record row and the servo period in one
-call a period; ``compiled``). Two routes are forced here for comparison: the
+(:mod:`gjmctl.sim.compiled.single`: law, record row and the servo period in one
+call a period; ``compiled``). The other two routes are what a user's own law inside
+the two-rate converter runs (:class:`UsersLaw`, law (38) written again in Python): the
 loop's Python step with the compiled servo period
-(:class:`gjmctl.sim.servo_period.CompiledServoPeriod`; ``servo period``), and
-the Python step with the Python servo period
+(:class:`gjmctl.sim.compiled.single.CompiledServoPeriod`; ``servo period``, the route
+``"auto"`` takes for it), and the Python step with the Python servo period
 (:meth:`~gjmctl.control.TwoRateConverter.rate_command` and
-:meth:`~gjmctl.plant.VelocityServoPlant.advance` at each T1; ``python``).
+:meth:`~gjmctl.plant.VelocityServoPlant.advance` at each T1; ``python``, route ``"python"``).
+The compiled servo period is kept where ``servo period`` saves at least 5 % of ``python``.
 :func:`test_rounds` times, in interleaved rounds after a warm-up round:
 
 * the whole run on each route (``run_scenario``, in memory);
@@ -26,16 +28,16 @@ Run: ``python -m pytest benchmarks/bench_servo.py --benchmark-only -s``.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 import timeit
 
 import pytest
 
-import gjmctl.sim.loop as loop
-import gjmctl.sim.servo_period as servo_period
-from gjmctl.sim import build, run_scenario
-from gjmctl.sim.servo_period import compiled_servo_period
+from gjmctl.control import TrackingLaw, TwoRateConverter
+from gjmctl.sim import build, run, run_scenario
+from gjmctl.sim.compiled.single import CompiledServoPeriod
 from gjmctl.sim.spec import load_scenario
 
 pytest.importorskip("gjmctl._native")
@@ -52,11 +54,18 @@ WARMUP_TIME = 3.0  # [s] into the run: the state the servo period is timed from
 SAMPLES: list[dict[str, float]] = []  # one per round: route -> s (a run) or s per call
 
 
+class UsersLaw(TrackingLaw):
+    """A user's law: law (38) again, but its ``command`` is its own (so it runs in Python)."""
+
+    def command(self, state, target):
+        return super().command(state, target)
+
+
 def _period_call() -> object:
     """One compiled servo period from the state WARMUP_TIME into the run."""
     setup = SETUP
-    compiled = compiled_servo_period(setup)
-    assert compiled is not None
+    compiled = setup.system.compiled_servo_period(setup)
+    assert isinstance(compiled, CompiledServoPeriod)
     system, converter, state = setup.system, setup.controller, setup.initial
     for k in range(round(WARMUP_TIME / setup.period)):
         measured = system.measure(state)
@@ -66,24 +75,23 @@ def _period_call() -> object:
     return lambda: compiled(state, measured)
 
 
-def _forced_run(servos: bool) -> float:
-    """The run on the loop's Python step, its servo periods compiled or not; simulated [s]."""
-    stepper, loop.compiled_stepper = loop.compiled_stepper, lambda *args: None
-    hidden = servo_period.ServoPeriod
-    if not servos:
-        servo_period.ServoPeriod = None
-    try:
-        return float(run_scenario(NAME)["time"][-1])
-    finally:
-        loop.compiled_stepper, servo_period.ServoPeriod = stepper, hidden
+def _users_law_run(servos: bool) -> float:
+    """The run with :class:`UsersLaw`, its servo periods compiled (route "auto") or not."""
+    scenario = load_scenario(NAME)
+    setup = build(scenario)
+    law = UsersLaw.for_trajectory(setup.robot, setup.trajectory, **scenario.controller.gains())
+    own = setup.with_controller(TwoRateConverter(law, setup.period, setup.rate_period))
+    record = run(own if servos else dataclasses.replace(own, route="python"))
+    assert record.meta["route"] == "python", record.meta["route_reason"]
+    return float(record["time"][-1])
 
 
 def one_round(period: object) -> None:
     """Each route's run once, in an order rotated every round, then the servo period."""
     runs = {
         "compiled": lambda: float(run_scenario(NAME)["time"][-1]),
-        "servo period": lambda: _forced_run(servos=True),
-        "python": lambda: _forced_run(servos=False),
+        "servo period": lambda: _users_law_run(servos=True),
+        "python": lambda: _users_law_run(servos=False),
     }
     turn, order, times = len(SAMPLES) % len(runs), list(runs), {}
     for route in order[turn:] + order[:turn]:

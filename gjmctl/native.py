@@ -8,16 +8,16 @@
 * ``PeriodDynamics`` — every dynamics quantity of a control period in one call
   (:class:`gjmctl.period_dynamics.DynamicsPass`);
 * ``ServoPeriod`` — a single robot's control period on velocity servos: the rate
-  commands of eq. (40) and the servo plant's steps (:mod:`gjmctl.sim.servo_period`);
+  commands of eq. (40) and the servo plant's steps (:mod:`gjmctl.sim.compiled.single`);
 * ``TaskLaw``, ``TaskController``, ``ControlPeriod`` (with ``HeldTorquePeriod`` and
   ``ServoTwoRatePeriod``) — law (18)/(38), the law from a measured (q, v)
   (:class:`gjmctl.control.CompiledLaw`) and a single robot's whole control period
-  (:mod:`gjmctl.sim.compiled_period`);
+  (:mod:`gjmctl.sim.compiled.single`);
 * ``damping_margin`` — μ (:func:`gjmctl.control.task.sampled_damping_margin`);
 * ``ShareModel``, ``CoopServoRK4``, ``CoopServoPeriod`` and ``RobotViews`` — a
   cooperative robot's Jʰ, H*ʰ and share model (:mod:`gjmctl.coop.share_pass`), the
   cooperative servo plant's RK4 loop (:mod:`gjmctl.coop.plant`), a whole period on
-  cooperative velocity servos (:mod:`gjmctl.coop.servo_period`) and each robot's own
+  cooperative velocity servos (:mod:`gjmctl.coop.compiled_servos`) and each robot's own
   q, v and momentum for the record (:mod:`gjmctl.coop.robot_views`).
 
 All are optional: without the module gjmctl computes the same quantities in
@@ -30,6 +30,7 @@ passed to it as the plain arrays of :func:`model_arrays`.
 from __future__ import annotations
 
 import functools
+import inspect
 import warnings
 from typing import Any
 
@@ -104,3 +105,44 @@ def controlled_frame(model: pin.Model, frame_id: int, rows: tuple[int, ...]) -> 
         "frame_placement": frame.placement.homogeneous,
         "rows": list(rows),
     }
+
+
+#: Methods a compiled kernel never replaces: the loop calls them on every route.
+KEPT_METHODS = frozenset({"begin"})
+
+
+def redefined(obj: Any, bases: tuple[type, ...]) -> tuple[type | None, list[str]]:
+    """The bundled class ``obj`` is, and the methods of it that ``obj``'s class redefines.
+
+    A compiled kernel computes what the methods of a bundled class compute (a law's
+    ``command`` and ``damping_margin``, a plant's ``advance``, a system's ``measure``); a
+    subclass that redefines any of them may compute something else, and so takes the
+    Python step, unless it declares ``kernel_equivalent = True`` (its changes compute the same
+    numbers, e.g. logging).
+
+    Args:
+        obj: The law, converter, plant or system.
+        bases: The bundled classes a kernel stands for.
+
+    Returns:
+        The most derived of ``bases`` that ``obj`` is an instance of (``None`` if none), and
+        the names of its methods and properties that ``type(obj)`` redefines.
+    """
+    cls = type(obj)
+    base = next((c for c in cls.__mro__ if c in bases), None)
+    if base is None or cls is base or getattr(cls, "kernel_equivalent", False):
+        return base, []
+    names = [
+        name
+        for name in dir(base)
+        if not name.startswith("__")
+        and name not in KEPT_METHODS
+        and _is_method(inspect.getattr_static(base, name))
+        and inspect.getattr_static(cls, name) is not inspect.getattr_static(base, name)
+    ]
+    return base, names
+
+
+def _is_method(attribute: Any) -> bool:
+    """Whether a class attribute is code (a function, property, class or static method)."""
+    return callable(attribute) or isinstance(attribute, property | classmethod | staticmethod)

@@ -184,7 +184,8 @@ class TorquePlant:
     def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
         self.robot = robot
         self.max_step = max_step
-        self._loop = held_torque_loop(robot.model, f"robot {robot.name!r}")
+        self.loop = held_torque_loop(robot.model, f"robot {robot.name!r}")
+        """The RK4 loop on ABA: the compiled ``HeldTorqueRK4``, or :class:`PythonHeldTorqueRK4`."""
 
     def __reduce__(self) -> tuple[type, tuple[Robot, float]]:
         """Pickled as its robot and step: the compiled loop is rebuilt where it is unpickled."""
@@ -192,12 +193,12 @@ class TorquePlant:
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
-        return self._loop.acceleration(q, v, torque)
+        return self.loop.acceleration(q, v, torque)
 
     def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
         steps = rk4_steps(duration, self.max_step)
-        return PlantState(*self._loop.advance(state.q, state.v, torque, duration / steps, steps))
+        return PlantState(*self.loop.advance(state.q, state.v, torque, duration / steps, steps))
 
 
 class PythonServoRK4:
@@ -281,7 +282,7 @@ class VelocityServoPlant:
         self.robot = robot
         self.time_constant = time_constant
         self.max_step = max_step
-        self._loop = servo_loop(robot.model)
+        self.loop = servo_loop(robot.model)
 
     def __reduce__(self) -> tuple[type, tuple[Robot, float, float]]:
         """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
@@ -290,7 +291,7 @@ class VelocityServoPlant:
     def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""
         steps = rk4_steps(duration, self.max_step)
-        q, v = self._loop.advance(
+        q, v = self.loop.advance(
             state.q, state.v[6:], rate, self.time_constant, duration / steps, steps
         )
         return PlantState(q, v)

@@ -299,8 +299,7 @@ def _finite_vector(values: np.ndarray, size: int, name: str) -> np.ndarray:
 
 def all_finite(vector: np.ndarray) -> bool:
     """Whether a float vector holds no NaN or ±inf."""
-    # Kept speed trick: Python's check of each float; np.isfinite(vector).all() costs 5 µs more
-    # per call in the loop, 9 µs of a 58 µs J* (bench_core) and explicit/transpose < 20x.
+    # Kept speed trick: np.isfinite(vector).all() would cost 15 % of a checked J* (bench_core).
     return all(map(math.isfinite, vector.tolist()))
 
 

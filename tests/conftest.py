@@ -74,16 +74,28 @@ def relative_error(actual: np.ndarray, expected: np.ndarray) -> float:
     return float(np.abs(np.asarray(actual) - expected).max()) / scale
 
 
+def python_step_plan(setup):
+    """The route plan of the loop's Python step for ``setup``, its servo periods compiled where
+    that applies (as ``route = "auto"`` does when the whole compiled period does not)."""
+    from gjmctl.sim.compiled import Declined, Route, RoutePlan
+
+    servos = None
+    if setup.rate_period is not None and hasattr(setup.system, "compiled_servo_period"):
+        servos = setup.system.compiled_servo_period(setup)
+        servos = None if isinstance(servos, Declined) else servos
+    return RoutePlan(Route("python", "the tests' Python step"), None, servos)
+
+
 @pytest.fixture
 def python_loop(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Runs take the loop's Python step only (gjmctl.sim.compiled_period is tested against it).
+    """Runs take the loop's Python step (gjmctl.sim.compiled is tested against it).
 
     For tests that compare, bit for bit, a run the compiled period would take with one it
     cannot (dense output, a dispersed plant): both then take the same Python step.
     """
     import gjmctl.sim.loop
 
-    monkeypatch.setattr(gjmctl.sim.loop, "compiled_stepper", lambda *args: None)
+    monkeypatch.setattr(gjmctl.sim.loop, "choose_route", python_step_plan)
 
 
 @pytest.fixture(params=ROBOT_NAMES)

@@ -95,14 +95,24 @@ def test_bad_states_get_the_public_states_errors() -> None:
 
 
 def test_a_subclass_is_refused_and_the_python_law_runs_without_the_module(monkeypatch) -> None:
-    """A user's subclass may change the law: refused by name. Without gjmctl._native: Python."""
+    """A subclass that redefines the law is refused by name and method; one that only adds
+    (or declares kernel_equivalent) is compiled. Without gjmctl._native: Python."""
 
     class Mine(TransposeLaw):
-        pass
+        def command(self, state, target):
+            return super().command(state, target)
+
+    class Logged(Mine):
+        kernel_equivalent = True
+
+    class Named(TransposeLaw):
+        label = "mine"
 
     robot = robot_named("planar3")
-    with pytest.raises(ControllerError, match="not a Mine"):
+    with pytest.raises(ControllerError, match="Mine redefines command of TransposeLaw"):
         CompiledLaw(Mine(robot, 10.0, 10.0, 1.0, 1.0))
+    for accepted in (Logged, Named):
+        CompiledLaw(accepted(robot, 10.0, 10.0, 1.0, 1.0))
     law = laws(robot)[1]
     state = next(random_states(robot, count=1))[1]
     target = Target(np.eye(3), np.ones(3), np.ones(3), np.zeros(3))

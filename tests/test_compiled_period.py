@@ -1,4 +1,4 @@
-"""The compiled control periods (gjmctl.sim.compiled_period) against the loop's Python step.
+"""The compiled control periods (gjmctl.sim.compiled) against the loop's Python step.
 
 The compiled periods call the same compiled dynamics pass and RK4 loop as the
 Python step, so the records can differ only where the law's arithmetic is
@@ -12,24 +12,25 @@ The cooperative period's own cases are in tests/test_coop_period.py.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import gjmctl.sim.loop as loop
 from gjmctl.control import TrackingLaw, TransposeLaw
 from gjmctl.control.base import Target
 from gjmctl.exceptions import DivergenceError
 from gjmctl.native import compiled
 from gjmctl.sim import build, bundled_scenarios, load_scenario, parse_scenario, run
-from gjmctl.sim.compiled_period import applies
+from gjmctl.sim.compiled import choose_route
 from tests.conftest import SIXDOF_SCENARIO, random_pose, robot_named
 
 pytestmark = pytest.mark.skipif(compiled is None, reason="gjmctl._native is not built")
 
 #: The bundled scenarios the compiled periods run: one robot, law (18)/(38), either plant;
-#: or the cooperative robots under their distributed laws (gjmctl.sim.coop_period).
+#: or the cooperative robots under their distributed laws (gjmctl.coop.compiled_period).
 COMPILED = {
     "coop_basic",
     "coop_singular",
@@ -60,21 +61,25 @@ def setup_of(source: str, **overrides):
     return build(scenario.with_overrides(overrides) if overrides else scenario)
 
 
+def applies(setup) -> bool:
+    """Whether the loop's routing call gives ``setup`` the compiled period."""
+    return choose_route(setup).route.name == "compiled"
+
+
 def python_run(setup, output=None):
     """The run through the loop's Python step only."""
-    original = loop.compiled_stepper
-    loop.compiled_stepper = lambda *args: None
-    try:
-        return run(setup, output)
-    finally:
-        loop.compiled_stepper = original
+    return run(dataclasses.replace(setup, route="python"), output)
+
+
+#: Meta entries that say how the run went, not what it computed.
+HOW = {"wall_time", "route", "route_reason"}
 
 
 def assert_records_agree(ours, reference) -> None:
     """Same channels, shapes, NaN pattern and rows, values to TOLERANCE (of sizes above 1)."""
     assert ours.channels.keys() == reference.channels.keys()
-    assert {k: v for k, v in ours.meta.items() if k != "wall_time"} == {
-        k: v for k, v in reference.meta.items() if k != "wall_time"
+    assert {k: v for k, v in ours.meta.items() if k not in HOW} == {
+        k: v for k, v in reference.meta.items() if k not in HOW
     }
     for name, expected in reference.channels.items():
         actual = ours[name]
@@ -144,15 +149,25 @@ def test_a_diverging_run_stops_alike_and_keeps_the_same_partial_record() -> None
 
 
 class ScaledTranspose(TransposeLaw):
-    """A user's subclass: the compiled period must not assume it is law (18)."""
+    """A user's subclass that changes the law: the compiled period must not assume (18)."""
+
+    def torque(self, state, errors, gains):
+        return 0.5 * super().torque(state, errors, gains)
+
+
+class NamedTranspose(TransposeLaw):
+    """A user's subclass that only adds: law (18) all the same."""
+
+    label = "mine"
 
 
 def test_other_setups_take_the_python_step() -> None:
-    """A subclassed law, [digital] effects or dense output keep the Python step."""
+    """A law that redefines (18), [digital] effects or dense output keep the Python step."""
     setup = setup_of(SIXDOF_SCENARIO)
     law = setup.controller
     subclass = ScaledTranspose(setup.robot, 150.0, 150.0, 300.0, 10.0)
     assert not applies(setup.with_controller(subclass))
+    assert applies(setup.with_controller(NamedTranspose(setup.robot, 150.0, 150.0, 300.0, 10.0)))
     for overrides in (
         {"digital.delay": 1.0},
         {"simulation.dense_samples": 4},

@@ -1,4 +1,4 @@
-"""The compiled cooperative period (gjmctl.sim.coop_period) against the loop's Python step.
+"""The compiled cooperative period (gjmctl.coop.compiled_period) against the loop's Python step.
 
 Both routes call the same compiled objects — the tree's pass, the robot views, each
 law's share model and ``TaskLaw`` kernel, the plant's RK4 loop or servo period — so
@@ -20,12 +20,17 @@ from hypothesis import strategies as st
 
 from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.faults import Fault
+from gjmctl.coop.robots_system import CoopRobotsSystem
 from gjmctl.coop.two_rate import CoopTwoRateConverter
 from gjmctl.native import compiled
 from gjmctl.sim import run
-from gjmctl.sim.coop_period import coop_period_applies
-from gjmctl.sim.system import CoopRobotsSystem
-from tests.test_compiled_period import assert_records_agree, outcome, python_run, setup_of
+from tests.test_compiled_period import (
+    applies,
+    assert_records_agree,
+    outcome,
+    python_run,
+    setup_of,
+)
 
 pytestmark = pytest.mark.skipif(compiled is None, reason="gjmctl._native is not built")
 
@@ -34,7 +39,7 @@ pytestmark = pytest.mark.skipif(compiled is None, reason="gjmctl._native is not 
 def test_whole_bundled_runs_agree(name: str) -> None:
     """The two benchmarked scenarios over their whole 15 s (1501 instants), every channel."""
     setup = setup_of(name)
-    assert coop_period_applies(setup)
+    assert applies(setup)
     assert_records_agree(run(setup), python_run(setup))
 
 
@@ -60,7 +65,7 @@ def test_random_cooperative_setups_agree(shares, theta, stiffness, mass, servos,
     if limp is not None and not servos:
         overrides["coop.faults"] = [{"robot": 1, "time": limp, "mode": "limp"}]
     setup = setup_of("coop_velocity" if servos else "coop_tracking", **overrides)
-    assert coop_period_applies(setup)
+    assert applies(setup)
     (status, ours), (expected, reference) = outcome(run, setup), outcome(python_run, setup)
     assert status == expected
     assert_records_agree(ours, reference)
@@ -76,7 +81,7 @@ def test_a_diverging_cooperative_run_stops_alike() -> None:
         "coop_tracking",
         **{"simulation.period": 0.05, "controller.KL": [4e6, 4e6], "controller.KA": 4e6},
     )
-    assert coop_period_applies(setup)
+    assert applies(setup)
     (status, ours), (expected, reference) = outcome(run, setup), outcome(python_run, setup)
     assert status.startswith("coop_tracking: diverged at t = ")
     assert status == expected
@@ -93,11 +98,17 @@ def test_every_run_of_a_setup_starts_alike() -> None:
 
 
 class OwnLaw(DistributedLaw):
-    """A user's variant of the distributed law (it could change anything)."""
+    """A user's variant of the distributed law (it redefines the command: it could change it)."""
+
+    def command(self, measurement, target):
+        return super().command(measurement, target)
 
 
 class OwnConverter(CoopTwoRateConverter):
-    """A user's variant of the cooperative two-rate conversion."""
+    """A user's variant of the cooperative two-rate conversion (it redefines the rates)."""
+
+    def rate_command(self, measurement):
+        return super().rate_command(measurement)
 
 
 def _with_own(setup, kind: type):
@@ -122,34 +133,34 @@ def _with_own(setup, kind: type):
 )
 def test_setups_it_leaves_to_the_python_step(name: str, overrides: dict) -> None:
     """Locks, measured damping, digital effects, a dispersed plant."""
-    assert coop_period_applies(setup_of(name))
-    assert not coop_period_applies(setup_of(name, **overrides))
+    assert applies(setup_of(name))
+    assert not applies(setup_of(name, **overrides))
 
 
 def test_a_hand_built_servo_run_with_a_fault_takes_the_python_step() -> None:
     """Scenarios refuse faults on servos; a setup built by hand is not taken either."""
     setup = setup_of("coop_velocity")
     system = setup.system
-    faulty = CoopRobotsSystem(system.system, system.shares, (Fault(1, 0.5, "limp"),))
-    assert not coop_period_applies(dataclasses.replace(setup, system=faulty))
+    faulty = CoopRobotsSystem(system.tree, system.shares, (Fault(1, 0.5, "limp"),))
+    assert not applies(dataclasses.replace(setup, system=faulty))
 
 
 @pytest.mark.parametrize(
     ("name", "kind"), [("coop_basic", OwnLaw), ("coop_velocity", OwnConverter)]
 )
 def test_subclassed_laws_take_the_python_step(name: str, kind: type) -> None:
-    """A subclass may change the law: it runs as written (here: the same law, so equal)."""
+    """A subclass that redefines the law runs as written (here: the same law, so equal)."""
     setup = _with_own(setup_of(name, **{"simulation.duration": 0.2}), kind)
-    assert not coop_period_applies(setup)
+    assert not applies(setup)
     assert_records_agree(run(setup), python_run(setup_of(name, **{"simulation.duration": 0.2})))
 
 
 def test_bad_arguments_are_refused_by_the_compiled_period() -> None:
     """Mismatched robots, views or shares raise ValueError, not a crash."""
     setup = setup_of("coop_basic", **{"simulation.duration": 0.1})
-    system, tree = setup.system, setup.system.system
+    system, tree = setup.system, setup.system.tree
     laws = list(setup.controllers)
-    plant = compiled.CoopHeldTorque(setup.plant._loop, step=0.01, steps=1)
+    plant = compiled.CoopHeldTorque(setup.plant.loop, step=0.01, steps=1)
     arguments = dict(
         tree=tree.dynamics.kernel,
         views=system.views.kernel,
@@ -193,6 +204,6 @@ def test_a_pickled_cooperative_setup_runs_alike(name: str) -> None:
     """A setup sent to another process (pickled) rebuilds its compiled parts and runs alike."""
     setup = setup_of(name, **{"simulation.duration": 0.3})
     copy = pickle.loads(pickle.dumps(setup))
-    assert coop_period_applies(copy)
+    assert applies(copy)
     assert copy.controllers[0] is not setup.controllers[0]
     assert_records_agree(run(copy), run(setup))

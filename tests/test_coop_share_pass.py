@@ -4,7 +4,7 @@
   branch in C++) against :func:`~gjmctl.coop.distributed.distributed_gjm`,
   :meth:`DistributedLaw.reduced_inertia` and :func:`~gjmctl.coop.two_rate.share_model`;
 * ``CoopServoRK4`` against :class:`~gjmctl.coop.plant.PythonCoopServoRK4`;
-* :class:`~gjmctl.coop.servo_period.CompiledServoPeriod` against the loop's
+* :class:`~gjmctl.coop.compiled_servos.CompiledServoPeriod` against the loop's
   Python rounds (``gjmctl.sim.loop._servo_period``) over three periods;
 * :class:`~gjmctl.coop.robot_views.RobotViews` against
   :func:`~gjmctl.coop.robot_views.single_robot_states` and
@@ -26,11 +26,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from gjmctl.coop.compiled_servos import CompiledServoPeriod, compiled_servo_period
 from gjmctl.coop.control import DistributedLaw, measure
 from gjmctl.coop.distributed import distributed_gjm
 from gjmctl.coop.plant import PythonCoopServoRK4, coop_servo_loop
 from gjmctl.coop.robot_views import RobotViews, robot_momenta, single_robot_states
-from gjmctl.coop.servo_period import compiled_servo_period
 from gjmctl.coop.share_pass import SharePass
 from gjmctl.coop.two_rate import share_model
 from gjmctl.plant import PlantState
@@ -60,7 +60,7 @@ def velocity_setup():
 @pytest.fixture(scope="module")
 def moving(velocity_setup):
     """A state of coop_velocity's tree: the object turned about three axes, every joint moving."""
-    system = velocity_setup.system.system
+    system = velocity_setup.system.tree
     rng = np.random.default_rng(47)
     pose = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.5), np.array([0.4, -0.3, 0.2]))
     thetas = [rng.uniform(-1.0, 1.0, branch.n) for branch in system.branches]
@@ -140,8 +140,8 @@ def test_the_compiled_servo_period_is_the_python_rounds():
     setups = [build(load_scenario("coop_velocity")) for _ in range(2)]
     for setup in setups:
         setup.plant.object_wrench = WRENCH
-    fused = compiled_servo_period(setups[0].controllers, setups[0].plant, setups[0].rate_period)
-    assert fused is not None
+    fused = compiled_servo_period(setups[0])
+    assert isinstance(fused, CompiledServoPeriod)
     states = [setup.initial for setup in setups]
     for k in range(3):
         target = setups[0].trajectory.target(k * setups[0].period)
@@ -168,9 +168,9 @@ def test_the_compiled_servo_period_is_the_python_rounds():
 
 def test_the_compiled_period_is_only_for_cooperative_servos(velocity_setup):
     tracking = build(load_scenario("coop_tracking"))
-    assert compiled_servo_period(tracking.controllers, tracking.plant, None) is None
+    assert "not the CoopVelocityServoPlant" in compiled_servo_period(tracking).reason
     single = build(load_scenario("planar_tracking_velocity"))
-    assert compiled_servo_period(single.controllers, single.plant, single.rate_period) is None
+    assert "not the CoopVelocityServoPlant" in compiled_servo_period(single).reason
 
 
 def test_the_robot_views_are_the_python_ones(moving):

@@ -260,7 +260,7 @@ def cooperative():
 def test_each_cooperating_robot_gets_its_own_recorded_plant(cooperative):
     setup, record = cooperative
     entries = record.meta["dispersion"]["robots"]
-    nominal = setup.system.system
+    nominal = setup.system.tree
     # Robot h's draws follow robot h − 1's from one generator (robot 0's: a single robot's).
     counts = [len(robot.model.inertias) - 1 for robot in nominal.robots]
     draws = np.random.default_rng(SEED).uniform(-1.0, 1.0, (sum(counts), 7))
@@ -288,7 +288,7 @@ def test_the_cooperative_record_conserves_the_plant_trees_momentum(cooperative):
     setup, record = cooperative
     momentum = np.hstack([record["momentum_linear"], record["momentum_angular"]])
     assert np.abs(momentum).max() < 1e-8  # the plant's: rounding (measured 8e-11)
-    nominal = setup.system.system.state_from_qv(record["tree_q"][-1], record["tree_v"][-1])
+    nominal = setup.system.tree.state_from_qv(record["tree_q"][-1], record["tree_v"][-1])
     assert np.abs(np.concatenate(nominal.tree.momentum)).max() > 1.0  # measured 25
     # μ of each robot's law on the plant's tree, the peak of them recorded beside the nominal.
     per_robot = record["robot_plant_damping_margin"]

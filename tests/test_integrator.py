@@ -182,7 +182,7 @@ def test_velocity_servo_plant_is_fourth_order(problem, loop):
     robot, q, v, _, _ = problem
     plant = VelocityServoPlant(robot, time_constant=0.3)
     if loop == "python":
-        plant._loop = PythonServoRK4(robot.model)
+        plant.loop = PythonServoRK4(robot.model)
     else:
         pytest.importorskip("gjmctl._native")
     rate = np.array([0.4, -0.3, 0.5, 0.2, -0.6, 0.3])

@@ -128,11 +128,11 @@ def test_the_compiled_loop_checks_sizes():
     plant = TorquePlant(robot_named("planar3"))
     state = plant.robot.state(np.array([-0.8, 1.5, 0.8]))
     with pytest.raises(ValueError, match="v has 5 entries, expected 9"):
-        plant._loop.advance(state.q, state.v[:5], np.zeros(3), 0.01, 1)
+        plant.loop.advance(state.q, state.v[:5], np.zeros(3), 0.01, 1)
     with pytest.raises(ValueError, match="torque has 9 entries, expected 3"):
-        plant._loop.advance(state.q, state.v, np.zeros(9), 0.01, 1)
+        plant.loop.advance(state.q, state.v, np.zeros(9), 0.01, 1)
     with pytest.raises(ValueError, match="steps must be at least 1"):
-        plant._loop.advance(state.q, state.v, np.zeros(3), 0.01, 0)
+        plant.loop.advance(state.q, state.v, np.zeros(3), 0.01, 0)
 
 
 def test_a_compiled_loop_that_disagrees_with_pinocchio_is_refused(monkeypatch):

@@ -1,4 +1,4 @@
-"""The compiled servo period against the loop's Python route (gjmctl.sim.servo_period).
+"""The compiled servo period against the loop's Python route (gjmctl.sim.compiled.single).
 
 The Python route — :meth:`TwoRateConverter.rate_command` (eq. (40), c* from a
 whole dynamics pass at each T1) and :meth:`VelocityServoPlant.advance` — is
@@ -18,14 +18,18 @@ the reference. Tolerances:
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-import gjmctl.sim.servo_period as servo_period
+import gjmctl.sim.compiled.route as route
 from gjmctl.control import TwoRateConverter
 from gjmctl.sim import build, run
-from gjmctl.sim.servo_period import CompiledServoPeriod, compiled_servo_period
+from gjmctl.sim.compiled import choose_route
+from gjmctl.sim.compiled.single import CompiledServoPeriod
 from gjmctl.sim.spec import load_scenario
+from tests.conftest import python_step_plan
 
 pytest.importorskip("gjmctl._native")
 
@@ -49,8 +53,10 @@ def _setup(name: str, **overrides):
     return build(scenario.with_overrides(overrides) if overrides else scenario)
 
 
-def _python_route(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(servo_period, "ServoPeriod", None)
+def compiled_servo_period(setup) -> CompiledServoPeriod | None:
+    """The single robot's compiled servo period the Python step would use, else ``None``."""
+    servos = python_step_plan(setup).servos
+    return servos if isinstance(servos, CompiledServoPeriod) else None
 
 
 @pytest.mark.parametrize(
@@ -108,8 +114,7 @@ def test_records_are_the_python_routes(
     )
     ours = run(_setup(name, **overrides))
     assert len(calls) == ours.steps - 1  # every period but the last instant's, compiled
-    _python_route(monkeypatch)
-    theirs = run(_setup(name, **overrides))
+    theirs = run(dataclasses.replace(_setup(name, **overrides), route="python"))
     assert ours.complete and theirs.complete
     assert set(ours.channels) == set(theirs.channels)
     for channel, expected in theirs.channels.items():
@@ -128,6 +133,9 @@ def test_records_are_the_python_routes(
 
 class _OwnConverter(TwoRateConverter):
     """A user's converter: its rate commands are its own, so the Python route runs it."""
+
+    def rate_command(self, measurement):
+        return super().rate_command(measurement)
 
 
 @pytest.mark.parametrize(
@@ -160,5 +168,6 @@ def test_not_chosen_for_a_users_converter_or_without_the_module(
     assert compiled_servo_period(setup.with_controller(own)) is None
     plain = TwoRateConverter(converter.law, setup.period, setup.rate_period)
     assert compiled_servo_period(setup.with_controller(plain)) is not None
-    _python_route(monkeypatch)
-    assert compiled_servo_period(setup) is None
+    monkeypatch.setattr(route, "compiled", None)
+    plan = choose_route(setup)
+    assert plan.servos is None and "gjmctl._native is not built" in plan.route.reason

@@ -19,11 +19,32 @@ from gjmctl.control.base import ControlOutput, Target
 from gjmctl.control.tracking import TrackingLaw
 from gjmctl.control.transpose import TransposeLaw
 from gjmctl.exceptions import ControllerError, StateError
-from gjmctl.native import compiled, controlled_frame, model_arrays
+from gjmctl.native import MISSING, compiled, controlled_frame, model_arrays, redefined
 from gjmctl.pose_error import PoseError
 
-#: The laws whose arithmetic is compiled (exactly these classes: a subclass may change it).
-COMPILED_LAWS = (TransposeLaw, TrackingLaw)
+#: The laws whose arithmetic is compiled (``gjmctl._native.TaskLaw``).
+COMPILED_LAWS = (TrackingLaw, TransposeLaw)
+
+
+def kernel_refusal(law: object) -> str | None:
+    """Why ``law``'s arithmetic cannot be the compiled ``TaskLaw``; ``None`` where it can.
+
+    It can for law (18) or (38) (:data:`COMPILED_LAWS`) and for their subclasses that
+    redefine none of their methods (or declare ``kernel_equivalent = True``,
+    :func:`gjmctl.native.redefined`).
+    """
+    if compiled is None:
+        return f"gjmctl._native is not built ({MISSING})"
+    base, changed = redefined(law, COMPILED_LAWS)
+    if base is None:
+        names = " and ".join(cls.__name__ for cls in COMPILED_LAWS)
+        return f"{type(law).__name__} is not law (18) or (38) ({names}), which are compiled"
+    if changed:
+        return (
+            f"{type(law).__name__} redefines {', '.join(changed)} of {base.__name__}, which the "
+            "compiled law replaces (set kernel_equivalent = True if it computes the same)"
+        )
+    return None
 
 
 class CompiledLaw:
@@ -32,17 +53,18 @@ class CompiledLaw:
     Args:
         law: A :class:`~gjmctl.control.TransposeLaw` or
             :class:`~gjmctl.control.TrackingLaw`, with its robot and gains (a
-            subclass is refused: its changes would not be compiled).
+            subclass that redefines their methods is refused: its changes would not be
+            compiled).
 
     Raises:
-        ControllerError: ``law`` is not one of :data:`COMPILED_LAWS`.
+        ControllerError: ``law``'s arithmetic is not the compiled law's (:func:`kernel_refusal`).
     """
 
     def __init__(self, law: TransposeLaw) -> None:
-        if type(law) not in COMPILED_LAWS:
-            names = ", ".join(cls.__name__ for cls in COMPILED_LAWS)
+        refusal = None if compiled is None else kernel_refusal(law)
+        if refusal is not None:
             raise ControllerError(
-                f"CompiledLaw takes a {names} itself, not a {type(law).__name__}: call its "
+                f"CompiledLaw: {refusal}; call the law's "
                 "command(robot.state_from_qv(q, v), target) instead"
             )
         self.law = law

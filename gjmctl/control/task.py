@@ -77,18 +77,11 @@ class TaskSplit(NamedTuple):
         return matrix
 
 
-@cache
-@cache  # the task's few index tuples recur every period: 1.2 µs of a 70 µs law step
 def as_index(positions: tuple[int, ...]) -> slice | np.ndarray:
-    """A NumPy index for ``positions``: a slice when they are contiguous, else an index array.
-
-    The index array is read-only: the cached one is shared by every caller.
-    """
+    """A NumPy index for ``positions``: a slice when they are contiguous, else an index array."""
     if positions and positions == tuple(range(positions[0], positions[-1] + 1)):
         return slice(positions[0], positions[-1] + 1)
-    index = np.array(positions, dtype=int)
-    index.flags.writeable = False
-    return index
+    return np.array(positions, dtype=int)
 
 
 @cache

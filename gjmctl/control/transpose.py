@@ -198,7 +198,7 @@ class TransposeLaw(Controller):
 
         The compiled law (native/task_law.cpp) is the arithmetic of :meth:`command`
         and :meth:`damping_margin` in C++, for the compiled control period
-        (:mod:`gjmctl.sim.compiled_period`); law (18) is (38) with no schedule.
+        (:mod:`gjmctl.sim.compiled`); law (18) is (38) with no schedule.
         """
         split, gains = self.split, self.gains
         return {

@@ -151,8 +151,8 @@ class TwoRateConverter(Controller):
         """H(k)⁻¹ of the last T instant, made from its measurement when first asked for.
 
         Made on first use, not at kT: a compiled cooperative period inverts H(k) itself
-        (:mod:`gjmctl.coop.servo_period`), which saves ≈ 40 µs a robot, 10 % of a
-        ``coop_velocity`` period.
+        (:mod:`gjmctl.coop.compiled_servos`). Kept speed trick: 10 % of a ``coop_velocity``
+        period (docs/performance.md).
 
         Raises:
             ControllerError: :meth:`command` has not been called yet.

@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.control.base import Controller, Target
-from gjmctl.control.compiled import COMPILED_LAWS
+from gjmctl.control.compiled import kernel_refusal
 from gjmctl.control.task import pose_energy, pose_task_error, split_task
 from gjmctl.control.transpose import TransposeLaw, transpose_torque
 from gjmctl.coop.distributed import (
@@ -149,9 +149,15 @@ class DistributedLaw(Controller):
         """Robot h's compiled :class:`~gjmctl.coop.share_pass.SharePass`, ``None`` without it."""
         self.kernel = None
         """The law's arithmetic compiled (``gjmctl._native.TaskLaw``) where it is law (18)/(38)
-        itself damping Jʰθ̇ʰ; ``None`` otherwise (the Python law, its reference). It holds
-        the law's gains as they are here: after changing them, make a new DistributedLaw."""
-        if compiled is not None and type(law) in COMPILED_LAWS and damping == "gjm":
+        damping Jʰθ̇ʰ; ``None`` otherwise (the Python law, its reference). It holds the law's
+        gains as they are here: after changing them, make a new DistributedLaw."""
+        self.kernel_refusal = (
+            kernel_refusal(law)
+            if damping == "gjm"
+            else f"damping = {damping!r}: the compiled law damps Jʰθ̇ʰ (damping = 'gjm')"
+        )
+        """Why :attr:`kernel` is ``None``; ``None`` where it is compiled."""
+        if self.kernel_refusal is None:
             self.kernel = compiled.TaskLaw(**law.kernel_arguments())
         self._last: tuple[RobotMeasurement, RobotOutput] | None = None
 

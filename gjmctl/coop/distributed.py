@@ -77,8 +77,7 @@ def _blocks(
 ) -> np.ndarray:
     """The 6×6 matrix [[top_left, top_right], [bottom_left, bottom_right]] of 3×3 blocks.
 
-    Kept speed trick: ``np.block`` costs ~25 µs a call on 3×3 blocks, 25 % of a
-    coop_tracking period over its four uses (cProfile); assignment costs ~2 µs.
+    Kept speed trick: ``np.block`` would cost 25 % of a Python ``coop_tracking`` period.
     """
     matrix = np.empty((6, 6))
     matrix[:3, :3], matrix[:3, 3:] = top_left, top_right

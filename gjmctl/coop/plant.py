@@ -54,7 +54,7 @@ class CoopTorquePlant:
         self.max_step = max_step
         self._data = system.model.createData()
         self._generalized = np.zeros(system.model.nv)
-        self._loop = held_torque_loop(system.model, "the cooperative tree")
+        self.loop = held_torque_loop(system.model, "the cooperative tree")
         self.locked = np.zeros(0, dtype=int)
         """Indices into v of the joints held rigid (:meth:`lock`)."""
 
@@ -80,7 +80,7 @@ class CoopTorquePlant:
         Joints in ``locked`` (indices into v) are held: their v̇ is zero.
         """
         if locked.size == 0:  # what advance integrates then: the compiled loop's ABA
-            return self._loop.acceleration(q, v, torque)
+            return self.loop.acceleration(q, v, torque)
         model, data = self.system.model, self._data
         self._generalized[6:] = torque
         free = np.setdiff1d(np.arange(model.nv), locked)
@@ -129,7 +129,7 @@ class CoopTorquePlant:
         step = duration / steps
         locked = self.locked
         if locked.size == 0:
-            return PlantState(*self._loop.advance(state.q, state.v, torque, step, steps))
+            return PlantState(*self.loop.advance(state.q, state.v, torque, step, steps))
         q, v = state
         model = self.system.model
         for _ in range(steps):
@@ -269,7 +269,7 @@ class CoopVelocityServoPlant:
             )
         self.object_wrench = wrench
         """[F; τ] on the object, world axes, about its CoM [N, N·m]."""
-        self._loop = coop_servo_loop(system.model)
+        self.loop = coop_servo_loop(system.model)
 
     def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float, np.ndarray]]:
         """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
@@ -277,11 +277,11 @@ class CoopVelocityServoPlant:
 
     def momentum(self, state: PlantState) -> np.ndarray:
         """[P; L] of a tree state: world axes, L about the inertial origin [kg·m/s, kg·m²/s]."""
-        return np.asarray(self._loop.momentum(state.q, state.v))
+        return np.asarray(self.loop.momentum(state.q, state.v))
 
     def velocity(self, q: np.ndarray, rates: np.ndarray, momentum: np.ndarray) -> np.ndarray:
         """Tree ``v`` with joint rates ``rates`` (tree order) and momentum ``[P; L]``."""
-        return np.asarray(self._loop.velocity(q, rates, momentum))
+        return np.asarray(self.loop.velocity(q, rates, momentum))
 
     def advance(self, state: PlantState, rates: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with the joint rates ``rates`` [rad/s] held.
@@ -293,7 +293,7 @@ class CoopVelocityServoPlant:
             duration: Hold interval [s].
         """
         steps = rk4_steps(duration, self.max_step)
-        q, v = self._loop.advance(
+        q, v = self.loop.advance(
             state.q,
             state.v,
             np.asarray(rates, dtype=float),

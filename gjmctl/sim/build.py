@@ -1,10 +1,14 @@
 """From a validated scenario to a :class:`~gjmctl.sim.loop.Setup`: system, controllers, plant.
 
-The spec (:mod:`gjmctl.sim.spec`) has already checked every key on its own;
-what needs a model — frame names, joint counts, grasps on the object, shares,
-breakdowns — is checked here, and any :class:`~gjmctl.GjmctlError` raised
-while building is re-raised as a :class:`~gjmctl.exceptions.ScenarioError`
-that names the scenario file. Laws come from :data:`gjmctl.sim.registry.LAWS`.
+The spec (:mod:`gjmctl.sim.spec`) has already checked every key and every rule that needs no
+model; what needs a model — frame names, joint counts, grasps on the object, shares,
+breakdowns — is checked here, and any :class:`~gjmctl.GjmctlError` raised while building is
+re-raised as a :class:`~gjmctl.exceptions.ScenarioError` that names the scenario file.
+
+:func:`build` takes the system builder of the scenario's kind from
+:data:`gjmctl.sim.registry.SYSTEMS` (one robot here, :func:`build_single`; several robots
+holding an object in :mod:`gjmctl.coop.build`), the law from :data:`~gjmctl.sim.registry.LAWS`
+and the plant from :data:`~gjmctl.sim.registry.PLANTS`.
 """
 
 from __future__ import annotations
@@ -15,25 +19,20 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
-from gjmctl.control.two_rate import TwoRateConverter, whole_substeps
-from gjmctl.coop import ObjectBody, assemble, check_shares, rim_grasp
-from gjmctl.coop.control import DistributedLaw
-from gjmctl.coop.faults import check_faults
-from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
-from gjmctl.coop.two_rate import CoopTwoRateConverter
-from gjmctl.dispersion import Spreads, dispersed_robot, dispersed_robots, robots_meta
+from gjmctl.control.two_rate import TwoRateConverter
+from gjmctl.dispersion import Spreads, dispersed_robot
 from gjmctl.exceptions import GjmctlError, ScenarioError
 from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.sim.digital import digital_settings
-from gjmctl.sim.dispersed import DispersedCoopSystem, DispersedRobotSystem
+from gjmctl.sim.dispersed import DispersedRobotSystem
 from gjmctl.sim.loop import Setup
-from gjmctl.sim.registry import LAWS, PLANTS
+from gjmctl.sim.registry import LAWS, PLANTS, SYSTEMS, PlantParts
 from gjmctl.sim.sections import TargetSpec
 from gjmctl.sim.spec import Scenario
-from gjmctl.sim.system import CoopRobotsSystem, RobotSystem
+from gjmctl.sim.system import RobotSystem
 from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
 
 #: The satellite body an arm is mounted on when ``[robot]`` gives no base (robot A's).
@@ -49,8 +48,11 @@ def build(scenario: Scenario) -> Setup:
         ScenarioError: A model, frame, gain or size in the scenario is invalid
             (the message names the scenario file).
     """
+    entry = next(
+        e for e in SYSTEMS.values() if e.section is None or getattr(scenario, e.section) is not None
+    )
     try:
-        return _cooperative(scenario) if scenario.coop is not None else _single(scenario)
+        return entry.builder()(scenario)
     except ScenarioError:
         raise
     except GjmctlError as exc:
@@ -72,7 +74,8 @@ def scenario_meta(scenario: Scenario) -> dict[str, Any]:
     }
 
 
-def _robot(scenario: Scenario) -> Robot:
+def scenario_robot(scenario: Scenario) -> Robot:
+    """The ``[robot]`` model: a URDF or bundled name, or an arm mounted on a base body."""
     spec = scenario.robot
     if spec.arm is not None:
         base = BaseBody(
@@ -84,8 +87,9 @@ def _robot(scenario: Scenario) -> Robot:
     return load_robot(scenario.resolve(spec.model), frame=spec.frame)
 
 
-def _single(scenario: Scenario) -> Setup:
-    robot = _robot(scenario)
+def build_single(scenario: Scenario) -> Setup:
+    """One robot (:class:`~gjmctl.sim.system.RobotSystem`), its law and its plant."""
+    robot = scenario_robot(scenario)
     plant_robot, meta = robot, scenario_meta(scenario)
     if scenario.dispersion is not None:  # the plant's model only (§dispersion)
         spreads = Spreads(**dataclasses.asdict(scenario.dispersion))
@@ -96,47 +100,67 @@ def _single(scenario: Scenario) -> Setup:
         initial.base_rpy or (0.0, 0.0, 0.0), initial.base_position or (0, 0, 0)
     )
     start = plant_robot.state(initial.theta, initial.theta_dot, base_pose=base_pose)
-    trajectory = _trajectory(robot, scenario.target, start.frame_pose, base_pose)
+    trajectory = scenario_trajectory(robot, scenario.target, start.frame_pose, base_pose)
     simulation = scenario.simulation
-    period = simulation.period
-    law = _law(scenario, robot, trajectory)
-    rate_period = None
-    if simulation.plant == "torque":
-        plant: Any = TorquePlant(plant_robot, max_step=simulation.max_step or period)
-    elif simulation.plant == "discrete_model":
-        plant = DiscreteModelPlant(robot)
-    else:
-        rate_period = simulation.rate_period
-        law = TwoRateConverter(law, period, rate_period)
-        plant = VelocityServoPlant(
-            plant_robot,
-            time_constant=simulation.servo_time_constant,
-            max_step=simulation.max_step or rate_period,
-        )
+    law = scenario_law(scenario, robot, trajectory)
+    parts = PLANTS[simulation.plant].builder(cooperative=False)(scenario, robot, plant_robot, law)
     digital = digital_settings(scenario.digital, scenario.where, [robot.n], robot.dynamics.state)
     return Setup(
         RobotSystem(robot) if plant_robot is robot else DispersedRobotSystem(robot, plant_robot),
-        [law],
+        parts.controllers,
         trajectory,
-        plant,
+        parts.plant,
         PlantState(start.q.copy(), start.v.copy()),
-        period,
+        simulation.period,
         simulation.duration,
-        meta,
-        rate_period,
+        {**meta, **parts.meta},
+        parts.rate_period,
         simulation.dense_samples,
         digital,
+        simulation.route,
     )
 
 
-def _law(scenario: Scenario, robot: Robot, trajectory: Trajectory) -> Controller:
+def torque_plant(
+    scenario: Scenario, robot: Robot, plant_robot: Robot, law: Controller
+) -> PlantParts:
+    """The held-torque plant (:class:`~gjmctl.plant.TorquePlant`) on the plant's model."""
+    simulation = scenario.simulation
+    plant = TorquePlant(plant_robot, max_step=simulation.max_step or simulation.period)
+    return PlantParts([law], plant)
+
+
+def discrete_model_plant(
+    scenario: Scenario, robot: Robot, plant_robot: Robot, law: Controller
+) -> PlantParts:
+    """The paper's discrete analysis model (7) (:class:`~gjmctl.plant.DiscreteModelPlant`)."""
+    return PlantParts([law], DiscreteModelPlant(robot))
+
+
+def velocity_servo_plant(
+    scenario: Scenario, robot: Robot, plant_robot: Robot, law: Controller
+) -> PlantParts:
+    """Velocity servos fed at T1 by the two-rate conversion (40) of the law's torque."""
+    simulation = scenario.simulation
+    rate_period = simulation.rate_period
+    plant = VelocityServoPlant(
+        plant_robot,
+        time_constant=simulation.servo_time_constant,
+        max_step=simulation.max_step or rate_period,
+    )
+    return PlantParts([TwoRateConverter(law, simulation.period, rate_period)], plant, rate_period)
+
+
+def scenario_law(scenario: Scenario, robot: Robot, trajectory: Trajectory) -> Controller:
+    """The ``[controller]`` law for ``robot`` (:data:`~gjmctl.sim.registry.LAWS`)."""
     spec = scenario.controller
     return LAWS[spec.law].make(robot, trajectory, **spec.gains())
 
 
-def _trajectory(
+def scenario_trajectory(
     robot: Robot, spec: TargetSpec, start_pose: Any, base_pose: Pose | None
 ) -> Trajectory:
+    """The ``[target]`` path, from the controlled frame's pose at the start."""
     if spec.theta is not None:
         goal = robot.state(spec.theta, base_pose=base_pose).frame_pose
         rotation, position = goal.rotation, goal.position
@@ -154,122 +178,3 @@ def _trajectory(
         duration=spec.duration,
         profile=spec.profile,
     )
-
-
-def _cooperative(scenario: Scenario) -> Setup:
-    spec, simulation = scenario.coop, scenario.simulation
-    count = spec.robots
-    first = _robot(scenario)  # [robot] model: its task rows are every robot's
-    models = spec.models or [scenario.robot.model] * count
-    loaded = {
-        model: first
-        if model == scenario.robot.model
-        else load_robot(scenario.resolve(model), frame=scenario.robot.frame, task=first.task)
-        for model in dict.fromkeys(models)
-    }
-    robots = [loaded[model] for model in models]
-    obj = ObjectBody.disc(
-        mass=spec.object_mass,
-        izz=spec.object_izz,
-        diameter=spec.object_diameter,
-        thickness=spec.object_thickness,
-    )
-    angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
-    if len(angles) != count:
-        raise ScenarioError(
-            f"{scenario.where}: [coop] grasp_angles needs {count} angles [rad], got {len(angles)}"
-        )
-    system = assemble(robots, obj, [rim_grasp(angle, obj.radius) for angle in angles])
-    shares = check_shares(system, spec.shares)
-    faults = check_faults(system, spec.faults, simulation.duration)
-    thetas = spec.thetas or [scenario.initial.theta] * count
-    for h, (robot_h, theta) in enumerate(zip(robots, thetas, strict=True)):
-        if len(theta) != robot_h.n:
-            raise ScenarioError(
-                f"{scenario.where}: robot {h} ({robot_h.name}) has {robot_h.n} joints but its "
-                f"start angles ([coop] thetas or [initial] theta) have {len(theta)}"
-            )
-    object_pose = Pose.from_rpy(
-        spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0)
-    )
-    plant_system, plant_robots, meta = system, robots, scenario_meta(scenario)
-    if scenario.dispersion is not None:  # the plant's models only (§dispersion)
-        spreads = Spreads(**dataclasses.asdict(scenario.dispersion))
-        plant_robots, dispersions = dispersed_robots(robots, spreads)
-        plant_system = assemble(plant_robots, obj, system.grasps)
-        meta["dispersion"] = robots_meta(dispersions)
-    start = plant_system.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
-    trajectory = _trajectory(robots[0], scenario.target, start.tree.frame_pose, None)
-    period = simulation.period
-    laws = _distributed_laws(scenario, system, robots, trajectory, shares)
-    plant_laws = (  # the same laws on the plant's tree: their μ is the plant's
-        laws
-        if plant_system is system
-        else _distributed_laws(scenario, plant_system, plant_robots, trajectory, shares)
-    )
-    if simulation.plant == "torque":
-        for key in ("observer_time_constant", "object_wrench"):
-            if getattr(spec, key) is not None:
-                raise ScenarioError(
-                    f"{scenario.where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
-                )
-        plant: Any = CoopTorquePlant(plant_system, max_step=simulation.max_step or period)
-        controllers: list[Controller] = list(laws)
-    else:
-        controllers, plant = _velocity_servo(scenario, plant_system, laws, bool(faults))
-        meta["observer_time_constant"] = spec.observer_time_constant or 1.0
-        meta["object_wrench"] = plant.object_wrench.tolist()
-    digital = digital_settings(scenario.digital, scenario.where, [r.n for r in robots], None)
-    return Setup(
-        CoopRobotsSystem(system, shares, faults)
-        if plant_system is system
-        else DispersedCoopSystem(system, shares, faults, plant_system, plant_laws),
-        controllers,
-        trajectory,
-        plant,
-        PlantState(start.q.copy(), start.v.copy()),
-        period,
-        simulation.duration,
-        meta,
-        simulation.rate_period if simulation.plant == "velocity_servo" else None,
-        digital=digital,
-    )
-
-
-def _distributed_laws(
-    scenario: Scenario, system: Any, robots: list[Robot], trajectory: Trajectory, shares: list
-) -> list[DistributedLaw]:
-    """Robot h's law (18) or (38) with its distributed GJM (45)(46) on ``system``, for each h."""
-    return [
-        DistributedLaw(
-            system, h, _law(scenario, robot, trajectory), shares[h], damping=scenario.coop.damping
-        )
-        for h, robot in enumerate(robots)
-    ]
-
-
-def _velocity_servo(
-    scenario: Scenario, system: Any, laws: list[DistributedLaw], faulty: bool
-) -> tuple[list[Controller], CoopVelocityServoPlant]:
-    """Two-rate converters (47)–(50) and the velocity-servo plant of a [coop] run."""
-    spec, simulation = scenario.coop, scenario.simulation
-    if simulation.servo_time_constant != 0.0:
-        raise ScenarioError(
-            f"{scenario.where}: [simulation] servo_time_constant: a [coop] velocity-servo run "
-            "has ideal servos only (servo_time_constant = 0)"
-        )
-    if faulty:
-        raise ScenarioError(
-            f"{scenario.where}: [coop] faults are not supported with plant = 'velocity_servo' "
-            "(a broken robot's joints have no rate servo); use the 'torque' plant"
-        )
-    period, fast = simulation.period, simulation.rate_period
-    whole_substeps(period, fast)
-    time_constant = spec.observer_time_constant or 1.0
-    converters: list[Controller] = [
-        CoopTwoRateConverter(law, period, fast, time_constant) for law in laws
-    ]
-    plant = CoopVelocityServoPlant(
-        system, max_step=simulation.max_step or fast, object_wrench=spec.object_wrench
-    )
-    return converters, plant

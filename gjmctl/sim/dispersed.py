@@ -1,4 +1,4 @@
-"""Systems whose plant is dispersed: the controllers keep the nominal model (§dispersion).
+"""A single robot whose plant is dispersed: the controller keeps the nominal model (§dispersion).
 
 The controllers measure with the nominal robot (or tree) and the plant
 simulates the same robot on its dispersed model (:mod:`gjmctl.dispersion`).
@@ -8,24 +8,20 @@ model knows in place of the nominal estimates:
 * ``momentum_linear``, ``momentum_angular`` and ``center_of_mass`` are the
   plant's: the conserved ones (zero, still); the nominal inertias at the
   same q, v would show a momentum that is not zero;
-* the observed wrench of a cooperative run comes from the plant's branches;
 * :data:`~gjmctl.dispersion.DISPERSION_CHANNELS`: μ of the same gains on the
-  plant's model (``plant_damping_margin``; per robot ``robot_plant_damping_margin``).
+  plant's model (``plant_damping_margin``).
+
+The cooperative counterpart is :class:`gjmctl.coop.dispersed_system.DispersedCoopSystem`.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from gjmctl.control.base import Target
-from gjmctl.coop import CooperativeSystem, CoopState
-from gjmctl.coop.faults import Fault
 from gjmctl.dynamics import State
-from gjmctl.record import peak
 from gjmctl.robot import Robot
-from gjmctl.sim.system import CoopRobotsSystem, RobotSystem, StepValues
+from gjmctl.sim.system import RobotSystem, StepValues
 
 
 class DispersedRobotSystem(RobotSystem):
@@ -64,44 +60,3 @@ class DispersedRobotSystem(RobotSystem):
         if self._last is None or self._last[0] is not measured:
             self._last = (measured, self.plant_robot.dynamics.state(measured.q, measured.v))
         return self._last[1]
-
-
-class DispersedCoopSystem(CoopRobotsSystem):
-    """Robots holding an object: the controllers' tree, the plant's tree (module doc).
-
-    Args:
-        system: The assembled cooperative tree (the controllers' model).
-        shares: A_h of each robot, 6×6 diagonal.
-        faults: Validated breakdowns.
-        plant_system: The same tree of the dispersed robots (the plant's).
-        plant_laws: Each robot's law on ``plant_system`` (its μ is the plant's).
-    """
-
-    def __init__(
-        self,
-        system: CooperativeSystem,
-        shares: list[np.ndarray],
-        faults: tuple[Fault, ...],
-        plant_system: CooperativeSystem,
-        plant_laws: list[Any],
-    ) -> None:
-        super().__init__(system, shares, faults)
-        self.physical = plant_system
-        self.plant_laws = plant_laws
-
-    def on_plant(self, measured: CoopState, controllers: list) -> list[tuple[Any, Any]]:
-        """Each robot's law on the plant's tree and its (model-free) measurement."""
-        return list(zip(self.plant_laws, self.measurements(measured), strict=True))
-
-    def row(self, t: float, measured: CoopState, target: Target, values: StepValues) -> dict:
-        """The nominal row with the plant tree's momentum, CoM and μ (module doc)."""
-        row = super().row(t, measured, target, values)
-        plant = self.physical.state_from_qv(measured.q, measured.v).tree
-        row.update(
-            momentum_linear=plant.momentum.linear,
-            momentum_angular=plant.momentum.angular,
-            center_of_mass=plant.center_of_mass,
-            plant_damping_margin=peak(values.plant_margins),
-            robot_plant_damping_margin=values.plant_margins,
-        )
-        return row

@@ -2,7 +2,7 @@
 
 A run diverges when the plant's state stops being finite or a joint rate
 exceeds :data:`DIVERGED_RATE`. Both the loop's Python step
-(:mod:`gjmctl.sim.loop`) and the compiled period (:mod:`gjmctl.sim.compiled_period`)
+(:mod:`gjmctl.sim.loop`) and the compiled period (:mod:`gjmctl.sim.compiled`)
 stop on these two conditions and word them the same way.
 """
 

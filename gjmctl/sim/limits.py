@@ -33,7 +33,7 @@ def system_robots(system: Any) -> list[tuple[str, Robot, slice]]:
     if robot is not None:
         return [("", robot, slice(0, robot.model.nq))]
     robots, start = [], 0
-    for branch in system.system.branches:
+    for branch in system.tree.branches:
         nq = branch.robot.model.nq
         robots.append((f"r{branch.index}/", branch.robot, slice(start, start + nq)))
         start += nq

@@ -17,12 +17,13 @@ q and v, and the target at kT:
 4. the system writes the record row: what it measured, the pose error and
    twist it computes itself, and the controllers' commands, W and μ.
 
-Where a setup allows it (one robot, law (18) or (38) as bundled, on the
-held-torque plant or on velocity servos under the plain two-rate conversion,
-no dense output or digital effects; or the cooperative robots under their
-bundled distributed laws, :mod:`gjmctl.sim.coop_period`), steps 1–4 are one
-compiled call (:mod:`gjmctl.sim.compiled_period`), whose records equal those of
-the Python step to rounding.
+Where a setup allows it (one robot, law (18) or (38), on the held-torque plant or
+on velocity servos under the plain two-rate conversion, no dense output or
+digital effects; or the cooperative robots under their distributed laws), steps
+1–4 are one compiled call, whose records equal those of the Python step to
+rounding. :func:`~gjmctl.sim.compiled.choose_route`, called once, decides, and
+the record keeps the route and why (``meta["route"]``, ``meta["route_reason"]``;
+:mod:`gjmctl.sim.compiled`).
 
 A setup's ``digital`` effects (:mod:`gjmctl.sim.digital`) sit between the
 two: the controllers see the measurements through its sensors (noise,
@@ -52,17 +53,16 @@ from typing import Any
 import numpy as np
 
 from gjmctl.control.base import Controller
-from gjmctl.coop import servo_period as coop_servo_period
 from gjmctl.dense import advance_dense
 from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
 from gjmctl.files import check_output
 from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
-from gjmctl.sim.compiled_period import compiled_stepper
+from gjmctl.sim.compiled.route import choose_route
+from gjmctl.sim.compiled.stepper import kernel_stepper
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.divergence import divergence
 from gjmctl.sim.limits import note_joint_limits
-from gjmctl.sim.servo_period import compiled_servo_period
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
 
@@ -87,6 +87,8 @@ class Setup:
             plant's dense output, :mod:`gjmctl.dense`); 0: none.
         digital: Computation delay, sensor noise and actuator limits
             (:mod:`gjmctl.sim.digital`); default none.
+        route: ``"auto"``, ``"python"`` or ``"compiled"``
+            (:func:`~gjmctl.sim.compiled.choose_route`).
     """
 
     system: Any
@@ -100,6 +102,7 @@ class Setup:
     rate_period: float | None = None
     dense_samples: int = 0
     digital: DigitalSettings = IDEAL
+    route: str = "auto"
 
     @property
     def robot(self) -> Any:
@@ -147,12 +150,17 @@ def run(
         check_output(output, "run record")
     system, plant, period = setup.system, setup.plant, setup.period
     steps = round(setup.duration / period)
-    meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta()}
-    recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
     system.begin(plant)
     for controller in setup.controllers:  # every run of a setup starts alike
         controller.begin()
-    step_once = compiled_stepper(setup, recorder, steps) or _stepper(setup, recorder, steps)
+    plan = choose_route(setup)
+    meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta(), **plan.route.meta()}
+    recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
+    if plan.kernel is not None:
+        kernel = plan.kernel
+        step_once = kernel_stepper(kernel.kernel, setup, recorder, steps, kernel.conditions)
+    else:
+        step_once = _stepper(setup, recorder, steps, plan.servos)
     started = time.perf_counter()
     name = setup.meta.get("scenario_name", "run")
 
@@ -185,11 +193,14 @@ def run(
     return finish(True, "complete")
 
 
-def _stepper(setup: Setup, recorder: Recorder, steps: int) -> Callable[[int], str | None]:
+def _stepper(
+    setup: Setup, recorder: Recorder, steps: int, servos: Callable[..., tuple] | None
+) -> Callable[[int], str | None]:
     """One control step k: record it, advance the plant to (k+1)T, say why it diverged if it did.
 
-    The reference step, for every setup; :func:`~gjmctl.sim.compiled_period.compiled_stepper`
-    takes the same step in one compiled call where it applies.
+    The reference step, for every setup (:mod:`gjmctl.sim.compiled` takes the same step in
+    one compiled call where it applies). ``servos``: the compiled servo period where it
+    applies (:class:`~gjmctl.sim.compiled.RoutePlan`), else ``None``.
     """
     system, plant, controllers, period = (
         setup.system,
@@ -205,12 +216,6 @@ def _stepper(setup: Setup, recorder: Recorder, steps: int) -> Callable[[int], st
     no_samples = np.full((samples, system.n), np.nan)  # the last instant's: no period follows
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
-    # A period of velocity servos in one compiled call where it computes the Python route's:
-    # one robot (gjmctl.sim.servo_period), or the cooperative robots (gjmctl.coop.servo_period).
-    compiled_servos = compiled_servo_period(setup)
-    coop_servos = None
-    if setup.digital.ideal:
-        coop_servos = coop_servo_period.compiled_servo_period(controllers, plant, setup.rate_period)
 
     def step_once(step: int) -> str | None:
         nonlocal state
@@ -231,10 +236,8 @@ def _stepper(setup: Setup, recorder: Recorder, steps: int) -> Callable[[int], st
                 held = digital.torques(torques, broken)[-1][1]
                 dense = advance_dense(plant, state, system.stack(held), period, samples)
                 state, applied = dense.state, _applied(system, held, none)
-            elif compiled_servos is not None:
-                state, rates, estimates = compiled_servos(state, measured)
-            elif coop_servos is not None:
-                state, rates, estimates = coop_servos(state)
+            elif servos is not None:
+                state, rates, estimates = servos(state, measured)
             elif setup.rate_period is not None:
                 state, rates, estimates = _servo_period(setup, state, measurements, digital)
             elif plant.implicit:

@@ -12,7 +12,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from gjmctl.sim.registry import LAWS, PLANTS
+from gjmctl.sim.registry import LAWS, PLANTS, ROUTES
 
 
 def _key(
@@ -190,6 +190,10 @@ class SimulationSpec:
         metadata=_key("instants recorded inside each period (0 = none)", nonnegative=True),
     )
     """θ and θ̇ recorded at this many instants inside each period (held-torque plant; 0: off)."""
+    route: str = field(default="auto", metadata=_key("the loop's route", choices=ROUTES))
+    """How each control period runs (:mod:`gjmctl.sim.compiled`): ``"auto"`` (one compiled
+    call where the setup allows it), ``"python"`` (the loop's Python step) or ``"compiled"``
+    (an error where the compiled period cannot apply, naming why)."""
 
 
 @dataclass(frozen=True)

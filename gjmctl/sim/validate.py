@@ -29,7 +29,8 @@ import types
 import typing
 from typing import Any
 
-from gjmctl.exceptions import ScenarioError
+from gjmctl.control.two_rate import whole_substeps
+from gjmctl.exceptions import GainError, ScenarioError
 from gjmctl.sim.digital import check_digital
 from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import SECTIONS
@@ -146,6 +147,11 @@ def _check_sizes(where: str, simulation: Any) -> None:
                 f"{where}: [simulation] rate_period = {step!r} is longer than period = "
                 f"{period!r}; the servo period T1 divides T"
             )
+        if key == "rate_period" and PLANTS[simulation.plant].needs_rate_period:
+            try:
+                whole_substeps(period, step)
+            except GainError as exc:
+                raise ScenarioError(f"{where}: [simulation] {exc}") from None
         if period / step > MAX_SUBSTEPS:
             raise ScenarioError(
                 f"{where}: [simulation] {key} = {step!r} makes {period / step:.3g} steps per "
@@ -183,15 +189,40 @@ def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
         raise ScenarioError(
             f"{where}: [coop] models names {len(coop.models)} models for robots = {coop.robots}"
         )
+    if coop.grasp_angles is not None and len(coop.grasp_angles) != coop.robots:
+        raise ScenarioError(
+            f"{where}: [coop] grasp_angles needs {coop.robots} angles [rad], got "
+            f"{len(coop.grasp_angles)}"
+        )
+    _check_cooperative_plant(where, simulation, coop)
+
+
+def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
+    """The ``[coop]`` keys that belong to one plant, and what velocity servos cannot do."""
+    if simulation.plant != "velocity_servo":
+        for key in ("observer_time_constant", "object_wrench"):
+            if getattr(coop, key) is not None:
+                raise ScenarioError(
+                    f"{where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
+                )
+        return
+    if simulation.servo_time_constant != 0.0:
+        raise ScenarioError(
+            f"{where}: [simulation] servo_time_constant: a [coop] velocity-servo run "
+            "has ideal servos only (servo_time_constant = 0)"
+        )
+    if coop.faults:
+        raise ScenarioError(
+            f"{where}: [coop] faults are not supported with plant = 'velocity_servo' "
+            "(a broken robot's joints have no rate servo); use the 'torque' plant"
+        )
 
 
 @functools.cache
 def _fields(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
     """A section dataclass's fields and resolved type hints, made once per class.
 
-    Kept speed trick: resolving the sections' hints (``typing.get_type_hints`` evaluates
-    every annotation string) cost ≈ 2.7 ms of a scenario load with overrides, 6 % of the
-    1 s ``coop_velocity`` run of benchmarks/bench_coop_runs.py.
+    Kept speed trick: resolving the hints at each load is 6 % of a 1 s ``coop_velocity`` run.
     """
     return {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
 

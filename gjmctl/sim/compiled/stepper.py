@@ -1,4 +1,4 @@
-"""A compiled control period as the loop's step (:mod:`gjmctl.sim.compiled_period`).
+"""A compiled control period as the loop's step (:mod:`gjmctl.sim.compiled`).
 
 The compiled periods (``gjmctl._native.ControlPeriod`` for one robot,
 ``CoopPeriod`` for the cooperative robots) take the whole step k in one call:
@@ -22,7 +22,7 @@ def kernel_stepper(
     setup: Any,
     recorder: Recorder,
     steps: int,
-    conditions: Callable[[float], tuple] = lambda t: (),
+    conditions: Callable[[float], tuple] | None = None,
 ) -> Callable[[int], str | None]:
     """The loop's step k on a compiled period, from the setup's initial state.
 
@@ -32,7 +32,7 @@ def kernel_stepper(
         recorder: The run's recorder, with room for ``steps + 1`` rows.
         steps: The run's number of periods.
         conditions: The step's arguments after the target at time t [s] (the
-            cooperative period's broken robots); none by default.
+            cooperative period's broken robots); ``None``: none.
 
     Returns:
         ``step_once(k)``: writes row k, advances the plant to (k+1)T unless
@@ -43,6 +43,7 @@ def kernel_stepper(
     table = recorder.table(columns, kernel.width)
     margin = next(offset for name, offset, _ in columns if name == "damping_margin")
     target_at, step_of, period = setup.trajectory.target, kernel.step, setup.period
+    conditions = conditions or _none
 
     def step_once(step: int) -> str | None:
         t = step * period
@@ -53,3 +54,8 @@ def kernel_stepper(
         return NON_FINITE if status == 1 else too_fast(float(table[step, margin]))
 
     return step_once
+
+
+def _none(t: float) -> tuple:
+    """No step arguments after the target."""
+    return ()

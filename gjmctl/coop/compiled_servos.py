@@ -1,6 +1,6 @@
 """One control period of the cooperative loop on velocity servos, in one compiled call.
 
-On velocity servos the loop (:func:`gjmctl.sim.loop._servo_period`) spends each
+On velocity servos the loop's Python step (``gjmctl.sim.loop._servo_period``) spends each
 period T in n = T/T1 rounds of: every robot's observer update (50) and rate
 command (48) from its share model (47)
 (:class:`~gjmctl.coop.two_rate.CoopTwoRateConverter`), then one T1 of the
@@ -14,10 +14,11 @@ writes back each robot's observer state, so the converters stay the single
 record of the run (the last instant's update and the recorded estimates are
 theirs).
 
-:func:`compiled_servo_period` gives it only where it reproduces the Python
-route: the compiled module built, cooperative converters on a cooperative
-velocity-servo plant, and no digital effects (§digital-effects: the delay line
-and sensors sit between the converters and the servos; the loop checks that).
+:func:`compiled_servo_period` gives it to the loop's Python step
+(:mod:`gjmctl.sim.compiled`) only where it reproduces the Python rounds:
+cooperative converters on a cooperative velocity-servo plant, and no digital
+effects (§digital-effects: the delay line and sensors sit between the converters
+and the servos).
 """
 
 from __future__ import annotations
@@ -30,8 +31,9 @@ import numpy as np
 from gjmctl.control.two_rate import ReducedModel
 from gjmctl.coop.plant import CoopVelocityServoPlant
 from gjmctl.coop.two_rate import CoopTwoRateConverter
-from gjmctl.native import compiled, model_arrays
+from gjmctl.native import compiled, model_arrays, redefined
 from gjmctl.plant import PlantState, rk4_steps
+from gjmctl.sim.compiled.route import Declined
 
 
 class CompiledServoPeriod:
@@ -82,8 +84,13 @@ class CompiledServoPeriod:
         """Each observer as the compiled period takes it: (f̂ʰ, ``None`` or (Hʰ, cʰ, ζʰ))."""
         return [(o.estimate, None if o.last is None else tuple(o.last)) for o in self.observers]
 
-    def __call__(self, state: PlantState) -> tuple[PlantState, np.ndarray, np.ndarray]:
+    def __call__(
+        self, state: PlantState, measured: Any = None
+    ) -> tuple[PlantState, np.ndarray, np.ndarray]:
         """The period from the state at kT (each converter's ``command`` already run at kT).
+
+        ``measured`` (the loop's measured state) is not needed: the converters hold their
+        share models.
 
         Returns:
             The state at (k+1)T, the first T1 rate commands (robot by robot, each
@@ -100,21 +107,31 @@ class CompiledServoPeriod:
         return PlantState(q, v), first, estimates
 
 
-def compiled_servo_period(
-    controllers: Sequence[Any], plant: Any, rate_period: float | None
-) -> CompiledServoPeriod | None:
-    """The compiled period for a run's controllers and plant, or ``None``.
+def converter_refusal(controllers: Sequence[Any]) -> str | None:
+    """Why the controllers are not the cooperative converters (47)–(50) this period runs."""
+    for h, converter in enumerate(controllers):
+        base, changed = redefined(converter, (CoopTwoRateConverter,))
+        if base is None or changed:
+            return (
+                f"robot {h}'s controller {type(converter).__name__} is not the "
+                "CoopTwoRateConverter (47)-(50)"
+            )
+    return None
 
-    ``None`` (the loop then runs the Python rounds) without the compiled module,
-    without velocity servos (``rate_period`` ``None``), or for any controllers or
-    plant but cooperative converters on a :class:`CoopVelocityServoPlant`. The
-    loop asks only for runs without digital effects.
+
+def compiled_servo_period(setup: Any) -> CompiledServoPeriod | Declined:
+    """The Python step's cooperative servo periods compiled, or why not (module doc).
+
+    Cooperative converters on the :class:`CoopVelocityServoPlant`, no digital effect
+    (§digital-effects: the delay line and sensors sit between the converters and the servos).
     """
-    if (
-        compiled is None
-        or rate_period is None
-        or not isinstance(plant, CoopVelocityServoPlant)
-        or not all(type(c) is CoopTwoRateConverter for c in controllers)
-    ):
-        return None
-    return CompiledServoPeriod(controllers, plant, rate_period)
+    plant = setup.plant
+    base, changed = redefined(plant, (CoopVelocityServoPlant,))
+    if base is None or changed:
+        return Declined(f"the plant {type(plant).__name__} is not the CoopVelocityServoPlant")
+    if not setup.digital.ideal:
+        return Declined("digital effects ([digital]) stand between the converters and the servos")
+    declined = converter_refusal(setup.controllers)
+    if declined is not None:
+        return Declined(declined)
+    return CompiledServoPeriod(setup.controllers, plant, setup.rate_period)

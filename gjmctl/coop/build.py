@@ -1,0 +1,151 @@
+"""From a validated ``[coop]`` scenario to a cooperative :class:`~gjmctl.sim.loop.Setup`.
+
+The builder of :data:`gjmctl.sim.registry.SYSTEMS` for scenarios with a ``[coop]`` section, and
+the cooperative builders of the plants of :data:`gjmctl.sim.registry.PLANTS`. The spec has
+checked every rule that needs no model (:mod:`gjmctl.sim.validate`); what needs the robots —
+their joint counts, the grasps on the object, the shares, the breakdowns — is checked here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from gjmctl.control.base import Controller
+from gjmctl.coop.control import DistributedLaw
+from gjmctl.coop.dispersed_system import DispersedCoopSystem
+from gjmctl.coop.distributed import check_shares
+from gjmctl.coop.faults import Fault, check_faults
+from gjmctl.coop.grasp import ObjectBody, rim_grasp
+from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
+from gjmctl.coop.robots_system import CoopRobotsSystem
+from gjmctl.coop.system import CooperativeSystem, assemble
+from gjmctl.coop.two_rate import CoopTwoRateConverter
+from gjmctl.dispersion import Spreads, dispersed_robots, robots_meta
+from gjmctl.exceptions import ScenarioError
+from gjmctl.plant import PlantState
+from gjmctl.pose import Pose
+from gjmctl.robot import Robot, load_robot
+from gjmctl.sim.build import scenario_law, scenario_meta, scenario_robot, scenario_trajectory
+from gjmctl.sim.digital import digital_settings
+from gjmctl.sim.loop import Setup
+from gjmctl.sim.registry import PLANTS, PlantParts
+from gjmctl.sim.spec import Scenario
+from gjmctl.trajectory import Trajectory
+
+
+def build_cooperative(scenario: Scenario) -> Setup:
+    """M robots holding one disc-shaped object, one distributed law (46) each, one plant."""
+    spec, simulation = scenario.coop, scenario.simulation
+    count = spec.robots
+    first = scenario_robot(scenario)  # [robot] model: its task rows are every robot's
+    models = spec.models or [scenario.robot.model] * count
+    loaded = {
+        model: first
+        if model == scenario.robot.model
+        else load_robot(scenario.resolve(model), frame=scenario.robot.frame, task=first.task)
+        for model in dict.fromkeys(models)
+    }
+    robots = [loaded[model] for model in models]
+    obj = ObjectBody.disc(
+        mass=spec.object_mass,
+        izz=spec.object_izz,
+        diameter=spec.object_diameter,
+        thickness=spec.object_thickness,
+    )
+    angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
+    tree = assemble(robots, obj, [rim_grasp(angle, obj.radius) for angle in angles])
+    shares = check_shares(tree, spec.shares)
+    faults = check_faults(tree, spec.faults, simulation.duration)
+    thetas = spec.thetas or [scenario.initial.theta] * count
+    for h, (robot_h, theta) in enumerate(zip(robots, thetas, strict=True)):
+        if len(theta) != robot_h.n:
+            raise ScenarioError(
+                f"{scenario.where}: robot {h} ({robot_h.name}) has {robot_h.n} joints but its "
+                f"start angles ([coop] thetas or [initial] theta) have {len(theta)}"
+            )
+    object_pose = Pose.from_rpy(
+        spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0)
+    )
+    plant_tree, plant_robots, meta = tree, robots, scenario_meta(scenario)
+    if scenario.dispersion is not None:  # the plant's models only (§dispersion)
+        spreads = Spreads(**dataclasses.asdict(scenario.dispersion))
+        plant_robots, dispersions = dispersed_robots(robots, spreads)
+        plant_tree = assemble(plant_robots, obj, tree.grasps)
+        meta["dispersion"] = robots_meta(dispersions)
+    start = plant_tree.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
+    trajectory = scenario_trajectory(robots[0], scenario.target, start.tree.frame_pose, None)
+    laws = _distributed_laws(scenario, tree, robots, trajectory, shares)
+    plant_laws = (  # the same laws on the plant's tree: their μ is the plant's
+        laws
+        if plant_tree is tree
+        else _distributed_laws(scenario, plant_tree, plant_robots, trajectory, shares)
+    )
+    parts = PLANTS[simulation.plant].builder(cooperative=True)(scenario, plant_tree, laws, faults)
+    digital = digital_settings(scenario.digital, scenario.where, [r.n for r in robots], None)
+    return Setup(
+        CoopRobotsSystem(tree, shares, faults)
+        if plant_tree is tree
+        else DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws),
+        parts.controllers,
+        trajectory,
+        parts.plant,
+        PlantState(start.q.copy(), start.v.copy()),
+        simulation.period,
+        simulation.duration,
+        {**meta, **parts.meta},
+        parts.rate_period,
+        digital=digital,
+        route=simulation.route,
+    )
+
+
+def torque_plant(
+    scenario: Scenario, plant_tree: CooperativeSystem, laws: list[DistributedLaw], faults: Any
+) -> PlantParts:
+    """The tree's held-torque plant (:class:`~gjmctl.coop.plant.CoopTorquePlant`)."""
+    simulation = scenario.simulation
+    plant = CoopTorquePlant(plant_tree, max_step=simulation.max_step or simulation.period)
+    return PlantParts(list(laws), plant)
+
+
+def velocity_servo_plant(
+    scenario: Scenario,
+    plant_tree: CooperativeSystem,
+    laws: list[DistributedLaw],
+    faults: tuple[Fault, ...],
+) -> PlantParts:
+    """Two-rate converters (47)–(50) with their observers and the tree's velocity servos."""
+    spec, simulation = scenario.coop, scenario.simulation
+    period, fast = simulation.period, simulation.rate_period
+    time_constant = spec.observer_time_constant or 1.0
+    converters: list[Controller] = [
+        CoopTwoRateConverter(law, period, fast, time_constant) for law in laws
+    ]
+    plant = CoopVelocityServoPlant(
+        plant_tree, max_step=simulation.max_step or fast, object_wrench=spec.object_wrench
+    )
+    meta = {"observer_time_constant": time_constant, "object_wrench": plant.object_wrench.tolist()}
+    return PlantParts(converters, plant, fast, meta)
+
+
+def _distributed_laws(
+    scenario: Scenario,
+    tree: CooperativeSystem,
+    robots: list[Robot],
+    trajectory: Trajectory,
+    shares: list,
+) -> list[DistributedLaw]:
+    """Robot h's law (18) or (38) with its distributed GJM (45)(46) on ``tree``, for each h."""
+    return [
+        DistributedLaw(
+            tree,
+            h,
+            scenario_law(scenario, robot, trajectory),
+            shares[h],
+            damping=scenario.coop.damping,
+        )
+        for h, robot in enumerate(robots)
+    ]
