@@ -4,11 +4,20 @@ Under a torque held over [kT, (k+1)T) the joint rates change inside the period;
 rates converted from that torque once per period and held by velocity servos
 (T1 = T) are constant over it, while the two-rate conversion (40) at T1 = T/n
 follows the change in n steps (docs/theory.md#two-rate).
-:func:`rates_inside_periods` replays periods of a held-torque run from its
-record — the recorded state and applied torque at kT, the recorded model and
-the scenario's plant step — with the plant's dense output
-(:func:`gjmctl.dense.advance_dense`); :func:`plot_rates_inside_periods` draws
-them with the rates that velocity-servo runs of the same experiment held.
+
+Read from run records only: a single-robot run on the held-torque plant made
+with ``[simulation] dense_samples = N`` records θ̇ at N instants inside every
+period (channels ``dense_time``, ``dense_theta_dot``: the plant's own RK4
+steps, sampled by cubic Hermite interpolation, :mod:`gjmctl.dense`).
+:func:`rates_inside_periods` reads them for consecutive periods;
+:func:`plot_rates_inside_periods` draws them with the rates that velocity-servo
+runs of the same experiment held. The figure of the docs
+(``docs/img/rates_inside_periods.png``) is::
+
+    held = gjmctl.run_scenario("planar_tracking", simulation__dense_samples=20)
+    servos = [gjmctl.run_scenario(name) for name in
+              ("planar_tracking_velocity_once", "planar_tracking_velocity")]
+    plot_rates_inside_periods(held, 806, servo_runs=servos, labels=["T1 = T", "T1 = T/10"])
 """
 
 from __future__ import annotations
@@ -24,57 +33,71 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from gjmctl.dense import advance_dense
-from gjmctl.exceptions import GjmctlError
-from gjmctl.plant import PlantState, TorquePlant
+from gjmctl.exceptions import GjmctlError, RunRecordError
 from gjmctl.record import RunRecord
-from gjmctl.sim.spec import parse_scenario
-from gjmctl.viz.model import recorded_robots, require_channels, run_label
+from gjmctl.viz.model import require_channels, run_label
+
+#: The channels read (of those ``[simulation] dense_samples = N`` adds, gjmctl.dense).
+INSIDE_CHANNELS = ("dense_time", "dense_theta_dot")
+
+#: How to make a record that has them, for the error that says it lacks them.
+HOW_TO_RECORD = (
+    "record the held-torque run with [simulation] dense_samples = N, e.g. "
+    "gjmctl.run_scenario('planar_tracking', simulation__dense_samples=20)"
+)
 
 
 class PeriodRates(NamedTuple):
     """θ̇ sampled inside consecutive control periods of a held-torque run."""
 
     times: np.ndarray
-    """Sampling instants, shape (periods × samples,) [s]."""
+    """Sampling instants kT + jT/N, shape (periods × N,) [s]."""
     theta_dot: np.ndarray
-    """θ̇ at those instants, shape (periods × samples, n) [rad/s]."""
+    """θ̇ at those instants, shape (periods × N, n) [rad/s]."""
 
 
-def rates_inside_periods(run: RunRecord, first: int, periods: int, samples: int) -> PeriodRates:
-    """Replay periods ``first`` … ``first + periods − 1`` of a held-torque run, sampled inside.
-
-    Args:
-        run: A single-robot run on the held-torque plant (``meta["plant"] == "torque"``).
-        first: Index k of the first period (its start is kT).
-        periods: How many consecutive periods.
-        samples: Instants per period (j T / samples, j = 0 … samples − 1).
+def require_inside_channels(run: RunRecord) -> None:
+    """Raise a one-line error naming the run to make if the record has no samples inside T.
 
     Raises:
-        GjmctlError: The run is not a single-robot held-torque run, or the
-            periods are not in it.
+        RunRecordError: The record lacks ``dense_time`` or ``dense_theta_dot``
+            (a run without ``dense_samples``, or not a single-robot
+            held-torque run); the message says how to record one.
     """
-    require_channels(run, ("time", "q", "v", "torque_applied"))
-    if run.meta.get("plant") != "torque" or "tree_q" in run.channels:
-        raise GjmctlError(
-            f"{run_label(run)}: rates inside a period are replayed for single-robot runs on "
-            f"the held-torque plant, not plant {run.meta.get('plant')!r}"
+    missing = [name for name in INSIDE_CHANNELS if name not in run.channels]
+    if missing:
+        where = str(run.path) if run.path is not None else f"run {run_label(run)!r}"
+        plant = run.meta.get("plant")
+        raise RunRecordError(
+            f"{where} (plant {plant!r}) has no rates inside its periods (lacks {missing}): "
+            f"{HOW_TO_RECORD}"
         )
+
+
+def rates_inside_periods(run: RunRecord, first: int, periods: int) -> PeriodRates:
+    """θ̇ recorded inside periods ``first`` … ``first + periods − 1`` of a held-torque run.
+
+    Args:
+        run: A single-robot held-torque run recorded with ``[simulation]
+            dense_samples = N`` (its channels ``dense_time``, ``dense_theta_dot``).
+        first: Index k of the first period (its start is kT).
+        periods: How many consecutive periods.
+
+    Raises:
+        RunRecordError: The record has no samples inside its periods (the
+            message says which run to make and how).
+        GjmctlError: The periods are not in the run.
+    """
+    require_inside_channels(run)
     if not (0 <= first and periods >= 1 and first + periods < run.steps):
         raise GjmctlError(
             f"{run_label(run)}: periods {first}..{first + periods - 1} are not all in the run "
             f"(it has {run.steps - 1} periods)"
         )
-    simulation = parse_scenario(run.meta["scenario_text"], None).simulation
-    period = simulation.period
-    plant = TorquePlant(recorded_robots(run)[0].robot, max_step=simulation.max_step or period)
-    times, rates = [], []
-    for k in range(first, first + periods):
-        state = PlantState(run["q"][k], run["v"][k])
-        dense = advance_dense(plant, state, run["torque_applied"][k], period, samples)
-        times.append(run["time"][k] + dense.times)
-        rates.append(dense.theta_dot)
-    return PeriodRates(np.concatenate(times), np.concatenate(rates))
+    rows = slice(first, first + periods)  # the last row, which no period follows, is NaN
+    times = np.asarray(run["dense_time"][rows], dtype=float)
+    rates = np.asarray(run["dense_theta_dot"][rows], dtype=float)
+    return PeriodRates(times.reshape(-1), rates.reshape(times.size, rates.shape[-1]))
 
 
 def plot_rates_inside_periods(
@@ -84,27 +107,40 @@ def plot_rates_inside_periods(
     joint: int = 0,
     servo_runs: Sequence[RunRecord] = (),
     labels: Sequence[str] = (),
-    samples: int = 50,
 ) -> Figure:
     """θ̇ of one joint inside periods of a held-torque run, and servo runs' held rates.
 
-    Draws the held-torque run's rate inside each period (dense output), its
-    samples at kT, and for each velocity-servo run the first rate command of
-    each period (``rate_command``), held over T1 (a step of T1 = T when T1 = T).
+    Draws the held-torque run's recorded rate inside each period (its dense
+    samples, closed by the state at the end of the last period), its samples
+    at kT, and for each velocity-servo run the first rate
+    command of each period (``rate_command``), held over T1 (a step of T1 = T
+    when T1 = T).
 
     Args:
-        run: The held-torque run (see :func:`rates_inside_periods`).
+        run: The held-torque run, recorded with dense samples (see
+            :func:`rates_inside_periods`).
         first: Index of the first period drawn.
         periods: Number of periods drawn.
         joint: Index of the joint drawn.
         servo_runs: Velocity-servo runs of the same experiment.
         labels: Their legend labels (default: their scenario names).
-        samples: Instants per period of the dense output.
+
+    Raises:
+        RunRecordError: ``run`` has no samples inside its periods, or a record
+            lacks ``time``, ``theta_dot`` (the held-torque run) or
+            ``rate_command`` (a servo run).
+        GjmctlError: The periods are not in the run.
     """
-    inside = rates_inside_periods(run, first, periods, samples)
+    inside = rates_inside_periods(run, first, periods)
+    require_channels(run, ("time", "theta_dot"))
+    for servo in servo_runs:
+        require_channels(servo, ("time", "rate_command"))
     figure, axes = plt.subplots(figsize=(7.0, 3.6), layout="constrained")
-    axes.plot(inside.times, inside.theta_dot[:, joint], "k-", label=f"{run_label(run)} (held τ)")
     steps = slice(first, first + periods + 1)
+    end = first + periods  # the last period ends at the next control instant's state
+    times = np.append(inside.times, run["time"][end])
+    rates = np.append(inside.theta_dot[:, joint], run["theta_dot"][end, joint])
+    axes.plot(times, rates, "k-", label=f"{run_label(run)} (held τ)")
     axes.plot(run["time"][steps], run["theta_dot"][steps, joint], "ko", label="samples at kT")
     names = list(labels) or [run_label(servo) for servo in servo_runs]
     for index, (servo, name) in enumerate(zip(servo_runs, names, strict=True)):
