@@ -70,27 +70,6 @@ def test_the_rates_vary_inside_a_period(case):
     assert np.ptp(dense.theta_dot, axis=0).max() > 0.5  # [rad/s]: 1.1 measured
 
 
-def test_a_run_replays_inside_its_periods_and_plots():
-    """Replays of a record's periods, their figure, and the refusal of a velocity-servo run."""
-    from gjmctl.exceptions import GjmctlError
-    from gjmctl.sim import run_scenario
-    from gjmctl.viz.period_plot import plot_rates_inside_periods, rates_inside_periods
-
-    run = run_scenario("planar_tracking", simulation__duration=0.1)
-    inside = rates_inside_periods(run, 2, 3, 10)
-    assert inside.times.shape == (30,) and inside.theta_dot.shape == (30, 3)
-    np.testing.assert_allclose(inside.theta_dot[::10], run["theta_dot"][2:5], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(inside.times[::10], run["time"][2:5])
-    servo = run_scenario("planar_tracking_velocity_once", simulation__duration=0.1)
-    with pytest.raises(GjmctlError, match="held-torque plant"):
-        rates_inside_periods(servo, 2, 3, 10)
-    with pytest.raises(GjmctlError, match="not all in the run"):
-        rates_inside_periods(run, 8, 3, 10)
-    figure = plot_rates_inside_periods(run, 2, 3, servo_runs=[servo], labels=["T1 = T"])
-    lines = figure.axes[0].get_lines()
-    assert len(lines) == 2 + 3  # the dense rate, the samples, one held rate per period
-
-
 def test_a_scenario_records_the_samples_inside_its_periods(python_loop):
     """[simulation] dense_samples = 20: the record's dense channels are the plant's dense output.
 

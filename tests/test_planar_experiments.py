@@ -95,18 +95,19 @@ def test_velocity_servo_joints_follow_the_torque_run(runs):
     assert peak_error(servo, 0.0, 10.0) < 1.05 * peak_error(torque, 0.0, 10.0)
 
 
-def test_rates_held_over_a_period_miss_the_varying_rate(runs):
+def test_rates_held_over_a_period_miss_the_varying_rate():
     """§two-rate and Fig. 8(b); the quantity, stated beforehand: the joint-rate error.
 
-    Against the torque-input run (planar_tracking): under its held torque the
-    rates change inside each period (dense output: by up to 5.8e-4 rad/s).
+    Against the torque-input run (planar_tracking, recorded with dense_samples = 20):
+    under its held torque the rates change inside each period (its dense
+    output: by up to 5.8e-4 rad/s).
     Converted once per period and held over T (planar_tracking_velocity_once,
     T1 = T) they miss it by 3.0e-4 rad/s at kT and 3.1e-4 inside T; the
     two-rate conversion (40) at T1 = T/10 (planar_tracking_velocity) by 3.0e-5:
     an O(T1) error, 10x smaller. The tracking error is the same to 0.1 %: what
     the once-per-period conversion gets wrong is the rates, not the path.
     """
-    torque = runs["planar_tracking"]
+    torque = run_scenario("planar_tracking", simulation__dense_samples=20)  # θ̇ inside T too
     once = run_scenario("planar_tracking_velocity_once")
     two_rate = run_scenario("planar_tracking_velocity")
     at_samples = {
@@ -114,7 +115,7 @@ def test_rates_held_over_a_period_miss_the_varying_rate(runs):
         for name, run in (("once", once), ("two_rate", two_rate))
     }
     assert 8.0 < at_samples["once"] / at_samples["two_rate"] < 12.0, at_samples
-    inside = rates_inside_periods(torque, 0, torque.steps - 1, 20)
+    inside = rates_inside_periods(torque, 0, torque.steps - 1)
     held = np.repeat(once["rate_command"][:-1], 20, axis=0)  # each held over its period
     missed = float(np.abs(inside.theta_dot - held).max())
     assert missed >= at_samples["once"]  # the error inside T is at least that at kT
