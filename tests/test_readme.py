@@ -36,8 +36,8 @@ def test_every_bundled_scenario_is_in_the_readme():
 PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
 
 
-def test_the_readme_has_its_six_python_examples():
-    assert len(PYTHON_EXAMPLES) == 6
+def test_the_readme_has_its_seven_python_examples():
+    assert len(PYTHON_EXAMPLES) == 7
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))
@@ -77,6 +77,9 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["design"].bound == "damping margin"
         assert namespace["design"].suggested.scale == pytest.approx(0.576, abs=1e-3)
         assert namespace["record"].complete and (tmp_path / "designed.toml").is_file()
+    elif "plot_rates_inside_periods" in PYTHON_EXAMPLES[index]:  # Fig. 8(b) from records
+        assert namespace["held"]["dense_theta_dot"].shape[1:] == (20, 3)  # 20 samples a period
+        assert (tmp_path / "docs" / "img" / "rates_inside_periods.png").is_file()
     else:  # the sweep: 3 gains × 20 random starts, and its figure
         table = namespace["table"]
         assert len(table) == 60 and all(row["status"] == "done" for row in table)
