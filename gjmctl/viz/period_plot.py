@@ -59,6 +59,9 @@ class PeriodRates(NamedTuple):
 def require_inside_channels(run: RunRecord) -> None:
     """Raise a one-line error naming the run to make if the record has no samples inside T.
 
+    Args:
+        run: The record that should hold the held-torque run's dense samples.
+
     Raises:
         RunRecordError: The record lacks ``dense_time`` or ``dense_theta_dot``
             (a run without ``dense_samples``, or not a single-robot
