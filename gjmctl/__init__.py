@@ -13,6 +13,20 @@ The nouns, each in its own module:
 * :func:`sweep` — many runs on Dask, a results table out;
 * :mod:`gjmctl.coop` — several robots holding one floating object;
 * :func:`plot_run`, :func:`play` — figures and meshcat playback (loaded lazily).
+
+Layers, bottom to top: a module imports only from its own layer and the layers below it
+(``tests/test_layout.py`` holds the code to this list):
+
+1. base — _version, exceptions, files, checks, urdf_check, native, record_format
+2. spatial — integrator, pose, pose_error
+3. model — models, dynamics, period_dynamics, robot, reference, dispersion
+4. control — control, trajectory
+5. plant — plant, dense, record
+6. sim — sim
+7. coop — coop
+8. studies — design, sweep
+9. viz — viz
+10. cli — cli, __main__, gjmctl
 """
 
 from gjmctl._version import __version__

@@ -1,9 +1,12 @@
-"""The package's layout: no import cycle, no module over the size limit."""
+"""The package's layout: its layers, no import cycle, no module over the size limit."""
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
+
+import gjmctl
 
 PACKAGE = Path(__file__).resolve().parent.parent / "gjmctl"
 #: Lines per module at most (the style guide's "about 400").
@@ -67,3 +70,29 @@ def test_no_module_is_over_the_size_limit():
         for path in PACKAGE.rglob("*.py")
     }
     assert {path: lines for path, lines in sizes.items() if lines > MODULE_LINES} == {}
+
+
+def layers() -> dict[str, int]:
+    """Top-level module or package -> its layer, from the package docstring's list."""
+    found = re.findall(r"^(\d+)\. \w+ — (.+)$", gjmctl.__doc__, flags=re.MULTILINE)
+    return {name: int(rank) for rank, names in found for name in names.split(", ")}
+
+
+def _top(module: str) -> str:
+    """``gjmctl.sim.loop`` -> ``sim``; ``gjmctl`` -> ``gjmctl``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "gjmctl"
+
+
+def test_every_import_runs_down_the_documented_layers():
+    """No module imports from a layer above its own (sim never imports coop, design never viz)."""
+    rank = layers()
+    modules = {_module_name(path): path for path in PACKAGE.rglob("*.py")}
+    assert {_top(name) for name in modules} - {"_native"} <= set(rank)
+    upward = sorted(
+        f"{name} -> {other}"
+        for name, path in modules.items()
+        for other in _imports(path)
+        if other in modules and other != "gjmctl" and rank[_top(other)] > rank[_top(name)]
+    )
+    assert upward == []

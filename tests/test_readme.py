@@ -36,8 +36,8 @@ def test_every_bundled_scenario_is_in_the_readme():
 PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
 
 
-def test_the_readme_has_its_seven_python_examples():
-    assert len(PYTHON_EXAMPLES) == 7
+def test_the_readme_has_its_eight_python_examples():
+    assert len(PYTHON_EXAMPLES) == 8
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))
@@ -73,6 +73,10 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         expected = namespace["law"].command(robot.state_from_qv(q, v), target).torque
         np.testing.assert_allclose(namespace["torque"], expected, rtol=0, atol=1e-12 * 100)
         assert np.abs(expected).max() > 1.0  # the target is away: a real torque, not zeros
+    elif "route_reason" in PYTHON_EXAMPLES[index]:  # which route a run took, and why
+        assert namespace["record"].meta["route"] == "python"
+        assert "dispersed plant" in namespace["record"].meta["route_reason"]
+        assert namespace["reference"].meta["route"] == "python"
     elif "design_scenario" in PYTHON_EXAMPLES[index]:  # the design, its suggestion written, run
         assert namespace["design"].bound == "damping margin"
         assert namespace["design"].suggested.scale == pytest.approx(0.576, abs=1e-3)

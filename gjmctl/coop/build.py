@@ -25,10 +25,15 @@ from gjmctl.coop.system import CooperativeSystem, assemble
 from gjmctl.coop.two_rate import CoopTwoRateConverter
 from gjmctl.dispersion import Spreads, dispersed_robots, robots_meta
 from gjmctl.exceptions import ScenarioError
-from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot
-from gjmctl.sim.build import scenario_law, scenario_meta, scenario_robot, scenario_trajectory
+from gjmctl.sim.build import (
+    scenario_law,
+    scenario_meta,
+    scenario_robot,
+    scenario_setup,
+    scenario_trajectory,
+)
 from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import PLANTS, PlantParts
@@ -85,21 +90,12 @@ def build_cooperative(scenario: Scenario) -> Setup:
     )
     parts = PLANTS[simulation.plant].builder(cooperative=True)(scenario, plant_tree, laws, faults)
     digital = digital_settings(scenario.digital, scenario.where, [r.n for r in robots], None)
-    return Setup(
+    system = (
         CoopRobotsSystem(tree, shares, faults)
         if plant_tree is tree
-        else DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws),
-        parts.controllers,
-        trajectory,
-        parts.plant,
-        PlantState(start.q.copy(), start.v.copy()),
-        simulation.period,
-        simulation.duration,
-        {**meta, **parts.meta},
-        parts.rate_period,
-        digital=digital,
-        route=simulation.route,
+        else DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws)
     )
+    return scenario_setup(scenario, system, parts, trajectory, start, meta, digital)
 
 
 def torque_plant(

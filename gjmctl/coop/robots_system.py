@@ -220,6 +220,15 @@ class CoopRobotsSystem:
             **extra,
         }
 
+    def robot_slices(self) -> list[tuple[str, Any, slice]]:
+        """(joint-name prefix ``"r<h>/"``, robot h, its slice of the record's ``q``), each h."""
+        slices, start = [], 0
+        for branch in self.tree.branches:
+            nq = branch.robot.model.nq
+            slices.append((f"r{branch.index}/", branch.robot, slice(start, start + nq)))
+            start += nq
+        return slices
+
     def compiled_period(self, setup: Any) -> Any:
         """The whole control period compiled (:mod:`gjmctl.coop.compiled_period`), or why not."""
         return compiled_period.compiled_period(setup)

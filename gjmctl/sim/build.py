@@ -105,8 +105,34 @@ def build_single(scenario: Scenario) -> Setup:
     law = scenario_law(scenario, robot, trajectory)
     parts = PLANTS[simulation.plant].builder(cooperative=False)(scenario, robot, plant_robot, law)
     digital = digital_settings(scenario.digital, scenario.where, [robot.n], robot.dynamics.state)
+    dispersed = plant_robot is not robot
+    system = DispersedRobotSystem(robot, plant_robot) if dispersed else RobotSystem(robot)
+    return scenario_setup(scenario, system, parts, trajectory, start, meta, digital)
+
+
+def scenario_setup(
+    scenario: Scenario,
+    system: Any,
+    parts: PlantParts,
+    trajectory: Trajectory,
+    start: Any,
+    meta: dict[str, Any],
+    digital: Any,
+) -> Setup:
+    """The :class:`Setup` of a built system: the ``[simulation]`` settings, the start's q, v.
+
+    Args:
+        scenario: The scenario.
+        system: The simulated system.
+        parts: The plant builder's controllers, plant and T1.
+        trajectory: The ``[target]`` path.
+        start: The initial state (its ``q``, ``v``).
+        meta: The record's scenario entries.
+        digital: The ``[digital]`` settings (:func:`~gjmctl.sim.digital.digital_settings`).
+    """
+    simulation = scenario.simulation
     return Setup(
-        RobotSystem(robot) if plant_robot is robot else DispersedRobotSystem(robot, plant_robot),
+        system,
         parts.controllers,
         trajectory,
         parts.plant,

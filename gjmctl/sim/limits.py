@@ -28,16 +28,15 @@ class JointLimitWarning(UserWarning):
 
 
 def system_robots(system: Any) -> list[tuple[str, Robot, slice]]:
-    """(joint-name prefix, robot, its slice of the record's ``q``) for each robot of a system."""
+    """(joint-name prefix, robot, its slice of the record's ``q``) for each robot of a system.
+
+    A system with several robots says so itself (``robot_slices()``, as
+    :class:`~gjmctl.coop.robots_system.CoopRobotsSystem` does); one robot is the whole ``q``.
+    """
     robot = getattr(system, "robot", None)
     if robot is not None:
         return [("", robot, slice(0, robot.model.nq))]
-    robots, start = [], 0
-    for branch in system.tree.branches:
-        nq = branch.robot.model.nq
-        robots.append((f"r{branch.index}/", branch.robot, slice(start, start + nq)))
-        start += nq
-    return robots
+    return system.robot_slices()
 
 
 def joint_limit_excursions(
