@@ -124,3 +124,21 @@ def test_an_unknown_route_is_refused_with_the_valid_ones() -> None:
         ScenarioError, match=r"simulation.route = 'fast'; valid values: auto, python"
     ):
         load_scenario("sixdof_basic").with_overrides({"simulation.route": "fast"})
+
+
+@needs_module
+def test_a_users_law_on_velocity_servos_keeps_the_compiled_servo_period() -> None:
+    """Your own law inside the two-rate converter: the law in Python, the servo periods compiled.
+
+    In Python they would take 2.5x as long (docs/performance.md, "Routes").
+    """
+    from gjmctl.control import TwoRateConverter
+
+    setup = build(
+        load_scenario("planar_tracking_velocity").with_overrides({"simulation.duration": 0.05})
+    )
+    law = setup.controller.law
+    own = HalfTorque(law.robot, 10.0, 10.0, 1.0, 1.0)
+    record = run(setup.with_controller(TwoRateConverter(own, setup.period, setup.rate_period)))
+    assert record.meta["route"] == "python"
+    assert record.meta["route_reason"].endswith("; servo periods compiled")
