@@ -86,8 +86,18 @@ _META_TYPES: dict[str, type | tuple[type, ...]] = {
 UNPACKED_LIMIT = 4 * 2**30
 
 
+#: Channels renamed since records were first written: old name -> name (records written
+#: before load with the current names).
+RENAMED_CHANNELS = {
+    "observer_wrench": "estimated_wrench",
+    "observed_wrench": "share_wrench",
+}
+
+
 def read_archive(path: Path, stream: Any) -> tuple[Any, dict[str, np.ndarray]]:
     """``meta`` (parsed JSON, not yet checked) and the channels of an ``.npz`` stream.
+
+    Channels under a former name (:data:`RENAMED_CHANNELS`) come back under today's.
 
     Raises:
         RunRecordError: Unpacked over :data:`UNPACKED_LIMIT`, no ``meta``, or
@@ -112,7 +122,11 @@ def read_archive(path: Path, stream: Any) -> tuple[Any, dict[str, np.ndarray]]:
             meta = json.loads(str(text))
         except json.JSONDecodeError as exc:
             raise RunRecordError(f"{path}: its 'meta' entry is not valid JSON: {exc}") from exc
-        channels = {name: archive[name] for name in archive.files if name != "meta"}
+        channels = {
+            RENAMED_CHANNELS.get(name, name): archive[name]
+            for name in archive.files
+            if name != "meta"
+        }
     return meta, channels
 
 

@@ -42,8 +42,8 @@ std::vector<Column> coop_columns(const std::vector<std::pair<int, int>>& robots,
       {"robot_broken", {m}},
   };
   if (observes) {
-    measures.push_back({"observer_wrench", {m, 6}});
-    measures.push_back({"observed_wrench", {m, 6}});
+    measures.push_back({"estimated_wrench", {m, 6}});
+    measures.push_back({"share_wrench", {m, 6}});
   }
   return columns_of(joined(joined(state, task_channels(nv - 6)), measures));
 }
@@ -128,7 +128,7 @@ CoopPeriod::CoopPeriod(std::shared_ptr<PeriodDynamics> tree, std::shared_ptr<Rob
   columns_ = coop_columns(sizes, tree_->nq(), tree_->nv(), plant_->observes());
   applied_offset_ = offset_of(columns_, "torque_applied");
   rate_offset_ = offset_of(columns_, "rate_command");
-  observer_offset_ = plant_->observes() ? offset_of(columns_, "observer_wrench") : 0;
+  observer_offset_ = plant_->observes() ? offset_of(columns_, "estimated_wrench") : 0;
 }
 
 void CoopPeriod::set_state(const VectorRef& q, const VectorRef& v) {
@@ -139,7 +139,7 @@ void CoopPeriod::set_state(const VectorRef& q, const VectorRef& v) {
   has_last_ = false;
 }
 
-MatrixXd CoopPeriod::observed_wrench(double time, const MatrixXd& momenta,
+MatrixXd CoopPeriod::share_wrench(double time, const MatrixXd& momenta,
                                      const Eigen::Vector3d& centre) {
   const Eigen::Index m = momenta.rows();
   MatrixXd wrench = MatrixXd::Constant(m, 6, std::numeric_limits<double>::quiet_NaN());
@@ -231,7 +231,7 @@ StepStatus CoopPeriod::step(double time, const TaskTarget& target,
   write.matrix(flags);
   if (plant_->observes()) {
     write.fill(6 * m, none);  // f̂ʰ: after the plant's update at kT
-    write.matrix(observed_wrench(time, momenta, position));
+    write.matrix(share_wrench(time, momenta, position));
   }
   double* const observer = row.data() + observer_offset_;
 

@@ -121,7 +121,7 @@ class CoopPeriod {
  private:
   /// fʰ of every robot over the period ending at ``time`` (docs/theory.md#observed-wrench),
   /// from their momenta [P; L] and the object's CoM ``centre`` at ``time``; NaN at the first.
-  MatrixXd observed_wrench(double time, const MatrixXd& momenta, const Eigen::Vector3d& centre);
+  MatrixXd share_wrench(double time, const MatrixXd& momenta, const Eigen::Vector3d& centre);
 
   std::shared_ptr<PeriodDynamics> tree_;
   std::shared_ptr<RobotViews> views_;

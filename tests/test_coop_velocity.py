@@ -104,7 +104,7 @@ def test_observers_estimate_a_constant_object_wrench_with_a_first_order_lag():
     """
     record = with_wrench(1.5)
     time = record["time"]
-    estimates = record["observer_wrench"]
+    estimates = record["estimated_wrench"]
     assert estimates.shape == (time.size, 3, 6)
     total = estimates.sum(axis=1)
     at_tf = int(np.argmin(np.abs(time - 1.0)))
@@ -153,7 +153,7 @@ def test_momentum_stays_zero_without_external_wrench():
     assert np.abs(record["momentum_angular"]).max() < 1e-8
     # Without an external wrench the interaction wrenches sum to zero: measured
     # |Σ_h f̂ʰ| ≤ 0.18 while the single estimates reach 63 (N, N·m).
-    assert np.abs(record["observer_wrench"].sum(axis=1)).max() < 1.0
+    assert np.abs(record["estimated_wrench"].sum(axis=1)).max() < 1.0
 
 
 @pytest.mark.parametrize(
@@ -192,7 +192,7 @@ def test_bad_velocity_servo_settings(replacement, message):
 def test_each_observer_estimates_its_true_wrench():
     """Fig. 16 per robot: f̂ʰ against the fʰ it estimates (docs/theory.md#observed-wrench).
 
-    The record's ``observed_wrench`` is fʰ = w_h + A_h (F_ext − Σ_j w_j) averaged
+    The record's ``share_wrench`` is fʰ = w_h + A_h (F_ext − Σ_j w_j) averaged
     over each period, from the branches' momenta (independent of the observer,
     which works from robot h's model residual); passed through the observer's own
     filter (T_f = 1 s), it must match each estimate after 3 T_f to 2 % of each
@@ -202,10 +202,10 @@ def test_each_observer_estimates_its_true_wrench():
 
     record = run("coop_velocity")
     truth = first_order_filter(
-        record["observed_wrench"], record.meta["period"], record.meta["observer_time_constant"]
+        record["share_wrench"], record.meta["period"], record.meta["observer_time_constant"]
     )
     late = record["time"] > 3.0
-    estimates = record["observer_wrench"][late][:, :, PLANAR]
+    estimates = record["estimated_wrench"][late][:, :, PLANAR]
     expected = truth[late][:, :, PLANAR]
     peak = np.abs(expected).max(axis=0)  # per robot and task row
     assert (peak > 1.0).all(), peak  # every robot carries a real load [N, N·m]

@@ -30,6 +30,9 @@ def test_a_legacy_record_loads_plots_and_plays(name, tmp_path):
     shutil.copy(LEGACY / name, path)  # never write next to the fixture
     record = gjmctl.load_run(path)
     assert record.meta["format"] == "gjmctl-run-1" and record.complete
+    if name.startswith("coop_velocity"):  # its observer's estimate was written observer_wrench
+        assert "estimated_wrench" in record.channels
+        assert not {"observer_wrench", "observed_wrench"} & set(record.channels)
     figure = gjmctl.plot_run(record)
     assert figure.axes
     page = Path(gjmctl.export_html(record, tmp_path / "page.html"))

@@ -164,9 +164,9 @@ def test_cooperative_observer_runs_get_force_and_moment_panels():
         line.get_label() for line in forces.get_lines() if not line.get_label().startswith("_")
     ]
     assert labels == [f"coop_velocity robot {h} {part}" for h in range(3) for part in ("Fx", "Fy")]
-    truth = first_order_filter(run["observed_wrench"], 0.01, 1.0)
+    truth = first_order_filter(run["share_wrench"], 0.01, 1.0)
     drawn = moments.get_lines()  # per robot: the estimate, then the filtered truth
-    np.testing.assert_array_equal(drawn[0].get_ydata(), run["observer_wrench"][:, 0, 5])
+    np.testing.assert_array_equal(drawn[0].get_ydata(), run["estimated_wrench"][:, 0, 5])
     np.testing.assert_array_equal(drawn[1].get_ydata(), truth[:, 0, 5])
     assert "observer forces" not in {
         axes.get_title() for axes in plot_run(synthetic_record("sixdof", steps=5)).axes

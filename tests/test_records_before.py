@@ -36,6 +36,7 @@ import numpy as np
 import pytest
 
 import gjmctl
+from gjmctl.record_format import RENAMED_CHANNELS
 
 FIXTURES = Path(__file__).parent / "fixtures" / "before"
 SCENARIOS = sorted(path.stem for path in FIXTURES.glob("*.npz"))
@@ -89,16 +90,17 @@ def test_record_matches_the_pinned_one(name: str) -> None:
         assert np.abs(record["torque_command"]).max() > SINGULAR_TORQUE
         assert float(fixture["scale/torque_command"]) > SINGULAR_TORQUE
         return
-    for channel in channels:
+    for pinned_name in channels:  # a renamed channel is compared under its new name
+        channel = RENAMED_CHANNELS.get(pinned_name, pinned_name)
         actual = np.asarray(record[channel], dtype=float)[index]
-        expected = fixture[f"rows/{channel}"]
+        expected = fixture[f"rows/{pinned_name}"]
         assert actual.shape == expected.shape, channel
         if channel == "center_of_mass":
             continue
-        if channel in MOMENTUM and float(fixture[f"scale/{channel}"]) < MOMENTUM_BOUND:
+        if channel in MOMENTUM and float(fixture[f"scale/{pinned_name}"]) < MOMENTUM_BOUND:
             assert np.abs(record[channel]).max() < MOMENTUM_BOUND, channel
             continue
-        scale = float(fixture[f"scale/{channel}"])
+        scale = float(fixture[f"scale/{pinned_name}"])
         assert np.array_equal(np.isnan(actual), np.isnan(expected)), channel
         finite = ~np.isnan(expected)
         deviation = np.abs(actual[finite] - expected[finite]).max(initial=0.0)

@@ -124,7 +124,7 @@ def first_order_filter(values: np.ndarray, step: float, time_constant: float) ->
 
     ``y(0) = 0`` and ``y(k) = a y(k−1) + (1 − a) x(k)``, ``a = exp(−step / T_f)``:
     the recursion of (50). Applied to the recorded true wrench
-    (``observed_wrench``, sampled at T) it gives what f̂ʰ should read.
+    (``share_wrench``, sampled at T) it gives what f̂ʰ should read.
 
     Args:
         values: x(k) along axis 0 (its first row is not used).

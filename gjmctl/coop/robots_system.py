@@ -44,13 +44,13 @@ COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
     "robot_lyapunov": ("m", "J", "Wʰ(k) of each robot's law (gjmctl.coop.control)"),
     "robot_damping_margin": ("m", "-", "μʰ(k) of each robot (NaN once broken)"),
     "robot_broken": ("m", "-", "1 once robot h has broken down, else 0"),
-    "observer_wrench": (
+    "estimated_wrench": (
         "m x 6",
         "N, N·m",
         "each robot's estimate f̂ʰ (50) at kT, world axes, about the object CoM "
         "(velocity-servo runs only)",
     ),
-    "observed_wrench": (
+    "share_wrench": (
         "m x 6",
         "N, N·m",
         "what f̂ʰ estimates: fʰ = w_h + A_h (F_ext − Σ_j w_j) (docs/theory.md#observed-wrench), "
@@ -184,8 +184,8 @@ class CoopRobotsSystem:
         obj = measured.object_pose
         extra = {}
         if values.estimates is not None:
-            observed = self._observed_wrench(t, states.momenta, measured.object_pose.translation)
-            extra = {"observer_wrench": values.estimates, "observed_wrench": observed}
+            observed = self._share_wrench(t, states.momenta, measured.object_pose.translation)
+            extra = {"estimated_wrench": values.estimates, "share_wrench": observed}
         return {
             "time": t,
             "q": np.concatenate(qs),
@@ -249,7 +249,7 @@ class CoopRobotsSystem:
         qs, vs = single_robot_states(measured)
         return RobotStates(qs, vs, robot_momenta(self.plant_tree, qs, vs))
 
-    def _observed_wrench(self, t: float, momenta: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    def _share_wrench(self, t: float, momenta: np.ndarray, centre: np.ndarray) -> np.ndarray:
         """fʰ of every robot over the period ending at t (docs/theory.md#observed-wrench).
 
         In space the grasp is the only way the object acts on robot h's

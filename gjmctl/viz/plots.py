@@ -58,8 +58,8 @@ PANELS: dict[str, str] = {
     "observer moments": "f̂ʰ moment [N·m]",
 }
 #: Panels drawn only for runs that have them (velocity servos; observers), by channel.
-_OPTIONAL = {"joint rates": "rate_command", "observer forces": "observer_wrench"}
-_OPTIONAL["observer moments"] = "observer_wrench"
+_OPTIONAL = {"joint rates": "rate_command", "observer forces": "estimated_wrench"}
+_OPTIONAL["observer moments"] = "estimated_wrench"
 #: Time axis label of every panel.
 TIME_LABEL = "time t [s]"
 #: File formats :func:`save_figure` writes, by extension.
@@ -287,7 +287,7 @@ def _draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: 
     components("Lyapunov W", run["lyapunov"], ["W"])
     components("linear momentum", run["momentum_linear"], AXES)
     components("angular momentum", run["momentum_angular"], AXES)
-    if "observer forces" in panels and _has(run, "observer_wrench"):
+    if "observer forces" in panels and _has(run, "estimated_wrench"):
         _draw_observers(panels, run, name, colour)
 
 
@@ -306,10 +306,10 @@ def _draw_observers(panels: dict[str, Axes], run: RunRecord, name: str, colour: 
     task_rows = [0, 1, 5] if run.meta.get("task") == "planar" else list(range(6))
     period, time_constant = run.meta["period"], run.meta["observer_time_constant"]
     time = np.asarray(run["time"], dtype=float)
-    estimates = np.asarray(run["observer_wrench"], dtype=float)
+    estimates = np.asarray(run["estimated_wrench"], dtype=float)
     truth = None  # records made before the true wrench was recorded have none
-    if "observed_wrench" in run.channels:
-        truth = first_order_filter(run["observed_wrench"], period, time_constant)
+    if "share_wrench" in run.channels:
+        truth = first_order_filter(run["share_wrench"], period, time_constant)
     for h in range(estimates.shape[1]):
         for row in task_rows:
             title = "observer forces" if row < 3 else "observer moments"
