@@ -10,10 +10,17 @@ The nouns, each in its own module:
 * :func:`run_scenario`, :func:`load_run` — scenarios in, run records out
   (:mod:`gjmctl.sim`: the typed scenario, :func:`build`, one loop :func:`run`);
 * :class:`Controller`, :class:`ControlOutput`, :class:`Target` — write your own law;
-* :func:`sweep` — many runs on Dask, a results table out;
+* :func:`sweep` — many runs on Dask, a results table out (loaded lazily: the
+  :mod:`gjmctl.sweep` package, callable as its function);
 * :mod:`gjmctl.coop` — several robots holding one floating object;
 * :func:`plot_run`, :func:`play` — figures and meshcat playback (loaded lazily).
+
+The command line is :mod:`gjmctl.cli`. ``import gjmctl`` loads neither Dask nor
+matplotlib nor meshcat.
 """
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from gjmctl._version import __version__
 from gjmctl.control.base import Controller, ControlOutput, Target
@@ -32,15 +39,34 @@ from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.sim import Setup, build, run, run_scenario
 from gjmctl.sim.spec import Scenario, load_scenario
-from gjmctl.sweep import SweepTable, load_sweep, sweep
+
+if TYPE_CHECKING:
+    from gjmctl.sweep import SweepTable, load_sweep, sweep
+
+#: Names loaded on first use, and their modules: sweeps import Dask when they run and
+#: bring the sweep package; plotting and playback import matplotlib and meshcat.
+_LAZY = {
+    "SweepTable": "gjmctl.sweep",
+    "load_sweep": "gjmctl.sweep",
+    "plot_run": "gjmctl.viz",
+    "plot_motion": "gjmctl.viz",
+    "plot_sweep": "gjmctl.viz",
+    "play": "gjmctl.viz",
+    "export_html": "gjmctl.viz",
+}
 
 
-def __getattr__(name: str):
-    """Plotting and playback import matplotlib and meshcat: load them on first use."""
-    if name in ("plot_run", "plot_motion", "plot_sweep", "play", "export_html"):
-        from gjmctl import viz
+def __getattr__(name: str) -> Any:
+    """The sweep package and the names of :data:`_LAZY`, loaded on first use.
 
-        return getattr(viz, name)
+    ``gjmctl.sweep`` is the :mod:`gjmctl.sweep` package, which is callable as its
+    :func:`~gjmctl.sweep.runner.sweep` function; importing the package sets the same
+    attribute, so both orders give the one object.
+    """
+    if name == "sweep":
+        return importlib.import_module("gjmctl.sweep")
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'gjmctl' has no attribute {name!r}")
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 
 
 def run_cli(*arguments: str) -> subprocess.CompletedProcess:

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from records import save_synthetic
 
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.record import load_run
 from gjmctl.sim import load_scenario
 

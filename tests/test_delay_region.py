@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import gjmctl
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.design import design_scenario
 from gjmctl.design.bounds import boundaries
 from gjmctl.design.delay_region import (
@@ -132,12 +132,12 @@ def test_delay_region_command_prints_the_boundaries_and_draws_the_figure(
     tmp_path, capsys, monkeypatch
 ):
     """The command on a coarse grid (four runs, one bisection) in place of the bundled one."""
-    import gjmctl.design.region_command as command
+    import gjmctl.design.delay_region as region  # the command reads delay_region from it
 
     coarse = functools.partial(
         delay_region, periods=(0.006, 0.012), delays=(0.0, 1.0), boundary_delays=(), bisect=(1.0,)
     )
-    monkeypatch.setattr(command, "delay_region", coarse)
+    monkeypatch.setattr(region, "delay_region", coarse)
     figure = tmp_path / "region.png"
     assert main(["design", "sixdof_basic", "--delay-region", "--figure", str(figure)]) == 0
     out = capsys.readouterr().out

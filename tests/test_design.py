@@ -16,7 +16,7 @@ import pytest
 from conftest import relative_error, robot_named
 
 import gjmctl
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.design import (
     JointGains,
     design_scenario,

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 import gjmctl
-from gjmctl.__main__ import main
+from gjmctl.cli import main
+from gjmctl.cli.design import report
 from gjmctl.design.dispersed import design_dispersed
-from gjmctl.design.dispersed_command import report
 from gjmctl.exceptions import DivergenceError, ScenarioError
 from gjmctl.sim import load_scenario
 from gjmctl.sweep import expand, run_point

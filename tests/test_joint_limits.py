@@ -7,7 +7,7 @@ import warnings
 
 import pytest
 
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.sim import load_scenario, run_scenario
 from gjmctl.sim.limits import JointLimitWarning
 

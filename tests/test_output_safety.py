@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.exceptions import OutputError, RecordWriteError
 from gjmctl.files import check_output, plain_file_name, write_atomically
 from gjmctl.record import load_run

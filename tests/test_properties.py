@@ -10,7 +10,7 @@ rounding) and no temporary file is left.
 Entry points: scenario files (mutated from the bundled ones by strategies derived from the typed
 spec, and valid variations of them), URDF files (structural and numeric mutations), run records
 (damaged meta, channels, stored model or bytes) and the command line (argument lists run
-in-process through ``gjmctl.__main__.main``; ``play`` only with ``--html`` or arguments it
+in-process through ``gjmctl.cli.main``; ``play`` only with ``--html`` or arguments it
 refuses at once; a sweep's points are not run). Profiles and counts: ``tests/fuzz.py``.
 """
 
@@ -49,7 +49,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from records import save_synthetic
 
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.exceptions import DivergenceError, GjmctlError
 from gjmctl.models import bundled_urdf, mounted_arm_urdf
 from gjmctl.plant import PlantState, TorquePlant

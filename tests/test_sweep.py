@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import gjmctl
-from gjmctl.__main__ import main
+from gjmctl.cli import main
 from gjmctl.sweep import SweepError, expand, metrics, run_point, sweep
 from gjmctl.sweep.cluster import CLUSTER_CONFIG, local_cluster
 from gjmctl.sweep.runner import finished_row

@@ -16,7 +16,16 @@ One module per concern:
   of process workers with its settings, or an existing scheduler);
 * :mod:`gjmctl.sweep.table` — the results table (also as a pandas DataFrame)
   and the files of a sweep folder.
+
+The package is callable as its function: ``gjmctl.sweep(...)`` is
+:func:`gjmctl.sweep.sweep(...) <gjmctl.sweep.runner.sweep>`, in whichever order the
+package and the function are reached (``gjmctl`` loads the package on first use).
 """
+
+import inspect
+import sys
+import types
+from typing import Any
 
 from gjmctl.exceptions import SweepError
 from gjmctl.sweep.metrics import (
@@ -55,3 +64,15 @@ __all__ = [
     "settling_time",
     "sweep",
 ]
+
+
+class _CallableSweep(types.ModuleType):
+    """This package, callable as :func:`~gjmctl.sweep.runner.sweep` (module doc)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> SweepTable:
+        """:func:`~gjmctl.sweep.runner.sweep` with these arguments."""
+        return sweep(*args, **kwargs)
+
+
+__signature__ = inspect.signature(sweep)  # inspect.signature(gjmctl.sweep): the function's
+sys.modules[__name__].__class__ = _CallableSweep

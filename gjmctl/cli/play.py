@@ -1,0 +1,43 @@
+"""``gjmctl play RUN``: a run record in meshcat (browser), or exported as HTML."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from gjmctl.cli.common import Commands, port
+
+
+def _play(arguments: argparse.Namespace) -> int:
+    from gjmctl.viz import export_html, load_run, play
+    from gjmctl.viz.playback import check_address
+
+    if arguments.html is None:  # a bad host or port is told at once, before anything starts
+        check_address(arguments.host, arguments.port)
+    run = load_run(arguments.run)
+    if not run.complete:
+        print(f"gjmctl: note: INCOMPLETE run: {run.meta.get('status')}", file=sys.stderr)
+    if arguments.html is not None:
+        print(export_html(run, arguments.html))
+        return 0
+    playback = play(run, host=arguments.host, port=arguments.port)
+    print(playback.url, flush=True)
+    try:
+        playback.wait()
+    except KeyboardInterrupt:
+        playback.close()
+    return 0
+
+
+def add_commands(commands: Commands) -> None:
+    """``gjmctl play``."""
+    play = commands.add_parser(
+        "play", help="play a run record in meshcat (browser), or export it as HTML"
+    )
+    play.add_argument("run", help="run record (.npz)")
+    play.add_argument("--host", default="127.0.0.1", help="interface to serve on (127.0.0.1)")
+    play.add_argument(
+        "--port", type=port, help="HTTP port, 1-65535 (default: first free from 7000)"
+    )
+    play.add_argument("--html", metavar="FILE", help="write a self-contained HTML page and exit")
+    play.set_defaults(handler=_play)

@@ -1,0 +1,80 @@
+"""``gjmctl sweep SCENARIO`` and ``gjmctl sweep-plot DIR``: a grid of runs on Dask, its plot."""
+
+from __future__ import annotations
+
+import argparse
+
+from gjmctl.cli.common import INTERRUPTED, Commands, positive, say
+from gjmctl.exceptions import GjmctlError
+
+
+def _sweep(arguments: argparse.Namespace) -> int:
+    from gjmctl.sweep import sweep
+
+    sets: dict[str, str] = {}
+    for item in arguments.set:
+        field, equals, values = item.partition("=")
+        if not equals or not field.strip():
+            raise GjmctlError(f"--set {item!r}: expected FIELD=VALUES, e.g. controller.kL=1e4,5e4")
+        if field.strip() in sets:
+            raise GjmctlError(f"--set {field.strip()} is given twice; put all its values in one")
+        sets[field.strip()] = values
+    try:
+        table = sweep(
+            arguments.scenario,
+            sets,
+            arguments.output,
+            workers=arguments.workers,
+            scheduler=arguments.scheduler,
+            progress=not arguments.quiet,
+        )
+    except KeyboardInterrupt:
+        say(
+            f"gjmctl: interrupted; the finished points are kept in {arguments.output}: "
+            "run the same command again to resume"
+        )
+        return INTERRUPTED
+    failed = [row for row in table if row["status"] != "done"]
+    print(
+        f"{table.points} points: {len(table) - len(failed)} done, {len(failed)} failed; "
+        f"table {table.directory / 'results.csv'}"
+    )
+    for row in failed[:5]:
+        print(f"  failed {row['id']}: {row['message']}")
+    if len(failed) > 5:
+        print(f"  ... and {len(failed) - 5} more (see the table)")
+    return 0
+
+
+def _sweep_plot(arguments: argparse.Namespace) -> int:
+    from gjmctl.viz import plot_sweep
+
+    plot_sweep(arguments.sweep_dir, arguments.x, arguments.y, arguments.output)
+    print(arguments.output)
+    return 0
+
+
+def add_commands(commands: Commands) -> None:
+    """``gjmctl sweep`` and ``gjmctl sweep-plot``."""
+    sweep = commands.add_parser(
+        "sweep", help="run a scenario over a grid of field values on Dask process workers"
+    )
+    sweep.add_argument("scenario", help="bundled scenario name or TOML file")
+    sweep.add_argument(
+        "--set",
+        action="append",
+        required=True,
+        metavar="FIELD=VALUES",
+        help="section.key=1e4,5e4 or =[0,0,0],[0.1,0,0] or =random:N:seed=S (repeat: grid)",
+    )
+    sweep.add_argument("--workers", type=positive, help="local process workers (default: the CPUs)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="use this Dask scheduler instead")
+    sweep.add_argument("-o", "--output", required=True, metavar="SWEEP_DIR", help="sweep folder")
+    sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(handler=_sweep)
+    plot = commands.add_parser("sweep-plot", help="plot a sweep metric against a swept field")
+    plot.add_argument("sweep_dir", help="a folder written by gjmctl sweep")
+    plot.add_argument("--x", required=True, help="a swept field, e.g. controller.kL")
+    plot.add_argument("--y", required=True, help="a metric, e.g. settling_time")
+    plot.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf or .svg)")
+    plot.set_defaults(handler=_sweep_plot)
