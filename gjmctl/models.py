@@ -16,7 +16,6 @@ so every robot gjmctl handles is described by one URDF (and one hash).
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from importlib.resources import files
@@ -164,6 +163,8 @@ def example_robot_data_dir() -> Path:
     Raises:
         ModelFileError: example-robot-data is not installed or has no robots folder.
     """
+    import importlib.metadata  # here: it loads email and csv, which a bundled model never needs
+
     try:
         distribution = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:

@@ -67,3 +67,29 @@ def test_no_module_is_over_the_size_limit():
         for path in PACKAGE.rglob("*.py")
     }
     assert {path: lines for path, lines in sizes.items() if lines > MODULE_LINES} == {}
+
+
+def _package_of(module: str) -> str:
+    """The subpackage (``gjmctl.design``), or the module itself for a top-level one."""
+    return ".".join(module.split(".")[:2])
+
+
+def _upward(name: str, other: str) -> bool:
+    """``name`` importing ``other`` reaches above its layer (only the checks below)."""
+    if other.startswith("gjmctl.cli"):  # the top: only it and ``python -m gjmctl`` use it
+        return _package_of(name) not in ("gjmctl.cli", "gjmctl.__main__")
+    return other.startswith("gjmctl.viz") and _package_of(name) in ("gjmctl.design", "gjmctl.sweep")
+
+
+def test_the_command_line_is_the_top_layer():
+    """Nothing imports the command line but ``python -m gjmctl``; design/ and sweep/ import
+    nothing from viz/ (their figures are drawn by the command line or the user)."""
+    modules = {_module_name(path): path for path in PACKAGE.rglob("*.py")}
+    upward = {
+        (name, other)
+        for name, path in modules.items()
+        for other in _imports(path)
+        if _upward(name, other)
+    }
+    assert "gjmctl.cli.design" in modules and "gjmctl.design.suggest" in modules
+    assert upward == set()

@@ -9,7 +9,6 @@ import pytest
 from conftest import SATELLITE
 
 import gjmctl
-from gjmctl import models
 
 MINIMAL_URDF = """<robot name="two_link">
   <link name="base">
@@ -115,7 +114,7 @@ def test_missing_example_robot_data(monkeypatch):
     def missing(name):
         raise importlib.metadata.PackageNotFoundError(name)
 
-    monkeypatch.setattr(models.importlib.metadata, "distribution", missing)
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
     with pytest.raises(gjmctl.ModelFileError, match="pip install example-robot-data"):
         gjmctl.mount_arm("ur5", SATELLITE)
 
