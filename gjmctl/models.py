@@ -18,7 +18,6 @@ from __future__ import annotations
 import hashlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
@@ -140,6 +139,8 @@ def bundled_dir(kind: str) -> Path:
     in_checkout = Path(__file__).resolve().parent.parent / source
     if in_checkout.is_dir():
         return in_checkout
+    from importlib.resources import files  # here: a checkout never needs it
+
     return Path(str(files("gjmctl").joinpath("bundled", kind)))
 
 
