@@ -50,7 +50,7 @@ class Parser(argparse.ArgumentParser):
             add, self._pending = self._pending, None
             add(self)
 
-    def parse_known_args(  # type: ignore[override]
+    def parse_known_args(
         self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
     ) -> tuple[argparse.Namespace, list[str]]:
         """As :meth:`argparse.ArgumentParser.parse_known_args`, the arguments added first."""

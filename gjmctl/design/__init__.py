@@ -11,7 +11,8 @@
 * :mod:`~gjmctl.design.suggest` — a scenario's design (:func:`design_scenario`)
   and the suggested settings as a scenario that runs.
 
-The figure is :func:`gjmctl.viz.design_plot.plot_design`.
+The figure is :func:`gjmctl.viz.design_plot.plot_design`; ``gjmctl design`` is
+:mod:`gjmctl.cli.design`. Nothing here imports either.
 """
 
 from gjmctl.design.bounds import DEFAULT_MARGIN, Boundary, Design, boundaries
