@@ -16,10 +16,8 @@ so every robot gjmctl handles is described by one URDF (and one hash).
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
@@ -141,6 +139,8 @@ def bundled_dir(kind: str) -> Path:
     in_checkout = Path(__file__).resolve().parent.parent / source
     if in_checkout.is_dir():
         return in_checkout
+    from importlib.resources import files  # here: a checkout never needs it
+
     return Path(str(files("gjmctl").joinpath("bundled", kind)))
 
 
@@ -164,6 +164,8 @@ def example_robot_data_dir() -> Path:
     Raises:
         ModelFileError: example-robot-data is not installed or has no robots folder.
     """
+    import importlib.metadata  # here: it loads email and csv, which a bundled model never needs
+
     try:
         distribution = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:
