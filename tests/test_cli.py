@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 from gjmctl.cli import main
 
@@ -67,6 +68,19 @@ def test_run_writes_the_record_and_prints_a_summary(tmp_path):
 
     record = load_run(output)
     assert record.complete and record.steps == 1501
+    assert "route:" not in result.stdout  # the compiled period ran: nothing to explain
+
+
+def test_run_says_why_it_took_the_python_step(tmp_path):
+    scenario = tmp_path / "short_dispersed.toml"
+    text = (Path(__file__).parents[1] / "scenarios" / "sixdof_dispersed.toml").read_text()
+    assert text.count("\nduration = 10.0\n") == 1
+    scenario.write_text(text.replace("\nduration = 10.0\n", "\nduration = 0.2\n"))
+    result = run_cli("run", str(scenario), "-q", "-o", str(tmp_path / "run.npz"))
+    assert result.returncode == 0, result.stderr
+    assert "route: the loop's Python step (the plant's model is not the controller's" in (
+        result.stdout
+    )
 
 
 def test_a_diverging_run_exits_1_and_keeps_the_partial_record(tmp_path):

@@ -57,6 +57,8 @@ def _run(arguments: argparse.Namespace) -> int:
             return INTERRUPTED
     summary = summarize(record)
     print(f"{scenario.name}: {record.meta['status']}, record {output}")
+    if record.meta.get("route") == "python":  # the compiled period did not apply: say why
+        print(f"route: the loop's Python step ({record.meta['route_reason']})")
     print("\n".join(summary.lines()))
     return 0
 
