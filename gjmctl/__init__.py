@@ -21,9 +21,9 @@ matplotlib nor meshcat.
 Layers, bottom to top: a module imports only from its own layer and the layers below it
 (``tests/test_layout.py`` holds the code to this list):
 
-1. base — _version, exceptions, files, checks, urdf_check, native, record_format
+1. base — _version, exceptions, file_io, state_checks, urdf_structure, native, record_schema
 2. spatial — integrator, pose, pose_error
-3. model — models, dynamics, period_dynamics, robot, reference, dispersion
+3. model — descriptions, dynamics, dynamics_pass, robot, reference, dispersion
 4. control — control, trajectory
 5. plant — plant, dense, record
 6. sim — sim
@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 from gjmctl._version import __version__
 from gjmctl.control.base import Controller, ControlOutput, Target
+from gjmctl.descriptions import ARMS, BUNDLED_MODELS, BaseBody
 from gjmctl.dynamics import FramePose, Momentum, SingularityMeasures, State
 from gjmctl.exceptions import (
     DivergenceError,
@@ -47,7 +48,6 @@ from gjmctl.exceptions import (
     StateError,
     UnknownNameError,
 )
-from gjmctl.models import ARMS, BUNDLED_MODELS, BaseBody
 from gjmctl.pose import Pose
 from gjmctl.record import RunRecord, load_run, summarize
 from gjmctl.robot import Robot, load_robot, mount_arm

@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from gjmctl.exceptions import ModelError
 from gjmctl.robot import Robot
-from gjmctl.urdf_check import check_conditioning
+from gjmctl.urdf_structure import check_conditioning
 
 #: How the relative deviations are drawn (the only distribution: bounds are exact).
 DISTRIBUTION = "uniform"

@@ -12,7 +12,7 @@ at most once, from a single kinematics update:
 
 Everything but ``M``, the frame pose, the frame Jacobian and ``X`` is
 computed on first use (``functools.cached_property``). That is the Python
-reference. A :class:`~gjmctl.period_dynamics.DynamicsPass` makes states with
+reference. A :class:`~gjmctl.dynamics_pass.DynamicsPass` makes states with
 every quantity already in place, from one call of the compiled
 ``gjmctl._native.PeriodDynamics`` (the same algorithms and products, in C++),
 where the module is built: the simulation loop's per-period states, and those

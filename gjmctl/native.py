@@ -6,7 +6,7 @@
 * ``HeldTorqueRK4`` and ``ServoRK4`` — the torque and velocity-servo plants'
   RK4 loops (:mod:`gjmctl.plant`);
 * ``PeriodDynamics`` — every dynamics quantity of a control period in one call
-  (:class:`gjmctl.period_dynamics.DynamicsPass`);
+  (:class:`gjmctl.dynamics_pass.DynamicsPass`);
 * ``ServoPeriod`` — a single robot's control period on velocity servos: the rate
   commands of eq. (40) and the servo plant's steps (:mod:`gjmctl.sim.compiled.single`);
 * ``TaskLaw``, ``TaskController``, ``ControlPeriod`` (with ``HeldTorquePeriod`` and

@@ -30,8 +30,8 @@ import pinocchio as pin
 
 from gjmctl._version import __version__
 from gjmctl.exceptions import OutputError, RunRecordError
-from gjmctl.files import open_file, plain_file_name, write_atomically
-from gjmctl.record_format import (
+from gjmctl.file_io import open_file, plain_file_name, write_atomically
+from gjmctl.record_schema import (
     CHANNELS,
     FORMAT,
     META_KEYS,
@@ -222,7 +222,7 @@ def load_run(path: str | Path) -> RunRecord:
     """Load a run record written by gjmctl, checking its format.
 
     A record is a regular ``.npz`` file of at most the cap of
-    :data:`gjmctl.files.SIZE_LIMITS` (and :data:`UNPACKED_LIMIT` unpacked)
+    :data:`gjmctl.file_io.SIZE_LIMITS` (and :data:`UNPACKED_LIMIT` unpacked)
     whose ``meta`` is a JSON object with every key of :data:`META_KEYS`, and
     whose channels are numeric arrays with one row per step (``time`` first).
 

@@ -18,11 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.checks import finite_energy, finite_vector, real_vector, unit_quaternion
-from gjmctl.dynamics import PLANAR_ROWS, SPATIAL_ROWS, State
-from gjmctl.exceptions import ModelError, ModelFileError, StateError, UnknownNameError
-from gjmctl.files import read_text
-from gjmctl.models import (
+from gjmctl.descriptions import (
     BUNDLED_MODELS,
     BaseBody,
     bundled_urdf,
@@ -30,9 +26,13 @@ from gjmctl.models import (
     file_sha256,
     mounted_arm_urdf,
 )
-from gjmctl.period_dynamics import DynamicsPass
+from gjmctl.dynamics import PLANAR_ROWS, SPATIAL_ROWS, State
+from gjmctl.dynamics_pass import DynamicsPass
+from gjmctl.exceptions import ModelError, ModelFileError, StateError, UnknownNameError
+from gjmctl.file_io import read_text
 from gjmctl.pose import Pose
-from gjmctl.urdf_check import check_conditioning, check_structure, quiet_stderr
+from gjmctl.state_checks import finite_energy, finite_vector, real_vector, unit_quaternion
+from gjmctl.urdf_structure import check_conditioning, check_structure, quiet_stderr
 
 TASK_ROWS = {"spatial": SPATIAL_ROWS, "planar": PLANAR_ROWS}
 _IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
@@ -62,7 +62,7 @@ class Robot:
         joint_names: Names of the arm joints, in θ order.
         frame_id: Index of the controlled frame in ``model.frames``.
         rows: Task rows of a LOCAL_WORLD_ALIGNED twist.
-        dynamics: Makes this robot's states (:class:`~gjmctl.period_dynamics.DynamicsPass`:
+        dynamics: Makes this robot's states (:class:`~gjmctl.dynamics_pass.DynamicsPass`:
             every quantity in one compiled call where ``gjmctl._native`` is built).
         urdf_sha256: Hash of ``urdf_xml`` (recorded with every run).
     """
@@ -184,7 +184,7 @@ class Robot:
         Raises:
             StateError: ``q`` or ``theta_dot`` has the wrong length or is not
                 finite, or the base quaternion ``q[3:7]`` is not a unit one
-                (:data:`gjmctl.checks.QUATERNION_TOLERANCE`).
+                (:data:`gjmctl.state_checks.QUATERNION_TOLERANCE`).
         """
         q = unit_quaternion(_finite_vector(q, self.model.nq, "q"))
         rates = None if theta_dot is None else self._joint_vector(theta_dot, "theta_dot")
@@ -196,7 +196,7 @@ class Robot:
         Raises:
             StateError: ``q`` or ``v`` has the wrong length or is not finite,
                 or the base quaternion ``q[3:7]`` is not a unit one
-                (:data:`gjmctl.checks.QUATERNION_TOLERANCE`).
+                (:data:`gjmctl.state_checks.QUATERNION_TOLERANCE`).
         """
         q = unit_quaternion(_finite_vector(q, self.model.nq, "q"))
         v = _finite_vector(v, self.model.nv, "v")
@@ -267,7 +267,7 @@ def mount_arm(
         frame: Controlled frame; default the arm's tool frame.
 
     Raises:
-        UnknownNameError: The arm is not one of :data:`gjmctl.models.ARMS`.
+        UnknownNameError: The arm is not one of :data:`gjmctl.descriptions.ARMS`.
         ModelFileError: example-robot-data or the arm's URDF is missing.
     """
     urdf_xml, tool_frame = mounted_arm_urdf(arm, base, mount)

@@ -30,9 +30,9 @@ std::vector<Column> row_columns(Eigen::Index nq, Eigen::Index nv) {
 
 }  // namespace
 
-/// The public state's tolerance on the base quaternion's norm (gjmctl.checks).
+/// The public state's tolerance on the base quaternion's norm (gjmctl.state_checks).
 constexpr double quaternion_tolerance = 1e-9;
-/// Joint rates [rad/s] above which the kinetic energy must be finite (gjmctl.checks).
+/// Joint rates [rad/s] above which the kinetic energy must be finite (gjmctl.state_checks).
 constexpr double rate_checked = 1e3;
 
 Eigen::Matrix3d attitude(const VectorXd& q) {

@@ -58,7 +58,7 @@ class TaskController {
   std::pair<PeriodQuantities, LawOutput> at(const VectorRef& q, const VectorRef& v,
                                             const TaskTarget& target);
 
-  /// The law's output at (q, v), after the public state's checks (gjmctl.checks):
+  /// The law's output at (q, v), after the public state's checks (gjmctl.state_checks):
   /// sizes, finite values, a unit base quaternion, a finite kinetic energy
   /// where the rates are large. Throws std::invalid_argument naming the fault.
   LawOutput checked(const VectorRef& q, const VectorRef& v, const TaskTarget& target);

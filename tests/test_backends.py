@@ -33,8 +33,8 @@ import pytest
 
 import gjmctl
 import gjmctl.control.task
+import gjmctl.dynamics_pass
 import gjmctl.native
-import gjmctl.period_dynamics
 import gjmctl.plant
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
@@ -122,7 +122,7 @@ def test_both_backends_record_the_same_run(python_run):
 def test_without_the_module_python_runs_and_warns_once(monkeypatch):
     """The RK4 loop and the dynamics pass fall back to Python, with one warning for both."""
     monkeypatch.setattr(gjmctl.plant, "HeldTorqueRK4", None)
-    monkeypatch.setattr(gjmctl.period_dynamics, "compiled", None)
+    monkeypatch.setattr(gjmctl.dynamics_pass, "compiled", None)
     monkeypatch.setattr(gjmctl.control.task, "compiled", None)
     monkeypatch.setattr(gjmctl.native, "MISSING", "ImportError: test")
     gjmctl.native.warn_missing.cache_clear()

@@ -20,10 +20,10 @@ from records import save_synthetic
 
 import gjmctl
 from gjmctl.exceptions import GjmctlError, ModelError, RunRecordError, ScenarioError, SweepError
-from gjmctl.files import SIZE_LIMITS, read_text
+from gjmctl.file_io import SIZE_LIMITS, read_text
 from gjmctl.record import load_run
 from gjmctl.sim import load_scenario, run_scenario
-from gjmctl.sim.validate import MAX_STEPS
+from gjmctl.sim.scenario_rules import MAX_STEPS
 from gjmctl.sweep.values import MAX_SAMPLES, parse_values
 
 
@@ -136,9 +136,9 @@ def test_a_npy_array_or_a_truncated_archive_is_not_a_record(tmp_path):
 
 
 def test_a_record_that_unpacks_past_its_cap_is_refused(tmp_path, good_meta, monkeypatch):
-    import gjmctl.record_format
+    import gjmctl.record_schema
 
-    monkeypatch.setattr(gjmctl.record_format, "UNPACKED_LIMIT", 1000)
+    monkeypatch.setattr(gjmctl.record_schema, "UNPACKED_LIMIT", 1000)
     path = _record_with(tmp_path, good_meta, time=np.zeros(1000))
     with zipfile.ZipFile(path) as archive:
         assert sum(info.file_size for info in archive.infolist()) > 1000

@@ -1,8 +1,8 @@
 """Models and states that were accepted and silently wrong, now refused by name.
 
-URDF structure is checked before Pinocchio's parser sees it (gjmctl/urdf_check.py); the
+URDF structure is checked before Pinocchio's parser sees it (gjmctl/urdf_structure.py); the
 public state constructors check the base quaternion, the vectors' types and shapes, and the
-kinetic energy of large rates (gjmctl/checks.py).
+kinetic energy of large rates (gjmctl/state_checks.py).
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ import pytest
 from records import synthetic_record
 
 import gjmctl
-from gjmctl.checks import QUATERNION_TOLERANCE
+from gjmctl.descriptions import bundled_urdf
 from gjmctl.exceptions import ModelError, ModelFileError, RunRecordError, StateError
-from gjmctl.models import bundled_urdf
-from gjmctl.viz.model import recorded_robots
+from gjmctl.state_checks import QUATERNION_TOLERANCE
+from gjmctl.viz.recorded_models import recorded_robots
 
 
 def _urdf(name: str = "planar3_arm") -> ET.Element:

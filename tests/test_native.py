@@ -26,8 +26,8 @@ import pytest
 
 from gjmctl.control.task import python_damping_margin, sampled_damping_margin
 from gjmctl.dynamics import State
+from gjmctl.dynamics_pass import DynamicsPass, PassedState
 from gjmctl.exceptions import ModelError
-from gjmctl.period_dynamics import DynamicsPass, PassedState
 from tests.conftest import ROBOT_NAMES, robot_named
 
 pytest.importorskip("gjmctl._native")
@@ -130,9 +130,9 @@ def test_zero_rates_by_default():
 
 def test_a_pass_that_disagrees_with_pinocchio_is_refused(monkeypatch):
     """What a module built against another Pinocchio would give: a ModelError naming it."""
-    import gjmctl.period_dynamics
+    import gjmctl.dynamics_pass
 
-    real = gjmctl.period_dynamics.compiled.PeriodDynamics
+    real = gjmctl.dynamics_pass.compiled.PeriodDynamics
 
     class Skewed:
         def __init__(self, *model, **frame):
@@ -146,7 +146,7 @@ def test_a_pass_that_disagrees_with_pinocchio_is_refused(monkeypatch):
             return views
 
     module = type("Module", (), {"PeriodDynamics": Skewed, "PINOCCHIO_VERSION": "0.0.0"})
-    monkeypatch.setattr(gjmctl.period_dynamics, "compiled", module)
+    monkeypatch.setattr(gjmctl.dynamics_pass, "compiled", module)
     robot = robot_named("planar3")
     with pytest.raises(ModelError, match=r"disagree with Pinocchio .* in gjm; reinstall"):
         DynamicsPass(robot.model, robot.data, robot.frame_id, robot.rows, "'planar3'")

@@ -17,7 +17,7 @@ import pytest
 
 from gjmctl.cli import main
 from gjmctl.exceptions import OutputError, RecordWriteError
-from gjmctl.files import check_output, plain_file_name, write_atomically
+from gjmctl.file_io import check_output, plain_file_name, write_atomically
 from gjmctl.record import load_run
 from gjmctl.sim import build, load_scenario, run
 

@@ -56,7 +56,7 @@ def test_they_are_what_a_replay_of_the_plant_gives(held):
     """The former figure replayed each period from a record without samples: the same curves."""
     from gjmctl.dense import advance_dense
     from gjmctl.plant import PlantState, TorquePlant
-    from gjmctl.viz.model import recorded_robots
+    from gjmctl.viz.recorded_models import recorded_robots
 
     plain = run_scenario("planar_tracking", **SHORT)
     assert "dense_theta_dot" not in plain.channels

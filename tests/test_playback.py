@@ -249,7 +249,7 @@ def test_a_file_that_is_not_a_record_is_refused(tmp_path):
 
 def test_a_changed_model_warns_with_both_hashes(tmp_path):
     run, urdf = record_with_edited_model(tmp_path)
-    from gjmctl.models import file_sha256
+    from gjmctl.descriptions import file_sha256
 
     with pytest.warns(ModelChangedWarning) as caught:
         export_html(run, tmp_path / "run.html")

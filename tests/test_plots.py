@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from records import record_with_edited_model, save_synthetic, synthetic_record
 
+from gjmctl.descriptions import file_sha256
 from gjmctl.exceptions import UnknownNameError
-from gjmctl.models import file_sha256
 from gjmctl.record import RunRecordError
 from gjmctl.viz import ModelChangedWarning, plot_motion, plot_run
 from gjmctl.viz.plots import PANELS, TIME_LABEL

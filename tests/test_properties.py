@@ -50,15 +50,15 @@ from hypothesis import strategies as st
 from records import save_synthetic
 
 from gjmctl.cli import main
+from gjmctl.descriptions import bundled_urdf, mounted_arm_urdf
 from gjmctl.exceptions import DivergenceError, GjmctlError
-from gjmctl.models import bundled_urdf, mounted_arm_urdf
 from gjmctl.plant import PlantState, TorquePlant
 from gjmctl.record import load_run, summarize
 from gjmctl.robot import load_robot
 from gjmctl.sim import build, load_scenario, run
 from gjmctl.sim.limits import system_robots
 from gjmctl.sim.spec import field_info
-from gjmctl.viz.model import recorded_robots
+from gjmctl.viz.recorded_models import recorded_robots
 
 #: Bundled scenarios the mutations start from: torque, velocity-servo, inverse law, mounted
 #: arm, cooperative.

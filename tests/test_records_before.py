@@ -36,7 +36,7 @@ import numpy as np
 import pytest
 
 import gjmctl
-from gjmctl.record_format import RENAMED_CHANNELS
+from gjmctl.record_schema import RENAMED_CHANNELS
 
 FIXTURES = Path(__file__).parent / "fixtures" / "before"
 SCENARIOS = sorted(path.stem for path in FIXTURES.glob("*.npz"))

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import gjmctl
+from gjmctl.descriptions import bundled_dir
 from gjmctl.exceptions import ScenarioError
-from gjmctl.models import bundled_dir
 from gjmctl.sim.spec import field_type, fields, load_scenario
 
 

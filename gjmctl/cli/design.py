@@ -91,7 +91,7 @@ def run_design(arguments: argparse.Namespace) -> None:
         run_delay_region(arguments)
         return
     from gjmctl.design.suggest import design_scenario, suggested_scenario, write_scenario
-    from gjmctl.files import check_output, plain_file_name
+    from gjmctl.file_io import check_output, plain_file_name
     from gjmctl.sim.spec import load_scenario
 
     scenario = load_scenario(arguments.scenario)
@@ -162,7 +162,7 @@ def run_dispersed_design(arguments: argparse.Namespace) -> None:
         run_design(arguments)
         return
     from gjmctl.design.dispersed import check_models, design_dispersed, sampled_spreads
-    from gjmctl.files import check_output
+    from gjmctl.file_io import check_output
     from gjmctl.sim.spec import load_scenario
 
     scenario = load_scenario(arguments.scenario)
@@ -195,7 +195,7 @@ def run_delay_region(arguments: argparse.Namespace) -> None:
         GjmctlError: A bad scenario or figure path (checked before the runs).
     """
     from gjmctl.design.delay_region import delay_region
-    from gjmctl.files import check_output
+    from gjmctl.file_io import check_output
     from gjmctl.sim.spec import load_scenario
 
     scenario = load_scenario(arguments.scenario)

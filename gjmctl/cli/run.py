@@ -24,7 +24,7 @@ def _progress_bar(total: int, name: str, quiet: bool) -> contextlib.AbstractCont
 
 def _run(arguments: argparse.Namespace) -> int:
     from gjmctl.exceptions import DivergenceError
-    from gjmctl.files import check_output, plain_file_name
+    from gjmctl.file_io import check_output, plain_file_name
     from gjmctl.record import summarize
     from gjmctl.sim import build, load_scenario, run
 

@@ -2,7 +2,7 @@
 
 The builder of :data:`gjmctl.sim.registry.SYSTEMS` for scenarios with a ``[coop]`` section, and
 the cooperative builders of the plants of :data:`gjmctl.sim.registry.PLANTS`. The spec has
-checked every rule that needs no model (:mod:`gjmctl.sim.validate`); what needs the robots —
+checked every rule that needs no model (:mod:`gjmctl.sim.scenario_rules`); what needs the robots —
 their joint counts, the grasps on the object, the shares, the breakdowns — is checked here.
 """
 

@@ -16,8 +16,8 @@ import pinocchio as pin
 from gjmctl.coop.grasp import GRASP_TOLERANCE, ObjectBody, check_grasp
 from gjmctl.coop.state import CoopState
 from gjmctl.coop.tree import Branch, build_tree
+from gjmctl.dynamics_pass import DynamicsPass
 from gjmctl.exceptions import GraspError, RobotIndexError, StateError, UnknownNameError
-from gjmctl.period_dynamics import DynamicsPass
 from gjmctl.pose import Pose
 from gjmctl.robot import TASK_ROWS, Robot
 

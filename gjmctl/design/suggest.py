@@ -5,7 +5,7 @@ along its motion and finds the boundaries (:mod:`gjmctl.design.bounds`);
 :func:`suggested_scenario` writes the suggestion back into the scenario —
 either the gains scaled by the suggested s at the scenario's period, or the
 suggested period with the scenario's gains — and :func:`write_scenario` saves
-it with the atomic writer of :mod:`gjmctl.files`.
+it with the atomic writer of :mod:`gjmctl.file_io`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from gjmctl.design.bounds import DEFAULT_MARGIN, Design, boundaries
 from gjmctl.design.motion import Motion, MotionProfile, motion_profile, run_motion, sample
 from gjmctl.design.scaling import scaled_gains
 from gjmctl.exceptions import GainError
-from gjmctl.files import write_atomically
+from gjmctl.file_io import write_atomically
 from gjmctl.robot import Robot
 from gjmctl.sim.build import build
 from gjmctl.sim.spec import Scenario, load_scenario

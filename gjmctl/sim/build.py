@@ -20,9 +20,9 @@ import numpy as np
 
 from gjmctl.control.base import Controller
 from gjmctl.control.two_rate import TwoRateConverter
+from gjmctl.descriptions import BaseBody
 from gjmctl.dispersion import Spreads, dispersed_robot
 from gjmctl.exceptions import GjmctlError, ScenarioError
-from gjmctl.models import BaseBody
 from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot, mount_arm

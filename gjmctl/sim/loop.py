@@ -55,7 +55,7 @@ import numpy as np
 from gjmctl.control.base import Controller
 from gjmctl.dense import advance_dense
 from gjmctl.exceptions import DivergenceError, GjmctlError, RecordWriteError
-from gjmctl.files import check_output
+from gjmctl.file_io import check_output
 from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.sim.compiled.route import choose_route

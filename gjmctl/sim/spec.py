@@ -26,9 +26,11 @@ from typing import Any, NamedTuple
 
 import tomli_w
 
+from gjmctl.descriptions import bundled_dir
 from gjmctl.exceptions import ScenarioError, UnknownNameError
-from gjmctl.files import read_text
-from gjmctl.models import bundled_dir
+from gjmctl.file_io import read_text
+from gjmctl.sim.scenario_rules import check_combinations, check_value, declared
+from gjmctl.sim.scenario_rules import section as check_section
 from gjmctl.sim.sections import (
     SECTIONS,
     TOP_LEVEL,
@@ -41,8 +43,6 @@ from gjmctl.sim.sections import (
     SimulationSpec,
     TargetSpec,
 )
-from gjmctl.sim.validate import check_combinations, check_value, declared
-from gjmctl.sim.validate import section as check_section
 
 
 @dataclass(frozen=True)

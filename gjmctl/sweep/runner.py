@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from gjmctl.exceptions import DivergenceError, GjmctlError, SweepError
-from gjmctl.files import read_text
+from gjmctl.file_io import read_text
 from gjmctl.record import RunRecord
 from gjmctl.sim import run_scenario
 from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario

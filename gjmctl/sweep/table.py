@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gjmctl.exceptions import MissingDependencyError, SweepError, UnknownNameError
-from gjmctl.files import read_text, write_atomically
+from gjmctl.file_io import read_text, write_atomically
 from gjmctl.record import RunRecord, load_run
 from gjmctl.sweep.metrics import METRICS
 
@@ -160,7 +160,7 @@ def read_row(path: Path) -> dict[str, Any] | None:
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write a UTF-8 text file atomically (:func:`gjmctl.files.write_atomically`)."""
+    """Write a UTF-8 text file atomically (:func:`gjmctl.file_io.write_atomically`)."""
     write_atomically(path, lambda stream: stream.write(text.encode()))
 
 

@@ -22,8 +22,8 @@ import pinocchio as pin
 from matplotlib.figure import Figure
 
 from gjmctl.record import RunRecord
-from gjmctl.viz.model import RecordedRobot, recorded_robots, run_label
 from gjmctl.viz.outline import body_points, place_robot
+from gjmctl.viz.recorded_models import RecordedRobot, recorded_robots, run_label
 
 #: Box corners in body_points' order (i, j, k ∈ {0, 1}): the pairs that differ in one bit.
 _BOX_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]

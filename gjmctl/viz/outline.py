@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from matplotlib.axes import Axes
 
-from gjmctl.viz.model import RecordedRobot
+from gjmctl.viz.recorded_models import RecordedRobot
 
 
 class PlacedRobot(NamedTuple):

@@ -35,7 +35,7 @@ from matplotlib.figure import Figure
 
 from gjmctl.exceptions import GjmctlError, RunRecordError
 from gjmctl.record import RunRecord
-from gjmctl.viz.model import require_channels, run_label
+from gjmctl.viz.recorded_models import require_channels, run_label
 
 #: The channels read (of those ``[simulation] dense_samples = N`` adds, gjmctl.dense).
 INSIDE_CHANNELS = ("dense_time", "dense_theta_dot")

@@ -43,9 +43,9 @@ with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (dep
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
 
-from gjmctl.files import write_atomically
+from gjmctl.file_io import write_atomically
 from gjmctl.record import RunRecord, load_run
-from gjmctl.viz.model import check_model, per_robot, recorded_robots, require_channels
+from gjmctl.viz.recorded_models import check_model, per_robot, recorded_robots, require_channels
 from gjmctl.viz.serving import check_address, start_viewer, stop_server
 
 #: Most animation frames put in a scene; longer runs are subsampled evenly.

@@ -29,17 +29,17 @@ from matplotlib.figure import Figure
 
 from gjmctl.coop.observer import first_order_filter
 from gjmctl.exceptions import GjmctlError, UnknownNameError
-from gjmctl.files import write_atomically
+from gjmctl.file_io import write_atomically
 from gjmctl.record import RunRecord, load_run
-from gjmctl.viz.model import (
+from gjmctl.viz.motion3d import plot_motion_3d
+from gjmctl.viz.outline import draw_outline
+from gjmctl.viz.recorded_models import (
     check_model,
     per_robot,
     recorded_robots,
     require_channels,
     run_label,
 )
-from gjmctl.viz.motion3d import plot_motion_3d
-from gjmctl.viz.outline import draw_outline
 
 #: Panel titles of :func:`plot_run`, in drawing order, with their y labels.
 #: "joint rates" appears only when some run has velocity servos (``rate_command``

@@ -24,13 +24,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.descriptions import file_sha256
 from gjmctl.exceptions import GjmctlError, ModelFileError
-from gjmctl.files import read_text
-from gjmctl.models import file_sha256
+from gjmctl.file_io import read_text
 from gjmctl.record import RunRecord, RunRecordError
 from gjmctl.record import require_channels as _require_channels
 from gjmctl.robot import Robot
-from gjmctl.urdf_check import quiet_stderr
+from gjmctl.urdf_structure import quiet_stderr
 
 #: Model keys every robot description in a record must have.
 MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
