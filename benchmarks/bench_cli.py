@@ -46,9 +46,9 @@ TARGET_RATIO = 1.3  # at most: the whole process over (import pinocchio + the ru
 MISSED: str | None = None
 #: The same, for gjmctl compiled from source on every start (module doc).
 MISSED_FROM_SOURCE: str | None = (
-    "median 1.38x and 1.39x in two runs (pairs 1.17-1.62x): compiling the 12,000 lines of "
-    "the run's 71 gjmctl modules (sim, coop, control, the model, the record) costs about "
-    "85 ms a start; from their byte code the same runs are 1.22-1.25x"
+    "median 1.32x (pairs 1.09-1.39x): compiling the 9,500 lines of the run's 56 gjmctl "
+    "modules (sim, control, the model, the record, the command line) at every start; from "
+    "their byte code the same run is 1.21x (docs/performance.md)"
 )
 RUNS = 10  # pairs of processes, alternated
 SCENARIO = "sixdof_basic"

@@ -11,6 +11,20 @@
   with 6-D grasp constraints (:class:`ConstrainedSystem`), an independent check;
 * :mod:`gjmctl.coop.distributed` — the centralized GJM (42) and each robot's
   distributed GJM (45)(46) with object shares A_h.
+
+In a run (everything cooperative lives here; :mod:`gjmctl.sim` imports none of it):
+
+* :mod:`gjmctl.coop.control`, :mod:`gjmctl.coop.two_rate`, :mod:`gjmctl.coop.observer` — each
+  robot's distributed law (46), its two-rate conversion (47)(48) and its observer (50);
+* :mod:`gjmctl.coop.plant` — the tree's held-torque and velocity-servo plants;
+  :mod:`gjmctl.coop.faults` — breakdowns;
+* :mod:`gjmctl.coop.robots_system` — the robots as the loop sees them
+  (:class:`~gjmctl.coop.robots_system.CoopRobotsSystem`, its record channels);
+  :mod:`gjmctl.coop.dispersed_system` — the same on a dispersed plant;
+* :mod:`gjmctl.coop.build` — a ``[coop]`` scenario built (a :data:`gjmctl.sim.registry.SYSTEMS`
+  entry, and the cooperative builders of the plants);
+* :mod:`gjmctl.coop.compiled_period`, :mod:`gjmctl.coop.compiled_servos` — the compiled
+  routes of :mod:`gjmctl.sim.compiled` for the cooperative robots.
 """
 
 from gjmctl.coop.constrained import ConstrainedSystem, RobotSlot

@@ -1,10 +1,13 @@
 """Simulation: a typed scenario in, a run record out, through one loop.
 
-Data flows one way: :mod:`~gjmctl.sim.spec` (the scenario, validated once) →
-:mod:`~gjmctl.sim.build` (system, controllers, plant; laws and plants from
-:mod:`~gjmctl.sim.registry`) → :mod:`~gjmctl.sim.loop` (the one loop, rows
-from :mod:`~gjmctl.sim.system`) → :class:`~gjmctl.record.RunRecord`.
-:func:`run_scenario` is the front door.
+Data flows one way: :mod:`~gjmctl.sim.spec` (the scenario, validated once by
+:mod:`~gjmctl.sim.scenario_rules`) → :mod:`~gjmctl.sim.build` (system, controllers, plant;
+systems, laws and plants from :mod:`~gjmctl.sim.registry`) → :mod:`~gjmctl.sim.loop` (the one
+loop; its route, the Python step or a compiled period, chosen once by
+:mod:`~gjmctl.sim.compiled`; rows from :mod:`~gjmctl.sim.system`) →
+:class:`~gjmctl.record.RunRecord`. :func:`run_scenario` is the front door. Several robots
+holding an object are registered here and built in :mod:`gjmctl.coop`, which sits above this
+package: nothing here imports it.
 """
 
 from __future__ import annotations
