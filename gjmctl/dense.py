@@ -21,7 +21,7 @@ The sampled instants need not be integrator steps, and the end state is the
 one ``advance`` gives, bit for bit.
 
 In a scenario, ``[simulation] dense_samples = N`` makes the simulation loop
-record these samples every period (:data:`DENSE_CHANNELS`; a single robot on
+record these samples every period (:data:`~gjmctl.record_schema.DENSE_CHANNELS`; a single robot on
 the held-torque plant).
 """
 
@@ -32,15 +32,6 @@ from typing import NamedTuple
 import numpy as np
 
 from gjmctl.plant import PlantState, TorquePlant, rk4_steps
-
-#: Channels of a record made with ``[simulation] dense_samples = N`` beyond
-#: :data:`gjmctl.record.CHANNELS` (name -> shape after the step axis, unit, meaning);
-#: the row of the last control instant, which no period follows, is NaN.
-DENSE_CHANNELS: dict[str, tuple[str, str, str]] = {
-    "dense_time": ("N", "s", "instants kT + jT/N, j = 0 … N − 1, inside the period from kT"),
-    "dense_theta": ("N x n", "rad", "joint angles θ at those instants (advance_dense)"),
-    "dense_theta_dot": ("N x n", "rad/s", "joint rates θ̇ at those instants (advance_dense)"),
-}
 
 
 class DenseOutput(NamedTuple):

@@ -28,17 +28,6 @@ from gjmctl.urdf_structure import check_conditioning
 DISTRIBUTION = "uniform"
 #: Uniform numbers drawn per body, in this order: mass, CoM (x, y, z), second moments (3).
 DRAWS_PER_BODY = 7
-#: Channels of a dispersed run's record beyond :data:`gjmctl.record.CHANNELS`
-#: (name -> shape after the step axis, unit, meaning). Its ``momentum_*`` and
-#: ``center_of_mass`` are the plant's (the conserved ones); ``damping_margin`` is the nominal μ.
-DISPERSION_CHANNELS: dict[str, tuple[str, str, str]] = {
-    "plant_damping_margin": (
-        "",
-        "-",
-        "μ(k) of the controller's gains on the plant's dispersed model, docs/theory.md#dispersion",
-    ),
-    "robot_plant_damping_margin": ("m", "-", "[coop] each robot's μʰ(k) on the plant's model"),
-}
 #: A nominal second moment of mass below −this × tr I_c breaks the triangle inequality.
 TRIANGLE_TOLERANCE = 1e-9
 

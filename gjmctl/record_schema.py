@@ -20,7 +20,7 @@ from gjmctl.exceptions import RunRecordError
 #: Channel name -> (shape after the step axis, unit, meaning). ``n``: arm joints,
 #: ``nq``/``nv``: Pinocchio sizes, ``m``: robots (1 for a single robot). Every channel
 #: holds the plant's true state; what the controllers measured, when ``[digital]`` sensor
-#: effects corrupt it, is in :data:`gjmctl.sim.digital.DIGITAL_CHANNELS`.
+#: effects corrupt it, is in :data:`gjmctl.record_schema.DIGITAL_CHANNELS`.
 CHANNELS: dict[str, tuple[str, str, str]] = {
     "time": ("", "s", "time kT of the control step"),
     "q": ("nq", "m, -, rad", "Pinocchio configuration [p_B, quat_B, θ]"),
@@ -52,6 +52,58 @@ CHANNELS: dict[str, tuple[str, str, str]] = {
     "gjm_min_singular": ("m", "-", "smallest singular value of J* per robot"),
     "base_position": ("3", "m", "base position p_B"),
     "base_rotation": ("3x3", "-", "base orientation R_B"),
+}
+
+#: Channels of a cooperative record beyond :data:`gjmctl.record.CHANNELS`
+#: (name -> shape after the step axis, unit, meaning; ``m`` robots).
+COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
+    "tree_q": ("nq_tree", "m, -, rad", "tree configuration [p_0, quat_0, joint angles]"),
+    "tree_v": ("nv_tree", "m/s, rad/s", "tree velocity [v_0, ω_0 (object local), rates]"),
+    "object_position": ("3", "m", "object CoM position r_0"),
+    "object_rotation": ("3x3", "-", "object orientation"),
+    "object_twist": ("6", "m/s, rad/s", "object CoM twist ξ_0, world axes"),
+    "robot_lyapunov": ("m", "J", "Wʰ(k) of each robot's law (gjmctl.coop.control)"),
+    "robot_damping_margin": ("m", "-", "μʰ(k) of each robot (NaN once broken)"),
+    "robot_broken": ("m", "-", "1 once robot h has broken down, else 0"),
+    "estimated_wrench": (
+        "m x 6",
+        "N, N·m",
+        "each robot's estimate f̂ʰ (50) at kT, world axes, about the object CoM "
+        "(velocity-servo runs only)",
+    ),
+    "share_wrench": (
+        "m x 6",
+        "N, N·m",
+        "what f̂ʰ estimates: fʰ = w_h + A_h (F_ext − Σ_j w_j) (docs/theory.md#observed-wrench), "
+        "averaged over the period ending at kT (NaN at k = 0); velocity-servo runs only",
+    ),
+}
+
+#: Channels of a dispersed run's record beyond :data:`gjmctl.record.CHANNELS`
+#: (name -> shape after the step axis, unit, meaning). Its ``momentum_*`` and
+#: ``center_of_mass`` are the plant's (the conserved ones); ``damping_margin`` is the nominal μ.
+DISPERSION_CHANNELS: dict[str, tuple[str, str, str]] = {
+    "plant_damping_margin": (
+        "",
+        "-",
+        "μ(k) of the controller's gains on the plant's dispersed model, docs/theory.md#dispersion",
+    ),
+    "robot_plant_damping_margin": ("m", "-", "[coop] each robot's μʰ(k) on the plant's model"),
+}
+
+#: Channels of a record made with ``[simulation] dense_samples = N`` beyond
+#: :data:`gjmctl.record.CHANNELS` (name -> shape after the step axis, unit, meaning);
+#: the row of the last control instant, which no period follows, is NaN.
+DENSE_CHANNELS: dict[str, tuple[str, str, str]] = {
+    "dense_time": ("N", "s", "instants kT + jT/N, j = 0 … N − 1, inside the period from kT"),
+    "dense_theta": ("N x n", "rad", "joint angles θ at those instants (advance_dense)"),
+    "dense_theta_dot": ("N x n", "rad/s", "joint rates θ̇ at those instants (advance_dense)"),
+}
+
+#: Channels a run with [digital] sensor effects adds to its record (name -> shape, unit, meaning).
+DIGITAL_CHANNELS: dict[str, tuple[str, str, str]] = {
+    "measured_theta": ("n", "rad", "θ(k) as the controllers measured it (noise, quantization)"),
+    "measured_theta_dot": ("n", "rad/s", "θ̇(k) as the controllers measured it (noise)"),
 }
 
 #: Keys every record's ``meta`` has.

@@ -78,7 +78,7 @@ def test_a_scenario_records_the_samples_inside_its_periods(python_loop):
     always takes), the first sample of each period is the state at kT, and the
     samples are what advance_dense gives from the recorded state and torque.
     """
-    from gjmctl.dense import DENSE_CHANNELS
+    from gjmctl.record_schema import DENSE_CHANNELS
     from gjmctl.sim import run_scenario
 
     plain = run_scenario("sixdof_basic", simulation__duration=0.2)

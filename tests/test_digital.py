@@ -37,7 +37,8 @@ import tomli_w
 import gjmctl
 from gjmctl.control.base import Controller, ControlOutput
 from gjmctl.exceptions import ScenarioError
-from gjmctl.sim.digital import DIGITAL_CHANNELS, DelayLine
+from gjmctl.record_schema import DIGITAL_CHANNELS
+from gjmctl.sim.digital import DelayLine
 from gjmctl.sim.spec import parse_scenario
 from gjmctl.sweep.values import axis_values
 

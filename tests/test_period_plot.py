@@ -103,7 +103,7 @@ def test_a_record_without_samples_inside_says_which_run_to_make(scenario):
 
 
 def test_it_reads_the_channels_dense_samples_record():
-    from gjmctl.dense import DENSE_CHANNELS
+    from gjmctl.record_schema import DENSE_CHANNELS
 
     assert set(period_plot.INSIDE_CHANNELS) <= set(DENSE_CHANNELS)
 

@@ -4,7 +4,7 @@
 rigidly holding one floating object: it measures the tree, gives each robot's controller its
 own measurement (the object and its own joints), stacks their torques, applies breakdowns
 (:mod:`gjmctl.coop.faults`) and writes the cooperative record row
-(:data:`COOP_CHANNELS` beside :data:`gjmctl.record.CHANNELS`).
+(:data:`~gjmctl.record_schema.COOP_CHANNELS` beside :data:`gjmctl.record.CHANNELS`).
 """
 
 from __future__ import annotations
@@ -32,31 +32,6 @@ from gjmctl.plant import PlantState
 from gjmctl.pose_error import pose_error
 from gjmctl.record import model_meta, peak
 from gjmctl.sim.system import StepValues, target_row
-
-#: Channels of a cooperative record beyond :data:`gjmctl.record.CHANNELS`
-#: (name -> shape after the step axis, unit, meaning; ``m`` robots).
-COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
-    "tree_q": ("nq_tree", "m, -, rad", "tree configuration [p_0, quat_0, joint angles]"),
-    "tree_v": ("nv_tree", "m/s, rad/s", "tree velocity [v_0, ω_0 (object local), rates]"),
-    "object_position": ("3", "m", "object CoM position r_0"),
-    "object_rotation": ("3x3", "-", "object orientation"),
-    "object_twist": ("6", "m/s, rad/s", "object CoM twist ξ_0, world axes"),
-    "robot_lyapunov": ("m", "J", "Wʰ(k) of each robot's law (gjmctl.coop.control)"),
-    "robot_damping_margin": ("m", "-", "μʰ(k) of each robot (NaN once broken)"),
-    "robot_broken": ("m", "-", "1 once robot h has broken down, else 0"),
-    "estimated_wrench": (
-        "m x 6",
-        "N, N·m",
-        "each robot's estimate f̂ʰ (50) at kT, world axes, about the object CoM "
-        "(velocity-servo runs only)",
-    ),
-    "share_wrench": (
-        "m x 6",
-        "N, N·m",
-        "what f̂ʰ estimates: fʰ = w_h + A_h (F_ext − Σ_j w_j) (docs/theory.md#observed-wrench), "
-        "averaged over the period ending at kT (NaN at k = 0); velocity-servo runs only",
-    ),
-}
 
 
 class CoopRobotsSystem:
@@ -172,7 +147,7 @@ class CoopRobotsSystem:
         }
 
     def row(self, t: float, measured: CoopState, target: Target, values: StepValues) -> dict:
-        """One record row (:data:`gjmctl.record.CHANNELS` and :data:`COOP_CHANNELS`)."""
+        """One record row (:data:`~gjmctl.record_schema.CHANNELS`, ``COOP_CHANNELS``)."""
         status = self.broken(t)
         states = self._robot_states(measured)
         qs, vs = states.qs, states.vs

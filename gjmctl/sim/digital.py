@@ -54,11 +54,6 @@ MAX_DELAYED = 100_000
 #: |d·T/T1 − m| below which the servo delay counts as m whole servo periods.
 WHOLE_TOLERANCE = 1e-9
 
-#: Channels a run with [digital] sensor effects adds to its record (name -> shape, unit, meaning).
-DIGITAL_CHANNELS: dict[str, tuple[str, str, str]] = {
-    "measured_theta": ("n", "rad", "θ(k) as the controllers measured it (noise, quantization)"),
-    "measured_theta_dot": ("n", "rad/s", "θ̇(k) as the controllers measured it (noise)"),
-}
 
 _PER_JOINT = ("theta_noise", "theta_dot_noise", "encoder_resolution", "torque_limit", "rate_limit")
 _FLOATING = ("base_pose_noise", "base_twist_noise", "object_pose_noise", "object_twist_noise")
@@ -305,7 +300,7 @@ class DigitalRun:
         return [(part, self._limit(c, self.settings.rate_limit)) for part, c in held]
 
     def row(self, measurements: list) -> dict[str, np.ndarray]:
-        """The record's :data:`DIGITAL_CHANNELS` at kT (none without sensor effects)."""
+        """The record's ``DIGITAL_CHANNELS`` at kT (none without sensor effects)."""
         if not self.sensors.active:
             return {}
         return {

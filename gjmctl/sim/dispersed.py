@@ -8,7 +8,7 @@ model knows in place of the nominal estimates:
 * ``momentum_linear``, ``momentum_angular`` and ``center_of_mass`` are the
   plant's: the conserved ones (zero, still); the nominal inertias at the
   same q, v would show a momentum that is not zero;
-* :data:`~gjmctl.dispersion.DISPERSION_CHANNELS`: μ of the same gains on the
+* :data:`~gjmctl.record_schema.DISPERSION_CHANNELS`: μ of the same gains on the
   plant's model (``plant_damping_margin``).
 
 The cooperative counterpart is :class:`gjmctl.coop.dispersed_system.DispersedCoopSystem`.

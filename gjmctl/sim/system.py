@@ -16,7 +16,7 @@ object are :class:`gjmctl.coop.robots_system.CoopRobotsSystem`):
   breakdowns of a cooperative run), ``broken(t)`` — the robots out of the loop;
 * ``meta()`` and ``row(...)`` — the record's metadata and one record row
   (:data:`gjmctl.record.CHANNELS`, plus
-  :data:`~gjmctl.coop.robots_system.COOP_CHANNELS` for a cooperative system);
+  :data:`~gjmctl.record_schema.COOP_CHANNELS` for a cooperative system);
 * optionally ``compiled_period(setup)`` and ``compiled_servo_period(setup)`` — the
   compiled routes that stand for its Python step, or why they do not
   (:mod:`gjmctl.sim.compiled`).
