@@ -25,7 +25,7 @@ Layers, bottom to top: a module imports only from its own layer and the layers b
 2. spatial — integrator, pose, pose_error
 3. model — descriptions, dynamics, dynamics_pass, robot, reference, dispersion
 4. control — control, trajectory
-5. plant — plant, dense, record
+5. plant — plant, dense, record_table, record, summary
 6. sim — sim
 7. coop — coop
 8. studies — design, sweep
@@ -49,10 +49,11 @@ from gjmctl.exceptions import (
     UnknownNameError,
 )
 from gjmctl.pose import Pose
-from gjmctl.record import RunRecord, load_run, summarize
+from gjmctl.record import RunRecord, load_run
 from gjmctl.robot import Robot, load_robot, mount_arm
 from gjmctl.sim import Setup, build, run, run_scenario
 from gjmctl.sim.spec import Scenario, load_scenario
+from gjmctl.summary import summarize
 
 if TYPE_CHECKING:
     from gjmctl.sweep import SweepTable, load_sweep, sweep

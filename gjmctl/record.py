@@ -16,6 +16,7 @@ and a ``status`` message.
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import os
@@ -23,13 +24,13 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from gjmctl._version import __version__
-from gjmctl.exceptions import OutputError, RunRecordError
+from gjmctl.exceptions import GjmctlError, OutputError, RunRecordError
 from gjmctl.file_io import open_file, plain_file_name, write_atomically
 from gjmctl.record_schema import (
     CHANNELS,
@@ -39,7 +40,11 @@ from gjmctl.record_schema import (
     check_record,
     read_archive,
 )
+from gjmctl.record_table import record_columns
 from gjmctl.robot import Robot
+
+#: Longest repr of a record [characters], whatever the run's length.
+REPR_LIMIT = 2000
 
 
 @dataclass
@@ -60,7 +65,75 @@ class RunRecord:
     save_error: str | None = field(default=None, compare=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self.channels[name]
+        """A stored channel, or ``theta`` (derived from ``q``, :attr:`theta`).
+
+        Raises:
+            RunRecordError: No such channel (the message lists them and the closest names).
+        """
+        channel = self.channels.get(name)
+        if channel is not None:
+            return channel
+        if name == "theta" and "q" in self.channels:
+            return self.theta
+        label = str(self.path) if self.path is not None else "the record"
+        close = difflib.get_close_matches(name, self.names, n=3)
+        hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+        raise RunRecordError(
+            f"{label} has no channel {name!r}{hint} (it has: {', '.join(self.names)})"
+        )
+
+    def __repr__(self) -> str:
+        """One line of at most 2,000 characters: scenario, steps, status, route, channels."""
+        steps = self.steps if "time" in self.channels else 0
+        span = f"{steps} steps to t = {float(self.channels['time'][-1]):g} s" if steps else "empty"
+        status = "complete" if self.meta.get("complete") else "incomplete"
+        route = self.meta.get("route")
+        text = (
+            f"RunRecord({self.meta.get('scenario_name', 'run')!r}, {span}, {status}"
+            f"{f', route {route}' if route else ''}, channels: {', '.join(self.names)}"
+            f"{f', path {self.path}' if self.path is not None else ''})"
+        )
+        return text if len(text) <= REPR_LIMIT else text[: REPR_LIMIT - 4] + " …)"
+
+    @property
+    def names(self) -> list[str]:
+        """The channels it holds, and ``theta`` (derived from ``q``)."""
+        derived = ["theta"] if "q" in self.channels and "theta" not in self.channels else []
+        return [*self.channels, *derived]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Joint angles θ(k) [rad], shape (steps, n): the joints of ``q``, robot by robot.
+
+        A single robot's ``q`` is [p_B, quat_B, θ]; a cooperative record's holds each robot's
+        own q (``meta["robots"][h]["q_slice"]``), whose joints are stacked in robot order as in
+        ``theta_dot``.
+        """
+        q = self.channels["q"]
+        robots = self.meta.get("robots")
+        if not robots:
+            return q[:, 7:]
+        return np.concatenate([q[:, start + 7 : stop] for start, stop in _q_slices(robots)], axis=1)
+
+    def to_pandas(self) -> Any:
+        """The record as a ``pandas.DataFrame``: a row per control step, a column per component.
+
+        Columns are named ``channel[component] [unit]`` (:mod:`gjmctl.record_table`), ``theta``
+        included; ``time [s]`` comes first.
+
+        Raises:
+            GjmctlError: pandas is not installed (``pip install "gjmctl[pandas]"``).
+        """
+        try:
+            import pandas
+        except ImportError as exc:
+            raise GjmctlError(
+                f'RunRecord.to_pandas needs pandas ({exc}); pip install "gjmctl[pandas]"'
+            ) from None
+        channels = dict(self.channels)
+        if "theta" not in channels and "q" in channels:
+            channels["theta"] = self.theta
+        return pandas.DataFrame(record_columns(channels, self.meta))
 
     @property
     def complete(self) -> bool:
@@ -261,99 +334,9 @@ def require_channels(record: RunRecord, names: Sequence[str], where: str | None 
         raise RunRecordError(f"{label} lacks the channels {missing} needed here")
 
 
-class RunSummary(NamedTuple):
-    """The headline numbers of a run."""
-
-    final_position_error: float
-    """‖e_L‖ at the last step [m]."""
-    final_orientation_error: float
-    """‖e_A‖ at the last step [-]."""
-    peak_torque: np.ndarray
-    """max_k |τ_i(k)| of the commanded torque per joint, shape (n,) [N·m]."""
-    peak_applied_torque: np.ndarray
-    """max_k |τ_i(k)| of the torque the plant received (after a delay or limits), per
-    joint, shape (n,); NaN for a joint that received none (velocity servos, locked) [N·m]."""
-    momentum_drift: float
-    """max_k of the largest |P| or |L| component [kg·m/s, kg·m²/s]."""
-    com_drift: float
-    """max_k ‖c(k) − c(0)‖ of the system CoM [m]."""
-    peak_damping_margin: float
-    """max_k μ(k) [-]."""
-    simulated_time: float
-    """Last recorded time [s]."""
-    wall_time: float
-    """Wall-clock time of the run [s]."""
-
-    @property
-    def real_time_factor(self) -> float:
-        """Simulated seconds per wall-clock second."""
-        return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
-
-    def lines(self) -> list[str]:
-        """The summary as ``gjmctl run`` prints it (the applied torque where it differs)."""
-        torque = f"  peak |tau| {np.array2string(self.peak_torque, precision=2)} N·m"
-        applied = self.peak_applied_torque
-        if np.isfinite(applied).any() and not np.allclose(applied, self.peak_torque):
-            torque += f" commanded, {np.array2string(applied, precision=2)} N·m applied"
-        return [
-            f"  final |e_L| {self.final_position_error:.3e} m, "
-            f"|e_A| {self.final_orientation_error:.3e}",
-            torque,
-            f"  momentum drift {self.momentum_drift:.2e}, CoM drift {self.com_drift:.2e} m, "
-            f"peak mu {self.peak_damping_margin:.3f}",
-            f"  wall time {self.wall_time:.2f} s, {self.real_time_factor:.1f}x real time",
-        ]
-
-
-_SUMMARY_CHANNELS = (
-    "time",
-    "position_error",
-    "orientation_error",
-    "torque_command",
-    "torque_applied",
-    "momentum_linear",
-    "momentum_angular",
-    "center_of_mass",
-    "damping_margin",
-)
-
-
-def summarize(record: RunRecord) -> RunSummary:
-    """The headline numbers of a run record.
-
-    Raises:
-        RunRecordError: The record lacks a channel the summary needs, or has no step.
-    """
-    require_channels(record, _SUMMARY_CHANNELS)
-    if len(record["time"]) == 0:
-        raise RunRecordError("the record has no step to summarize")
-    com = record["center_of_mass"]
-    momentum = np.concatenate([record["momentum_linear"], record["momentum_angular"]], axis=1)
-    return RunSummary(
-        final_position_error=float(np.linalg.norm(record["position_error"][-1])),
-        final_orientation_error=float(np.linalg.norm(record["orientation_error"][-1])),
-        peak_torque=_column_peaks(record["torque_command"]),
-        peak_applied_torque=_column_peaks(record["torque_applied"]),
-        momentum_drift=float(np.abs(momentum).max()),
-        com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
-        peak_damping_margin=peak(record["damping_margin"]),
-        simulated_time=float(record["time"][-1]),
-        wall_time=_number(record.meta.get("wall_time")),
-    )
-
-
-def _column_peaks(values: np.ndarray) -> np.ndarray:
-    """max_k |x_i(k)| of each column ignoring NaN (as :func:`peak`), NaN for an all-NaN column."""
-    magnitude = np.abs(np.asarray(values, dtype=float))
-    given = ~np.isnan(magnitude)
-    largest = np.where(given, magnitude, -np.inf).max(axis=0, initial=-np.inf)
-    return np.where(given.any(axis=0), largest, np.nan)
-
-
-def _number(value: Any) -> float:
-    """A real number of ``meta`` as a float, NaN when it is missing or not one."""
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    return float(value) if ok else float("nan")
+def _q_slices(robots: list[dict[str, Any]]) -> list[tuple[int, int]]:
+    """Each robot's (start, stop) in a cooperative record's ``q``."""
+    return [(int(robot["q_slice"][0]), int(robot["q_slice"][1])) for robot in robots]
 
 
 def peak(values: Sequence[float] | np.ndarray) -> float:
@@ -371,12 +354,10 @@ __all__ = [
     "Recorder",
     "RunRecord",
     "RunRecordError",
-    "RunSummary",
     "check_record",
     "keep_record",
     "load_run",
     "model_meta",
     "peak",
     "require_channels",
-    "summarize",
 ]

@@ -106,6 +106,11 @@ DIGITAL_CHANNELS: dict[str, tuple[str, str, str]] = {
     "measured_theta_dot": ("n", "rad/s", "θ̇(k) as the controllers measured it (noise)"),
 }
 
+#: Channels a loaded record derives rather than stores (:class:`gjmctl.record.RunRecord`).
+DERIVED_CHANNELS: dict[str, tuple[str, str, str]] = {
+    "theta": ("n", "rad", "joint angles θ: the joints of q, robot by robot"),
+}
+
 #: Keys every record's ``meta`` has.
 META_KEYS = (
     "format",

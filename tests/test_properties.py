@@ -53,11 +53,12 @@ from gjmctl.cli import main
 from gjmctl.descriptions import bundled_urdf, mounted_arm_urdf
 from gjmctl.exceptions import DivergenceError, GjmctlError
 from gjmctl.plant import PlantState, TorquePlant
-from gjmctl.record import load_run, summarize
+from gjmctl.record import load_run
 from gjmctl.robot import load_robot
 from gjmctl.sim import build, load_scenario, run
 from gjmctl.sim.limits import system_robots
 from gjmctl.sim.spec import field_info
+from gjmctl.summary import summarize
 from gjmctl.viz.recorded_models import recorded_robots
 
 #: Bundled scenarios the mutations start from: torque, velocity-servo, inverse law, mounted

@@ -25,8 +25,8 @@ def _progress_bar(total: int, name: str, quiet: bool) -> contextlib.AbstractCont
 def _run(arguments: argparse.Namespace) -> int:
     from gjmctl.exceptions import DivergenceError
     from gjmctl.file_io import check_output, plain_file_name
-    from gjmctl.record import summarize
     from gjmctl.sim import build, load_scenario, run
+    from gjmctl.summary import summarize
 
     scenario = load_scenario(arguments.scenario)
     # A default name from the scenario is a plain file name in the working folder.

@@ -28,7 +28,7 @@ from gjmctl.sim.spec import Scenario, bundled_scenarios, load_scenario, parse_sc
 def run_scenario(
     source: str | Path | Scenario,
     output: str | Path | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: bool | Callable[[int, int], None] | None = None,
     controller: Controller | None = None,
     **overrides: Any,
 ) -> RunRecord:
@@ -37,7 +37,8 @@ def run_scenario(
     Args:
         source: The scenario.
         output: Where to save the record (atomically, also when the run fails).
-        progress: Called as ``progress(step, steps)`` after each control step.
+        progress: ``True`` for a tqdm progress bar (on stderr), or a function called as
+            ``progress(step, steps)`` after each control step; ``None``/``False``: quiet.
         controller: Your own controller in place of the scenario's law (a
             single-robot scenario; the scenario's law is still built and
             checked, and the record's ``meta["controller"]`` names yours).
@@ -62,7 +63,19 @@ def run_scenario(
                 "scenario has one distributed law per robot"
             )
         setup = setup.with_controller(controller)
-    return run(setup, output, progress)
+    if progress is True:
+        return _run_with_bar(setup, output)
+    return run(setup, output, progress or None)
+
+
+def _run_with_bar(setup: Setup, output: str | Path | None) -> RunRecord:
+    """:func:`run` with a tqdm bar of the run's control steps."""
+    from tqdm import tqdm
+
+    steps = round(setup.duration / setup.period)
+    name = setup.meta.get("scenario_name", "run")
+    with tqdm(total=steps + 1, desc=name, unit="step") as bar:
+        return run(setup, output, lambda step, _: bar.update(1))
 
 
 __all__ = [

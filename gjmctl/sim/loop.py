@@ -152,7 +152,9 @@ def run(
     steps = round(setup.duration / period)
     system.begin(plant)
     for controller in setup.controllers:  # every run of a setup starts alike
-        controller.begin()
+        begin = getattr(controller, "begin", None)  # a plain object with command() has none
+        if begin is not None:
+            begin()
     plan = choose_route(setup)
     meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta(), **plan.route.meta()}
     recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)

@@ -7,7 +7,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gjmctl.record import RunRecord, peak, summarize
+from gjmctl.record import RunRecord, peak
+from gjmctl.summary import summarize
 
 #: Settling band: ‖e_L‖ ≤ max(SETTLING_RELATIVE · ‖e_L(0)‖, SETTLING_ABSOLUTE).
 SETTLING_RELATIVE = 0.01
@@ -24,6 +25,19 @@ METRICS = (
     "simulated_time",
     "wall_time",
 )
+
+#: Each metric's unit ("" for a dimensionless one), for the results table's CSV header.
+METRIC_UNITS = {
+    "final_position_error": "m",
+    "final_orientation_error": "",
+    "settling_time": "s",
+    "peak_torque": "N·m",
+    "momentum_drift": "kg·m/s or kg·m²/s",
+    "peak_damping_margin": "",
+    "peak_plant_damping_margin": "",
+    "simulated_time": "s",
+    "wall_time": "s",
+}
 
 
 class SweepMetrics(NamedTuple):

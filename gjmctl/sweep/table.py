@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 from gjmctl.exceptions import MissingDependencyError, SweepError, UnknownNameError
 from gjmctl.file_io import read_text, write_atomically
 from gjmctl.record import RunRecord, load_run
-from gjmctl.sweep.metrics import METRICS
+from gjmctl.sweep.metrics import METRIC_UNITS, METRICS
 
 if TYPE_CHECKING:
     import pandas
@@ -56,6 +56,16 @@ class SweepTable:
 
     def __len__(self) -> int:
         return len(self.rows)
+
+    def __repr__(self) -> str:
+        """One line, whatever the number of rows: folder, points, statuses, parameters."""
+        done = sum(row.get("status") == "done" for row in self.rows)
+        text = (
+            f"SweepTable({str(self.directory)!r}, {len(self.rows)} of {self.points} points, "
+            f"{done} done, {len(self.rows) - done} failed, parameters: "
+            f"{', '.join(self.parameters)}; .to_pandas() for the table)"
+        )
+        return text if len(text) <= 2000 else text[:1996] + " …)"
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
         return iter(self.rows)
@@ -142,7 +152,10 @@ def write_table(table: SweepTable) -> None:
     )
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(table.columns)
+    writer.writerow(  # the metrics' units in their header: "settling_time [s]"
+        f"{name} [{METRIC_UNITS[name]}]" if METRIC_UNITS.get(name) else name
+        for name in table.columns
+    )
     for row in table.rows:
         writer.writerow([_csv_cell(row.get(column, "")) for column in table.columns])
     write_text(table.directory / "results.csv", buffer.getvalue())
