@@ -21,8 +21,8 @@ matplotlib nor meshcat.
 Layers, bottom to top: a module imports only from its own layer and the layers below it
 (``tests/test_layout.py`` holds the code to this list):
 
-1. base — _version, exceptions, file_io, state_checks, urdf_structure, native, record_schema
-2. spatial — integrator, pose, pose_error
+1. base — _version, exceptions, file_io, state_checks, native, record_schema, meshes
+2. spatial — integrator, pose, pose_error, urdf_structure, urdf_model
 3. model — descriptions, dynamics, dynamics_pass, robot, reference, dispersion
 4. control — control, trajectory
 5. plant — plant, dense, record_table, record, summary

@@ -12,7 +12,8 @@ from __future__ import annotations
 import copy
 import math
 import os
-import xml.etree.ElementTree as ET
+import warnings
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -28,15 +29,16 @@ from gjmctl.descriptions import (
 )
 from gjmctl.dynamics import PLANAR_ROWS, SPATIAL_ROWS, State
 from gjmctl.dynamics_pass import DynamicsPass
-from gjmctl.exceptions import ModelError, ModelFileError, StateError, UnknownNameError
+from gjmctl.exceptions import ModelFileError, StateError, UnknownNameError
 from gjmctl.file_io import read_text
+from gjmctl.meshes import MeshWarning, describe_missing, missing_meshes, package_roots
 from gjmctl.pose import Pose
 from gjmctl.state_checks import finite_energy, finite_vector, real_vector, unit_quaternion
-from gjmctl.urdf_structure import check_conditioning, check_structure, quiet_stderr
+from gjmctl.urdf_model import build_model, check_base, default_frame, parse_xml, root_link
+from gjmctl.urdf_structure import check_conditioning, check_structure
 
 TASK_ROWS = {"spatial": SPATIAL_ROWS, "planar": PLANAR_ROWS}
 _IDENTITY_XYZQUAT = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
-_UNBOUNDED = "1e9"  # [rad] limit given to continuous joints turned revolute
 
 
 class Robot:
@@ -78,7 +80,7 @@ class Robot:
     ) -> None:
         if task not in TASK_ROWS:
             raise UnknownNameError("task", task, TASK_ROWS)
-        robot_element = _parse_xml(urdf_xml, source)
+        robot_element = parse_xml(urdf_xml, source)
         check_structure(robot_element, source)  # before Pinocchio's parser sees it
         self.name = name
         self.source = source
@@ -87,16 +89,16 @@ class Robot:
         self.urdf_xml = urdf_xml
         self.urdf_sha256 = file_sha256(urdf_xml)
         self.package_dirs = package_dirs
-        self.base_link = _root_link(robot_element, source)
-        self.model = _build_model(robot_element, source)
+        self.base_link = root_link(robot_element, source)
+        self.model = build_model(robot_element, source)
         self.model.gravity.setZero()
         self.data = self.model.createData()
         self.n = self.model.nv - 6
         self.joint_names = tuple(self.model.names[2:])
         self._per_joint = f" (one per arm joint of {name})"  # for length errors
-        _check_base(self.model, self.base_link, source)
+        check_base(self.model, self.base_link, source)
         check_conditioning(self.model, source)
-        frame = frame if frame is not None else _default_frame(robot_element, source)
+        frame = frame if frame is not None else default_frame(robot_element, source)
         self.frame_name = frame
         self.frame_id = _frame_index(self.model, frame, source)
         self.dynamics = DynamicsPass(self.model, self.data, self.frame_id, self.rows, repr(name))
@@ -218,7 +220,12 @@ class Robot:
         return finite_vector(real_vector(values, self.n, name, self._per_joint), name)
 
 
-def load_robot(source: str | Path, frame: str | None = None, task: str | None = None) -> Robot:
+def load_robot(
+    source: str | Path,
+    frame: str | None = None,
+    task: str | None = None,
+    package_dirs: Sequence[str | Path] = (),
+) -> Robot:
     """Load a free-floating robot from a bundled name or a URDF file.
 
     Args:
@@ -228,6 +235,9 @@ def load_robot(source: str | Path, frame: str | None = None, task: str | None = 
             URDF's only leaf link.
         task: ``"spatial"`` or ``"planar"``; default: the bundled model's, or
             spatial.
+        package_dirs: Folders holding the packages of ``package://`` meshes (searched with
+            those of :mod:`gjmctl.meshes`: ``GJMCTL_PACKAGE_PATH``, the URDF's folder and two
+            above it). A mesh found nowhere is a :class:`~gjmctl.meshes.MeshWarning`.
 
     Raises:
         ModelFileError: The file is missing, unreadable or not valid URDF XML.
@@ -248,7 +258,12 @@ def load_robot(source: str | Path, frame: str | None = None, task: str | None = 
             raise UnknownNameError("model", text, BUNDLED_MODELS, where="the bundled models")
         name = path.stem
     urdf_xml = read_text(path, "robot description", ModelFileError, xml=True)
-    return Robot(urdf_xml, frame, task or "spatial", name, str(path))
+    roots = package_roots(path, package_dirs)
+    robot = Robot(urdf_xml, frame, task or "spatial", name, str(path), roots)
+    missing = missing_meshes(urdf_xml, roots)
+    if missing:
+        warnings.warn(describe_missing(name, missing), MeshWarning, stacklevel=2)
+    return robot
 
 
 def mount_arm(
@@ -301,91 +316,3 @@ def all_finite(vector: np.ndarray) -> bool:
     """Whether a float vector holds no NaN or ±inf."""
     # Kept speed trick: np.isfinite(vector).all() would cost 15 % of a checked J* (bench_core).
     return all(map(math.isfinite, vector.tolist()))
-
-
-def _parse_xml(urdf_xml: str, source: str) -> ET.Element:
-    try:
-        root = ET.fromstring(urdf_xml)
-    except ET.ParseError as exc:
-        raise ModelFileError(f"{source} is not well-formed XML: {exc}") from exc
-    if root.tag != "robot":
-        raise ModelFileError(f"{source} is not a URDF: root element <{root.tag}>, expected <robot>")
-    return root
-
-
-def _root_link(robot: ET.Element, source: str) -> str:
-    children = {child.get("link") for child in robot.iterfind("joint/child")}
-    roots = [
-        link.get("name") for link in robot.iterfind("link") if link.get("name") not in children
-    ]
-    if len(roots) != 1:
-        raise ModelError(f"{source} must have exactly one root link (the base), found {roots}")
-    return roots[0]
-
-
-def _default_frame(robot: ET.Element, source: str) -> str:
-    parents = {parent.get("link") for parent in robot.iterfind("joint/parent")}
-    leaves = [
-        link.get("name") for link in robot.iterfind("link") if link.get("name") not in parents
-    ]
-    if len(leaves) != 1:
-        raise ModelError(
-            f"{source} has several leaf links {sorted(leaves)}: choose the controlled frame "
-            "with frame=NAME"
-        )
-    return leaves[0]
-
-
-def _build_model(robot: ET.Element, source: str) -> pin.Model:
-    """Build the Pinocchio model, giving the root link a free-flyer joint.
-
-    Continuous joints become revolute joints with ±1e9 rad limits, so every
-    arm joint has one configuration entry and θ = q[7:].
-    """
-    floating = [
-        j.get("name") for j in robot.iterfind("joint") if j.get("type") in ("floating", "planar")
-    ]
-    if floating:
-        raise ModelError(
-            f"{source} already floats (joints {floating} are floating/planar); give the base as "
-            "the root link with no floating joint: gjmctl adds the free-flyer root itself"
-        )
-    unsupported = [
-        f"{j.get('name')} ({j.get('type')})"
-        for j in robot.iterfind("joint")
-        if j.get("type") not in ("revolute", "continuous", "fixed")
-    ]
-    if unsupported:
-        raise ModelError(
-            f"{source}: joints {unsupported} are not supported; arm joints must be revolute "
-            "or continuous (or fixed)"
-        )
-    for joint in robot.iterfind("joint[@type='continuous']"):
-        joint.set("type", "revolute")
-        limit = joint.find("limit")
-        if limit is None:
-            limit = ET.SubElement(joint, "limit", effort="1e6", velocity="1e3")
-        limit.set("lower", "-" + _UNBOUNDED)
-        limit.set("upper", _UNBOUNDED)
-    try:
-        with quiet_stderr() as printed:  # the parser's own lines go into the message
-            return pin.buildModelFromXML(
-                ET.tostring(robot, encoding="unicode"), pin.JointModelFreeFlyer()
-            )
-    except (RuntimeError, ValueError) as exc:
-        said = f" ({'; '.join(printed)})" if printed else ""
-        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {exc}{said}") from exc
-
-
-def _check_base(model: pin.Model, base_link: str, source: str) -> None:
-    inertia = model.inertias[1]
-    if not inertia.mass > 0.0:
-        raise ModelError(
-            f"{source}: the base link {base_link!r} (with the links fixed to it) has mass "
-            f"{inertia.mass} kg; a free-floating base needs a positive <mass>"
-        )
-    if np.linalg.eigvalsh(inertia.inertia).min() <= 0.0:
-        raise ModelError(
-            f"{source}: the base link {base_link!r} has a singular rotational inertia "
-            f"{np.diag(inertia.inertia)} kg·m²; give it a positive definite <inertia>"
-        )

@@ -50,7 +50,12 @@ def build_cooperative(scenario: Scenario) -> Setup:
     loaded = {
         model: first
         if model == scenario.robot.model
-        else load_robot(scenario.resolve(model), frame=scenario.robot.frame, task=first.task)
+        else load_robot(
+            scenario.resolve(model),
+            frame=scenario.robot.frame,
+            task=first.task,
+            package_dirs=first.package_dirs,
+        )
         for model in dict.fromkeys(models)
     }
     robots = [loaded[model] for model in models]

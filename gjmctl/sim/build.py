@@ -84,7 +84,10 @@ def scenario_robot(scenario: Scenario) -> Robot:
             size=spec.base_size or DEFAULT_BASE.size,
         )
         return mount_arm(spec.arm, base, frame=spec.frame)
-    return load_robot(scenario.resolve(spec.model), frame=spec.frame)
+    roots = [scenario.resolve(folder) for folder in spec.package_dirs or ()]
+    return load_robot(
+        scenario.resolve(spec.model), frame=spec.frame, task=spec.task, package_dirs=roots
+    )
 
 
 def build_single(scenario: Scenario) -> Setup:

@@ -53,6 +53,12 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
     robot, target = sections["robot"], sections["target"]
     if (robot.model is None) == (robot.arm is None):
         raise ScenarioError(f"{where}: [robot] needs exactly one of 'model' or 'arm'")
+    for key in ("task", "package_dirs"):
+        if robot.arm is not None and getattr(robot, key) is not None:
+            raise ScenarioError(
+                f"{where}: [robot] {key} applies to a 'model'; a mounted 'arm' is spatial and "
+                "finds its meshes in example-robot-data"
+            )
     if (target.theta is None) == (target.position is None):
         raise ScenarioError(f"{where}: [target] needs exactly one of 'theta' or 'position'")
     controller, simulation = sections["controller"], sections["simulation"]

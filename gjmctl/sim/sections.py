@@ -47,6 +47,14 @@ class RobotSpec:
     """Arm to mount on a box-shaped base (instead of ``model``)."""
     frame: str | None = field(default=None, metadata=_key("a frame name"))
     """Controlled frame (default: the model's end effector)."""
+    task: str | None = field(default=None, metadata=_key("the task", choices=("spatial", "planar")))
+    """``"spatial"`` (6 task rows) or ``"planar"`` (x, y and the yaw); default: the bundled
+    model's, else spatial."""
+    package_dirs: tuple[str, ...] | None = field(
+        default=None, metadata=_key("a list of folders holding mesh packages")
+    )
+    """Folders that ``package://`` meshes resolve against (relative to the scenario file;
+    :mod:`gjmctl.meshes`)."""
     base_mass: float | None = field(default=None, metadata=_key("a mass in kg", positive=True))
     """Mounted arm's base mass [kg] (default 2000)."""
     base_inertia: tuple[float, ...] | None = field(
