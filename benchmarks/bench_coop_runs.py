@@ -39,7 +39,7 @@ SAMPLES: list[dict[str, float]] = []  # one per round: scenario -> wall time [s]
 
 def _xfail(name: str) -> list[pytest.MarkDecorator]:
     measured = TARGETS[name][1]
-    reason = f"missed: {measured} measured (docs/performance.md, current status)"
+    reason = f"missed: {measured} measured (docs/performance.md, targets)"
     return [] if measured is None else [pytest.mark.xfail(strict=False, reason=reason)]
 
 

@@ -82,7 +82,7 @@ TARGETS = {
 
 def _xfail(name: str) -> list[pytest.MarkDecorator]:
     measured = TARGETS[name][3]
-    reason = f"missed: {measured} measured at e44520c (docs/performance.md, Peers)"
+    reason = f"missed: {measured} (docs/performance.md, targets)"
     return [] if measured is None else [pytest.mark.xfail(strict=False, reason=reason)]
 
 
