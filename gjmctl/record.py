@@ -142,8 +142,9 @@ class RunRecord:
 
     @property
     def steps(self) -> int:
-        """Number of recorded control steps."""
-        return len(self.channels["time"])
+        """Number of recorded control steps (0 for a run that stopped before its first row)."""
+        time = self.channels.get("time")
+        return 0 if time is None else len(time)
 
     def save(self, path: str | Path) -> Path:
         """Write the record atomically to ``path`` (``.npz``) and return the path.

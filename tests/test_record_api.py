@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import gjmctl
-from gjmctl.exceptions import RunRecordError
+from gjmctl.exceptions import ControllerError, RunRecordError
 from gjmctl.record import REPR_LIMIT
 from gjmctl.sweep.table import SweepTable
 
@@ -94,3 +94,16 @@ def test_any_object_with_command_runs() -> None:
     record = gjmctl.run_scenario("sixdof_basic", controller=Zero(), simulation__duration=0.1)
     assert record.complete and record.meta["controller"] == "Zero"
     assert np.abs(record["torque_command"]).max() == 0.0
+
+
+def test_a_run_stopped_before_its_first_row_keeps_an_empty_record() -> None:
+    """A law that fails at k = 0: DivergenceError with a record of no step, not a KeyError."""
+
+    class Broken:
+        def command(self, state, target):
+            raise ControllerError("singular at the start")
+
+    with pytest.raises(gjmctl.DivergenceError, match="singular at the start") as stopped:
+        gjmctl.run_scenario("sixdof_basic", controller=Broken(), simulation__duration=0.1)
+    record = stopped.value.record
+    assert record.steps == 0 and not record.complete and "empty" in repr(record)
