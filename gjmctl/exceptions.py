@@ -42,6 +42,7 @@ Python errors are called *exceptions* in this package's documentation.
 
 from __future__ import annotations
 
+import difflib
 import re
 from collections.abc import Iterable
 from typing import Any
@@ -81,23 +82,83 @@ class ModelError(GjmctlError):
 class UnknownNameError(GjmctlError, KeyError):
     """A name (model, frame, arm, scenario, field, ...) is not one of the valid ones.
 
+    The message says which valid names are closest (:func:`did_you_mean`) and
+    lists them all, unless there is a close one and a ``hint`` says where the
+    whole list is (``gjmctl scenarios lists all``).
+
     Attributes:
         kind: What was looked up, e.g. ``"frame"``.
         name: The name asked for.
         valid: The names that would have been accepted.
+        suggestions: The closest of them (:func:`close_names`), best first; may be empty.
     """
 
-    def __init__(self, kind: str, name: str, valid: Iterable[str], where: str = "") -> None:
+    def __init__(
+        self, kind: str, name: str, valid: Iterable[str], where: str = "", hint: str = ""
+    ) -> None:
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
+        self.suggestions = close_names(name, self.valid)
         location = f" in {where}" if where else ""
-        super().__init__(
-            f"unknown {kind} {name!r}{location}; valid {kind} names: {', '.join(self.valid)}"
-        )
+        listing = f"valid {kind} names: {', '.join(self.valid)}"
+        if self.suggestions:
+            tail = f"{did_you_mean(name, self.valid)} ({hint or listing})"
+        else:
+            tail = listing + (f" ({hint})" if hint else "")
+        super().__init__(f"unknown {kind} {name!r}{location}; {tail}")
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return str(self.args[0])
+
+
+#: How many close names a "did you mean" offers at most, how alike they must be
+#: (:class:`difflib.SequenceMatcher`'s ratio, 0 to 1), and how much less alike than the
+#: closest one they may be.
+CLOSE_NAMES, CLOSENESS, CLOSENESS_GAP = 3, 0.6, 0.1
+
+
+def close_names(name: object, valid: Iterable[str]) -> list[str]:
+    """The valid names closest to ``name``, best first (none alike enough: empty).
+
+    Case is ignored (``kl`` finds ``kL`` and ``KL``, and nothing else then), and a
+    name without a dot is also compared with the part after the dot of ``section.key``
+    names (``duration`` finds ``simulation.duration``). Only names about as close as
+    the closest are offered (within :data:`CLOSENESS_GAP` of its ratio).
+    """
+    text = str(name).lower()
+    same = [candidate for candidate in dict.fromkeys(valid) if candidate.lower() == text]
+    if same:  # only the case differs
+        return sorted(same, key=lambda c: -difflib.SequenceMatcher(None, str(name), c).ratio())
+    scores: dict[str, float] = {}
+    for candidate in dict.fromkeys(valid):
+        parts = [candidate.lower()]
+        if "." not in text and "." in candidate:
+            parts.append(candidate.rsplit(".", 1)[1].lower())
+        scores[candidate] = max(difflib.SequenceMatcher(None, text, part).ratio() for part in parts)
+    ranked = sorted(
+        (-score, candidate) for candidate, score in scores.items() if score >= CLOSENESS
+    )
+    if not ranked:
+        return []
+    best = -ranked[0][0]
+    return [candidate for score, candidate in ranked if -score >= best - CLOSENESS_GAP][
+        :CLOSE_NAMES
+    ]
+
+
+def did_you_mean(name: object, valid: Iterable[str]) -> str:
+    """``"did you mean 'a'?"`` for the closest valid names, or ``""`` when none is close.
+
+    Two or three names read ``'a' or 'b'``, ``'a', 'b' or 'c'`` (:func:`close_names`).
+    The one place every "did you mean" of the package is phrased: unknown
+    names (:class:`UnknownNameError`), scenario sections and keys.
+    """
+    found = [repr(candidate) for candidate in close_names(name, valid)]
+    if not found:
+        return ""
+    names = found[0] if len(found) == 1 else f"{', '.join(found[:-1])} or {found[-1]}"
+    return f"did you mean {names}?"
 
 
 class StateError(GjmctlError, ValueError):

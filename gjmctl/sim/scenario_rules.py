@@ -30,7 +30,7 @@ import typing
 from typing import Any
 
 from gjmctl.control.two_rate import whole_substeps
-from gjmctl.exceptions import GainError, ScenarioError
+from gjmctl.exceptions import GainError, ScenarioError, did_you_mean
 from gjmctl.sim.digital import check_digital
 from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import SECTIONS
@@ -227,6 +227,12 @@ def _fields(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
     return {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
 
 
+def suggested(name: str, valid: Any) -> str:
+    """`` did you mean 'x'?`` for an unknown scenario section or key (leading blank), or ``""``."""
+    hint = did_you_mean(name, valid)
+    return f" {hint}" if hint else ""
+
+
 def section(where: str, name: str, table: dict[str, Any]) -> Any:
     """One section's table as its dataclass, every key checked (module docstring)."""
     cls = SECTIONS[name]
@@ -235,7 +241,8 @@ def section(where: str, name: str, table: dict[str, Any]) -> Any:
     for key, value in table.items():
         if key not in specs:
             raise ScenarioError(
-                f"{where}: unknown key {key!r} in [{name}]; valid keys: {', '.join(specs)}"
+                f"{where}: unknown key {key!r} in [{name}];{suggested(key, specs)} "
+                f"valid keys: {', '.join(specs)}"
             )
         label = f"[{name}] {key} = {_shown(value)}"
         values[key] = check_value(where, label, declared(hints[key]), specs[key].metadata, value)

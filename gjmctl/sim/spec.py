@@ -29,7 +29,7 @@ import tomli_w
 from gjmctl.descriptions import bundled_dir
 from gjmctl.exceptions import ScenarioError, UnknownNameError
 from gjmctl.file_io import read_text
-from gjmctl.sim.scenario_rules import check_combinations, check_value, declared
+from gjmctl.sim.scenario_rules import check_combinations, check_value, declared, suggested
 from gjmctl.sim.scenario_rules import section as check_section
 from gjmctl.sim.sections import (
     SECTIONS,
@@ -122,8 +122,8 @@ class Scenario:
                 part, key = "", part
             if part and part not in SECTIONS:
                 raise ScenarioError(
-                    f"{self.where}: override {name!r}: unknown section [{part}]; "
-                    f"valid sections: {', '.join(SECTIONS)}"
+                    f"{self.where}: override {name!r}: unknown section [{part}];"
+                    f"{suggested(part, SECTIONS)} valid sections: {', '.join(SECTIONS)}"
                 )
             table = data.setdefault(part, {}) if part else data
             table[key] = _plain(value)
@@ -169,13 +169,18 @@ def field_info(name: str) -> FieldInfo:
     """The declared type, description and choices of field ``section.key``.
 
     Raises:
-        UnknownNameError: Not a scenario field (the valid ones are listed).
+        UnknownNameError: Not a scenario field: an unknown section (the sections are
+            listed), an unknown key of a section (its fields are listed), or no
+            ``section.`` at all (every field is listed); the closest ones are named.
     """
-    section, _, key = name.partition(".")
+    section, dot, key = name.partition(".")
     cls = SECTIONS.get(section)
+    if dot and cls is None:
+        raise UnknownNameError("scenario section", section, SECTIONS, where=f"field {name!r}")
     specs = {f.name: f for f in dataclasses.fields(cls)} if cls is not None else {}
     if key not in specs:
-        raise UnknownNameError("scenario field", name, fields())
+        valid = [f"{section}.{k}" for k in specs] if dot else fields()
+        raise UnknownNameError("scenario field", name, valid)
     meta = specs[key].metadata
     return FieldInfo(declared(typing.get_type_hints(cls)[key]), meta["doc"], tuple(meta["choices"]))
 
@@ -208,7 +213,9 @@ def load_scenario(source: str | Path) -> Scenario:
     else:
         path = Path(text_source)
         if not _exists(path) and path.suffix != ".toml":
-            raise UnknownNameError("scenario", text_source, bundled)
+            raise UnknownNameError(
+                "scenario", text_source, bundled, hint="gjmctl scenarios lists all"
+            )
     return parse_scenario(read_text(path, "scenario", ScenarioError), path)
 
 
@@ -249,11 +256,13 @@ def from_dict(
                 raise ScenarioError(f"{where}: top-level {key} = {value!r:.80}; expected a string")
         elif isinstance(value, dict):
             raise ScenarioError(
-                f"{where}: unknown section [{key}]; valid sections: {', '.join(SECTIONS)}"
+                f"{where}: unknown section [{key}];{suggested(key, SECTIONS)} "
+                f"valid sections: {', '.join(SECTIONS)}"
             )
         else:
             raise ScenarioError(
-                f"{where}: unknown key {key!r} at top level; valid keys: {', '.join(TOP_LEVEL)}"
+                f"{where}: unknown key {key!r} at top level;{suggested(key, TOP_LEVEL)} "
+                f"valid keys: {', '.join(TOP_LEVEL)}"
             )
     for name in ("robot", "initial", "target", "controller", "simulation"):
         if name not in sections:
