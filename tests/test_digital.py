@@ -39,7 +39,7 @@ from gjmctl.control.base import Controller, ControlOutput
 from gjmctl.exceptions import ScenarioError
 from gjmctl.sim.digital import DIGITAL_CHANNELS, DelayLine
 from gjmctl.sim.spec import parse_scenario
-from gjmctl.sweep.values import axis_values
+from gjmctl.sim.values import axis_values
 
 #: Robot A with half the paper's dampings: μ ≈ 0.63 < 1, so one period of delay is stable.
 GENTLE = {

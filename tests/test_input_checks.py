@@ -24,7 +24,7 @@ from gjmctl.file_io import SIZE_LIMITS, read_text
 from gjmctl.record import load_run
 from gjmctl.sim import load_scenario, run_scenario
 from gjmctl.sim.scenario_rules import MAX_STEPS
-from gjmctl.sweep.values import MAX_SAMPLES, parse_values
+from gjmctl.sim.values import MAX_SAMPLES, parse_values
 
 
 def one_line(error: BaseException) -> str:
@@ -200,7 +200,7 @@ def test_sweep_values_are_bounded_and_finite(text, expected):
     scenario = load_scenario("planar_case1")
     field = "controller.kL" if not text.startswith("random:3:spread") else "initial.theta"
     with pytest.raises(SweepError, match=expected):
-        from gjmctl.sweep.values import axis_values
+        from gjmctl.sim.values import axis_values
 
         parse_values(scenario, field, text)
         axis_values(scenario, field, text)

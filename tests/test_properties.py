@@ -429,7 +429,7 @@ def test_argument_lists_give_one_line_errors_or_a_correct_result(cli_paths, tmp_
             count("cli", "failed run reported")
         else:
             if argv[:1] == ["run"]:
-                output = argv[argv.index("-o") + 1] if "-o" in argv else "planar_case1.npz"
+                output = argv[argv.index("-o") + 1] if "-o" in argv else "short.npz"
                 assert load_run(output).complete
             count("cli", "accepted")
         assert all(stat.S_ISFIFO(os.lstat(fifo).st_mode) for fifo in fifos)

@@ -1,4 +1,4 @@
-"""The sweep value language (gjmctl/sweep/values.py): fields, parsing, types, random forms."""
+"""The sweep value language (gjmctl/sim/values.py): fields, parsing, types, random forms."""
 
 from __future__ import annotations
 

@@ -11,6 +11,8 @@ exit status so tests can call it directly. Nothing ends in a traceback:
   exits with status 1;
 * Ctrl-C prints one line (with the partial record's path for ``run``) and
   exits with status 130;
+* an existing file a command replaces is named on stderr after it ran
+  (``gjmctl: note: replaced run.npz``);
 * a closed output pipe (``gjmctl scenarios | head``) ends quietly with status 141.
 
 Warnings are printed as one line each, ``gjmctl: warning: ...``.
@@ -25,7 +27,9 @@ design, sweep or viz module, nor Dask, meshcat or matplotlib):
 * :mod:`~gjmctl.cli.plot` — ``plot``;
 * :mod:`~gjmctl.cli.sweep` — ``sweep``, ``sweep-plot``;
 * :mod:`~gjmctl.cli.design` — ``design`` (with ``--dispersion N``, ``--delay-region``);
-* :mod:`~gjmctl.cli.common` — the exit statuses, one-line messages and the parser.
+* :mod:`~gjmctl.cli.settings` — ``--set SECTION.KEY=VALUE`` (``run``, ``design``, ``sweep``);
+* :mod:`~gjmctl.cli.common` — the exit statuses, one-line messages, the parser (every
+  help ends with examples), ``--version`` and the note of a replaced file.
 """
 
 from __future__ import annotations
@@ -41,6 +45,8 @@ from gjmctl.cli.common import (
     RUN_FAILED,
     USER_ERROR,
     Parser,
+    Version,
+    noting_replaced,
     one_line_warnings,
     quiet_stdout,
     say,
@@ -54,8 +60,15 @@ GROUPS = (info, run, play, plot, sweep, design)
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gjmctl``."""
     parser = Parser(
-        prog="gjmctl", description="Transpose-GJM control of free-floating space robots."
+        prog="gjmctl",
+        description="Transpose-GJM control of free-floating space robots.",
+        examples=(
+            "gjmctl run sixdof_basic --set simulation.duration=2",
+            "gjmctl scenarios --copy sixdof_basic -o mybasic.toml",
+            "gjmctl plot sixdof_basic.npz -o basic.png",
+        ),
     )
+    parser.add_argument("--version", action=Version)
     commands = parser.add_subparsers(dest="command", required=True)
     for group in GROUPS:
         group.add_commands(commands)
@@ -70,8 +83,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 arguments = build_parser().parse_args(argv)
             except SystemExit as exc:  # after --help, or a bad argument: already printed
                 return exc.code if isinstance(exc.code, int) else USER_ERROR
-            status = arguments.handler(arguments)
-            sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
+            with noting_replaced(arguments):
+                status = arguments.handler(arguments)
+                sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
             return status
     except RecordWriteError as exc:
         say(f"gjmctl: error: {exc}")

@@ -1,8 +1,14 @@
 """What every command group shares: the exit statuses, one-line messages, the parser.
 
-The parser is :class:`Parser`: argparse with one-line errors, and a subcommand's
-arguments added only when that subcommand is parsed or its help shown (``arguments=``),
-so that building the whole command line imports none of the modules a subcommand needs.
+The parser is :class:`Parser`: argparse with one-line errors, examples at the end of
+each help (``examples=``), and a subcommand's arguments added only when that subcommand
+is parsed or its help shown (``arguments=``), so that building the whole command line
+imports none of the modules a subcommand needs.
+
+A command that replaces an existing file says so on stderr, one line after it ran
+(``gjmctl: note: replaced run.npz``): :func:`noting_replaced` watches the outputs a
+subcommand names (``set_defaults(outputs=(...))``) and those its handler passes to
+:func:`watch` (a default output it works out).
 """
 
 from __future__ import annotations
@@ -10,6 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import stat
 import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -33,6 +40,8 @@ class Parser(argparse.ArgumentParser):
         arguments: Adds this parser's arguments when it is first used (parsed, or its
             usage or help formatted) rather than when the command line is built; a
             subcommand whose arguments need a heavy module imports it only then.
+        examples: Command lines the help ends with, under ``examples:`` (the help's
+            text is kept as written: :class:`argparse.RawDescriptionHelpFormatter`).
         **kwargs: As :class:`argparse.ArgumentParser`.
     """
 
@@ -40,8 +49,12 @@ class Parser(argparse.ArgumentParser):
         self,
         *args: Any,
         arguments: Callable[[argparse.ArgumentParser], None] | None = None,
+        examples: Sequence[str] = (),
         **kwargs: Any,
     ) -> None:
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        if examples:
+            kwargs.setdefault("epilog", "examples:\n" + "\n".join(f"  {x}" for x in examples))
         super().__init__(*args, **kwargs)
         self._pending = arguments
 
@@ -71,6 +84,75 @@ class Parser(argparse.ArgumentParser):
         """Print the mistake as one line and exit with status 2."""
         hint = f" (see {self.prog} --help)"
         self.exit(USER_ERROR, f"gjmctl: error: {one_line(message)}{hint}\n")
+
+
+class Version(argparse.Action):
+    """``--version``: one line, ``gjmctl X.Y.Z (Pinocchio A.B.C, Python D.E.F)``, then exit 0.
+
+    The line is made when asked; it loads nothing the package has not loaded.
+    """
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        kwargs.setdefault("help", "print the versions of gjmctl, Pinocchio and Python, and exit")
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> NoReturn:
+        """Print the line and exit with status 0."""
+        print(version_line())
+        parser.exit(0)
+
+
+def version_line() -> str:
+    """``gjmctl X.Y.Z (Pinocchio A.B.C, Python D.E.F)``."""
+    import platform
+
+    import pinocchio  # loaded already: the package runs on it
+
+    from gjmctl._version import __version__
+
+    return (
+        f"gjmctl {__version__} (Pinocchio {pinocchio.__version__}, "
+        f"Python {platform.python_version()})"
+    )
+
+
+_WATCHED: dict[str, tuple[int, ...] | None] = {}
+
+
+def _signature(path: str) -> tuple[int, ...] | None:
+    """A regular file's device, inode, time and size (``None``: no regular file there)."""
+    try:
+        info = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    if not stat.S_ISREG(info.st_mode):
+        return None
+    return info.st_dev, info.st_ino, info.st_mtime_ns, info.st_size
+
+
+def watch(path: str | os.PathLike | None) -> None:
+    """Note the file at ``path`` now, so that the command says if it replaces it (module doc)."""
+    if path is not None and os.fspath(path):
+        _WATCHED.setdefault(os.fspath(path), _signature(os.fspath(path)))
+
+
+@contextlib.contextmanager
+def noting_replaced(arguments: argparse.Namespace) -> Iterator[None]:
+    """After the command: ``gjmctl: note: replaced PATH`` for each watched file it replaced.
+
+    The outputs named by ``arguments.outputs`` (attribute names) are watched first.
+    """
+    _WATCHED.clear()
+    for name in getattr(arguments, "outputs", ()):
+        value = getattr(arguments, name, None)
+        watch(value if isinstance(value, str) else None)
+    try:
+        yield
+    finally:
+        for path, before in _WATCHED.items():
+            if before is not None and _signature(path) not in (None, before):
+                say(f"gjmctl: note: replaced {path}")
+        _WATCHED.clear()
 
 
 def say(line: str) -> None:

@@ -28,7 +28,8 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from gjmctl.cli.common import RUN_FAILED, Commands, say
+from gjmctl.cli.common import RUN_FAILED, Commands, say, watch
+from gjmctl.cli.settings import add_set_argument, load_with_settings
 
 if TYPE_CHECKING:
     from gjmctl.design.dispersed import DispersedDesign
@@ -40,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from gjmctl.design.suggest import CHANGES
 
     parser.add_argument("scenario", help="bundled scenario name or TOML file")
+    add_set_argument(parser)
     parser.add_argument("-o", "--output", help="suggested scenario (default NAME_designed.toml)")
     parser.add_argument("--figure", metavar="FIG", help="design figure (.png, .pdf or .svg)")
     parser.add_argument(
@@ -92,11 +94,11 @@ def run_design(arguments: argparse.Namespace) -> None:
         return
     from gjmctl.design.suggest import design_scenario, suggested_scenario, write_scenario
     from gjmctl.file_io import check_output, plain_file_name
-    from gjmctl.sim.spec import load_scenario
 
-    scenario = load_scenario(arguments.scenario)
+    scenario = load_with_settings(arguments.scenario, arguments.set, "design")
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
     check_output(output, "suggested scenario", "designed.toml")
+    watch(output)
     if arguments.figure is not None:
         check_output(arguments.figure, "figure", "figure.png")
     result = design_scenario(scenario, arguments.margin, arguments.delay, arguments.duration)
@@ -163,9 +165,8 @@ def run_dispersed_design(arguments: argparse.Namespace) -> None:
         return
     from gjmctl.design.dispersed import check_models, design_dispersed, sampled_spreads
     from gjmctl.file_io import check_output
-    from gjmctl.sim.spec import load_scenario
 
-    scenario = load_scenario(arguments.scenario)
+    scenario = load_with_settings(arguments.scenario, arguments.set, "design")
     sampled_spreads(scenario)
     check_models(arguments.dispersion)
     figure = arguments.dispersion_figure
@@ -196,9 +197,8 @@ def run_delay_region(arguments: argparse.Namespace) -> None:
     """
     from gjmctl.design.delay_region import delay_region
     from gjmctl.file_io import check_output
-    from gjmctl.sim.spec import load_scenario
 
-    scenario = load_scenario(arguments.scenario)
+    scenario = load_with_settings(arguments.scenario, arguments.set, "design")
     if arguments.figure is not None:
         check_output(arguments.figure, "figure", "figure.png")
     region = delay_region(scenario)
@@ -241,8 +241,13 @@ def add_commands(commands: Commands) -> None:
         "design",
         help="choose T and the gains from mu along a scenario's motion",
         arguments=add_arguments,
+        examples=(
+            "gjmctl design sixdof_basic -o basic_designed.toml --figure design.png",
+            "gjmctl design sixdof_basic --set simulation.period=0.02 --change period",
+            "gjmctl design sixdof_dispersed --dispersion 8",
+        ),
     )
-    design.set_defaults(handler=_design)
+    design.set_defaults(handler=_design, outputs=("figure", "dispersion_figure"))
 
 
 def _number(text: str, valid: str, accept: Callable[[float], bool]) -> float:

@@ -49,7 +49,16 @@ def _info(arguments: argparse.Namespace) -> int:
 
 def add_commands(commands: Commands) -> None:
     """``gjmctl info``."""
-    info = commands.add_parser("info", help="describe a robot model")
+    info = commands.add_parser(
+        "info",
+        help="describe a robot model",
+        description="Describe a robot model: bodies, masses, joints, frame, J* and H* at θ = 0.",
+        examples=(
+            "gjmctl info sixdof",
+            "gjmctl info planar3 --frame link2",
+            "gjmctl info my_robot.urdf",
+        ),
+    )
     info.add_argument(
         "model", help="bundled model name (sixdof, planar3, planar3_arm) or URDF path"
     )

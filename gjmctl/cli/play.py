@@ -32,12 +32,27 @@ def _play(arguments: argparse.Namespace) -> int:
 def add_commands(commands: Commands) -> None:
     """``gjmctl play``."""
     play = commands.add_parser(
-        "play", help="play a run record in meshcat (browser), or export it as HTML"
+        "play",
+        help="play a run record in meshcat (browser), or export it as HTML",
+        description="Play a run record in meshcat in the browser (until Ctrl-C), or write "
+        "it as a self-contained HTML page.",
+        examples=(
+            "gjmctl play sixdof_basic.npz",
+            "gjmctl play sixdof_basic.npz --port 7010",
+            "gjmctl play sixdof_basic.npz -o basic.html",
+        ),
     )
     play.add_argument("run", help="run record (.npz)")
     play.add_argument("--host", default="127.0.0.1", help="interface to serve on (127.0.0.1)")
     play.add_argument(
         "--port", type=port, help="HTTP port, 1-65535 (default: first free from 7000)"
     )
-    play.add_argument("--html", metavar="FILE", help="write a self-contained HTML page and exit")
-    play.set_defaults(handler=_play)
+    play.add_argument(
+        "-o",
+        "--output",
+        "--html",
+        dest="html",
+        metavar="FILE",
+        help="write a self-contained HTML page and exit (--html FILE is the same)",
+    )
+    play.set_defaults(handler=_play, outputs=("html",))

@@ -24,7 +24,16 @@ def _plot(arguments: argparse.Namespace) -> int:
 
 def add_commands(commands: Commands) -> None:
     """``gjmctl plot``."""
-    plot = commands.add_parser("plot", help="plot run records (time histories or top view)")
+    plot = commands.add_parser(
+        "plot",
+        help="plot run records (time histories or top view)",
+        description="Plot run records: time histories (several overlay), or one run's motion.",
+        examples=(
+            "gjmctl plot sixdof_basic.npz -o basic.png",
+            "gjmctl plot slow.npz fast.npz --label slow --label fast -o both.pdf",
+            "gjmctl plot planar_case1.npz --motion -o motion.svg",
+        ),
+    )
     plot.add_argument("runs", nargs="+", help="run records (.npz); several overlay")
     plot.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf or .svg)")
     plot.add_argument(
@@ -33,4 +42,4 @@ def add_commands(commands: Commands) -> None:
         help="motion figure of one run (3-D for a spatial task, else seen from above)",
     )
     plot.add_argument("--label", action="append", help="legend name of each run, in order (repeat)")
-    plot.set_defaults(handler=_plot)
+    plot.set_defaults(handler=_plot, outputs=("output",))

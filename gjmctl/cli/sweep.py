@@ -1,24 +1,21 @@
-"""``gjmctl sweep SCENARIO`` and ``gjmctl sweep-plot DIR``: a grid of runs on Dask, its plot."""
+"""``gjmctl sweep SCENARIO`` and ``gjmctl sweep-plot DIR``: a grid of runs on Dask, its plot.
+
+A sweep's ``--set FIELD=VALUES`` is read as ``gjmctl run --set`` (:mod:`gjmctl.cli.settings`):
+one value is a field set for every point, several are an axis of the grid.
+"""
 
 from __future__ import annotations
 
 import argparse
 
 from gjmctl.cli.common import INTERRUPTED, Commands, positive, say
-from gjmctl.exceptions import GjmctlError
+from gjmctl.cli.settings import split_settings
 
 
 def _sweep(arguments: argparse.Namespace) -> int:
     from gjmctl.sweep import sweep
 
-    sets: dict[str, str] = {}
-    for item in arguments.set:
-        field, equals, values = item.partition("=")
-        if not equals or not field.strip():
-            raise GjmctlError(f"--set {item!r}: expected FIELD=VALUES, e.g. controller.kL=1e4,5e4")
-        if field.strip() in sets:
-            raise GjmctlError(f"--set {field.strip()} is given twice; put all its values in one")
-        sets[field.strip()] = values
+    sets = split_settings(arguments.set, "FIELD=VALUES", "controller.kL=1e4,5e4")
     try:
         table = sweep(
             arguments.scenario,
@@ -57,7 +54,15 @@ def _sweep_plot(arguments: argparse.Namespace) -> int:
 def add_commands(commands: Commands) -> None:
     """``gjmctl sweep`` and ``gjmctl sweep-plot``."""
     sweep = commands.add_parser(
-        "sweep", help="run a scenario over a grid of field values on Dask process workers"
+        "sweep",
+        help="run a scenario over a grid of field values on Dask process workers",
+        description="Run a scenario at every point of a grid of field values, on Dask "
+        "process workers; write a results table. The same command resumes an interrupted sweep.",
+        examples=(
+            "gjmctl sweep planar_case1 --set controller.kL=1e4,5e4 -o kl_sweep",
+            "gjmctl sweep planar_case1 --set 'initial.theta=random:8:seed=1' "
+            "--set simulation.duration=5 --workers 2 -o starts",
+        ),
     )
     sweep.add_argument("scenario", help="bundled scenario name or TOML file")
     sweep.add_argument(
@@ -72,9 +77,14 @@ def add_commands(commands: Commands) -> None:
     sweep.add_argument("-o", "--output", required=True, metavar="SWEEP_DIR", help="sweep folder")
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=_sweep)
-    plot = commands.add_parser("sweep-plot", help="plot a sweep metric against a swept field")
+    plot = commands.add_parser(
+        "sweep-plot",
+        help="plot a sweep metric against a swept field",
+        description="Plot a metric of a sweep's results against one of its swept fields.",
+        examples=("gjmctl sweep-plot kl_sweep --x controller.kL --y settling_time -o kl.png",),
+    )
     plot.add_argument("sweep_dir", help="a folder written by gjmctl sweep")
     plot.add_argument("--x", required=True, help="a swept field, e.g. controller.kL")
     plot.add_argument("--y", required=True, help="a metric, e.g. settling_time")
     plot.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf or .svg)")
-    plot.set_defaults(handler=_sweep_plot)
+    plot.set_defaults(handler=_sweep_plot, outputs=("output",))

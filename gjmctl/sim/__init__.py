@@ -22,6 +22,7 @@ from gjmctl.record import RunRecord
 from gjmctl.sim.build import build
 from gjmctl.sim.divergence import DIVERGED_RATE
 from gjmctl.sim.loop import Setup, run
+from gjmctl.sim.scenario_copy import copy_scenario
 from gjmctl.sim.spec import Scenario, bundled_scenarios, load_scenario, parse_scenario
 
 
@@ -71,6 +72,7 @@ __all__ = [
     "Setup",
     "build",
     "bundled_scenarios",
+    "copy_scenario",
     "load_scenario",
     "parse_scenario",
     "run",

@@ -62,12 +62,17 @@ def build(scenario: Scenario) -> Setup:
 
 
 def scenario_meta(scenario: Scenario) -> dict[str, Any]:
-    """The scenario's entries of a record's ``meta`` (its text is what replays it)."""
+    """The scenario's entries of a record's ``meta`` (its text is what replays it).
+
+    ``scenario_overrides`` names the fields set since the file was read
+    (:meth:`~gjmctl.sim.spec.Scenario.with_overrides`); the text has their values.
+    """
     simulation = scenario.simulation
     rate = PLANTS[simulation.plant].needs_rate_period
     return {
         "scenario_name": scenario.name,
         "scenario_text": scenario.text,
+        "scenario_overrides": list(scenario.overrides),
         "plant": simulation.plant,
         "period": simulation.period,
         "rate_period": simulation.rate_period if rate else None,

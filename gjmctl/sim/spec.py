@@ -179,8 +179,9 @@ def field_info(name: str) -> FieldInfo:
         raise UnknownNameError("scenario section", section, SECTIONS, where=f"field {name!r}")
     specs = {f.name: f for f in dataclasses.fields(cls)} if cls is not None else {}
     if key not in specs:
-        valid = [f"{section}.{k}" for k in specs] if dot else fields()
-        raise UnknownNameError("scenario field", name, valid)
+        if not dot:
+            raise UnknownNameError("scenario field", name, fields(), hint="a field is SECTION.KEY")
+        raise UnknownNameError("scenario field", name, [f"{section}.{k}" for k in specs])
     meta = specs[key].metadata
     return FieldInfo(declared(typing.get_type_hints(cls)[key]), meta["doc"], tuple(meta["choices"]))
 

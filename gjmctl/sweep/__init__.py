@@ -7,8 +7,9 @@ per point. ``gjmctl sweep`` is the same from the command line.
 
 One module per concern:
 
-* :mod:`gjmctl.sweep.values` — the fields a sweep may set and the value
-  language (numbers, lists, words, ``random:``), each field keeping its type;
+* :mod:`gjmctl.sim.values` (below this package: ``gjmctl run --set`` reads it
+  too) — the fields a sweep may set and the value language (numbers, lists,
+  words, ``random:``), each field keeping its type;
 * :mod:`gjmctl.sweep.metrics` — the headline numbers of a point's record;
 * :mod:`gjmctl.sweep.runner` — points and their ids, one point on a worker,
   the Dask orchestration, resuming and failures;
@@ -28,6 +29,7 @@ import types
 from typing import Any
 
 from gjmctl.exceptions import SweepError
+from gjmctl.sim.values import RANDOM_KEYS, FieldKind, field_kind, fields, parse_values
 from gjmctl.sweep.metrics import (
     METRICS,
     SETTLING_ABSOLUTE,
@@ -38,7 +40,6 @@ from gjmctl.sweep.metrics import (
 )
 from gjmctl.sweep.runner import PointResult, SweepPoint, expand, point_id, run_point, sweep
 from gjmctl.sweep.table import FORMAT, STATUSES, SweepTable, load_sweep
-from gjmctl.sweep.values import RANDOM_KEYS, FieldKind, field_kind, fields, parse_values
 
 __all__ = [
     "FORMAT",

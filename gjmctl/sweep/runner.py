@@ -48,10 +48,10 @@ from gjmctl.file_io import read_text
 from gjmctl.record import RunRecord
 from gjmctl.sim import run_scenario
 from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
+from gjmctl.sim.values import axis_values
 from gjmctl.sweep.cluster import client, cpu_count
 from gjmctl.sweep.metrics import SweepMetrics, metrics
 from gjmctl.sweep.table import FORMAT, SweepTable, jsonable, read_row, write_table, write_text
-from gjmctl.sweep.values import axis_values
 
 #: Most points in one sweep.
 MAX_POINTS = 1_000_000
@@ -80,7 +80,7 @@ def expand(scenario: Scenario, sets: Mapping[str, Sequence[Any] | str | float]) 
 
     Args:
         scenario: The scenario the values apply to.
-        sets: Field -> values: a string (parsed, see :mod:`gjmctl.sweep.values`),
+        sets: Field -> values: a string (parsed, see :mod:`gjmctl.sim.values`),
             a list of values, or a single value.
 
     Raises:
@@ -219,7 +219,7 @@ def sweep(
 
     Args:
         scenario: Bundled scenario name, TOML path or :class:`~gjmctl.Scenario`.
-        sets: Field (``section.key``) -> values (see :mod:`gjmctl.sweep.values`),
+        sets: Field (``section.key``) -> values (see :mod:`gjmctl.sim.values`),
             e.g. ``{"controller.kL": "1e4,5e4,1e5", "initial.theta": "random:100:seed=1"}``.
         output_dir: The sweep directory (created; an existing one is resumed).
         workers: Process workers of the local cluster (default: the CPUs

@@ -1,11 +1,15 @@
-"""The sweep value language: which fields a sweep may set and how their values are read.
+"""The value language of ``--set FIELD=VALUES``: which fields may be set, how values are read.
+
+A sweep (``gjmctl sweep --set``, :func:`gjmctl.sweep`) takes every value as a point
+of its grid; ``gjmctl run --set`` and ``gjmctl design --set`` take one value a field.
 
 Fields and values
     A field is ``section.key`` of the scenario schema, e.g. ``controller.kL``
     or ``initial.theta``. Values are parsed as data, never evaluated: a
     comma-separated list of numbers (``1e4,5e4,1e5``), of bracketed lists for
-    vector fields (``[0,0,0],[0.1,0,0]``), of bare words for string fields
-    (``transpose,inverse``), or the random form
+    vector fields, written as in TOML (``[0,0,0],[0.1, 0, 0]``), of bare words
+    or TOML strings for string fields (``transpose,inverse``, ``"inverse"``),
+    or the random form
     ``random:N[:seed=S][:low=A:high=B | :spread=D]``: N samples drawn with
     ``numpy.random.default_rng(S)`` (``S`` = 0 when omitted), each component
     uniform in [A, B] (default [−π, π], meant for angles), or, with
@@ -27,6 +31,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import tomllib
 import typing
 from collections.abc import Sequence
 from typing import Any, NamedTuple
@@ -189,7 +194,9 @@ def _parse_token(field: str, token: str) -> Any:
         try:
             return json.loads(token)
         except json.JSONDecodeError as exc:
-            raise SweepError(f"{field}: {token!r} is not a list of numbers: {exc}") from exc
+            return _toml_value(field, token, f"is not a list of numbers: {exc}")
+    if token.startswith(('"', "'")):
+        return _toml_value(field, token, "is not a TOML string")
     try:
         return float(token)
     except ValueError:
@@ -199,6 +206,14 @@ def _parse_token(field: str, token: str) -> Any:
     raise SweepError(
         f"{field}: cannot read {token!r}; expected a number, a [list], a word or random:N:seed=S"
     )
+
+
+def _toml_value(field: str, token: str, problem: str) -> Any:
+    """A value written as in a TOML file (``[1_000, 2e3,]``, ``"inverse"``), else ``problem``."""
+    try:
+        return tomllib.loads(f"value = {token}")["value"]
+    except tomllib.TOMLDecodeError:
+        raise SweepError(f"{field}: {token!r} {problem}") from None
 
 
 def _random_options(field: str, text: str) -> tuple[int, dict[str, float]]:
