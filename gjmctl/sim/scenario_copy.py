@@ -18,7 +18,7 @@ from typing import Any
 import tomli_w
 
 from gjmctl.descriptions import BUNDLED_MODELS
-from gjmctl.file_io import plain_file_name, write_atomically
+from gjmctl.file_io import check_output, plain_file_name, write_atomically
 from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
 
 
@@ -54,6 +54,7 @@ def copy_scenario(source: str | Path, destination: str | os.PathLike | None = No
     scenario = load_scenario(source)
     stem = scenario.path.stem if scenario.path is not None else scenario.name
     target = copy_target(destination, stem)
+    check_output(target, "scenario copy", f"{stem}.toml")
     text = _moved_text(scenario, target)
     write_atomically(target, lambda stream: stream.write(text.encode()))
     return target
