@@ -258,6 +258,10 @@ def test_a_copy_never_replaces_a_fifo_or_a_folder(tmp_path, monkeypatch, capsys)
     assert stat.S_ISFIFO(os.lstat("pipe.toml").st_mode)
     assert main(["scenarios", "--copy", "sixdof_basc"]) == 2
     assert "did you mean 'sixdof_basic'?" in one_error(capsys)
+    Path("mine.toml").write_text(bundled_scenarios()["sixdof_basic"].read_text())
+    assert main(["scenarios", "--copy", "mine.toml"]) == 2  # onto itself
+    assert "the copy mine.toml would be the scenario itself" in one_error(capsys)
+    Path("mine.toml").unlink()
     assert main(["scenarios", "-o", "x.toml"]) == 2
     assert "give --copy NAME too" in one_error(capsys)
     assert sorted(os.listdir()) == ["pipe.toml"]

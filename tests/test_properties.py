@@ -338,6 +338,22 @@ def cli_paths(tmp_path, record_bases, monkeypatch) -> dict[str, str]:
 TEXT = st.text(max_size=10)
 
 
+def settings_of_a_run() -> st.SearchStrategy[str]:
+    """One ``--set`` of ``gjmctl run``: mostly bad, never a long run (the duration is drawn
+    from a list)."""
+    duration = st.sampled_from(["0.02", "abc", "-1", "0", "0.01,0.02", "[1", "random:2", ""])
+    theta = st.one_of(st.sampled_from(["[0.1, 0.2, 0.3]", "[[1]]", "[1,2", "random:1"]), TEXT)
+    gain = st.one_of(st.sampled_from(["1e4", "1e300", "nan", "1,2", "[1, 2]", "'x'"]), TEXT)
+    field = st.sampled_from(["x.y", "simulaton.duration", "controller.kl", "duration", "", "a=b"])
+    return st.one_of(
+        duration.map(lambda text: f"simulation.duration={text}"),
+        theta.map(lambda text: f"initial.theta={text}"),
+        gain.map(lambda text: f"controller.kL={text}"),
+        st.tuples(field, TEXT).map(lambda pair: f"{pair[0]}={pair[1]}"),
+        st.sampled_from(["nokey", "=1", "controller.law=inverse", "controller.law=nope"]),
+    )
+
+
 @st.composite
 def argument_lists(draw, paths):
     """An argument list of any subcommand, most of its arguments bad."""
@@ -345,11 +361,14 @@ def argument_lists(draw, paths):
     def pick(kind):
         return draw(st.one_of(st.sampled_from(paths[kind]), TEXT))
 
-    command = draw(st.sampled_from(["run", "info", "plot", "play", "sweep", "sweep-plot", "misc"]))
+    commands = ["run", "info", "plot", "play", "sweep", "sweep-plot", "scenarios", "misc"]
+    command = draw(st.sampled_from(commands))
     if command == "run":
         argv = ["run", pick("scenario"), "-q"]
         if draw(st.booleans()):
             argv += ["-o", pick("output")]
+        for _ in range(draw(st.integers(0, 2))):
+            argv += ["--set", draw(settings_of_a_run())]
     elif command == "info":
         argv = ["info", pick("model")]
         if draw(st.booleans()):
@@ -390,6 +409,10 @@ def argument_lists(draw, paths):
     elif command == "sweep-plot":
         argv = ["sweep-plot", pick("sweep"), "--x", draw(st.sampled_from(["controller.kL", "q"]))]
         argv += ["--y", draw(st.sampled_from(["settling_time", "nope"])), "-o", pick("figure")]
+    elif command == "scenarios":
+        argv = ["scenarios", "--copy", pick("scenario")]
+        if draw(st.booleans()):
+            argv += ["-o", draw(st.one_of(st.sampled_from(["copy.toml", "new/", "folder"]), TEXT))]
     else:
         argv = draw(
             st.one_of(

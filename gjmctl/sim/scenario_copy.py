@@ -18,6 +18,7 @@ from typing import Any
 import tomli_w
 
 from gjmctl.descriptions import BUNDLED_MODELS
+from gjmctl.exceptions import OutputError
 from gjmctl.file_io import check_output, plain_file_name, write_atomically
 from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
 
@@ -49,15 +50,25 @@ def copy_scenario(source: str | Path, destination: str | os.PathLike | None = No
     Raises:
         UnknownNameError: Not a bundled scenario nor a file (the closest are named).
         ScenarioError: The scenario does not load.
-        OutputError: The copy cannot be written there (a folder, a FIFO, ...).
+        OutputError: The copy cannot be written there (a folder, a FIFO, ..., or the
+            scenario's own file).
     """
     scenario = load_scenario(source)
     stem = scenario.path.stem if scenario.path is not None else scenario.name
     target = copy_target(destination, stem)
     check_output(target, "scenario copy", f"{stem}.toml")
+    if scenario.path is not None and _same_file(target, scenario.path):
+        raise OutputError(f"the copy {target} would be the scenario itself; give another file")
     text = _moved_text(scenario, target)
     write_atomically(target, lambda stream: stream.write(text.encode()))
     return target
+
+
+def _same_file(one: Path, other: Path) -> bool:
+    try:
+        return os.path.samefile(one, other)
+    except OSError:  # one of them is missing
+        return False
 
 
 def _model_paths(scenario: Scenario) -> list[str]:
