@@ -65,6 +65,18 @@ def test_gjmctl_run_imports_no_design_sweep_or_viz_module(tmp_path):
     assert _among(modules, NOT_RUN) == []
 
 
+def test_run_with_set_reads_values_without_the_sweep_package(tmp_path):
+    record = tmp_path / "run.npz"
+    argv = ["run", "sixdof_basic", "-q", "--set", "simulation.duration=0.1", "-o", str(record)]
+    modules = _imported("-m", "gjmctl", *argv)
+    assert gjmctl.load_run(record).meta["scenario_overrides"] == ["simulation.duration"]
+    assert "gjmctl.sim.values" in modules and _among(modules, NOT_RUN) == []
+
+
+def test_version_loads_nothing_the_help_does_not():
+    assert _imported("-m", "gjmctl", "--version") <= _imported("-m", "gjmctl", "--help")
+
+
 def test_import_gjmctl_loads_no_plotting_playback_or_dask():
     modules = _imported("-c", "import gjmctl")
     assert "gjmctl.sim" in modules
