@@ -139,17 +139,18 @@ def test_the_cli_exits_1_and_says_where_the_record_went(tmp_path, temporary, mon
 def test_a_default_name_from_the_scenario_is_a_plain_file_in_the_working_folder(
     tmp_path, monkeypatch
 ):
+    """The scenario file's stem, not its ``name`` (which once named the record)."""
     text = (Path(load_scenario("planar_case1").path)).read_text()
     text = text.replace('name = "planar_case1"', 'name = "../../etc/x"').replace(
         "duration = 15.0", "duration = 0.05"
     )
-    scenario = tmp_path / "s.toml"
+    scenario = tmp_path / ".my case:1.toml"
     scenario.write_text(text)
     work = tmp_path / "work" / "deeper"
     work.mkdir(parents=True)
     monkeypatch.chdir(work)
     assert main(["run", str(scenario), "-q"]) == 0
-    assert sorted(os.listdir(work)) == ["x.npz"]
+    assert sorted(os.listdir(work)) == ["my_case_1.npz"]
     assert not (tmp_path / "etc").exists()
 
 
