@@ -34,8 +34,8 @@ def add_commands(commands: Commands) -> None:
     play = commands.add_parser(
         "play",
         help="play a run record in meshcat (browser), or export it as HTML",
-        description="Play a run record in meshcat in the browser (until Ctrl-C), or write "
-        "it as a self-contained HTML page.",
+        description="Play a run record in meshcat in the browser (until Ctrl-C),\n"
+        "or write it as a self-contained HTML page.",
         examples=(
             "gjmctl play sixdof_basic.npz",
             "gjmctl play sixdof_basic.npz --port 7010",

@@ -56,12 +56,11 @@ def add_commands(commands: Commands) -> None:
     sweep = commands.add_parser(
         "sweep",
         help="run a scenario over a grid of field values on Dask process workers",
-        description="Run a scenario at every point of a grid of field values, on Dask "
-        "process workers; write a results table. The same command resumes an interrupted sweep.",
+        description="Run a scenario at every point of a grid of field values, on Dask process\n"
+        "workers, and write a results table. The same command resumes an interrupted sweep.",
         examples=(
             "gjmctl sweep planar_case1 --set controller.kL=1e4,5e4 -o kl_sweep",
-            "gjmctl sweep planar_case1 --set 'initial.theta=random:8:seed=1' "
-            "--set simulation.duration=5 --workers 2 -o starts",
+            "gjmctl sweep planar_case1 --set initial.theta=random:8:seed=1 -o starts -q",
         ),
     )
     sweep.add_argument("scenario", help="bundled scenario name or TOML file")
