@@ -16,7 +16,6 @@ and a ``status`` message.
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import os
@@ -30,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl._version import __version__
-from gjmctl.exceptions import GjmctlError, OutputError, RunRecordError
+from gjmctl.exceptions import GjmctlError, OutputError, RunRecordError, did_you_mean
 from gjmctl.file_io import open_file, plain_file_name, write_atomically
 from gjmctl.record_schema import (
     CHANNELS,
@@ -76,8 +75,8 @@ class RunRecord:
         if name == "theta" and "q" in self.channels:
             return self.theta
         label = str(self.path) if self.path is not None else "the record"
-        close = difflib.get_close_matches(name, self.names, n=3)
-        hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+        hint = did_you_mean(name, self.names)
+        hint = f"; {hint}" if hint else ""
         raise RunRecordError(
             f"{label} has no channel {name!r}{hint} (it has: {', '.join(self.names)})"
         )
