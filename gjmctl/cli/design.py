@@ -3,18 +3,25 @@
 A thin layer over :mod:`gjmctl.design`, in three forms:
 
 * ``gjmctl design SCENARIO`` (:func:`run_design`, over
-  :func:`~gjmctl.design.suggest.design_scenario`): the outputs are checked before the
-  runs, the suggested scenario is written atomically, and the boundaries, the bound
-  used and the suggestion are printed;
+  :func:`~gjmctl.design.suggest.design_scenario` and
+  :func:`~gjmctl.design.verify.checked_suggestion`): the outputs are checked before the
+  runs; the boundaries and the suggestion are printed, its run checked against the
+  torque limits (the gains lowered where one binds, and what binds said) and its
+  momentum drift against the scenario's run's, and the checked suggestion is written
+  atomically (:func:`suggestion_lines`);
 * ``--dispersion N`` (:func:`run_dispersed_design`, over
   :func:`~gjmctl.design.dispersed.design_dispersed`, §dispersed-design): the same, and
   the answer for N models sampled from the scenario's ``[dispersion]``
-  (:func:`report`); the ``[dispersion]`` and the figure's path are checked before any run;
+  (:func:`report`), and the scenario written is the one for all N; the ``[dispersion]``
+  and the figure's path are checked before any run;
 * ``--delay-region`` (:func:`run_delay_region`, over
   :func:`~gjmctl.design.delay_region.delay_region`, §delay-region): the stable region
   over T and the delay; the figure's path is checked before the runs, the boundaries
   are printed (the predicted, the damping loop's and the simulated one at each
   bisected delay, with their gap), and the figure is drawn.
+
+The long work (the N models, the region's runs) shows a tqdm bar on stderr, none
+with ``-q``; the results go to stdout.
 
 The arguments are added when ``design`` is parsed (:class:`~gjmctl.cli.common.Parser`):
 their defaults and choices come from :mod:`gjmctl.design`, which no other
@@ -24,14 +31,20 @@ subcommand loads.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
 from gjmctl.cli.common import RUN_FAILED, Commands, say
 
 if TYPE_CHECKING:
     from gjmctl.design.dispersed import DispersedDesign
+    from gjmctl.design.suggest import ScenarioDesign
+    from gjmctl.design.verify import Suggestion
+
+#: What ``progress=`` of the design's long work takes: ``progress(done, total)``.
+Progress = Callable[[int, int], None]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,10 +91,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="FIG",
         help="with --dispersion: mu of every sampled model along the motion (.png, .pdf, .svg)",
     )
+    parser.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress bar (--dispersion, --delay-region)",
+    )
 
 
 def run_design(arguments: argparse.Namespace) -> None:
-    """Design the scenario, write the suggestion (and the figure), print the result.
+    """Design the scenario, check and write the suggestion (and the figure), print the result.
+
+    With ``--dispersion N`` the answer is for N sampled models, and so is the scenario
+    written; with ``--delay-region`` the region instead (:func:`run_delay_region`).
 
     Raises:
         GjmctlError: A bad scenario or output (checked before the runs).
@@ -90,49 +112,145 @@ def run_design(arguments: argparse.Namespace) -> None:
     if arguments.delay_region:
         run_delay_region(arguments)
         return
-    from gjmctl.design.suggest import design_scenario, suggested_scenario, write_scenario
+    from gjmctl.design.suggest import design_scenario, write_scenario
+    from gjmctl.design.verify import checked_suggestion
     from gjmctl.file_io import check_output, plain_file_name
     from gjmctl.sim.spec import load_scenario
 
     scenario = load_scenario(arguments.scenario)
+    models = getattr(arguments, "dispersion", None)
+    if models is not None:
+        from gjmctl.design.dispersed import check_models, sampled_spreads
+
+        sampled_spreads(scenario)
+        check_models(models)
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
     check_output(output, "suggested scenario", "designed.toml")
-    if arguments.figure is not None:
-        check_output(arguments.figure, "figure", "figure.png")
-    result = design_scenario(scenario, arguments.margin, arguments.delay, arguments.duration)
-    write_scenario(suggested_scenario(result, arguments.change), output)
-    design, motion = result.design, result.motion
-    by_mu, by_rho, suggested = design.by_damping_margin, design.by_radius, design.suggested
-    if motion.diverged:
-        print(
-            f"{scenario.name}: {motion.diverged[0]}; the motion read is a run's with the "
-            f"gains scaled by {motion.scale:.3g}"
-        )
-    print(
-        f"{scenario.name}: T = {design.period:g} s, delay {design.delay:g} T, "
-        f"{len(result.profile.time)} configurations over {motion.time[-1]:.2f} s"
-    )
-    print(
-        f"  peak mu {design.peak_damping_margin:.3f} at t = {design.peak_time:.2f} s, "
-        f"peak radius {design.peak_radius:.4f}"
-    )
-    print(
-        f"  largest T {by_mu.period:.4g} s (s {by_mu.scale:.4g}) by mu < 2, "
-        f"{by_rho.period:.4g} s (s {by_rho.scale:.4g}) by radius < 1; used: {design.bound}"
-    )
-    print(
-        f"  suggested, margin {design.margin:g}: T {suggested.period:.4g} s "
-        f"or s {suggested.scale:.4g}; scenario ({arguments.change} changed) {output}"
-    )
+    for figure in (arguments.figure, getattr(arguments, "dispersion_figure", None)):
+        if figure is not None:
+            check_output(figure, "figure", "figure.png")
+    dispersed = None
+    if models is None:
+        result = design_scenario(scenario, arguments.margin, arguments.delay, arguments.duration)
+        designed, note = result, ""
+    else:
+        from gjmctl.design.dispersed import design_dispersed
+
+        with _progress_bar(arguments.quiet, f"{scenario.name}: sampled models", "model") as bar:
+            dispersed = design_dispersed(
+                scenario,
+                models,
+                arguments.margin,
+                arguments.delay,
+                arguments.duration,
+                progress=bar,
+            )
+        result, designed, note = dispersed.nominal, dispersed.for_all, dispersed.note
+    for line in design_lines(result):
+        print(line)
+    if dispersed is not None:
+        for line in report(dispersed):
+            print(line)
+    suggestion = checked_suggestion(designed, arguments.change, note)
+    write_scenario(suggestion.scenario, output)
+    for line in suggestion_lines(suggestion, output, dispersed is not None):
+        print(line)
     if arguments.figure is not None:
         from gjmctl.viz.design_plot import plot_design
 
         plot_design(result, arguments.figure)
         print(f"  figure {arguments.figure}")
+    if dispersed is not None and arguments.dispersion_figure is not None:
+        from gjmctl.viz.dispersion_plot import plot_dispersed_design
+
+        plot_dispersed_design(dispersed, arguments.dispersion_figure)
+        print(f"  dispersion figure {arguments.dispersion_figure}")
+
+
+def design_lines(result: ScenarioDesign) -> list[str]:
+    """The lines ``gjmctl design`` prints on the design: the motion, μ and ρ, the boundaries."""
+    design, motion, name = result.design, result.motion, result.scenario.name
+    by_mu, by_rho, suggested = design.by_damping_margin, design.by_radius, design.suggested
+    lines = []
+    if motion.diverged:
+        lines.append(
+            f"{name}: {motion.diverged[0]}; the motion read is a run's with the gains "
+            f"×{motion.scale:.3g}"
+        )
+    return [
+        *lines,
+        f"{name}: T = {design.period:g} s, delay {design.delay:g} T, "
+        f"{len(result.profile.time)} configurations over {motion.time[-1]:.2f} s",
+        f"  peak mu {design.peak_damping_margin:.3f} at t = {design.peak_time:.2f} s, "
+        f"peak radius {design.peak_radius:.4f}",
+        f"  largest T {by_mu.period:.4g} s (gains ×{by_mu.scale:.4g}) by mu < 2, "
+        f"{by_rho.period:.4g} s (gains ×{by_rho.scale:.4g}) by radius < 1; used: {design.bound}",
+        f"  suggested, margin {design.margin:g}: T {suggested.period:.4g} s "
+        f"or gains ×{suggested.scale:.4g}",
+    ]
+
+
+def suggestion_lines(suggestion: Suggestion, output: str, for_all: bool = False) -> list[str]:
+    """The lines ``gjmctl design`` prints on the checked suggestion and the file written.
+
+    They say what binds (``bound by: damping margin``, ``bound by: effort limit of
+    joint2 (100 N·m)``), the run's peak torque against its limit, and its momentum
+    drift against the scenario's run's, with a warning where it grew.
+    """
+    run, first = suggestion.run, suggestion.margin_run
+    joint = suggestion.binding_joint
+    limit = suggestion.limits[joint]
+    lines = []
+    if suggestion.change == "gains" and suggestion.limited:
+        worst = int((first.peak_torque / suggestion.limits).argmax())
+        lines.append(
+            f"  torques: gains ×{suggestion.margin_scale:.4g} ask {first.peak_torque[worst]:.4g} "
+            f"N·m of {suggestion.joints[worst]} (limit {suggestion.limits[worst]:.4g} N·m); "
+            f"×{suggestion.scale:.4g} keeps every limit ({suggestion.runs} runs)"
+        )
+    what = (
+        f"gains ×{suggestion.scale:.4g} at T = {suggestion.period:g} s"
+        if suggestion.change == "gains"
+        else f"T = {suggestion.period:.4g} s, the gains kept"
+    )
+    delay = getattr(suggestion.scenario.digital, "delay", 0.0) or 0.0
+    if delay:
+        what += f", delay {delay:g} T"
+    lines.append(f"  bound by: {suggestion.bound}")
+    if not suggestion.within_limits:
+        over = ", ".join(suggestion.over_limits)
+        lines.append(
+            f"  warning: peak |tau| {run.peak_torque[joint]:.4g} N·m of {suggestion.joints[joint]}"
+            f" is over its {suggestion.limit_kinds[joint]} ({limit:.4g} N·m; over: {over})"
+            + (
+                ": the period does not lower the torques; --change gains scales them "
+                "within the limits"
+                if suggestion.change == "period"
+                else ""
+            )
+        )
+    lines.append(
+        f"  designed run: {run.status}, peak |tau| {run.peak_torque[joint]:.4g} N·m of "
+        f"{suggestion.joints[joint]} (limit {_newton_metres(limit)}), peak mu "
+        f"{run.peak_damping_margin:.3f}, momentum drift {run.momentum_drift:.2g} (the "
+        f"scenario's run: {suggestion.nominal_drift:.2g})"
+    )
+    if suggestion.drift_grew:
+        lines.append(
+            f"  warning: the designed run's momentum drift is "
+            f"{run.momentum_drift / suggestion.nominal_drift:.3g} times the scenario's run's: "
+            "its plant step is too coarse for the motion; lower [simulation] max_step"
+        )
+    lines.append(f"  scenario ({what}{' for all' if for_all else ''}) {output}")
+    return lines
+
+
+def _newton_metres(limit: float) -> str:
+    return f"{limit:.4g} N·m" if math.isfinite(limit) else "none"
 
 
 def report(result: DispersedDesign) -> list[str]:
-    """The lines ``gjmctl design --dispersion N`` prints."""
+    """The lines ``gjmctl design --dispersion N`` prints on the N sampled models."""
     worst, largest, suggested = result.worst, result.largest, result.suggested
     design = result.nominal.design
     verdict = "keep" if result.keeps_margin else "do not keep"
@@ -141,51 +259,51 @@ def report(result: DispersedDesign) -> list[str]:
         f"{len(result.samples)} sampled models (peak mu {result.peak_damping_margin:.3f})",
         f"  worst sample: seed {worst.seed}, peak mu {worst.design.peak_damping_margin:.3f} at "
         f"t = {worst.design.peak_time:.2f} s; used: {worst.design.bound}",
-        f"  largest T for all {largest.period:.4g} s (s {largest.scale:.4g}); suggested, "
-        f"margin {design.margin:g}: T {suggested.period:.4g} s or s {suggested.scale:.4g}",
+        f"  largest T for all {largest.period:.4g} s (gains ×{largest.scale:.4g}); suggested "
+        f"for all, margin {design.margin:g}: T {suggested.period:.4g} s or gains "
+        f"×{suggested.scale:.4g}",
     ]
 
 
 def run_dispersed_design(arguments: argparse.Namespace) -> None:
-    """``gjmctl design`` (:func:`run_design`), and :func:`report` after.
-
-    The report is for ``--dispersion N`` sampled models, and only with it.
+    """``gjmctl design`` (:func:`run_design`), ``--dispersion-figure`` refused without N.
 
     Raises:
-        ScenarioError: The scenario has no ``[dispersion]`` or N < 1 (before any run).
+        ScenarioError: ``--dispersion-figure`` without ``--dispersion N``, a scenario
+            without ``[dispersion]`` or N < 1 (before any run).
     """
     from gjmctl.exceptions import ScenarioError
 
-    if arguments.dispersion is None:
-        if arguments.dispersion_figure is not None:
-            raise ScenarioError("--dispersion-figure FIG needs --dispersion N (the models drawn)")
-        run_design(arguments)
-        return
-    from gjmctl.design.dispersed import check_models, design_dispersed, sampled_spreads
-    from gjmctl.file_io import check_output
-    from gjmctl.sim.spec import load_scenario
-
-    scenario = load_scenario(arguments.scenario)
-    sampled_spreads(scenario)
-    check_models(arguments.dispersion)
-    figure = arguments.dispersion_figure
-    if figure is not None:
-        check_output(figure, "figure", "figure.png")
+    if arguments.dispersion is None and arguments.dispersion_figure is not None:
+        raise ScenarioError("--dispersion-figure FIG needs --dispersion N (the models drawn)")
     run_design(arguments)
-    result = design_dispersed(
-        scenario,
-        arguments.dispersion,
-        arguments.margin,
-        arguments.delay,
-        arguments.duration,
-    )
-    for line in report(result):
-        print(line)
-    if figure is not None:
-        from gjmctl.viz.dispersion_plot import plot_dispersed_design
 
-        plot_dispersed_design(result, figure)
-        print(f"  dispersion figure {figure}")
+
+@contextlib.contextmanager
+def _progress_bar(quiet: bool, name: str, unit: str) -> Iterator[Progress | None]:
+    """A tqdm bar on stderr told ``progress(done, total)``, or ``None`` with ``-q`` (no tqdm).
+
+    The bar starts at the first call, when the total is known.
+    """
+    if quiet:
+        yield None
+        return
+    from tqdm import tqdm
+
+    bars: list[tqdm] = []
+
+    def progress(done: int, total: int) -> None:
+        if not bars:
+            bars.append(tqdm(total=total, desc=name, unit=unit))
+        bar = bars[0]
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        for bar in bars:
+            bar.close()
 
 
 def run_delay_region(arguments: argparse.Namespace) -> None:
@@ -201,7 +319,8 @@ def run_delay_region(arguments: argparse.Namespace) -> None:
     scenario = load_scenario(arguments.scenario)
     if arguments.figure is not None:
         check_output(arguments.figure, "figure", "figure.png")
-    region = delay_region(scenario)
+    with _progress_bar(arguments.quiet, f"{scenario.name}: delay region", "run") as bar:
+        region = delay_region(scenario, progress=bar)
     runs = len(region.runs)
     stable = sum(run.stable for run in region.runs)
     print(

@@ -9,7 +9,10 @@
 * :mod:`~gjmctl.design.bounds` — the largest stable period and gain scale, from
   μ and from the spectral radius, and which one to use;
 * :mod:`~gjmctl.design.suggest` — a scenario's design (:func:`design_scenario`)
-  and the suggested settings as a scenario that runs.
+  and the suggested settings as a scenario that runs;
+* :mod:`~gjmctl.design.verify` — the suggestion checked by its run
+  (:func:`checked_suggestion`): the gains lowered to the torque limits where they
+  bind, the momentum drift compared with the scenario's run's.
 
 The figure is :func:`gjmctl.viz.design_plot.plot_design`; ``gjmctl design`` is
 :mod:`gjmctl.cli.design`. Nothing here imports either.
@@ -31,17 +34,21 @@ from gjmctl.design.suggest import (
     suggested_scenario,
     write_scenario,
 )
+from gjmctl.design.verify import DesignedRun, Suggestion, checked_suggestion
 
 __all__ = [
     "DEFAULT_MARGIN",
     "Boundary",
     "Design",
+    "DesignedRun",
     "JointGains",
     "Motion",
     "MotionProfile",
     "SampledLoop",
     "ScenarioDesign",
+    "Suggestion",
     "boundaries",
+    "checked_suggestion",
     "design_scenario",
     "joint_gains",
     "motion_profile",

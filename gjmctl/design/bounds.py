@@ -1,10 +1,10 @@
 """The largest stable period and gain scale along a motion, from μ and from the radius (§design).
 
 Two boundaries are found from one :class:`~gjmctl.design.motion.MotionProfile`:
-from the sampled damping margin μ (linear in T and in the gain scale s, so
+from the sampled damping margin μ (linear in T and in the gain scale κ, so
 exact in one division) and from the spectral radius ρ of the sampled
 linearization (§sampled-linearization), by bisection on T. Because the loop
-with gains scaled by s at period T is the loop at period sT
+with gains scaled by κ at period T is the loop at period κT
 (:mod:`gjmctl.design.scaling`), the largest scale is the largest period over T.
 The radius is used where the two boundaries differ by more than
 :data:`STIFFNESS_MATTERS` or a delay is asked for; μ otherwise.
@@ -39,7 +39,7 @@ class Boundary(NamedTuple):
     period: float
     """Largest stable period T_max for the given gains [s]."""
     scale: float
-    """Largest stable common gain scale s_max at the given period (T_max / T) [-]."""
+    """Largest stable common gain scale κ_max at the given period (T_max / T) [-]."""
 
 
 class Design(NamedTuple):

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -130,22 +130,27 @@ def simulate_point(scenario: Scenario, period: float, delay: float) -> RegionRun
     return RegionRun(period, delay, oscillation_growth(record), record.complete)
 
 
-def simulated_boundary(scenario: Scenario, delay: float, guess: float) -> float:
+#: A simulated point: (scenario, T [s], d [periods]) -> its run (:func:`simulate_point`).
+Simulate = Callable[[Scenario, float, float], RegionRun]
+
+
+def simulated_boundary(
+    scenario: Scenario, delay: float, guess: float, simulate: Simulate = simulate_point
+) -> float:
     """The boundary in T at delay d, bisected in simulation from a guess [s].
 
     The bracket ``guess·(1 ∓ BRACKET)`` is widened until its low end is stable
-    and its high end grows, then halved :data:`BISECTION_STEPS` times.
+    and its high end grows, then halved :data:`BISECTION_STEPS` times; each point
+    is run by ``simulate``.
     """
     low, high = (1.0 - BRACKET) * guess, (1.0 + BRACKET) * guess
-    while not simulate_point(scenario, low, delay).stable:
+    while not simulate(scenario, low, delay).stable:
         low, high = low * (1.0 - BRACKET), low
-    while simulate_point(scenario, high, delay).stable:
+    while simulate(scenario, high, delay).stable:
         low, high = high, high * (1.0 + BRACKET)
     for _ in range(BISECTION_STEPS):
         middle = math.sqrt(low * high)
-        low, high = (
-            (middle, high) if simulate_point(scenario, middle, delay).stable else (low, middle)
-        )
+        low, high = (middle, high) if simulate(scenario, middle, delay).stable else (low, middle)
     return math.sqrt(low * high)
 
 
@@ -155,6 +160,7 @@ def delay_region(
     delays: Sequence[float] = DELAYS,
     boundary_delays: Sequence[float] | None = None,
     bisect: Sequence[float] = DELAYS,
+    progress: Callable[[int, int], None] | None = None,
 ) -> DelayRegion:
     """The simulated grid, the predicted boundaries and the bisected ones (module doc).
 
@@ -166,13 +172,19 @@ def delay_region(
         boundary_delays: Delays the predicted boundaries are given at (default
             0 to the largest grid delay in steps of 1/16 period).
         bisect: Delays at which the boundary is also bisected in simulation.
+        progress: Called as ``progress(done, total)`` after each run; ``total`` is
+            the runs planned (one for the motion, the grid, 2 + BISECTION_STEPS for
+            each bisected delay), raised when a bisection widens its bracket;
+            default quiet.
 
     Raises:
         ScenarioError: The scenario is not one the design covers.
         DivergenceError: Every run of the scenario's own motion diverged.
     """
     scenario = scenario.with_overrides({"digital.delay": 0.0})
+    counter = _Counter(1 + len(periods) * len(delays) + len(bisect) * (2 + BISECTION_STEPS))
     result = design_scenario(scenario, duration=RUN_DURATION, samples=SAMPLES)
+    counter.done(progress)
     period, peak = result.design.period, result.design.peak_damping_margin
     if boundary_delays is None:
         boundary_delays = np.arange(0.0, max(delays) + 1e-9, 1.0 / 16.0)
@@ -180,11 +192,30 @@ def delay_region(
     predicted = np.array([boundaries(result.profile, period, d).by_radius.period for d in shown])
     damping_loop = np.array([period * damping_loop_limit(d) / peak for d in shown])
     simulated = np.full(len(shown), np.nan)
+
+    def simulate(scenario: Scenario, period: float, delay: float) -> RegionRun:
+        point = simulate_point(scenario, period, delay)
+        counter.done(progress)
+        return point
+
     for i, d in enumerate(shown):
         if any(math.isclose(d, b) for b in bisect):
-            simulated[i] = simulated_boundary(scenario, float(d), float(predicted[i]))
-    runs = tuple(simulate_point(scenario, t, d) for d in delays for t in periods)
+            simulated[i] = simulated_boundary(scenario, float(d), float(predicted[i]), simulate)
+    runs = tuple(simulate(scenario, t, d) for d in delays for t in periods)
     return DelayRegion(scenario.name, period, peak, runs, shown, predicted, damping_loop, simulated)
+
+
+class _Counter:
+    """Runs done and planned, told to a ``progress(done, total)`` callable."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.count = total, 0
+
+    def done(self, progress: Callable[[int, int], None] | None) -> None:
+        self.count += 1
+        self.total = max(self.total, self.count)
+        if progress is not None:
+            progress(self.count, self.total)
 
 
 def _record(scenario: Scenario) -> RunRecord:

@@ -6,12 +6,15 @@ dispersed models (:mod:`gjmctl.dispersion`). Each is evaluated along the
 nominal motion (the configurations of a run of the scenario without its
 dispersion) with the nominal law's gains, and gets its own boundaries
 (:func:`~gjmctl.design.bounds.boundaries`); the answer for the dispersion is
-the smallest of them, its model named as the worst sample.
+the smallest of them, its model named as the worst sample. The suggestion for
+all of them (:attr:`DispersedDesign.for_all`) is m times that boundary, and the
+scenario it writes keeps its ``[dispersion]``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -45,6 +48,8 @@ class DispersedDesign(NamedTuple):
     """The nominal model's design (its motion is the one every model is evaluated along)."""
     samples: tuple[SampledModel, ...]
     """Each sampled model's design, in seed order."""
+    scenario: Scenario
+    """The scenario designed for, with its ``[dispersion]``."""
 
     @property
     def worst(self) -> SampledModel:
@@ -71,6 +76,24 @@ class DispersedDesign(NamedTuple):
         """The margin m times :attr:`largest`."""
         margin = self.nominal.design.margin
         return Boundary(margin * self.largest.period, margin * self.largest.scale)
+
+    @property
+    def for_all(self) -> ScenarioDesign:
+        """The design for all samples, to write or check with :attr:`note`.
+
+        The worst sample's boundaries on the scenario with its ``[dispersion]``: its
+        suggestion is :attr:`suggested`, the gains or T that keep the margin on every
+        sampled model (:func:`~gjmctl.design.verify.checked_suggestion`).
+        """
+        worst = self.worst
+        return self.nominal._replace(
+            scenario=self.scenario, profile=worst.profile, design=worst.design
+        )
+
+    @property
+    def note(self) -> str:
+        """What the suggestion of :attr:`for_all` is for, as its description says it."""
+        return f", for all {len(self.samples)} sampled models (worst: seed {self.worst.seed})"
 
 
 def sampled_spreads(scenario: Scenario) -> Spreads:
@@ -109,6 +132,7 @@ def design_dispersed(
     duration: float | None = None,
     samples: int = SAMPLES,
     seeds: tuple[int, ...] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> DispersedDesign:
     """Whether the scenario's T and gains keep μ < 2 for N sampled models, and the worst one.
 
@@ -120,6 +144,8 @@ def design_dispersed(
         duration: Length of the nominal run whose motion is used [s]; default the scenario's.
         samples: Configurations of the motion evaluated at most.
         seeds: The seeds to sample instead of ``seed`` … ``seed + N − 1``.
+        progress: Called as ``progress(done, total)`` after the nominal design (done 0)
+            and after each sampled model (``total`` = N); default quiet.
 
     Raises:
         ScenarioError: No ``[dispersion]``, N < 1, or a scenario the design does not cover.
@@ -136,11 +162,15 @@ def design_dispersed(
     setup = build(nominal_scenario)
     motion = sample(nominal.motion, samples)
     period, design = scenario.simulation.period, nominal.design
-    results = []
+    results: list[SampledModel] = []
     for seed in seeds:
+        if progress is not None:
+            progress(len(results), len(seeds))
         robot, _ = dispersed_robot(setup.robot, spreads._replace(seed=seed))
         profile = motion_profile(robot, setup.controller, motion, period)
         results.append(
             SampledModel(seed, profile, boundaries(profile, period, design.delay, margin))
         )
-    return DispersedDesign(nominal, tuple(results))
+    if progress is not None:
+        progress(len(results), len(seeds))
+    return DispersedDesign(nominal, tuple(results), scenario)

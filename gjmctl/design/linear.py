@@ -56,14 +56,14 @@ class SampledLoop(NamedTuple):
 
 
 def joint_gains(state: State, law: Any, scale: float = 1.0) -> JointGains:
-    """K_p, K_v of ``law`` at ``state``, its gains scaled by s (K → sK, k → s²k).
+    """K_p, K_v of ``law`` at ``state``, its gains scaled by κ (K → κK, k → κ²k).
 
     Args:
         state: The configuration (uses J*).
         law: A transpose-type law (:class:`~gjmctl.control.TransposeLaw` or a
             subclass): its nominal gains, and its ``joint_damping`` D if it has one.
-        scale: The common gain scale s > 0 [-]: dampings times s, stiffnesses
-            times s², so the damping ratio is kept.
+        scale: The common gain scale κ > 0 [-]: dampings times κ, stiffnesses
+            times κ², so the damping ratio is kept.
     """
     gains = law.task_gains(law.gains)
     gjm = state.gjm
@@ -164,7 +164,7 @@ def sampled_spectral_radius(
         law: A transpose-type law; its nominal gains and joint damping.
         period: Sampling period T > 0 [s].
         delay: Computation delay d ≥ 0 in periods [-].
-        scale: Common gain scale s (K → sK, k → s²k) [-].
+        scale: Common gain scale κ (K → κK, k → κ²k) [-].
     """
     return sampled_loop(state.reduced_inertia, joint_gains(state, law, scale), period, delay).radius
 

@@ -21,7 +21,7 @@ from gjmctl.control.transpose import TransposeLaw
 from gjmctl.design.linear import joint_gains
 from gjmctl.design.scaling import scaled_gains
 from gjmctl.exceptions import DivergenceError, ScenarioError
-from gjmctl.record import RunRecord
+from gjmctl.record import RunRecord, summarize
 from gjmctl.robot import Robot
 from gjmctl.sim.build import build
 from gjmctl.sim.loop import run
@@ -41,9 +41,14 @@ class Motion(NamedTuple):
     q: np.ndarray
     """Pinocchio configurations [p_B, quat_B, θ], shape (k, nq)."""
     scale: float
-    """The gain scale s of the run they come from (1: the scenario's gains) [-]."""
+    """The gain scale κ of the run they come from (1: the scenario's gains) [-]."""
     diverged: tuple[str, ...]
     """The status of each run that diverged before this one (empty if none did)."""
+    peak_torque: np.ndarray = np.zeros(0)
+    """max_k |τ_i(k)| of the run's commanded torque per joint, shape (n,) [N·m]."""
+    momentum_drift: float = float("nan")
+    """max_k of the run's largest |P| or |L| component (the plant's accuracy)
+    [kg·m/s, kg·m²/s]."""
 
 
 class MotionProfile(NamedTuple):
@@ -117,7 +122,15 @@ def run_motion(scenario: Scenario, duration: float | None = None) -> Motion:
             warnings.warn_explicit(
                 warning.message, warning.category, warning.filename, warning.lineno
             )
-        return Motion(record["time"], record["q"], scale, tuple(diverged))
+        summary = summarize(record)
+        return Motion(
+            record["time"],
+            record["q"],
+            scale,
+            tuple(diverged),
+            summary.peak_torque,
+            summary.momentum_drift,
+        )
     raise DivergenceError(
         f"{scenario.where}: every run diverged, the last with the gains scaled by {scale:.3g}: "
         f"{diverged[-1]}",

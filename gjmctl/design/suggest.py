@@ -3,16 +3,22 @@
 :func:`design_scenario` runs the scenario, evaluates μ and the sampled loop
 along its motion and finds the boundaries (:mod:`gjmctl.design.bounds`);
 :func:`suggested_scenario` writes the suggestion back into the scenario —
-either the gains scaled by the suggested s at the scenario's period, or the
+either the gains scaled by the suggested κ at the scenario's period, or the
 suggested period with the scenario's gains — and :func:`write_scenario` saves
-it with the atomic writer of :mod:`gjmctl.file_io`.
+it with the atomic writer of :mod:`gjmctl.file_io`, its model files named from
+the folder it is written to (:func:`relocated`). The suggestion holds what it
+was designed for: the delay (``[digital] delay``), and a plant step no coarser
+for the motion than the scenario's (:func:`plant_step`). Whether its run keeps
+the torque limits is :mod:`gjmctl.design.verify`'s.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
+from gjmctl.descriptions import BUNDLED_MODELS
 from gjmctl.design.bounds import DEFAULT_MARGIN, Design, boundaries
 from gjmctl.design.motion import Motion, MotionProfile, motion_profile, run_motion, sample
 from gjmctl.design.scaling import scaled_gains
@@ -39,6 +45,8 @@ class ScenarioDesign(NamedTuple):
     """μ, det J*, σ_min and the frozen loops at the sampled configurations."""
     design: Design
     """The boundaries and the suggestion."""
+    duration: float | None = None
+    """Length of the run read [s] (``None``: the scenario's)."""
 
 
 def scenario_delay(scenario: Scenario) -> float:
@@ -81,45 +89,122 @@ def design_scenario(
     profile = motion_profile(
         robot or setup.robot, setup.controller, sample(motion, samples), period
     )
-    return ScenarioDesign(scenario, motion, profile, boundaries(profile, period, delay, margin))
+    design = boundaries(profile, period, delay, margin)
+    return ScenarioDesign(scenario, motion, profile, design, duration)
 
 
-def suggested_scenario(result: ScenarioDesign, change: str = "gains") -> Scenario:
+def suggested_scenario(
+    result: ScenarioDesign, change: str = "gains", scale: float | None = None, note: str = ""
+) -> Scenario:
     """The scenario with the suggested settings (a new name and description saying so).
+
+    Besides the gains or the period it sets ``[digital] delay`` to the delay designed
+    for (where that is not the scenario's) and the plant's RK4 step to
+    :func:`plant_step`.
 
     Args:
         result: The design of :func:`design_scenario`.
-        change: ``"gains"``: the gains scaled by the suggested s at the
-            scenario's period; ``"period"``: the suggested period, the gains kept.
+        change: ``"gains"``: the gains scaled by κ at the scenario's period;
+            ``"period"``: the suggested period, the gains kept.
+        scale: The gain scale κ with ``change="gains"`` [-]; default the
+            design's suggestion (m times the boundary). A torque limit may ask
+            for less (:func:`gjmctl.design.verify.checked_suggestion`).
+        note: Words added to the description (e.g. which models it is for).
 
     Raises:
-        GainError: ``change`` is not one of :data:`CHANGES`.
+        GainError: ``change`` is not one of :data:`CHANGES`, or ``scale`` is not > 0.
     """
     if change not in CHANGES:
         raise GainError(f"change must be one of {', '.join(CHANGES)}; got {change!r}")
     scenario, design = result.scenario, result.design
     suggested = design.suggested
     if change == "gains":
-        overrides = scaled_gains(scenario.controller, suggested.scale)
-        what = f"gains scaled by s = {suggested.scale:.4g} at T = {design.period:g} s"
+        scale = suggested.scale if scale is None else scale
+        if not scale > 0.0:
+            raise GainError(f"the gain scale must be > 0, got {scale!r}")
+        overrides: dict[str, Any] = scaled_gains(scenario.controller, scale)
+        what = f"gains ×{scale:.4g} at T = {design.period:g} s"
+        period = design.period
     else:
-        overrides = {"simulation.period": suggested.period}
-        what = f"T = {suggested.period:.4g} s with the gains kept"
+        scale, period = 1.0, suggested.period
+        overrides = {"simulation.period": period}
+        what = f"T = {period:.4g} s with the gains kept"
+    step = plant_step(scenario, period, scale)
+    if step is not None:
+        overrides["simulation.max_step"] = step
+    if design.delay != scenario_delay(scenario):
+        overrides["digital.delay"] = design.delay
     words = f"{design.bound}, margin {design.margin:g}" + (
         f", delay {design.delay:g} T" if design.delay else ""
     )
     overrides |= {
         "name": f"{scenario.name}_designed",
-        "description": f"{scenario.name} designed by gjmctl design ({words}): {what}",
+        "description": f"{scenario.name} designed by gjmctl design ({words}{note}): {what}",
     }
     return scenario.with_overrides(overrides)
+
+
+def plant_step(scenario: Scenario, period: float, scale: float) -> float | None:
+    """The RK4 step [s] of a suggestion at ``period`` with the gains scaled by κ.
+
+    The gains scaled by κ run the motion κ times faster (:mod:`gjmctl.design.scaling`):
+    for κ > 1 the scenario's step (``[simulation] max_step``, default its T) is divided
+    by κ, so that the plant takes as many steps over the motion as in the scenario's run
+    and loses no accuracy (the momentum it conserves); a longer period keeps the
+    scenario's step instead of its own default T. ``None``: the scenario's setting is kept.
+    """
+    step = scenario.simulation.max_step
+    own = step if step is not None else scenario.simulation.period
+    if scale > 1.0:
+        return own / scale
+    if step is None and period > own:
+        return own
+    return None
+
+
+def relocated(scenario: Scenario, folder: str | Path) -> Scenario:
+    """The scenario with its model files (``[robot] model``, ``[coop] models``) named from a folder.
+
+    A model file named relative to the scenario's folder (or, for a scenario without
+    a file, to the working folder) is renamed relative to ``folder``, or absolute
+    where no relative path leads there (another drive); bundled names, absolute
+    paths and files that do not exist are kept as written.
+    """
+    overrides: dict[str, Any] = {}
+    model = scenario.robot.model
+    if model is not None and (moved := _moved(scenario, model, folder)) != model:
+        overrides["robot.model"] = moved
+    models = scenario.coop.models if scenario.coop is not None else None
+    if models:
+        renamed = [_moved(scenario, name, folder) for name in models]
+        if renamed != list(models):
+            overrides["coop.models"] = renamed
+    return scenario.with_overrides(overrides) if overrides else scenario
+
+
+def _moved(scenario: Scenario, model: str, folder: str | Path) -> str:
+    """``model`` as the scenario's build reads it, named from ``folder`` (:func:`relocated`)."""
+    found = scenario.resolve(model)
+    if found in BUNDLED_MODELS or Path(found).is_absolute():
+        return model
+    where = os.path.abspath(found)  # a relative path left is read from the working folder
+    if not os.path.isfile(where):
+        return model
+    try:
+        return Path(os.path.relpath(where, os.path.abspath(folder))).as_posix()
+    except ValueError:  # no relative path between drives
+        return where
 
 
 def write_scenario(scenario: Scenario, path: str | Path) -> Path:
     """Write ``scenario`` as TOML to ``path``, atomically; returns the path.
 
+    Its model files are named from the folder of ``path`` (:func:`relocated`), so
+    the file runs from wherever it is.
+
     Raises:
         OutputError: ``path`` is not a regular file or cannot be written.
     """
-    text = scenario.to_toml().encode()
+    folder = Path(path).parent
+    text = relocated(scenario, folder).to_toml().encode()
     return write_atomically(path, lambda stream: stream.write(text))
