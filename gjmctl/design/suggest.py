@@ -184,8 +184,8 @@ def relocated(scenario: Scenario, folder: str | Path) -> Scenario:
 
 def _moved(scenario: Scenario, model: str, folder: str | Path) -> str:
     """``model`` as the scenario's build reads it, named from ``folder`` (:func:`relocated`)."""
-    found = scenario.resolve(model)
-    if found in BUNDLED_MODELS or Path(found).is_absolute():
+    found = scenario.resolve(model)  # the path in the scenario's folder, if a file is there
+    if Path(model).is_absolute() or found in BUNDLED_MODELS:
         return model
     where = os.path.abspath(found)  # a relative path left is read from the working folder
     if not os.path.isfile(where):
