@@ -53,22 +53,23 @@ def _gain_scale(scenario: gjmctl.Scenario, source: gjmctl.Scenario) -> float:
 def test_the_dispersion_file_holds_the_for_all_scale_and_keeps_the_margin_on_the_worst(
     tmp_path, capsys
 ):
-    # Seeds 1..9 (sixdof_dispersed's seed 1, N = 9) hold the worst of the first 20, seed 9;
+    # sixdof_dispersed from seed 8: N = 2 samples seeds 8 and 9, the worst of the first 20 (9);
     # 8 s hold μ's peak (2.3 s in).
-    output = tmp_path / "dispersed.toml"
-    arguments = ["sixdof_dispersed", "--dispersion", "9", "--duration", "8", "-q"]
+    source = gjmctl.load_scenario("sixdof_dispersed").with_overrides({"dispersion.seed": 8})
+    scenario, output = tmp_path / "dispersed8.toml", tmp_path / "dispersed.toml"
+    scenario.write_text(source.to_toml())
+    arguments = [str(scenario), "--dispersion", "2", "--duration", "8", "-q"]
     assert main(["design", *arguments, "-o", str(output)]) == 0
     printed = capsys.readouterr().out
-    source = gjmctl.load_scenario("sixdof_dispersed")
     written = gjmctl.load_scenario(output)
     scale = _gain_scale(written, source)
     # The same worst model and motion in Python: the for-all κ to rounding, not the nominal one.
-    worst = design_dispersed("sixdof_dispersed", seeds=(9,), duration=8.0)
+    worst = design_dispersed(source, seeds=(9,), duration=8.0)
     assert scale == pytest.approx(worst.suggested.scale, rel=1e-12)  # measured 1.037
     assert scale < 0.85 * worst.nominal.design.suggested.scale  # nominal 1.277
     assert f"suggested for all, margin 0.8: T 0.01037 s or gains ×{scale:.4g}" in printed
     assert written.dispersion == source.dispersion  # the file runs on a dispersed plant
-    assert "for all 9 sampled models (worst: seed 9)" in written.description
+    assert "for all 2 sampled models (worst: seed 9)" in written.description
     # Its run on the worst plant: plant μ at most 2m = 1.6, to 1 % (measured 1.6039, +0.25 %):
     # the design reads μ along the nominal motion, the record along the plant's own.
     record = gjmctl.run_scenario(written, dispersion__seed=9, simulation__duration=8.0)
