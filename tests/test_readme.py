@@ -80,6 +80,9 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
     elif "design_scenario" in PYTHON_EXAMPLES[index]:  # the design, its suggestion written, run
         assert namespace["design"].bound == "damping margin"
         assert namespace["design"].suggested.scale == pytest.approx(0.576, abs=1e-3)
+        # The 1000 N·m motors are far from its torques (44 N·m): the margin binds.
+        assert namespace["suggestion"].bound == "damping margin"
+        assert namespace["suggestion"].scale == namespace["design"].suggested.scale
         assert namespace["record"].complete and (tmp_path / "designed.toml").is_file()
     elif "plot_rates_inside_periods" in PYTHON_EXAMPLES[index]:  # Fig. 8(b) from records
         assert namespace["held"]["dense_theta_dot"].shape[1:] == (20, 3)  # 20 samples a period
