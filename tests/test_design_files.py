@@ -125,27 +125,26 @@ def test_the_gains_stop_at_the_effort_limit_and_say_so(tmp_path, capsys):
 
 
 def test_a_digital_torque_limit_binds_below_the_effort_limit():
-    result = design_scenario(TWOLINK)
-    limited = result._replace(
-        scenario=result.scenario.with_overrides({"digital.torque_limit": [50.0, 200.0]})
-    )
-    suggestion = checked_suggestion(limited)
+    limited = gjmctl.load_scenario(TWOLINK).with_overrides({"digital.torque_limit": [50.0, 200.0]})
+    suggestion = checked_suggestion(design_scenario(limited))
     assert suggestion.bound == "[digital] torque_limit of joint1 (50 N·m)"
     assert suggestion.limits.tolist() == [50.0, 100.0]  # the lower of the two per joint
     assert (1.0 - TORQUE_TOLERANCE) * 50.0 <= suggestion.run.peak_torque[0] <= 50.0
 
 
-def test_a_period_change_reports_the_torques_it_cannot_lower(capsys):
-    # sixdof_basic's gains on the two-link arm's 100 N·m motors: the period leaves the torques.
-    result = design_scenario(TWOLINK)
-    strong = result._replace(
-        scenario=result.scenario.with_overrides({"controller.kL": 2000.0, "controller.KL": 200.0})
+def test_a_period_change_reports_the_torques_it_cannot_lower():
+    # Ten times the dampings, a hundred times the stiffness on the 100 N·m motors: the period
+    # the margin allows leaves the torques as they are, over the limits.
+    strong = gjmctl.load_scenario(TWOLINK).with_overrides(
+        {"controller.kL": 2000.0, "controller.KL": 200.0, "controller.KA": 20.0}
     )
-    suggestion = checked_suggestion(strong, "period")
-    assert suggestion.scale == 1.0 and not suggestion.within_limits
+    suggestion = checked_suggestion(design_scenario(strong), "period")
+    assert suggestion.run.complete and suggestion.scale == 1.0
+    assert suggestion.bound == "damping margin"  # the period is set by stability
+    assert not suggestion.within_limits
     lines = suggestion_lines(suggestion, "x.toml")
     assert any("the period does not lower the torques" in line for line in lines)
-    assert checked_suggestion(result, "period").bound == "damping margin"
+    assert checked_suggestion(design_scenario(TWOLINK), "period").within_limits
 
 
 def test_a_run_that_loses_the_plants_accuracy_is_said_to(tmp_path):

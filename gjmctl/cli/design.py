@@ -84,7 +84,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         metavar="N",
         help="also answer for N models sampled from the scenario's [dispersion] (seeds "
-        "seed .. seed+N-1)",
+        "seed .. seed+N-1), and write the suggestion for all of them",
     )
     parser.add_argument(
         "--dispersion-figure",
@@ -217,6 +217,8 @@ def suggestion_lines(suggestion: Suggestion, output: str, for_all: bool = False)
     if delay:
         what += f", delay {delay:g} T"
     lines.append(f"  bound by: {suggestion.bound}")
+    if not run.complete:
+        lines.append(f"  warning: the designed run did not run through: {run.status}")
     if not suggestion.within_limits:
         over = ", ".join(suggestion.over_limits)
         lines.append(
@@ -235,7 +237,7 @@ def suggestion_lines(suggestion: Suggestion, output: str, for_all: bool = False)
         f"{run.peak_damping_margin:.3f}, momentum drift {run.momentum_drift:.2g} (the "
         f"scenario's run: {suggestion.nominal_drift:.2g})"
     )
-    if suggestion.drift_grew:
+    if suggestion.drift_grew and run.complete:
         lines.append(
             f"  warning: the designed run's momentum drift is "
             f"{run.momentum_drift / suggestion.nominal_drift:.3g} times the scenario's run's: "

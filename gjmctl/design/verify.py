@@ -98,8 +98,9 @@ class Suggestion(NamedTuple):
     stability_bound: str
     """The design's boundary: ``"damping margin"`` or ``"spectral radius"``."""
     limited: bool
-    """Whether a torque limit binds (κ lowered below :attr:`margin_scale`, or over a
-    limit with the gains kept)."""
+    """Whether a torque limit set κ (lowered below :attr:`margin_scale`); never with
+    ``change="period"``, whose T the stability sets (a joint over its limit is
+    :attr:`over_limits`)."""
     nominal_drift: float
     """The momentum drift of the scenario's own run [kg·m/s, kg·m²/s]."""
     runs: int
@@ -211,8 +212,12 @@ def checked_suggestion(result: ScenarioDesign, change: str = "gains", note: str 
     if change == "gains" and _ratio(tried[0][2], limits) > 1.0:
         _search(result, note, limits, tried)
     fits = [entry for entry in tried if _fits(entry[2], limits)]
-    scale, scenario, designed = max(fits, key=lambda entry: entry[0]) if fits else tried[0]
-    limited = not _fits(designed, limits) if change == "period" else scale < margin_scale
+    if fits:  # the largest κ whose run kept the limits
+        scale, scenario, designed = max(fits, key=lambda entry: entry[0])
+    else:  # none did (or the gains are kept): the run nearest the limits, reported over them
+        scale, scenario, designed = min(tried, key=lambda entry: _ratio(entry[2], limits))
+    over = bool(np.any(designed.peak_torque > limits))
+    limited = change == "gains" and (over or scale < margin_scale)  # T is set by stability
     return Suggestion(
         scenario=scenario,
         change=change,
