@@ -206,7 +206,11 @@ def suggestion_lines(suggestion: Suggestion, output: str, for_all: bool = False)
         lines.append(
             f"  torques: gains ×{suggestion.margin_scale:.4g} ask {first.peak_torque[worst]:.4g} "
             f"N·m of {suggestion.joints[worst]} (limit {suggestion.limits[worst]:.4g} N·m); "
-            f"×{suggestion.scale:.4g} keeps every limit ({suggestion.runs} runs)"
+            + (
+                f"×{suggestion.scale:.4g} keeps every limit ({suggestion.runs} runs)"
+                if suggestion.within_limits
+                else f"no scale of {suggestion.runs} runs kept them"
+            )
         )
     what = (
         f"gains ×{suggestion.scale:.4g} at T = {suggestion.period:g} s"

@@ -140,8 +140,11 @@ class Suggestion(NamedTuple):
     @property
     def drift_grew(self) -> bool:
         """Whether the run's momentum drift is far above the scenario's run's (module doc)."""
-        drift = self.run.momentum_drift
-        return not drift <= max(DRIFT_GROWTH * self.nominal_drift, DRIFT_FLOOR)
+        drift, nominal = self.run.momentum_drift, self.nominal_drift
+        allowed = (
+            max(DRIFT_GROWTH * nominal, DRIFT_FLOOR) if math.isfinite(nominal) else DRIFT_FLOOR
+        )
+        return not drift <= allowed
 
 
 def torque_limits(scenario: Scenario) -> tuple[tuple[str, ...], np.ndarray, tuple[str, ...]]:
