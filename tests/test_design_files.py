@@ -26,8 +26,8 @@ from gjmctl.design.dispersed import design_dispersed
 from gjmctl.design.growth import oscillation_growth
 from gjmctl.design.suggest import relocated
 from gjmctl.design.verify import DRIFT_GROWTH, TORQUE_TOLERANCE, measure
-from gjmctl.record import summarize
 from gjmctl.sim.spec import parse_scenario
+from gjmctl.summary import summarize
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 #: The two-link arm's scenario; it names its URDF as "urdf/twolink.urdf" (effort 100 N·m).

@@ -21,11 +21,12 @@ from gjmctl.control.transpose import TransposeLaw
 from gjmctl.design.linear import joint_gains
 from gjmctl.design.scaling import scaled_gains
 from gjmctl.exceptions import DivergenceError, ScenarioError
-from gjmctl.record import RunRecord, summarize
+from gjmctl.record import RunRecord
 from gjmctl.robot import Robot
 from gjmctl.sim.build import build
 from gjmctl.sim.loop import run
 from gjmctl.sim.spec import Scenario
+from gjmctl.summary import summarize
 
 #: Runs tried before giving up on a scenario that keeps diverging.
 ATTEMPTS = 4

@@ -30,11 +30,12 @@ import numpy as np
 
 from gjmctl.design.suggest import CHANGES, ScenarioDesign, suggested_scenario
 from gjmctl.exceptions import DivergenceError, GainError
-from gjmctl.record import RunRecord, summarize
+from gjmctl.record import RunRecord
 from gjmctl.sim.build import build
 from gjmctl.sim.limits import JointLimitWarning
 from gjmctl.sim.loop import run
 from gjmctl.sim.spec import Scenario
+from gjmctl.summary import summarize
 
 #: A torque-bound suggestion's peak torque lies within this fraction below the limit [-].
 TORQUE_TOLERANCE = 0.01
