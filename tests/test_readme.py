@@ -1,5 +1,5 @@
 """README stays true: its Quick start matches .ci/run, it names every bundled scenario, and its
-Python examples run as written."""
+Python examples — and those of docs/guide.md, the rest of the manual — run as written."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from gjmctl.sim.spec import bundled_scenarios
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
+GUIDE = (ROOT / "docs" / "guide.md").read_text()
 
 
 def quick_start_commands() -> list[str]:
@@ -33,11 +34,15 @@ def test_every_bundled_scenario_is_in_the_readme():
         assert f"`{name}`" in README or f"`{base}" in README, name
 
 
-PYTHON_EXAMPLES = re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL)
+PYTHON_EXAMPLES = [
+    *re.findall(r"```python\n(.+?)\n```", README, flags=re.DOTALL),
+    *re.findall(r"```python\n(.+?)\n```", GUIDE, flags=re.DOTALL),
+]
 
 
-def test_the_readme_has_its_eight_python_examples():
+def test_the_manual_has_its_eight_python_examples():
     assert len(PYTHON_EXAMPLES) == 8
+    assert len(README.splitlines()) <= 250  # the README introduces; docs/guide.md has the rest
 
 
 @pytest.mark.parametrize("index", range(len(PYTHON_EXAMPLES)))

@@ -1,4 +1,4 @@
-"""README's shell commands run as written, in a fresh folder, so the manual cannot drift.
+"""The manual's shell commands (README, docs/guide.md) run as written, in a fresh folder.
 
 Each ```bash block runs line by line (a ``\\`` continues a line; ``#`` starts a comment) in one
 temporary folder with ``docs/img/`` made, as a user would type it after a clone. Not run, each
@@ -18,7 +18,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-README = (ROOT / "README.md").read_text(encoding="utf-8")
+#: The manual: README and the guide it points to.
+MANUAL = "\n".join(
+    (ROOT / name).read_text(encoding="utf-8") for name in ("README.md", "docs/guide.md")
+)
 #: Commands not run here (matched at the start of a line), and why.
 NOT_RUN = {
     "python -m pip install": "installs the package (CI and the Quick start do that)",
@@ -32,10 +35,14 @@ NEEDS_OUTSIDE = ("tcp://HOST",)
 def commands() -> list[list[str]]:
     """Each bash block's commands, in order, comments and continuations resolved."""
     blocks = []
-    for block in re.findall(r"```bash\n(.+?)\n```", README, flags=re.DOTALL):
+    for block in re.findall(r"```bash\n(.+?)\n```", MANUAL, flags=re.DOTALL):
         joined = block.replace("\\\n", " ")
         lines = [shlex.split(line, comments=True) for line in joined.splitlines()]
-        blocks.append([" ".join(words) for words in lines if words])
+        commands_of_block = []
+        for words in lines:  # "a && b" is two commands, the second only if the first worked
+            text = shlex.join(words)
+            commands_of_block += [part.strip() for part in text.split(" '&&' ") if part.strip()]
+        blocks.append(commands_of_block)
     return blocks
 
 
