@@ -20,20 +20,32 @@ NON_FINITE = "non-finite state"
 """The cause of a state with a NaN or an infinity."""
 
 
-def too_fast(margin: float) -> str:
-    """The cause of joint rates above :data:`DIVERGED_RATE`, with μ(k) of the last step."""
-    return f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {margin:.2f})"
+def too_fast(margins: np.ndarray) -> str:
+    """The cause of joint rates above :data:`DIVERGED_RATE`, with the run's μ(k) so far.
+
+    Args:
+        margins: μ(0) … μ(k) of the steps run (NaN where a law states none).
+    """
+    known = np.asarray(margins, dtype=float)
+    known = known[~np.isnan(known)]
+    if not known.size:
+        return f"joint rates above {DIVERGED_RATE:g} rad/s"
+    first, last = known[0], known[-1]
+    return (
+        f"joint rates above {DIVERGED_RATE:g} rad/s (sampled damping margin μ = {first:.2f} at "
+        f"the start, peak {known.max():.2f}, {last:.2f} at the last step)"
+    )
 
 
-def divergence(state: PlantState, margin: float) -> str | None:
+def divergence(state: PlantState, margins: np.ndarray) -> str | None:
     """Why ``state`` counts as diverged, or ``None`` while it does not.
 
     Args:
         state: The plant state at (k+1)T.
-        margin: μ(k) of step k (for the message).
+        margins: μ(0) … μ(k) of the steps run (for the message).
     """
     if not (all_finite(state.q) and all_finite(state.v)):
         return NON_FINITE
     if np.abs(state.v[6:]).max(initial=0.0) > DIVERGED_RATE:
-        return too_fast(margin)
+        return too_fast(margins)
     return None

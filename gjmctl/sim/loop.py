@@ -219,6 +219,8 @@ def _stepper(
     state = setup.initial
     digital = setup.digital.start(period, setup.rate_period)
 
+    margins_so_far: list[float] = []  # the record's μ(k), for a divergence's message
+
     def step_once(step: int) -> str | None:
         nonlocal state
         t = step * period
@@ -274,7 +276,8 @@ def _stepper(
                 dense_theta_dot=inside[1],
             )
         recorder.append(**row)
-        return divergence(state, peak(margins))
+        margins_so_far.append(peak(margins))
+        return divergence(state, np.asarray(margins_so_far))
 
     return step_once
 

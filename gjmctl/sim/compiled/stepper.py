@@ -51,7 +51,7 @@ def kernel_stepper(
         recorder.wrote(step + 1)
         if status == 0:  # running
             return None
-        return NON_FINITE if status == 1 else too_fast(float(table[step, margin]))
+        return NON_FINITE if status == 1 else too_fast(table[: step + 1, margin])
 
     return step_once
 
