@@ -17,6 +17,7 @@ import os
 import stat
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,7 @@ from gjmctl.record import RunRecord, RunRecordError
 from gjmctl.record import require_channels as _require_channels
 from gjmctl.robot import Robot
 from gjmctl.urdf_structure import quiet_stderr
+from gjmctl.viz.skeleton import visual_geometry
 
 #: Model keys every robot description in a record must have.
 MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
@@ -38,6 +40,10 @@ MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
 
 class ModelChangedWarning(UserWarning):
     """The URDF file a run was recorded with has changed since (the recorded model is drawn)."""
+
+
+class MissingMeshWarning(UserWarning):
+    """Mesh files of a recorded model are not found: its kinematic skeleton is drawn instead."""
 
 
 @dataclass(frozen=True)
@@ -122,13 +128,20 @@ def check_model(run: RunRecord) -> None:
 def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
     """Every robot of a record, rebuilt from its stored URDF, with its slice of ``q``.
 
+    A robot whose mesh files are not found is drawn as its kinematic skeleton
+    (:mod:`gjmctl.viz.skeleton`) besides its other bodies.
+
     Raises:
-        RunRecordError: A model description is missing, or the ``q`` channel
-            does not fit the models.
+        RunRecordError: A model description is missing, a mesh file cannot be
+            read, or the ``q`` channel does not fit the models.
+
+    Warns:
+        MissingMeshWarning: Once, naming every mesh file that was not found.
     """
     _require_channels(run, ("q",), _where(run))
     robots = []
     start = 0
+    missing: list[str] = []
     for index, meta in enumerate(robot_metas(run)):
         package_dirs = tuple(str(d) for d in meta.get("package_dirs", ()))
         stored = f"{_where(run)} meta['model_urdf'] (recorded from {meta['model_source']})"
@@ -144,9 +157,10 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
             )
             _check_meshes(robot, stored)
             with quiet_stderr() as printed:
-                visual = pin.buildGeomFromUrdfString(
-                    robot.model, meta["model_urdf"], pin.VISUAL, package_dirs=list(package_dirs)
+                visual, lost = visual_geometry(
+                    robot, meta["model_urdf"], _geometry_builder(robot, package_dirs)
                 )
+            missing += [name for name in lost if name not in missing]
         except GjmctlError as exc:
             raise RunRecordError(
                 f"the robot model stored in a record is not usable: {exc}"
@@ -159,6 +173,16 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
         bounds = meta.get("q_slice", (start, start + robot.model.nq))
         robots.append(RecordedRobot(robot.name, robot, visual, slice(*bounds)))
         start = bounds[1]
+    if missing:
+        folders = sorted({str(d) for m in robot_metas(run) for d in m.get("package_dirs", ())})
+        warnings.warn(
+            f"{_where(run)}: mesh file{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(map(repr, missing))} not found (package folders: "
+            f"{', '.join(folders) or 'none'}); drawing the kinematic skeleton instead "
+            "(links as lines between joint origins)",
+            MissingMeshWarning,
+            stacklevel=3,
+        )
     width = np.asarray(run["q"]).shape[1]
     if max(r.q_slice.stop for r in robots) > width:
         raise RunRecordError(
@@ -166,6 +190,19 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
             f"{max(r.q_slice.stop for r in robots)}"
         )
     return robots
+
+
+def _geometry_builder(
+    robot: Robot, package_dirs: tuple[str, ...]
+) -> Callable[[str], pin.GeometryModel]:
+    """A builder of the visual geometry of ``robot`` from URDF text (meshes in ``package_dirs``)."""
+
+    def build(text: str) -> pin.GeometryModel:
+        return pin.buildGeomFromUrdfString(
+            robot.model, text, pin.VISUAL, package_dirs=list(package_dirs)
+        )
+
+    return build
 
 
 def _check_meshes(robot: Robot, where: str) -> None:
