@@ -5,16 +5,21 @@ from __future__ import annotations
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 from records import record_with_edited_model, save_synthetic, synthetic_record
 
+import gjmctl
 from gjmctl.descriptions import file_sha256
 from gjmctl.exceptions import UnknownNameError
 from gjmctl.record import RunRecordError
 from gjmctl.viz import ModelChangedWarning, plot_motion, plot_run
 from gjmctl.viz.plots import PANELS, TIME_LABEL
+from gjmctl.viz.recorded_models import MissingMeshWarning
+
+FIXTURES = Path(__file__).parent / "fixtures"
 
 LABEL = "synthetic_sixdof"
 
@@ -74,8 +79,80 @@ def test_plotted_lines_are_the_recorded_data(run, figure):
         )
     for j in range(6):
         _assert_line(panels["joint torques"], f"{LABEL} θ{j + 1}", t, run["torque_command"][:, j])
+        _assert_line(panels["joint angles"], f"{LABEL} θ{j + 1}", t, run["q"][:, 7 + j])
     _assert_line(panels["GJM determinant"], f"{LABEL} robot 0", t, run["gjm_determinant"][:, 0])
     _assert_line(panels["Lyapunov W"], f"{LABEL} W", t, run["lyapunov"])
+
+
+def _legend(axes) -> list[str]:
+    legend = axes.get_legend()
+    return [] if legend is None else [text.get_text() for text in legend.get_texts()]
+
+
+def test_a_planar_run_plots_only_its_task_components():
+    """Task rows v_x, v_y, ω_z: no z position error, no x, y orientation error or moments."""
+    run = synthetic_record("planar3", steps=30)
+    panels = _panels(plot_run(run))
+    name = "synthetic_planar3"
+    expected = {
+        "position error": ["x", "y"],
+        "orientation error": ["z"],
+        "linear momentum": ["x", "y"],
+        "angular momentum": ["z"],
+        "joint angles": ["θ1", "θ2", "θ3"],
+        "joint torques": ["θ1", "θ2", "θ3"],
+    }
+    for title, parts in expected.items():
+        assert _legend(panels[title]) == [f"{name} {part}" for part in parts], title
+    _assert_line(
+        panels["orientation error"], f"{name} z", run["time"], run["orientation_error"][:, 2]
+    )
+    _assert_line(panels["joint angles"], f"{name} θ2", run["time"], run["theta"][:, 1])
+
+
+def test_a_stationary_target_and_a_law_without_w_drop_their_panels():
+    """The README's joint PD (no GJM, no W) toward a still target: no |v_d| panel, no W panel."""
+    from gjmctl.sim import run_scenario
+
+    class JointPD(gjmctl.Controller):
+        def __init__(self, goal):
+            self.goal = np.asarray(goal)
+
+        def command(self, state, target):
+            inertia = np.diag(state.reduced_inertia)
+            return gjmctl.ControlOutput(inertia * ((self.goal - state.theta) - 2 * state.theta_dot))
+
+    run = run_scenario(
+        "sixdof_basic",
+        controller=JointPD([0.5, -0.5, 1.0, 0.0, 0.5, 0.0]),
+        simulation__duration=0.1,
+    )
+    figure = plot_run(run)
+    panels = _panels(figure)
+    assert "Lyapunov W" not in panels and "desired speed" not in panels
+    assert {"position error", "joint angles", "joint torques", "GJM determinant"} <= set(panels)
+    assert figure._suptitle.get_text() == "sixdof_basic — JointPD"
+
+
+def test_legends_sit_outside_the_data_and_the_title_names_the_controller(tmp_path):
+    first = synthetic_record("planar3", steps=20)
+    second = synthetic_record("planar3", steps=20)
+    for run in (first, second):
+        run.meta["scenario_text"] = '[controller]\nlaw = "tracking"\n'
+    second.meta["plant"] = "velocity_servo"
+    figure = plot_run([first, second], labels=["A", "B"])
+    figure.canvas.draw()
+    for axes in figure.axes:
+        frame = axes.get_window_extent()
+        legend = axes.get_legend().get_window_extent()
+        assert legend.x0 >= frame.x1, axes.get_title()  # to the right of the data
+        assert legend.y1 <= figure.bbox.y1 and legend.x1 <= figure.bbox.x1  # and in the figure
+    assert figure._suptitle.get_text() == (
+        "A (synthetic_planar3): tracking law (38); "
+        "B (synthetic_planar3): tracking law (38), velocity servos"
+    )
+    one = plot_run(first)
+    assert one._suptitle.get_text() == "synthetic_planar3 — tracking law (38)"
 
 
 def test_velocity_servo_runs_get_a_joint_rate_panel_with_commands():
@@ -180,6 +257,16 @@ def test_an_incomplete_run_still_plots_with_a_visible_mark():
         assert len(marks) == 1
         assert marks[0].get_text() == "INCOMPLETE: diverged at t = 0.9 s"
         assert marks[0].get_visible()
+        figure.canvas.draw()
+        banner = marks[0].get_bbox_patch().get_window_extent()
+        titles = [axes.title for axes in figure.axes] + [
+            sub._suptitle for sub in figure.subfigs if sub._suptitle is not None
+        ]
+        for title in titles:
+            if title.get_text():
+                box = title.get_window_extent()
+                assert banner.y0 > box.y1, title.get_text()  # the banner is above every title
+        assert banner.y1 <= figure.bbox.y1 + 1
     complete = plot_run(synthetic_record("sixdof", steps=20))
     assert not [text for text in complete.texts if "INCOMPLETE" in text.get_text()]
 
@@ -249,3 +336,20 @@ def test_cli_plot_overlays_runs_and_draws_the_motion(tmp_path):
         result.stderr.startswith("gjmctl: error: ") and "not a gjmctl run record" in result.stderr
     )
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_model_whose_meshes_are_missing_is_drawn_as_its_skeleton():
+    """A URDF whose links use package://nowhere/mesh.stl: one warning, links between joints."""
+    robot = gjmctl.load_robot(FIXTURES / "missing_mesh.urdf", frame="tool")
+    run = synthetic_record(robot, steps=10)
+    with pytest.warns(
+        MissingMeshWarning, match=r"'package://nowhere/mesh\.stl' not found"
+    ) as caught:
+        figure = plot_motion(run)
+    assert len([w for w in caught if w.category is MissingMeshWarning]) == 1
+    lines = {line.get_label(): line for line in figure.axes[0].get_lines()}
+    chain = np.column_stack(lines["robot at the end"].get_data_3d())
+    np.testing.assert_allclose(chain[-1], run["frame_position"][-1], atol=1e-9)
+    # The base box (12 edges) and, per end, a cylinder per link: two rims and four sides.
+    wires = [line for line in figure.axes[0].get_lines() if line.get_label().startswith("_")]
+    assert len(wires) >= 2 * (12 + 3 * 6)

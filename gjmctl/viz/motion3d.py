@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pinocchio as pin
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from gjmctl.record import RunRecord
 from gjmctl.viz.outline import body_points, place_robot
@@ -55,10 +55,15 @@ def draw_robot_3d(axes, recorded: RecordedRobot, q: np.ndarray, colour: str, lab
     axes.plot(*placed.chain.T, "o-", color=colour, markersize=3, linewidth=1.8, label=label)
 
 
-def plot_motion_3d(run: RunRecord) -> Figure:
-    """The 3-D motion figure of a single-robot run (module doc)."""
-    figure = plt.figure(figsize=(7, 7), layout="constrained")
-    axes = figure.add_subplot(projection="3d")
+def plot_motion_3d(run: RunRecord, area: Figure | SubFigure | None = None) -> Figure:
+    """The 3-D motion figure of a single-robot run (module doc), drawn in ``area`` or a new figure.
+
+    Returns:
+        The figure drawn in (``area``'s own, when given).
+    """
+    if area is None:
+        area = plt.figure(figsize=(7, 7), layout="constrained")
+    axes = area.add_subplot(projection="3d")
     for name, label, style in (
         ("target_position", "target path", dict(color="tab:green", linestyle="--")),
         ("frame_position", "end-effector path", dict(color="tab:red")),
@@ -78,7 +83,7 @@ def plot_motion_3d(run: RunRecord) -> Figure:
     axes.set_zlabel("z [m]")
     axes.set_title(f"motion: {run_label(run)}")
     axes.legend(fontsize="small", loc="upper left")
-    return figure
+    return area.get_figure(root=True)
 
 
 def _equal_limits(axes) -> None:

@@ -23,49 +23,30 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
-import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
-from gjmctl.coop.observer import first_order_filter
 from gjmctl.exceptions import GjmctlError, UnknownNameError
 from gjmctl.file_io import write_atomically
 from gjmctl.record import RunRecord, load_run
+from gjmctl.viz.histories import PANELS, draw_histories, panel_titles
 from gjmctl.viz.motion3d import plot_motion_3d
 from gjmctl.viz.outline import draw_outline
 from gjmctl.viz.recorded_models import (
     check_model,
+    controller_label,
     per_robot,
     recorded_robots,
     require_channels,
     run_label,
 )
 
-#: Panel titles of :func:`plot_run`, in drawing order, with their y labels.
-#: "joint rates" appears only when some run has velocity servos (``rate_command``
-#: not all NaN); "GJM determinant" shows σ_min(J*) instead when J* is not square.
-PANELS: dict[str, str] = {
-    "desired speed": "|v_d| [m/s]",
-    "position error": "e_L [m]",
-    "orientation error": "e_A [-]",
-    "joint torques": "τ [N·m]",
-    "joint rates": "θ̇ [rad/s]",
-    "GJM determinant": "det J* [-]",
-    "Lyapunov W": "W [J]",
-    "linear momentum": "P [kg·m/s]",
-    "angular momentum": "L [kg·m²/s]",
-    "observer forces": "f̂ʰ force [N]",
-    "observer moments": "f̂ʰ moment [N·m]",
-}
-#: Panels drawn only for runs that have them (velocity servos; observers), by channel.
-_OPTIONAL = {"joint rates": "rate_command", "observer forces": "estimated_wrench"}
-_OPTIONAL["observer moments"] = "estimated_wrench"
 #: Time axis label of every panel.
 TIME_LABEL = "time t [s]"
+#: Most legend rows beside a panel; longer legends take more columns.
+LEGEND_ROWS = 9
 #: File formats :func:`save_figure` writes, by extension.
 FIGURE_FORMATS = (".pdf", ".png", ".svg")
-AXES = ("x", "y", "z")
-_AXIS_STYLES = ("-", "--", ":")
 _CHANNELS = (
     "time",
     "target_linear_velocity",
@@ -88,16 +69,20 @@ def plot_run(
 ) -> Figure:
     """Time histories of one run, or of several overlaid (Cases 1–3, say).
 
-    Panels (titles of :data:`PANELS`): desired speed |v_d|, position error
-    e_L per axis, orientation error e_A per axis, joint torques, joint rates
-    (measured θ̇ solid, command dashed; only for velocity servos), the GJM
-    determinant per robot, the Lyapunov function W, the total linear and
-    angular momentum per axis and, for cooperative runs with disturbance
+    Panels (titles of :data:`PANELS`; :mod:`gjmctl.viz.histories` says when
+    each is drawn): desired speed |v_d| (a moving target only), position
+    error e_L and orientation error e_A (the task's components: x, y and z
+    for a planar run), joint angles θ, joint torques, joint rates (measured
+    θ̇ solid, command dashed; velocity servos only), the GJM determinant per
+    robot, the Lyapunov function W (when the controller states it), the total
+    linear and angular momentum and, for cooperative runs with disturbance
     observers, each robot's estimate f̂ʰ (forces and moments on the task rows;
     solid) beside the true fʰ it estimates seen through the observer's filter
-    (dotted; docs/theory.md#observed-wrench). With one run, colours tell the axes or joints
-    apart; with several, colours tell the runs apart and line styles the axes.
-    Every line's label is ``"<run label> <component>"``.
+    (dotted; docs/theory.md#observed-wrench). With one run, colours tell the
+    components apart; with several, colours tell the runs apart and line
+    styles the components. Every line's label is ``"<run label> <component>"``;
+    each panel's legend sits to its right, clear of the curves. The title
+    names the scenario and the controller (:func:`controller_label`).
 
     Args:
         runs: A run record, a path, or a sequence of them.
@@ -122,34 +107,27 @@ def plot_run(
     for run in records:
         require_channels(run, _CHANNELS)
         check_model(run)
-    titles = [
-        title
-        for title in PANELS
-        if title not in _OPTIONAL or any(_has(run, _OPTIONAL[title]) for run in records)
-    ]
+    titles = panel_titles(records)
     columns = 2
     rows = -(-len(titles) // columns)
-    figure, grid = plt.subplots(
-        rows, columns, figsize=(12, 2.6 * rows), sharex=True, squeeze=False, layout="constrained"
-    )
+    figure, area = _canvas((14.0, 2.6 * rows + 0.6), _incomplete_marks(records, names))
+    grid = area.subplots(rows, columns, sharex=True, squeeze=False)
     panels = dict(zip(titles, grid.flat, strict=False))
     for extra in list(grid.flat)[len(titles) :]:
         extra.remove()
     several = len(records) > 1
     for index, (run, name) in enumerate(zip(records, names, strict=True)):
         colour = f"C{index}" if several else None
-        _draw_histories(panels, run, name, colour)
+        draw_histories(panels, run, name, colour)
     for title, axes in panels.items():
         axes.set_title(title)
+        axes.xaxis.set_tick_params(labelbottom=True)
         axes.set_xlabel(TIME_LABEL)
         if not axes.get_ylabel():
             axes.set_ylabel(PANELS[title])
         axes.grid(True, alpha=0.3)
-        if axes.get_lines():
-            axes.legend(fontsize="x-small", ncols=3 if several else 1, loc="best")
-    incomplete = not all(run.complete for run in records)
-    figure.suptitle(", ".join(names) + ("\n" if incomplete else ""))
-    _mark_incomplete(figure, records, names)
+        _legend_outside(axes)
+    area.suptitle(figure_title(records, names))
     if path is not None:
         save_figure(figure, path)
     return figure
@@ -189,13 +167,15 @@ def plot_motion(
     run = _as_runs(run)[0]
     require_channels(run, _MOTION_CHANNELS)
     check_model(run)
+    figure, area = _canvas((7.0, 7.0), _incomplete_marks([run], [run_label(run)]))
     if run.meta.get("task") == "spatial" and "tree_q" not in run.channels:
-        figure = plot_motion_3d(run)
-        _mark_incomplete(figure, [run], [run_label(run)])
+        plot_motion_3d(run, area)
+        figure.axes[0].set_title(f"motion: {figure_title([run], [run_label(run)])}")
         if path is not None:
             save_figure(figure, path)
         return figure
-    figure, axes = plt.subplots(figsize=(7, 7), layout="constrained")
+    figure.set_figwidth(9.5)
+    axes = area.subplots()
     for name, label, style in (
         ("target_position", "target path", dict(color="tab:green", linestyle="--")),
         ("frame_position", "controlled point path", dict(color="tab:red")),
@@ -226,12 +206,18 @@ def plot_motion(
     axes.set_aspect("equal", adjustable="datalim")
     axes.set_xlabel("x [m]")
     axes.set_ylabel("y [m]")
-    axes.set_title(f"motion seen from above: {run_label(run)}")
+    axes.set_title(f"motion seen from above: {figure_title([run], [run_label(run)])}")
     axes.grid(True, alpha=0.3)
     handles, labels = axes.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
-    axes.legend(unique.values(), unique.keys(), fontsize="small", loc="best")
-    _mark_incomplete(figure, [run], [run_label(run)])
+    axes.legend(
+        unique.values(),
+        unique.keys(),
+        fontsize="small",
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0.0,
+    )
     if path is not None:
         save_figure(figure, path)
     return figure
@@ -248,101 +234,79 @@ def save_figure(figure: Figure, path: str | os.PathLike) -> Path:
     return write_atomically(path, lambda stream: figure.savefig(stream, format=fmt, dpi=150))
 
 
-def _draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: str | None) -> None:
-    time = np.asarray(run["time"], dtype=float)
-
-    def components(title: str, values: np.ndarray, parts: Sequence[str], **style) -> None:
-        values = np.asarray(values, dtype=float).reshape(len(time), -1)
-        for j, part in enumerate(parts):
-            line = dict(style)
-            if colour is None:
-                line.setdefault("color", f"C{j % 10}")
-            else:
-                line.setdefault("color", colour)
-                line.setdefault("linestyle", _AXIS_STYLES[j % len(_AXIS_STYLES)])
-            panels[title].plot(time, values[:, j], label=f"{name} {part}", **line)
-
-    speed = np.linalg.norm(np.asarray(run["target_linear_velocity"], dtype=float), axis=1)
-    components("desired speed", speed, ["|v_d|"])
-    components("position error", run["position_error"], AXES)
-    components("orientation error", run["orientation_error"], AXES)
-    joints = [f"θ{j + 1}" for j in range(np.asarray(run["torque_command"]).shape[1])]
-    components("joint torques", run["torque_command"], joints)
-    if "joint rates" in panels:
-        components("joint rates", run["theta_dot"], [f"{j} measured" for j in joints])
-        if _has(run, "rate_command"):
-            components(
-                "joint rates",
-                run["rate_command"],
-                [f"{j} command" for j in joints],
-                linestyle="--",
-            )
-    determinant = np.asarray(run["gjm_determinant"], dtype=float).reshape(len(time), -1)
-    robots = [f"robot {i}" for i in range(determinant.shape[1])]
-    if np.all(np.isnan(determinant)) and "gjm_min_singular" in run.channels:
-        components("GJM determinant", run["gjm_min_singular"], [f"{r} σ_min" for r in robots])
-        panels["GJM determinant"].set_ylabel("σ_min(J*) [-] (J* not square)")
-    else:
-        components("GJM determinant", determinant, robots)
-    components("Lyapunov W", run["lyapunov"], ["W"])
-    components("linear momentum", run["momentum_linear"], AXES)
-    components("angular momentum", run["momentum_angular"], AXES)
-    if "observer forces" in panels and _has(run, "estimated_wrench"):
-        _draw_observers(panels, run, name, colour)
+def _legend_outside(axes: Axes) -> None:
+    """The panel's legend to the right of its axes, in columns of at most :data:`LEGEND_ROWS`."""
+    handles, labels = axes.get_legend_handles_labels()
+    if not handles:
+        return
+    axes.legend(
+        handles,
+        labels,
+        fontsize="x-small",
+        ncols=-(-len(handles) // LEGEND_ROWS),
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+    )
 
 
-def _has(run: RunRecord, channel: str) -> bool:
-    """Whether the run has ``channel`` with some value that is not NaN."""
-    values = run.channels.get(channel)
-    return values is not None and not np.all(np.isnan(np.asarray(values, dtype=float)))
+def figure_title(runs: Sequence[RunRecord], names: Sequence[str]) -> str:
+    """The runs and their controllers: "planar_case1 — transpose law (18)".
 
-
-def _draw_observers(panels: dict[str, Axes], run: RunRecord, name: str, colour: str | None) -> None:
-    """Each robot's estimate f̂ʰ (thick) and the true fʰ seen through the observer's filter (thin).
-
-    One run: a colour per robot and component. Several: the run's colour, a
-    line style per robot.
+    Runs whose label is not their scenario name show both; several runs
+    under one controller name it once.
     """
-    task_rows = [0, 1, 5] if run.meta.get("task") == "planar" else list(range(6))
-    period, time_constant = run.meta["period"], run.meta["observer_time_constant"]
-    time = np.asarray(run["time"], dtype=float)
-    estimates = np.asarray(run["estimated_wrench"], dtype=float)
-    truth = None  # records made before the true wrench was recorded have none
-    if "share_wrench" in run.channels:
-        truth = first_order_filter(run["share_wrench"], period, time_constant)
-    for h in range(estimates.shape[1]):
-        for row in task_rows:
-            title = "observer forces" if row < 3 else "observer moments"
-            part = f"{'F' if row < 3 else 'M'}{AXES[row % 3]}"
-            style = {"color": f"C{(h * 3 + row % 3) % 10}", "linestyle": "-"}
-            if colour is not None:
-                style = {"color": colour, "linestyle": _AXIS_STYLES[h % len(_AXIS_STYLES)]}
-            label = f"{name} robot {h} {part}"
-            panels[title].plot(time, estimates[:, h, row], linewidth=2.0, label=label, **style)
-            if truth is not None:
-                panels[title].plot(time, truth[:, h, row], linewidth=0.8, alpha=0.8, **style)
+    shown = []
+    for run, name in zip(runs, names, strict=True):
+        scenario = run_label(run)
+        shown.append(name if name == scenario else f"{name} ({scenario})")
+    controllers = [controller_label(run) for run in runs]
+    if len(set(controllers)) == 1:
+        return f"{', '.join(shown)} — {controllers[0]}"
+    return "; ".join(f"{name}: {law}" for name, law in zip(shown, controllers, strict=True))
 
 
-def _mark_incomplete(figure: Figure, runs: Sequence[RunRecord], names: Sequence[str]) -> None:
-    marks = [
+def _incomplete_marks(runs: Sequence[RunRecord], names: Sequence[str]) -> list[str]:
+    """One "INCOMPLETE: <status>" line per incomplete run (named when there are several)."""
+    return [
         f"INCOMPLETE: {run.meta.get('status', 'no status')}"
         + (f" ({name})" if len(runs) > 1 else "")
         for run, name in zip(runs, names, strict=True)
         if not run.complete
     ]
-    if marks:
-        figure.text(
-            0.01,
-            0.99,
-            "\n".join(marks),
-            color="tab:red",
-            fontsize="large",
-            fontweight="bold",
-            va="top",
-            ha="left",
-            bbox=dict(facecolor="white", edgecolor="tab:red", alpha=0.9),
-            gid="incomplete",
-        )
+
+
+def _canvas(size: tuple[float, float], marks: Sequence[str]) -> tuple[Figure, Figure | SubFigure]:
+    """A figure (constrained layout) and the area to draw in: below the INCOMPLETE banner, if any.
+
+    With ``marks`` the figure's top band (:func:`_banner_height`) holds them in
+    a red box (the figure's text of gid ``"incomplete"``) and the area is the
+    subfigure below it, so the title and the panels stay clear of the banner.
+    """
+    figure = plt.figure(figsize=size, layout="constrained")
+    if not marks:
+        return figure, figure
+    band = _banner_height(len(marks))
+    _, area = figure.subfigures(2, 1, height_ratios=[band, size[1] - band])
+    figure.text(
+        0.01,
+        1.0 - 4.0 / 72.0 / size[1],
+        "\n".join(marks),
+        color="tab:red",
+        fontsize="large",
+        fontweight="bold",
+        va="top",
+        ha="left",
+        bbox=dict(facecolor="white", edgecolor="tab:red", alpha=0.9),
+        gid="incomplete",
+    )
+    return figure, area
+
+
+def _banner_height(lines: int) -> float:
+    """Height [in] the INCOMPLETE banner takes: its lines of large text, its box and a gap."""
+    size = matplotlib.rcParams["font.size"] * 1.2  # "large"
+    return (lines * 1.25 * size + 14.0) / 72.0
 
 
 def _figure_format(path: str | os.PathLike) -> str:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import stat
+import tomllib
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -34,6 +35,14 @@ from gjmctl.robot import Robot
 from gjmctl.urdf_structure import quiet_stderr
 from gjmctl.viz.skeleton import visual_geometry
 
+#: The bundled laws (``[controller] law``) in words, for figure and page titles.
+LAW_NAMES = {
+    "transpose": "transpose law (18)",
+    "tracking": "tracking law (38)",
+    "inverse": "inverse law",
+}
+#: The plants other than the held torque (``[simulation] plant``) in words.
+PLANT_NAMES = {"velocity_servo": "velocity servos", "discrete_model": "discrete-time model"}
 #: Model keys every robot description in a record must have.
 MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
 
@@ -229,6 +238,31 @@ def _check_meshes(robot: Robot, where: str) -> None:
 def run_label(run: RunRecord) -> str:
     """A short name for a run: its scenario name, else its file name."""
     return str(run.meta.get("scenario_name") or (run.path.stem if run.path else "run"))
+
+
+def controller_label(run: RunRecord) -> str:
+    """The run's controller in words: ``meta["controller"]``, else the scenario's law.
+
+    ``meta["controller"]`` names a controller of your own (its class); a bundled
+    law is read from the scenario text the record keeps (``[controller] law``),
+    with the plant when it is not the held torque ("tracking law (38), velocity
+    servos"). ``"controller not recorded"`` when neither says.
+    """
+    named = run.meta.get("controller")
+    if isinstance(named, str) and named:
+        return named
+    try:
+        law = tomllib.loads(str(run.meta.get("scenario_text") or "")).get("controller", {})
+        law = law.get("law") if isinstance(law, dict) else None
+    except tomllib.TOMLDecodeError:
+        law = None
+    if not isinstance(law, str):
+        return "controller not recorded"
+    words = LAW_NAMES.get(law, f"{law} law")
+    plant = run.meta.get("plant")
+    if isinstance(plant, str) and plant != "torque":
+        words += ", " + PLANT_NAMES.get(plant, plant.replace("_", " "))
+    return words
 
 
 def per_robot(values: np.ndarray) -> np.ndarray:
