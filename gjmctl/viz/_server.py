@@ -2,8 +2,9 @@
 
 meshcat's own server (``meshcat.servers.zmqserver``) serves its page on every
 network interface. This one binds the page to ``--host`` (default 127.0.0.1)
-and its ZeroMQ command socket to 127.0.0.1 always. Run as
-``python -m gjmctl.viz._server --host H [--port P] [--parent PID]``; it
+and its ZeroMQ command socket to 127.0.0.1 always; with ``--title`` its page
+carries the playback controls (:mod:`gjmctl.viz.page_controls`). Run as
+``python -m gjmctl.viz._server --host H [--port P] [--parent PID] [--title T]``; it
 prints ``zmq_url=...`` and ``web_url=...`` lines, then serves until killed —
 or, with ``--parent``, until the process PID is gone: a thread watches it
 (polling every :data:`WATCH_PERIOD`), so the server ends with the gjmctl that
@@ -19,8 +20,12 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
-from meshcat.servers.zmqserver import ZMQWebSocketBridge
+import tornado.web
+from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, ZMQWebSocketBridge
+
+from gjmctl.viz.page_controls import with_controls
 
 #: Seconds between two looks at the parent process.
 WATCH_PERIOD = 0.2
@@ -39,16 +44,36 @@ def watch_parent(parent: int) -> threading.Thread:
     return watcher
 
 
-class BoundBridge(ZMQWebSocketBridge):
-    """meshcat's ZeroMQ-to-WebSocket bridge with its web server bound to ``web_host``."""
+class ControlsPage(tornado.web.RequestHandler):
+    """meshcat's page (``/static/``, ``/static/index.html``) with the playback controls."""
 
-    def __init__(self, web_host: str, port: int | None) -> None:
+    def initialize(self, title: str) -> None:
+        self._title = title
+
+    def get(self) -> None:
+        page = (Path(VIEWER_ROOT) / VIEWER_HTML).read_text(encoding="utf-8")
+        self.set_header("Content-Type", "text/html; charset=utf-8")
+        self.set_header("Cache-Control", "no-store, no-cache, must-revalidate, max-age=0")
+        self.write(with_controls(page, self._title))
+
+
+class BoundBridge(ZMQWebSocketBridge):
+    """meshcat's ZeroMQ-to-WebSocket bridge with its web server bound to ``web_host``.
+
+    With a ``title`` its page carries the playback controls under that title.
+    """
+
+    def __init__(self, web_host: str, port: int | None, title: str | None = None) -> None:
         self._web_host = web_host
+        self._title = title
         super().__init__(host="127.0.0.1", port=port)
         self.web_url = f"http://{web_host}:{self.fileserver_port}/static/"
 
     def make_app(self):
         app = super().make_app()
+        if self._title is not None:  # host rules added later are matched first
+            rule = (r"/static/(?:index\.html)?", ControlsPage, {"title": self._title})
+            app.add_handlers(r".*", [rule])
         app.listen = functools.partial(app.listen, address=self._web_host)
         return app
 
@@ -59,10 +84,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--port", type=int, default=None)
     parser.add_argument("--parent", type=int, default=None, help="end when this process ends")
+    parser.add_argument("--title", default=None, help="the page's title; adds the controls")
     arguments = parser.parse_args(argv)
     if arguments.parent is not None:
         watch_parent(arguments.parent)
-    bridge = BoundBridge(arguments.host, arguments.port)
+    bridge = BoundBridge(arguments.host, arguments.port, arguments.title)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     try:

@@ -83,4 +83,4 @@ def notebook_view(
         raise PlaybackError(
             f"the playback at {run.url} is stopped; show the record instead: notebook_view(run)"
         )
-    return NotebookView(run.viewer.static_html(), run.url, height, live)
+    return NotebookView(run.static_page(), run.url, height, live)

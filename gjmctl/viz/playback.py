@@ -4,17 +4,23 @@ The robot geometry comes from the URDF stored in the record, loaded by
 Pinocchio's own meshcat visualizer (``pinocchio.visualize.MeshcatVisualizer``);
 each animation frame is one recorded configuration ``q(k)`` placed with
 ``display`` inside ``meshcat.animation.Animation.at_frame``. The animation
-clock is the record's time: the meshcat "time" slider reads seconds of
-simulated time. Besides the robot the scene shows
+clock is the record's time, and the animation loops. Besides the robot the
+scene shows (:mod:`gjmctl.viz.scene_marks`; no ground grid, no origin axes)
 
-* the target: a small triad and sphere at ``target_position`` / ``target_rotation``;
-* the desired trajectory (``target_position``, green line), the path of the
-  controlled point (``frame_position``, red line) and the base's path
-  (``base_position``, grey line);
+* the target: an opaque sphere and its axes as rods at ``target_position`` /
+  ``target_rotation``;
+* the desired trajectory (``target_position``, green), the path of the
+  controlled point (``frame_position``, red) and the base's path
+  (``base_position``, grey), as opaque tubes at least 4 px wide;
 * for cooperative records, each robot of ``meta["robots"]`` and, when the
   record has ``object_position`` / ``object_rotation`` channels, the object
   (a disc of ``meta["object"]["radius"]`` [m] when given, else a box of
   ``meta["object"]["size"]`` [m], default 0.5 m).
+
+A robot whose mesh files are missing is drawn as its kinematic skeleton, with
+a warning (:mod:`gjmctl.viz.skeleton`). The page carries its own controls
+(:mod:`gjmctl.viz.page_controls`): its title (scenario and controller), the
+current time, play/pause, a time slider to scrub and a loop box.
 
 :func:`play` serves the scene (the page listens on 127.0.0.1 unless asked
 otherwise); :func:`export_html` writes meshcat's self-contained static page
@@ -26,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import html
+import math
 import os
 import subprocess
 import warnings
@@ -45,15 +52,27 @@ with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (dep
 
 from gjmctl.file_io import write_atomically
 from gjmctl.record import RunRecord, load_run
-from gjmctl.viz.recorded_models import check_model, per_robot, recorded_robots, require_channels
+from gjmctl.viz.page_controls import with_controls
+from gjmctl.viz.recorded_models import (
+    check_model,
+    figure_title,
+    per_robot,
+    recorded_robots,
+    require_channels,
+    run_label,
+)
+from gjmctl.viz.scene_marks import (
+    aim_camera,
+    draw_paths,
+    draw_target_marker,
+    hide_floor,
+    scene_view,
+)
 from gjmctl.viz.serving import check_address, start_viewer, stop_server
 
 #: Most animation frames put in a scene; longer runs are subsampled evenly.
 MAX_FRAMES = 300
-#: Path colours (RGB as 0xRRGGBB): desired trajectory, controlled point, base.
-TARGET_COLOR = 0x22AA22
-FRAME_COLOR = 0xDD2222
-BASE_COLOR = 0x777777
+#: Colour (RGB as 0xRRGGBB) of a cooperative run's object; paths: :mod:`gjmctl.viz.scene_marks`.
 OBJECT_COLOR = 0xCC8833
 #: Height [px] of a playback shown in a notebook cell.
 CELL_HEIGHT = 400
@@ -67,16 +86,21 @@ class Playback(str):
     Attributes:
         viewer: The ``meshcat.Visualizer`` connected to the server.
         process: The server process.
+        title: The page's title: the scenario and the controller.
     """
 
     viewer: meshcat.Visualizer
     process: subprocess.Popen
+    title: str
 
-    def __new__(cls, url: str, viewer: meshcat.Visualizer, process: subprocess.Popen) -> Playback:
-        """A playback of ``viewer`` served by ``process`` at ``url``."""
+    def __new__(
+        cls, url: str, viewer: meshcat.Visualizer, process: subprocess.Popen, title: str = ""
+    ) -> Playback:
+        """A playback of ``viewer`` served by ``process`` at ``url``, its page titled ``title``."""
         self = super().__new__(cls, url)
         self.viewer = viewer
         self.process = process
+        self.title = title
         return self
 
     @property
@@ -95,6 +119,10 @@ class Playback(str):
         """Stop the server."""
         stop_server(self.process)
 
+    def static_page(self) -> str:
+        """The scene now as one self-contained page, with the controls (:func:`static_page`)."""
+        return with_controls(self.viewer.static_html(), self.title)
+
     def _repr_html_(self) -> str | None:
         """In a notebook: the scene's static page inline, with a link to this live viewer.
 
@@ -104,7 +132,7 @@ class Playback(str):
         """
         if self.process.poll() is not None:
             return None
-        return inline_frame(self.viewer.static_html(), url=self.url)
+        return inline_frame(self.static_page(), url=self.url)
 
 
 def play(
@@ -135,17 +163,19 @@ def play(
 
     Warns:
         ModelChangedWarning: The URDF file changed since the run was recorded.
+        MissingMeshWarning: Mesh files of the model are not found (its skeleton is drawn).
     """
     check_address(host, port)
     run = _as_run(run)
     check_model(run)
-    viewer, process = start_viewer(host, port)
+    title = page_title(run)
+    viewer, process = start_viewer(host, port, title=title)
     try:
         build_scene(viewer, run, autoplay=autoplay)
     except BaseException:
         stop_server(process)
         raise
-    playback = Playback(viewer.url(), viewer, process)
+    playback = Playback(viewer.url(), viewer, process, title)
     if open_browser:
         webbrowser.open(playback, new=2)
     return playback
@@ -156,8 +186,9 @@ def export_html(
 ) -> Path:
     """Write the run's meshcat animation as one self-contained HTML page.
 
-    The page (meshcat's ``static_html()``) embeds the viewer, the geometry and
-    the animation, and opens with no server running. Written atomically.
+    The page (meshcat's ``static_html()`` with the controls of
+    :mod:`gjmctl.viz.page_controls`) embeds the viewer, the geometry and the
+    animation, and opens with no server running. Written atomically.
 
     Args:
         run: A run record or the path of one.
@@ -173,6 +204,7 @@ def export_html(
 
     Warns:
         ModelChangedWarning: The URDF file changed since the run was recorded.
+        MissingMeshWarning: Mesh files of the model are not found (its skeleton is drawn).
     """
     page = static_page(run, autoplay=autoplay)
     path = Path(path)
@@ -191,9 +223,14 @@ def static_page(run: RunRecord | str | os.PathLike, autoplay: bool = True) -> st
     viewer, process = start_viewer("127.0.0.1", None)
     try:
         build_scene(viewer, run, autoplay=autoplay)
-        return viewer.static_html()
+        return with_controls(viewer.static_html(), page_title(run))
     finally:
         stop_server(process)
+
+
+def page_title(run: RunRecord) -> str:
+    """The playback page's title: "sixdof_basic — transpose law (18)"."""
+    return figure_title([run], [run_label(run)])
 
 
 def inline_frame(
@@ -259,14 +296,16 @@ def build_scene(
     target_rotation = np.asarray(run["target_rotation"], dtype=float)
     if target_rotation.ndim == 3:
         target_rotation = target_rotation[:, None]
+    view = scene_view(run)
+    hide_floor(viewer)
     markers = viewer["markers"]
     for i in range(target_position.shape[1]):
-        _draw_target_marker(markers[f"target{i}"])
-    _draw_paths(viewer["paths"], run)
+        draw_target_marker(markers[f"target{i}"], view.path_radius)
+    draw_paths(viewer["paths"], run, view.path_radius)
     has_object = "object_position" in run.channels and "object_rotation" in run.channels
     if has_object:
         _draw_object(viewer["object"], run.meta.get("object", {}))
-    _aim_camera(viewer, run)
+    aim_camera(viewer, view)
 
     animation = Animation(default_framerate=1)
     for k in frame_indices(len(time), max_frames):
@@ -282,7 +321,7 @@ def build_scene(
                 frame["object"].set_transform(
                     _homogeneous(run["object_rotation"][k], run["object_position"][k])
                 )
-    viewer.set_animation(animation, play=autoplay, repetitions=1)
+    viewer.set_animation(animation, play=autoplay, repetitions=math.inf)  # it loops
     return animation
 
 
@@ -310,49 +349,6 @@ def _drawing_into(visualizer: MeshcatVisualizer, frame: object) -> Iterator[None
         yield
     finally:
         visualizer.viewer = viewer
-
-
-def _draw_target_marker(node: meshcat.Visualizer, size: float = 0.3) -> None:
-    node["sphere"].set_object(mg.Sphere(0.05 * size / 0.3), mg.MeshLambertMaterial(color=0x22AA22))
-    node["triad"].set_object(mg.triad(size))
-
-
-def _draw_paths(node: meshcat.Visualizer, run: RunRecord) -> None:
-    for name, color in (
-        ("target_position", TARGET_COLOR),
-        ("frame_position", FRAME_COLOR),
-        ("base_position", BASE_COLOR),
-    ):
-        points = per_robot(run[name])
-        for i in range(points.shape[1]):
-            finite = points[np.all(np.isfinite(points[:, i]), axis=1), i]
-            if len(finite) < 2:
-                continue
-            node[f"{name}{i}"].set_object(
-                mg.Line(
-                    mg.PointsGeometry(finite.T.astype(np.float32)),
-                    mg.LineBasicMaterial(color=color, linewidth=2),
-                )
-            )
-
-
-def _aim_camera(viewer: meshcat.Visualizer, run: RunRecord) -> None:
-    """Look at the middle of the motion from a distance that shows all of it."""
-    points = np.concatenate(
-        [per_robot(run[name]).reshape(-1, 3) for name in ("base_position", "frame_position")]
-    )
-    points = points[np.all(np.isfinite(points), axis=1)]
-    if len(points) == 0:
-        return
-    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    extent = max(float(np.ptp(points, axis=0).max()), 2.0)
-    distance = 1.5 * extent + 2.5
-    viewer["/Cameras/default"].set_transform(mtf.translation_matrix(centre))
-    # The camera node is y-up (three.js): world (x, y, z) is (x, z, −y) there.
-    offset = distance * np.array([0.8, -0.6, 0.6])
-    viewer["/Cameras/default/rotated/<object>"].set_property(
-        "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
-    )
 
 
 def _homogeneous(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:

@@ -34,7 +34,7 @@ from gjmctl.viz.motion3d import plot_motion_3d
 from gjmctl.viz.outline import draw_outline
 from gjmctl.viz.recorded_models import (
     check_model,
-    controller_label,
+    figure_title,
     per_robot,
     recorded_robots,
     require_channels,
@@ -248,22 +248,6 @@ def _legend_outside(axes: Axes) -> None:
         bbox_to_anchor=(1.01, 1.0),
         borderaxespad=0.0,
     )
-
-
-def figure_title(runs: Sequence[RunRecord], names: Sequence[str]) -> str:
-    """The runs and their controllers: "planar_case1 — transpose law (18)".
-
-    Runs whose label is not their scenario name show both; several runs
-    under one controller name it once.
-    """
-    shown = []
-    for run, name in zip(runs, names, strict=True):
-        scenario = run_label(run)
-        shown.append(name if name == scenario else f"{name} ({scenario})")
-    controllers = [controller_label(run) for run in runs]
-    if len(set(controllers)) == 1:
-        return f"{', '.join(shown)} — {controllers[0]}"
-    return "; ".join(f"{name}: {law}" for name, law in zip(shown, controllers, strict=True))
 
 
 def _incomplete_marks(runs: Sequence[RunRecord], names: Sequence[str]) -> list[str]:

@@ -18,7 +18,7 @@ import stat
 import tomllib
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -263,6 +263,22 @@ def controller_label(run: RunRecord) -> str:
     if isinstance(plant, str) and plant != "torque":
         words += ", " + PLANT_NAMES.get(plant, plant.replace("_", " "))
     return words
+
+
+def figure_title(runs: Sequence[RunRecord], names: Sequence[str]) -> str:
+    """The runs and their controllers: "planar_case1 — transpose law (18)".
+
+    Runs whose label is not their scenario name show both; several runs
+    under one controller name it once.
+    """
+    shown = []
+    for run, name in zip(runs, names, strict=True):
+        scenario = run_label(run)
+        shown.append(name if name == scenario else f"{name} ({scenario})")
+    controllers = [controller_label(run) for run in runs]
+    if len(set(controllers)) == 1:
+        return f"{', '.join(shown)} — {controllers[0]}"
+    return "; ".join(f"{name}: {law}" for name, law in zip(shown, controllers, strict=True))
 
 
 def per_robot(values: np.ndarray) -> np.ndarray:

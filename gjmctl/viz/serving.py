@@ -83,12 +83,20 @@ def check_address(host: str, port: int | None) -> None:
     raise PlaybackError(f"cannot listen on host {host!r}: {reason}; {_VALID_HOSTS}")
 
 
-def start_viewer(host: str, port: int | None) -> tuple[meshcat.Visualizer, subprocess.Popen]:
-    """Start :mod:`gjmctl.viz._server` and connect a meshcat visualizer to it."""
+def start_viewer(
+    host: str, port: int | None, title: str | None = None
+) -> tuple[meshcat.Visualizer, subprocess.Popen]:
+    """Start :mod:`gjmctl.viz._server` and connect a meshcat visualizer to it.
+
+    With ``title`` the server's page carries the playback controls
+    (:mod:`gjmctl.viz.page_controls`) under that title.
+    """
     command = [sys.executable, "-u", "-m", "gjmctl.viz._server", "--host", host]
     command += ["--parent", str(os.getpid())]  # the server ends when this process does
     if port is not None:
         command += ["--port", str(int(port))]
+    if title is not None:
+        command += ["--title", title]
     process = subprocess.Popen(
         command,
         stdout=subprocess.PIPE,

@@ -1,0 +1,158 @@
+"""What a playback scene shows besides the robots: paths, target marker, camera, no floor.
+
+WebGL draws lines one pixel wide whatever their ``linewidth``, so the paths
+are tubes (:func:`tube`) and the target's axes are rods, sized from the
+camera's distance (:func:`scene_view`) so that they are :data:`PATH_PIXELS`
+pixels wide or more in a 600-pixel-high view; every mark is opaque. A robot
+in space has no ground: meshcat's default grid and origin axes are hidden
+(:func:`hide_floor`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+
+with warnings.catch_warnings():  # meshcat 0.3 imports zmq.eventloop.ioloop (deprecated)
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.geometry as mg
+    import meshcat.transformations as mtf
+
+from gjmctl.record import RunRecord
+from gjmctl.viz.recorded_models import per_robot
+
+#: Path colours (RGB as 0xRRGGBB): desired trajectory, controlled point, base.
+TARGET_COLOR = 0x22AA22
+FRAME_COLOR = 0xDD2222
+BASE_COLOR = 0x777777
+#: Colours of the target's x, y and z axes.
+AXIS_COLORS = (0xE03030, 0x30B030, 0x3060E0)
+#: Least width [px] of a path at the camera's distance in a 600-pixel-high view.
+PATH_PIXELS = 4.0
+#: meshcat's camera: vertical field of view [deg].
+CAMERA_FOV = 75.0
+#: Most points a path's tube follows (longer paths are subsampled evenly).
+TUBE_POINTS = 600
+_VIEW_HEIGHT = 600.0
+
+
+class SceneView(NamedTuple):
+    """Where the camera looks from, and the size of the marks it shows."""
+
+    centre: np.ndarray
+    """The middle of the motion [m]."""
+    distance: float
+    """The camera's distance from it [m]."""
+
+    @property
+    def path_radius(self) -> float:
+        """Radius [m] of a path's tube: :data:`PATH_PIXELS` wide at :attr:`distance`."""
+        visible = 2.0 * self.distance * np.tan(np.radians(CAMERA_FOV) / 2.0)
+        return 0.5 * PATH_PIXELS * visible / _VIEW_HEIGHT
+
+
+def scene_view(run: RunRecord) -> SceneView:
+    """A view that shows all of the base's and the controlled point's motion."""
+    points = np.concatenate(
+        [per_robot(run[name]).reshape(-1, 3) for name in ("base_position", "frame_position")]
+    )
+    points = points[np.all(np.isfinite(points), axis=1)]
+    if len(points) == 0:
+        return SceneView(np.zeros(3), 5.5)
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    extent = max(float(np.ptp(points, axis=0).max()), 2.0)
+    return SceneView(centre, 1.5 * extent + 2.5)
+
+
+def aim_camera(viewer: meshcat.Visualizer, view: SceneView) -> None:
+    """Look at the view's centre from its distance, from above and aside."""
+    viewer["/Cameras/default"].set_transform(mtf.translation_matrix(view.centre))
+    # The camera node is y-up (three.js): world (x, y, z) is (x, z, −y) there.
+    offset = view.distance * np.array([0.8, -0.6, 0.6])
+    viewer["/Cameras/default/rotated/<object>"].set_property(
+        "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+    )
+
+
+def hide_floor(viewer: meshcat.Visualizer) -> None:
+    """Hide meshcat's ground grid and origin axes: there is no ground in space."""
+    for node in ("/Grid", "/Axes"):
+        viewer[node].set_property("visible", False)
+
+
+def draw_paths(node: meshcat.Visualizer, run: RunRecord, radius: float) -> None:
+    """The desired trajectory (green), the controlled point's (red) and the base's path (grey)."""
+    for name, color in (
+        ("target_position", TARGET_COLOR),
+        ("frame_position", FRAME_COLOR),
+        ("base_position", BASE_COLOR),
+    ):
+        points = per_robot(run[name])
+        for i in range(points.shape[1]):
+            finite = points[np.all(np.isfinite(points[:, i]), axis=1), i]
+            geometry = tube(finite, radius)
+            if geometry is not None:
+                node[f"{name}{i}"].set_object(geometry, mg.MeshLambertMaterial(color=color))
+
+
+def draw_target_marker(node: meshcat.Visualizer, radius: float) -> None:
+    """The target: an opaque sphere and its three axes as rods (x red, y green, z blue)."""
+    length = 16.0 * radius
+    node["sphere"].set_object(mg.Sphere(2.5 * radius), mg.MeshLambertMaterial(color=TARGET_COLOR))
+    # meshcat cylinders lie along y: turn each onto its axis, its base at the origin.
+    turns = (
+        mtf.rotation_matrix(-np.pi / 2, [0.0, 0.0, 1.0]),
+        np.eye(4),
+        mtf.rotation_matrix(np.pi / 2, [1.0, 0.0, 0.0]),
+    )
+    for axis, (name, turn, color) in enumerate(zip("xyz", turns, AXIS_COLORS, strict=True)):
+        rod = node[f"axis_{name}"]
+        rod.set_object(mg.Cylinder(length, 0.8 * radius), mg.MeshLambertMaterial(color=color))
+        shift = np.zeros(3)
+        shift[axis] = 0.5 * length
+        rod.set_transform(mtf.translation_matrix(shift) @ turn)
+
+
+def tube(points: np.ndarray, radius: float, sides: int = 8) -> mg.TriangularMeshGeometry | None:
+    """A tube of ``radius`` [m] along the polyline ``points`` (n, 3), or None for a point.
+
+    Points closer than a tenth of the radius to the previous one are dropped,
+    and at most :data:`TUBE_POINTS` are kept. The ring at each point is
+    carried along the path (parallel transport), so the tube does not twist.
+    """
+    points = np.asarray(points, dtype=float)
+    if len(points) > TUBE_POINTS:
+        points = points[np.unique(np.linspace(0, len(points) - 1, TUBE_POINTS).round().astype(int))]
+    kept = [points[0]] if len(points) else []
+    for point in points[1:]:
+        if np.linalg.norm(point - kept[-1]) > 0.1 * radius:
+            kept.append(point)
+    if len(kept) < 2:
+        return None
+    path = np.array(kept)
+    tangents = np.gradient(path, axis=0)
+    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
+    seed = np.eye(3)[int(np.argmin(np.abs(tangents[0])))]
+    normal = np.cross(tangents[0], seed)
+    normal /= np.linalg.norm(normal)
+    angles = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
+    rings = []
+    for k, tangent in enumerate(tangents):
+        if k:
+            carried = normal - tangent * float(normal @ tangent)
+            if np.linalg.norm(carried) < 1e-6:  # the path turned back along the old normal
+                carried = np.cross(tangent, np.eye(3)[int(np.argmin(np.abs(tangent)))])
+            normal = carried / np.linalg.norm(carried)
+        binormal = np.cross(tangent, normal)
+        ring = np.cos(angles)[:, None] * normal + np.sin(angles)[:, None] * binormal
+        rings.append(path[k] + radius * ring)
+    vertices = np.concatenate(rings)
+    faces = []
+    for k in range(len(path) - 1):
+        for j in range(sides):
+            a, b = k * sides + j, k * sides + (j + 1) % sides
+            faces += [[a, b, b + sides], [a, b + sides, a + sides]]
+    return mg.TriangularMeshGeometry(vertices.astype(np.float32), np.array(faces, dtype=np.uint32))
