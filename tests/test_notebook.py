@@ -25,6 +25,7 @@ from test_playback import (
     _changed,
     _control,
     _dilate,
+    _hide_page_controls,
     _hue_pixels,
     _screenshot,
     _scrub,
@@ -161,6 +162,7 @@ def test_chromium_plays_the_notebook_cell_and_the_robot_moves(browser, cell_page
         _control(browser, "pause").click()
         _toggle_controls(browser)
         _set_visible(browser, "markers", False)
+        _hide_page_controls(browser)  # the page's time display changes too
         shots, robot = {}, False
         for seconds in (0.0, DURATION):
             _scrub(browser, seconds)
@@ -187,7 +189,8 @@ def test_a_live_playback_shows_its_scene_inline_and_links_its_viewer():
     try:
         cell = playback._repr_html_()
         (frame,) = _frames(cell)
-        assert frame["srcdoc"] == playback.viewer.static_html()  # escaped and read back intact
+        assert frame["srcdoc"] == playback.static_page()  # escaped and read back intact
+        assert 'id="gjmctl-slider"' in frame["srcdoc"]
         assert f'href="{playback.url}"' in cell
         (frame,) = _frames(notebook_view(playback, live=True, height=300)._repr_html_())
         assert frame["src"] == playback.url and "srcdoc" not in frame

@@ -11,9 +11,11 @@ import colorsys
 import importlib.util
 import io
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 import urllib.request
 import warnings
 from pathlib import Path
@@ -22,9 +24,11 @@ import numpy as np
 import pytest
 from records import record_with_edited_model, synthetic_record
 
+import gjmctl
 from gjmctl.record import RunRecordError
 from gjmctl.viz import ModelChangedWarning, check_model, export_html, play
 from gjmctl.viz.playback import frame_indices
+from gjmctl.viz.recorded_models import MissingMeshWarning
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = "/usr/bin/chromedriver"
@@ -79,10 +83,50 @@ def browser():
     shutil.rmtree(profile, ignore_errors=True)
 
 
+#: The exported page's title: the scenario, and the law its scenario text names.
+TITLE = "synthetic_sixdof — transpose law (18)"
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+def _record(robot="sixdof", **options):
+    run = synthetic_record(robot, **options)
+    run.meta["scenario_text"] = '[controller]\nlaw = "transpose"\n'
+    return run
+
+
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("playback") / "sixdof.html"
-    return export_html(synthetic_record("sixdof", steps=60, period=0.05), path)
+    return export_html(_record("sixdof", steps=60, period=0.05), path)
+
+
+def _open(driver, url: str) -> None:
+    """Load a playback page and wait for its animation."""
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    driver.get(url)
+    WebDriverWait(driver, 30).until(
+        lambda d: d.execute_script(
+            "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"
+        )
+    )
+
+
+def _shown_time(driver) -> float:
+    """The time the page's display shows: "t = 1.25 s / 2.95 s" -> 1.25."""
+    from selenium.webdriver.common.by import By
+
+    text = driver.find_element(By.ID, "gjmctl-time").text
+    assert text.startswith("t = ") and text.endswith(" s"), text
+    return float(text.split()[2])
+
+
+def _hide_page_controls(driver) -> None:
+    """Hide the page's own title and bar, so that screenshots show the scene only."""
+    driver.execute_script(
+        "for (const id of ['gjmctl-title', 'gjmctl-bar'])"
+        " document.getElementById(id).style.display = 'none';"
+    )
 
 
 def _control(driver, name: str):
@@ -163,14 +207,8 @@ def _hue_pixels(image: np.ndarray, mask: np.ndarray, hue: float, tolerance: floa
 
 
 def test_browser_scrubs_the_animation_and_the_robot_moves_in_its_colours(browser, exported):
-    from selenium.webdriver.support.ui import WebDriverWait
-
-    browser.get(exported.as_uri())
-    WebDriverWait(browser, 20).until(
-        lambda d: d.execute_script(
-            "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"
-        )
-    )
+    _open(browser, exported.as_uri())
+    _hide_page_controls(browser)
     duration = browser.execute_script("return viewer.animator.duration")
     assert duration == pytest.approx(2.95, abs=1e-3)  # the record's last time [s]
     _toggle_controls(browser)
@@ -202,6 +240,88 @@ def test_browser_scrubs_the_animation_and_the_robot_moves_in_its_colours(browser
     assert inside > 0.95, f"only {inside:.0%} of the changed pixels are where the robot is"
 
 
+def test_the_page_shows_its_title_the_time_a_slider_and_loops(browser, exported):
+    """The newcomer's page: what plays, the time running, controls in sight, no ground grid."""
+    from selenium.webdriver.common.by import By
+
+    _open(browser, exported.as_uri())
+    assert browser.title == f"{TITLE} · gjmctl playback"
+    assert browser.find_element(By.ID, "gjmctl-title").text == TITLE
+    for control in ("gjmctl-play", "gjmctl-slider", "gjmctl-time", "gjmctl-loop"):
+        assert browser.find_element(By.ID, control).is_displayed(), control
+    slider = browser.find_element(By.ID, "gjmctl-slider")
+    assert float(slider.get_attribute("max")) == pytest.approx(2.95, abs=1e-3)
+    # Playing: the time display runs.
+    first = _shown_time(browser)
+    time.sleep(0.6)
+    assert _shown_time(browser) != first
+    assert browser.find_element(By.ID, "gjmctl-play").text == "pause"
+    # It loops: at 20x speed the 2.95 s run ends within 0.15 s, yet it still plays later.
+    browser.execute_script("viewer.animator.mixer.timeScale = 20;")
+    time.sleep(1.0)
+    assert browser.execute_script("return viewer.animator.playing") is True
+    browser.execute_script("viewer.animator.mixer.timeScale = 1;")
+    # No ground in space: meshcat's grid and origin axes are hidden.
+    hidden = browser.execute_script(
+        "return ['Grid', 'Axes'].map(n => viewer.scene_tree.find([n]).object.visible)"
+    )
+    assert hidden == [False, False]
+
+
+def test_the_slider_scrubs_the_paused_animation(browser, exported):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    _open(browser, exported.as_uri())
+    browser.find_element(By.ID, "gjmctl-play").click()  # pause
+    assert browser.execute_script("return viewer.animator.playing") is False
+    slider = browser.find_element(By.ID, "gjmctl-slider")
+    width = slider.size["width"]
+    shots, times = [], []
+    for fraction in (0.2, 0.8):
+        # Click the slider at this fraction of its length (Selenium offsets are from its centre).
+        ActionChains(browser).move_to_element_with_offset(
+            slider, int((fraction - 0.5) * width), 0
+        ).click().perform()
+        time.sleep(0.2)
+        shown = _shown_time(browser)
+        actions = browser.execute_script("return viewer.animator.actions.map(a => a.time)")
+        assert shown == pytest.approx(fraction * 2.95, abs=0.15)
+        assert np.allclose(actions, float(slider.get_attribute("value")), atol=1e-6)
+        assert browser.execute_script("return viewer.animator.playing") is False
+        times.append(shown)
+        _set_visible(browser, "markers", False)
+        _hide_page_controls(browser)
+        shots.append(_screenshot(browser))
+        browser.execute_script(
+            "for (const id of ['gjmctl-title', 'gjmctl-bar'])"
+            " document.getElementById(id).style.display = '';"
+        )
+    assert times[1] > times[0]
+    assert _changed(*shots).sum() > 500, "scrubbing did not move the robot"
+
+
+def test_a_model_with_missing_meshes_plays_as_its_skeleton(browser, tmp_path):
+    """package://nowhere/mesh.stl: a warning naming it, and the page shows the skeleton."""
+    robot = gjmctl.load_robot(FIXTURES / "missing_mesh.urdf", frame="tool")
+    with pytest.warns(MissingMeshWarning, match=r"package://nowhere/mesh\.stl") as caught:
+        page = export_html(_record(robot, steps=20), tmp_path / "skeleton.html")
+    assert len([w for w in caught if w.category is MissingMeshWarning]) == 1
+    _open(browser, page.as_uri())
+    _set_visible(browser, "markers", False)
+    _set_visible(browser, "paths", False)
+    _hide_page_controls(browser)
+    names = browser.execute_script(
+        "const found = [];"
+        " viewer.scene.traverse(o => { if (o.name.startsWith('skeleton_')) found.push(o.name); });"
+        " return found;"
+    )
+    assert {"skeleton_link_0", "skeleton_link_1", "skeleton_link_2"} <= set(names)
+    shot = _screenshot(browser)
+    _set_visible(browser, "robots", False)
+    assert _changed(shot, _screenshot(browser)).sum() > 1000  # the robot is drawn
+
+
 def test_exported_page_is_self_contained(exported):
     html = exported.read_text()
     assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
@@ -215,7 +335,12 @@ def test_play_serves_on_localhost_only():
     try:
         assert playback.url.startswith("http://127.0.0.1:")
         with urllib.request.urlopen(playback.url, timeout=10) as response:
-            assert b"meshcat" in response.read().lower()
+            page = response.read().decode()
+        assert "meshcat" in page.lower()
+        assert (
+            "<title>synthetic_planar3 — controller not recorded · gjmctl playback</title>" in page
+        )
+        assert 'id="gjmctl-slider"' in page
         port = int(playback.url.rsplit(":", 1)[1].split("/")[0])
         listening = {
             line.split()[1]
@@ -231,6 +356,18 @@ def test_play_serves_on_localhost_only():
     finally:
         playback.close()
     assert playback.process.poll() is not None
+
+
+def test_the_served_page_has_the_same_controls_and_its_time_runs(browser):
+    playback = play(_record("sixdof", steps=60, period=0.05))
+    try:
+        _open(browser, playback.url)
+        assert browser.title == f"{TITLE} · gjmctl playback"
+        first = _shown_time(browser)
+        time.sleep(0.6)
+        assert _shown_time(browser) != first
+    finally:
+        playback.close()
 
 
 def test_frames_are_subsampled_evenly_with_both_ends():
@@ -275,4 +412,30 @@ def test_cli_play_html_writes_the_page_and_exits(tmp_path):
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == str(tmp_path / "run.html")
     assert "INCOMPLETE run: stopped by user" in result.stderr
+    assert "gjmctl: open that file in a web browser (no server needed)" in result.stderr
     assert "MeshCat.Viewer" in (tmp_path / "run.html").read_text()
+
+
+def test_cli_play_says_what_to_open_and_that_ctrl_c_stops_it(tmp_path):
+    path = synthetic_record("planar3", steps=10).save(tmp_path / "run.npz")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "gjmctl", "play", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = process.stdout.readline().strip()
+        hint = process.stderr.readline().strip()
+        assert url.startswith("http://127.0.0.1:") and url.endswith("/static/"), url
+        assert hint == (
+            "gjmctl: open that address in a web browser; Ctrl-C stops the playback server"
+        )
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert b"gjmctl-slider" in response.read()
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == 0
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()

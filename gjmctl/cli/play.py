@@ -1,4 +1,8 @@
-"""``gjmctl play RUN``: a run record in meshcat (browser), or exported as HTML."""
+"""``gjmctl play RUN``: a run record in meshcat (browser), or exported as HTML.
+
+It prints the page's address (or the HTML file's path) on stdout, and on
+stderr what to do with it and, for the server, that Ctrl-C stops it.
+"""
 
 from __future__ import annotations
 
@@ -19,9 +23,15 @@ def _play(arguments: argparse.Namespace) -> int:
         print(f"gjmctl: note: INCOMPLETE run: {run.meta.get('status')}", file=sys.stderr)
     if arguments.html is not None:
         print(export_html(run, arguments.html))
+        print("gjmctl: open that file in a web browser (no server needed)", file=sys.stderr)
         return 0
     playback = play(run, host=arguments.host, port=arguments.port)
     print(playback.url, flush=True)
+    print(
+        "gjmctl: open that address in a web browser; Ctrl-C stops the playback server",
+        file=sys.stderr,
+        flush=True,
+    )
     try:
         playback.wait()
     except KeyboardInterrupt:

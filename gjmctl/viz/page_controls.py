@@ -8,8 +8,8 @@ playback server serves, :mod:`gjmctl.viz._server`):
 * the page title and a caption at the top left: the scenario and the controller;
 * a bar at the bottom: a play/pause button, a slider over the animation's time
   (dragging it scrubs), the current time "t = 1.25 s / 15.00 s" and a "loop"
-  box (ticked: the animation repeats; meshcat's own controls stay one click
-  away at the top right).
+  box (ticked: the animation repeats). meshcat's own controls stay one click
+  away at the top right; opened, the bar stops short of them.
 
 The script drives meshcat's ``viewer.animator`` (``seek``, ``play``,
 ``pause``, its actions' ``time``) and polls it once per frame, so it works the
@@ -58,6 +58,7 @@ _CONTROLS = """
   var clock = document.getElementById("gjmctl-time");
   var button = document.getElementById("gjmctl-play");
   var loop = document.getElementById("gjmctl-loop");
+  var bar = document.getElementById("gjmctl-bar");
   var dragging = false, looped = [];
   function animator() {
     return typeof viewer !== "undefined" && viewer.animator ? viewer.animator : null;
@@ -77,8 +78,15 @@ _CONTROLS = """
     a.seek(t);
     a.display_progress(t);
   }
+  function giveWay() {  // the bar stops short of meshcat's controls when they reach down to it
+    var gui = typeof viewer !== "undefined" && viewer.gui ? viewer.gui.domElement : null;
+    var box = gui ? gui.getBoundingClientRect() : null;
+    var under = box && box.width > 0 && box.bottom > window.innerHeight - bar.offsetHeight;
+    bar.style.right = under ? Math.max(0, window.innerWidth - box.left) + "px" : "0";
+  }
   function tick() {
     var a = animator();
+    giveWay();
     if (a && a.duration > 0) {
       if (looped.length !== a.actions.length || looped[0] !== a.actions[0]) { setLoop(a); }
       if (Number(slider.max) !== a.duration) { slider.max = String(a.duration); }

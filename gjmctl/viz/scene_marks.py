@@ -101,7 +101,7 @@ def draw_paths(node: meshcat.Visualizer, run: RunRecord, radius: float) -> None:
 def draw_target_marker(node: meshcat.Visualizer, radius: float) -> None:
     """The target: an opaque sphere and its three axes as rods (x red, y green, z blue)."""
     length = 16.0 * radius
-    node["sphere"].set_object(mg.Sphere(2.5 * radius), mg.MeshLambertMaterial(color=TARGET_COLOR))
+    node["sphere"].set_object(mg.Sphere(4.0 * radius), mg.MeshLambertMaterial(color=TARGET_COLOR))
     # meshcat cylinders lie along y: turn each onto its axis, its base at the origin.
     turns = (
         mtf.rotation_matrix(-np.pi / 2, [0.0, 0.0, 1.0]),
