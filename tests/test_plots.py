@@ -21,8 +21,6 @@ from gjmctl.viz.recorded_models import MissingMeshWarning
 
 FIXTURES = Path(__file__).parent / "fixtures"
 
-LABEL = "synthetic_sixdof"
-
 
 @pytest.fixture(scope="module")
 def run():
@@ -64,24 +62,21 @@ def test_every_panel_exists_with_units_on_both_axes(figure):
 
 
 def test_plotted_lines_are_the_recorded_data(run, figure):
+    """One run: each line is labelled with its component alone (the title names the run)."""
     panels = _panels(figure)
     t = run["time"]
     speed = np.linalg.norm(run["target_linear_velocity"], axis=1)
-    _assert_line(panels["desired speed"], f"{LABEL} |v_d|", t, speed)
+    _assert_line(panels["desired speed"], "|v_d|", t, speed)
     for i, axis in enumerate("xyz"):
-        _assert_line(panels["position error"], f"{LABEL} {axis}", t, run["position_error"][:, i])
-        _assert_line(
-            panels["orientation error"], f"{LABEL} {axis}", t, run["orientation_error"][:, i]
-        )
-        _assert_line(panels["linear momentum"], f"{LABEL} {axis}", t, run["momentum_linear"][:, i])
-        _assert_line(
-            panels["angular momentum"], f"{LABEL} {axis}", t, run["momentum_angular"][:, i]
-        )
+        _assert_line(panels["position error"], axis, t, run["position_error"][:, i])
+        _assert_line(panels["orientation error"], axis, t, run["orientation_error"][:, i])
+        _assert_line(panels["linear momentum"], axis, t, run["momentum_linear"][:, i])
+        _assert_line(panels["angular momentum"], axis, t, run["momentum_angular"][:, i])
     for j in range(6):
-        _assert_line(panels["joint torques"], f"{LABEL} θ{j + 1}", t, run["torque_command"][:, j])
-        _assert_line(panels["joint angles"], f"{LABEL} θ{j + 1}", t, run["q"][:, 7 + j])
-    _assert_line(panels["GJM determinant"], f"{LABEL} robot 0", t, run["gjm_determinant"][:, 0])
-    _assert_line(panels["Lyapunov W"], f"{LABEL} W", t, run["lyapunov"])
+        _assert_line(panels["joint torques"], f"θ{j + 1}", t, run["torque_command"][:, j])
+        _assert_line(panels["joint angles"], f"θ{j + 1}", t, run["q"][:, 7 + j])
+    _assert_line(panels["GJM determinant"], "robot 0", t, run["gjm_determinant"][:, 0])
+    _assert_line(panels["Lyapunov W"], "W", t, run["lyapunov"])
 
 
 def _legend(axes) -> list[str]:
@@ -93,7 +88,6 @@ def test_a_planar_run_plots_only_its_task_components():
     """Task rows v_x, v_y, ω_z: no z position error, no x, y orientation error or moments."""
     run = synthetic_record("planar3", steps=30)
     panels = _panels(plot_run(run))
-    name = "synthetic_planar3"
     expected = {
         "position error": ["x", "y"],
         "orientation error": ["z"],
@@ -103,11 +97,9 @@ def test_a_planar_run_plots_only_its_task_components():
         "joint torques": ["θ1", "θ2", "θ3"],
     }
     for title, parts in expected.items():
-        assert _legend(panels[title]) == [f"{name} {part}" for part in parts], title
-    _assert_line(
-        panels["orientation error"], f"{name} z", run["time"], run["orientation_error"][:, 2]
-    )
-    _assert_line(panels["joint angles"], f"{name} θ2", run["time"], run["theta"][:, 1])
+        assert _legend(panels[title]) == list(parts), title
+    _assert_line(panels["orientation error"], "z", run["time"], run["orientation_error"][:, 2])
+    _assert_line(panels["joint angles"], "θ2", run["time"], run["theta"][:, 1])
 
 
 def test_a_stationary_target_and_a_law_without_w_drop_their_panels():
@@ -162,7 +154,7 @@ def test_velocity_servo_runs_get_a_joint_rate_panel_with_commands():
     rates = panels["joint rates"]
     assert rates.get_ylabel() == "θ̇ [rad/s]"
     for j in range(3):
-        label = f"synthetic_planar3 θ{j + 1}"
+        label = f"θ{j + 1}"
         _assert_line(rates, f"{label} measured", run["time"], run["theta_dot"][:, j])
         _assert_line(rates, f"{label} command", run["time"], run["rate_command"][:, j])
 
@@ -240,7 +232,7 @@ def test_cooperative_observer_runs_get_force_and_moment_panels():
     labels = [
         line.get_label() for line in forces.get_lines() if not line.get_label().startswith("_")
     ]
-    assert labels == [f"coop_velocity robot {h} {part}" for h in range(3) for part in ("Fx", "Fy")]
+    assert labels == [f"robot {h} {part}" for h in range(3) for part in ("Fx", "Fy")]
     truth = first_order_filter(run["share_wrench"], 0.01, 1.0)
     drawn = moments.get_lines()  # per robot: the estimate, then the filtered truth
     np.testing.assert_array_equal(drawn[0].get_ydata(), run["estimated_wrench"][:, 0, 5])

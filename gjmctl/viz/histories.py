@@ -83,7 +83,7 @@ def has_values(run: RunRecord, channel: str) -> bool:
 def draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: str | None) -> None:
     """Draw one run into the panels it has; ``colour`` the run's (several runs), else per line.
 
-    Every line's label is ``"<name> <component>"``.
+    Every line's label is ``"<name> <component>"``, or the component alone for an empty name.
     """
     time = np.asarray(run["time"], dtype=float)
 
@@ -98,7 +98,7 @@ def draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: s
             else:
                 line.setdefault("color", colour)
                 line.setdefault("linestyle", AXIS_STYLES[j % len(AXIS_STYLES)])
-            panels[title].plot(time, values[:, j], label=f"{name} {part}", **line)
+            panels[title].plot(time, values[:, j], label=f"{name} {part}".strip(), **line)
 
     def axes_of(title: str, channel: str, picked: tuple[int, ...]) -> None:
         values = np.asarray(run[channel], dtype=float)[:, list(picked)]
@@ -154,7 +154,7 @@ def _draw_observers(panels: dict[str, Axes], run: RunRecord, name: str, colour: 
             style = {"color": f"C{(h * 3 + row % 3) % 10}", "linestyle": "-"}
             if colour is not None:
                 style = {"color": colour, "linestyle": AXIS_STYLES[h % len(AXIS_STYLES)]}
-            label = f"{name} robot {h} {part}"
+            label = f"{name} robot {h} {part}".strip()
             panels[title].plot(time, estimates[:, h, row], linewidth=2.0, label=label, **style)
             if truth is not None:
                 panels[title].plot(time, truth[:, h, row], linewidth=0.8, alpha=0.8, **style)

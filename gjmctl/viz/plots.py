@@ -80,9 +80,10 @@ def plot_run(
     solid) beside the true fʰ it estimates seen through the observer's filter
     (dotted; docs/theory.md#observed-wrench). With one run, colours tell the
     components apart; with several, colours tell the runs apart and line
-    styles the components. Every line's label is ``"<run label> <component>"``;
-    each panel's legend sits to its right, clear of the curves. The title
-    names the scenario and the controller (:func:`controller_label`).
+    styles the components. Every line's label is ``"<run label> <component>"``
+    (the component alone for one run, which the title names); each panel's
+    legend sits to its right, clear of the curves. The title names the
+    scenarios and the controllers (:func:`figure_title`).
 
     Args:
         runs: A run record, a path, or a sequence of them.
@@ -118,7 +119,7 @@ def plot_run(
     several = len(records) > 1
     for index, (run, name) in enumerate(zip(records, names, strict=True)):
         colour = f"C{index}" if several else None
-        draw_histories(panels, run, name, colour)
+        draw_histories(panels, run, name if several else "", colour)
     for title, axes in panels.items():
         axes.set_title(title)
         axes.xaxis.set_tick_params(labelbottom=True)
