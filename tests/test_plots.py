@@ -140,7 +140,7 @@ def test_legends_sit_outside_the_data_and_the_title_names_the_controller(tmp_pat
         assert legend.x0 >= frame.x1, axes.get_title()  # to the right of the data
         assert legend.y1 <= figure.bbox.y1 and legend.x1 <= figure.bbox.x1  # and in the figure
     assert figure._suptitle.get_text() == (
-        "A (synthetic_planar3): tracking law (38); "
+        "A (synthetic_planar3): tracking law (38)\n"
         "B (synthetic_planar3): tracking law (38), velocity servos"
     )
     one = plot_run(first)
@@ -169,6 +169,9 @@ def test_several_runs_overlay_with_a_legend(run):
     assert legend == ["Case 1 W", "Case 2 W"]
     colours = {_line(panels["Lyapunov W"], f"Case {i} W").get_color() for i in (1, 2)}
     assert len(colours) == 2
+    # Twelve joint lines fold into an entry per run (colour) and per line style.
+    assert len(panels["joint angles"].get_lines()) == 12
+    assert _legend(panels["joint angles"]) == ["Case 1", "Case 2", "θ1, θ5", "θ2, θ6", "θ3", "θ4"]
 
 
 def test_motion_figure_draws_paths_and_outlines_from_the_record():

@@ -115,9 +115,9 @@ def draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: s
     components("joint torques", run["torque_command"], joints)
     if has_values(run, "rate_command"):
         components("joint rates", run["theta_dot"], [f"{j} measured" for j in joints])
-        components(
-            "joint rates", run["rate_command"], [f"{j} command" for j in joints], linestyle="--"
-        )
+        # The command dashed; with several runs (styles tell joints apart) thin instead.
+        command = {"linewidth": 0.8} if colour is not None else {"linestyle": "--"}
+        components("joint rates", run["rate_command"], [f"{j} command" for j in joints], **command)
     determinant = np.asarray(run["gjm_determinant"], dtype=float).reshape(len(time), -1)
     robots = [f"robot {i}" for i in range(determinant.shape[1])]
     if np.all(np.isnan(determinant)) and "gjm_min_singular" in run.channels:

@@ -23,13 +23,13 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure, SubFigure
 
 from gjmctl.exceptions import GjmctlError, UnknownNameError
 from gjmctl.file_io import write_atomically
 from gjmctl.record import RunRecord, load_run
 from gjmctl.viz.histories import PANELS, draw_histories, panel_titles
+from gjmctl.viz.legends import legend_outside
 from gjmctl.viz.motion3d import plot_motion_3d
 from gjmctl.viz.outline import draw_outline
 from gjmctl.viz.recorded_models import (
@@ -43,8 +43,6 @@ from gjmctl.viz.recorded_models import (
 
 #: Time axis label of every panel.
 TIME_LABEL = "time t [s]"
-#: Most legend rows beside a panel; longer legends take more columns.
-LEGEND_ROWS = 9
 #: File formats :func:`save_figure` writes, by extension.
 FIGURE_FORMATS = (".pdf", ".png", ".svg")
 _CHANNELS = (
@@ -127,7 +125,7 @@ def plot_run(
         if not axes.get_ylabel():
             axes.set_ylabel(PANELS[title])
         axes.grid(True, alpha=0.3)
-        _legend_outside(axes)
+        legend_outside(axes, names if several else ())
     area.suptitle(figure_title(records, names))
     if path is not None:
         save_figure(figure, path)
@@ -233,22 +231,6 @@ def save_figure(figure: Figure, path: str | os.PathLike) -> Path:
     path = Path(path)
     fmt = _figure_format(path)
     return write_atomically(path, lambda stream: figure.savefig(stream, format=fmt, dpi=150))
-
-
-def _legend_outside(axes: Axes) -> None:
-    """The panel's legend to the right of its axes, in columns of at most :data:`LEGEND_ROWS`."""
-    handles, labels = axes.get_legend_handles_labels()
-    if not handles:
-        return
-    axes.legend(
-        handles,
-        labels,
-        fontsize="x-small",
-        ncols=-(-len(handles) // LEGEND_ROWS),
-        loc="upper left",
-        bbox_to_anchor=(1.01, 1.0),
-        borderaxespad=0.0,
-    )
 
 
 def _incomplete_marks(runs: Sequence[RunRecord], names: Sequence[str]) -> list[str]:

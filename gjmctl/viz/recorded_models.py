@@ -246,19 +246,22 @@ def controller_label(run: RunRecord) -> str:
     ``meta["controller"]`` names a controller of your own (its class); a bundled
     law is read from the scenario text the record keeps (``[controller] law``),
     with the plant when it is not the held torque ("tracking law (38), velocity
-    servos"). ``"controller not recorded"`` when neither says.
+    servos") and "α = 0 (constant gains)" for law (38) without its gain
+    schedule. ``"controller not recorded"`` when neither says.
     """
     named = run.meta.get("controller")
     if isinstance(named, str) and named:
         return named
     try:
-        law = tomllib.loads(str(run.meta.get("scenario_text") or "")).get("controller", {})
-        law = law.get("law") if isinstance(law, dict) else None
+        section = tomllib.loads(str(run.meta.get("scenario_text") or "")).get("controller")
     except tomllib.TOMLDecodeError:
-        law = None
+        section = None
+    law = section.get("law") if isinstance(section, dict) else None
     if not isinstance(law, str):
         return "controller not recorded"
     words = LAW_NAMES.get(law, f"{law} law")
+    if law == "tracking" and all(section.get(k, 1.0) == 0.0 for k in ("alphaL", "alphaA")):
+        words += ", α = 0 (constant gains)"
     plant = run.meta.get("plant")
     if isinstance(plant, str) and plant != "torque":
         words += ", " + PLANT_NAMES.get(plant, plant.replace("_", " "))
@@ -269,7 +272,7 @@ def figure_title(runs: Sequence[RunRecord], names: Sequence[str]) -> str:
     """The runs and their controllers: "planar_case1 — transpose law (18)".
 
     Runs whose label is not their scenario name show both; several runs
-    under one controller name it once.
+    under one controller name it once, under several a line each.
     """
     shown = []
     for run, name in zip(runs, names, strict=True):
@@ -278,7 +281,7 @@ def figure_title(runs: Sequence[RunRecord], names: Sequence[str]) -> str:
     controllers = [controller_label(run) for run in runs]
     if len(set(controllers)) == 1:
         return f"{', '.join(shown)} — {controllers[0]}"
-    return "; ".join(f"{name}: {law}" for name, law in zip(shown, controllers, strict=True))
+    return "\n".join(f"{name}: {law}" for name, law in zip(shown, controllers, strict=True))
 
 
 def per_robot(values: np.ndarray) -> np.ndarray:
