@@ -326,8 +326,11 @@ def build_scene(
 
 
 def _draw_object(node: object, description: dict) -> None:
-    """The held object: a disc when the record gives its radius, else a box of ``size``."""
-    material = mg.MeshPhongMaterial(color=OBJECT_COLOR)
+    """The held object: a disc when the record gives its radius, else a box of ``size``.
+
+    It is see-through, so the paths of its centre and of the target show inside it.
+    """
+    material = mg.MeshPhongMaterial(color=OBJECT_COLOR, transparent=True, opacity=0.6)
     if "radius" in description:
         thickness = description.get("size", [0.0, 0.0, 0.1])[2]
         node["disc"].set_object(mg.Cylinder(thickness, description["radius"]), material)

@@ -34,6 +34,8 @@ AXIS_COLORS = (0xE03030, 0x30B030, 0x3060E0)
 PATH_PIXELS = 4.0
 #: meshcat's camera: vertical field of view [deg].
 CAMERA_FOV = 75.0
+#: From the view's centre toward the camera (a unit vector: aside and above).
+CAMERA_DIRECTION = np.array([0.8, -0.6, 0.6]) / np.linalg.norm([0.8, -0.6, 0.6])
 #: Most points a path's tube follows (longer paths are subsampled evenly).
 TUBE_POINTS = 600
 _VIEW_HEIGHT = 600.0
@@ -64,14 +66,14 @@ def scene_view(run: RunRecord) -> SceneView:
         return SceneView(np.zeros(3), 5.5)
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
     extent = max(float(np.ptp(points, axis=0).max()), 2.0)
-    return SceneView(centre, 1.5 * extent + 2.5)
+    return SceneView(centre, 1.3 * extent + 2.5)
 
 
 def aim_camera(viewer: meshcat.Visualizer, view: SceneView) -> None:
     """Look at the view's centre from its distance, from above and aside."""
     viewer["/Cameras/default"].set_transform(mtf.translation_matrix(view.centre))
     # The camera node is y-up (three.js): world (x, y, z) is (x, z, −y) there.
-    offset = view.distance * np.array([0.8, -0.6, 0.6])
+    offset = view.distance * CAMERA_DIRECTION
     viewer["/Cameras/default/rotated/<object>"].set_property(
         "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
     )
