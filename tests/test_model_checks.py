@@ -230,7 +230,10 @@ def test_a_broken_urdf_stored_in_a_record_blames_the_record_not_the_file(tmp_pat
     assert f"{path} meta['model_urdf'] (recorded from" in message and "zero axis" in message
 
 
-def test_a_record_whose_mesh_is_missing_is_refused_naming_the_mesh(tmp_path):
+def test_a_record_whose_mesh_is_missing_draws_its_skeleton_naming_the_mesh(tmp_path):
+    """Not refused: the other bodies and the kinematic skeleton, with one warning."""
+    from gjmctl.viz.recorded_models import MissingMeshWarning
+
     run = synthetic_record("planar3_arm", steps=3)
     run.meta["model_urdf"] = re.sub(
         r"<geometry>\s*<(box|cylinder|sphere)[^>]*/>",
@@ -238,5 +241,8 @@ def test_a_record_whose_mesh_is_missing_is_refused_naming_the_mesh(tmp_path):
         run.meta["model_urdf"],
         count=1,
     )
-    with pytest.raises(RunRecordError, match=re.escape("package://gone/part.stl")):
-        recorded_robots(run)
+    with pytest.warns(MissingMeshWarning, match=re.escape("'package://gone/part.stl' not found")):
+        (robot,) = recorded_robots(run)
+    names = [body.name for body in robot.visual_model.geometryObjects]
+    assert any(name.startswith("skeleton_link_") for name in names)
+    assert len([name for name in names if not name.startswith("skeleton_")]) >= 1

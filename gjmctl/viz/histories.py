@@ -6,7 +6,8 @@ Lyapunov function W when the controller states one, the observer estimates
 for cooperative runs with observers. A planar run (``meta["task"] ==
 "planar"``: task rows v_x, v_y, ω_z) draws only the components of its task
 (x, y of the position error and the linear momentum; z of the orientation
-error and the angular momentum), a spatial one all three. Everything is read
+error and the angular momentum), a spatial one all three; the joint angles
+come from the configuration ``q`` (:func:`joint_angles`). Everything is read
 from the record; nothing is recomputed but norms and the observer's filter.
 """
 
@@ -49,6 +50,7 @@ def panel_titles(runs: Sequence[RunRecord]) -> list[str]:
         "desired speed": any(target_moves(run) for run in runs),
         "joint rates": any(has_values(run, "rate_command") for run in runs),
         "Lyapunov W": any(has_values(run, "lyapunov") for run in runs),
+        "joint angles": any("q" in run.channels for run in runs),
         "observer forces": any(has_values(run, "estimated_wrench") for run in runs),
     }
     wanted["observer moments"] = wanted["observer forces"]
@@ -111,7 +113,9 @@ def draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: s
     axes_of("position error", "position_error", linear)
     axes_of("orientation error", "orientation_error", angular)
     joints = [f"θ{j + 1}" for j in range(np.asarray(run["torque_command"]).shape[1])]
-    components("joint angles", joint_angles(run), joints)
+    if "q" in run.channels:
+        theta = joint_angles(run)
+        components("joint angles", theta, [f"θ{j + 1}" for j in range(theta.shape[1])])
     components("joint torques", run["torque_command"], joints)
     if has_values(run, "rate_command"):
         components("joint rates", run["theta_dot"], [f"{j} measured" for j in joints])
