@@ -413,7 +413,9 @@ def test_cli_play_html_writes_the_page_and_exits(tmp_path):
     assert result.stdout.strip() == str(tmp_path / "run.html")
     assert "INCOMPLETE run: stopped by user" in result.stderr
     assert "gjmctl: open that file in a web browser (no server needed)" in result.stderr
-    assert "MeshCat.Viewer" in (tmp_path / "run.html").read_text()
+    page = (tmp_path / "run.html").read_text()
+    assert "MeshCat.Viewer" in page
+    assert "synthetic_planar3 — controller not recorded (INCOMPLETE: stopped by user)" in page
 
 
 def test_cli_play_says_what_to_open_and_that_ctrl_c_stops_it(tmp_path):

@@ -229,8 +229,11 @@ def static_page(run: RunRecord | str | os.PathLike, autoplay: bool = True) -> st
 
 
 def page_title(run: RunRecord) -> str:
-    """The playback page's title: "sixdof_basic — transpose law (18)"."""
-    return figure_title([run], [run_label(run)])
+    """The playback page's title: "sixdof_basic — transpose law (18)" (and INCOMPLETE: why)."""
+    title = figure_title([run], [run_label(run)])
+    if not run.complete:
+        title += f" (INCOMPLETE: {run.meta.get('status', 'no status')})"
+    return title
 
 
 def inline_frame(
