@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import os
 import stat
+import tomllib
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,13 +33,26 @@ from gjmctl.record import RunRecord, RunRecordError
 from gjmctl.record import require_channels as _require_channels
 from gjmctl.robot import Robot
 from gjmctl.urdf_structure import quiet_stderr
+from gjmctl.viz.skeleton import visual_geometry
 
+#: The bundled laws (``[controller] law``) in words, for figure and page titles.
+LAW_NAMES = {
+    "transpose": "transpose law (18)",
+    "tracking": "tracking law (38)",
+    "inverse": "inverse law",
+}
+#: The plants other than the held torque (``[simulation] plant``) in words.
+PLANT_NAMES = {"velocity_servo": "velocity servos", "discrete_model": "discrete-time model"}
 #: Model keys every robot description in a record must have.
 MODEL_KEYS = ("model_urdf", "model_source", "model_sha256", "frame", "task")
 
 
 class ModelChangedWarning(UserWarning):
     """The URDF file a run was recorded with has changed since (the recorded model is drawn)."""
+
+
+class MissingMeshWarning(UserWarning):
+    """Mesh files of a recorded model are not found: its kinematic skeleton is drawn instead."""
 
 
 @dataclass(frozen=True)
@@ -122,13 +137,20 @@ def check_model(run: RunRecord) -> None:
 def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
     """Every robot of a record, rebuilt from its stored URDF, with its slice of ``q``.
 
+    A robot whose mesh files are not found is drawn as its kinematic skeleton
+    (:mod:`gjmctl.viz.skeleton`) besides its other bodies.
+
     Raises:
-        RunRecordError: A model description is missing, or the ``q`` channel
-            does not fit the models.
+        RunRecordError: A model description is missing, a mesh file cannot be
+            read, or the ``q`` channel does not fit the models.
+
+    Warns:
+        MissingMeshWarning: Once, naming every mesh file that was not found.
     """
     _require_channels(run, ("q",), _where(run))
     robots = []
     start = 0
+    missing: list[str] = []
     for index, meta in enumerate(robot_metas(run)):
         package_dirs = tuple(str(d) for d in meta.get("package_dirs", ()))
         stored = f"{_where(run)} meta['model_urdf'] (recorded from {meta['model_source']})"
@@ -144,9 +166,10 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
             )
             _check_meshes(robot, stored)
             with quiet_stderr() as printed:
-                visual = pin.buildGeomFromUrdfString(
-                    robot.model, meta["model_urdf"], pin.VISUAL, package_dirs=list(package_dirs)
+                visual, lost = visual_geometry(
+                    robot, meta["model_urdf"], _geometry_builder(robot, package_dirs)
                 )
+            missing += [name for name in lost if name not in missing]
         except GjmctlError as exc:
             raise RunRecordError(
                 f"the robot model stored in a record is not usable: {exc}"
@@ -159,6 +182,16 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
         bounds = meta.get("q_slice", (start, start + robot.model.nq))
         robots.append(RecordedRobot(robot.name, robot, visual, slice(*bounds)))
         start = bounds[1]
+    if missing:
+        folders = sorted({str(d) for m in robot_metas(run) for d in m.get("package_dirs", ())})
+        warnings.warn(
+            f"{_where(run)}: mesh file{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(map(repr, missing))} not found (package folders: "
+            f"{', '.join(folders) or 'none'}); drawing the kinematic skeleton instead "
+            "(links as lines between joint origins)",
+            MissingMeshWarning,
+            stacklevel=3,
+        )
     width = np.asarray(run["q"]).shape[1]
     if max(r.q_slice.stop for r in robots) > width:
         raise RunRecordError(
@@ -166,6 +199,19 @@ def recorded_robots(run: RunRecord) -> list[RecordedRobot]:
             f"{max(r.q_slice.stop for r in robots)}"
         )
     return robots
+
+
+def _geometry_builder(
+    robot: Robot, package_dirs: tuple[str, ...]
+) -> Callable[[str], pin.GeometryModel]:
+    """A builder of the visual geometry of ``robot`` from URDF text (meshes in ``package_dirs``)."""
+
+    def build(text: str) -> pin.GeometryModel:
+        return pin.buildGeomFromUrdfString(
+            robot.model, text, pin.VISUAL, package_dirs=list(package_dirs)
+        )
+
+    return build
 
 
 def _check_meshes(robot: Robot, where: str) -> None:
@@ -192,6 +238,50 @@ def _check_meshes(robot: Robot, where: str) -> None:
 def run_label(run: RunRecord) -> str:
     """A short name for a run: its scenario name, else its file name."""
     return str(run.meta.get("scenario_name") or (run.path.stem if run.path else "run"))
+
+
+def controller_label(run: RunRecord) -> str:
+    """The run's controller in words: ``meta["controller"]``, else the scenario's law.
+
+    ``meta["controller"]`` names a controller of your own (its class); a bundled
+    law is read from the scenario text the record keeps (``[controller] law``),
+    with the plant when it is not the held torque ("tracking law (38), velocity
+    servos") and "α = 0 (constant gains)" for law (38) without its gain
+    schedule. ``"controller not recorded"`` when neither says.
+    """
+    named = run.meta.get("controller")
+    if isinstance(named, str) and named:
+        return named
+    try:
+        section = tomllib.loads(str(run.meta.get("scenario_text") or "")).get("controller")
+    except tomllib.TOMLDecodeError:
+        section = None
+    law = section.get("law") if isinstance(section, dict) else None
+    if not isinstance(law, str):
+        return "controller not recorded"
+    words = LAW_NAMES.get(law, f"{law} law")
+    if law == "tracking" and all(section.get(k, 1.0) == 0.0 for k in ("alphaL", "alphaA")):
+        words += ", α = 0 (constant gains)"
+    plant = run.meta.get("plant")
+    if isinstance(plant, str) and plant != "torque":
+        words += ", " + PLANT_NAMES.get(plant, plant.replace("_", " "))
+    return words
+
+
+def figure_title(runs: Sequence[RunRecord], names: Sequence[str]) -> str:
+    """The runs and their controllers: "planar_case1 — transpose law (18)".
+
+    Runs whose label is not their scenario name show both; several runs
+    under one controller name it once, under several a line each.
+    """
+    shown = []
+    for run, name in zip(runs, names, strict=True):
+        scenario = run_label(run)
+        shown.append(name if name == scenario else f"{name} ({scenario})")
+    controllers = [controller_label(run) for run in runs]
+    if len(set(controllers)) == 1:
+        return f"{', '.join(shown)} — {controllers[0]}"
+    return "\n".join(f"{name}: {law}" for name, law in zip(shown, controllers, strict=True))
 
 
 def per_robot(values: np.ndarray) -> np.ndarray:
