@@ -184,7 +184,9 @@ def test_play_writes_html_with_o_or_html_and_notes_the_replace(tmp_path, monkeyp
     assert "replaced" not in capsys.readouterr().err
     assert "MeshCat.Viewer" in (tmp_path / "page.html").read_text()
     assert main(["play", "run.npz", "--html", "page.html"]) == 0
-    assert capsys.readouterr().err == "gjmctl: note: replaced page.html\n"
+    said = capsys.readouterr().err.splitlines()
+    assert said[-1] == "gjmctl: note: replaced page.html"  # after play's own "open that file"
+    assert said.count("gjmctl: note: replaced page.html") == 1
 
 
 def test_did_you_mean_for_scenarios_models_and_sweep_columns(tmp_path, capsys):
