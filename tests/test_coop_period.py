@@ -43,7 +43,7 @@ def test_whole_bundled_runs_agree(name: str) -> None:
     assert_records_agree(run(setup), python_run(setup))
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12, deadline=None, derandomize=True, database=None)
 @given(
     shares=st.lists(st.floats(0.2, 0.5), min_size=2, max_size=2),
     theta=st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
