@@ -18,7 +18,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from gjmctl.record import RunRecord, RunRecordError, load_run
-from gjmctl.viz.recorded_models import ModelChangedWarning, check_model
+from gjmctl.viz.recorded_models import MissingMeshWarning, ModelChangedWarning, check_model
 
 if TYPE_CHECKING:
     from gjmctl.viz.notebook import notebook_view
@@ -39,6 +39,7 @@ _LAZY = {
 }
 
 __all__ = [
+    "MissingMeshWarning",
     "ModelChangedWarning",
     "Playback",
     "PlaybackError",

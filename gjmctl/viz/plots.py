@@ -69,9 +69,10 @@ def plot_run(
 
     Panels (titles of :data:`PANELS`; :mod:`gjmctl.viz.histories` says when
     each is drawn): desired speed |v_d| (a moving target only), position
-    error e_L and orientation error e_A (the task's components: x, y and z
-    for a planar run), joint angles θ, joint torques, joint rates (measured
-    θ̇ solid, command dashed; velocity servos only), the GJM determinant per
+    error e_L and orientation error e_A (the task's components: for a planar
+    run e_L in x, y and e_A about z), joint angles θ, joint torques, joint
+    rates (measured θ̇, command dashed, or thin with several runs; velocity
+    servos only), the GJM determinant per
     robot, the Lyapunov function W (when the controller states it), the total
     linear and angular momentum and, for cooperative runs with disturbance
     observers, each robot's estimate f̂ʰ (forces and moments on the task rows;
@@ -160,6 +161,7 @@ def plot_motion(
 
     Warns:
         ModelChangedWarning: The URDF file changed since the run was recorded.
+        MissingMeshWarning: Mesh files of the model are not found (its skeleton is drawn).
     """
     if path is not None:
         _figure_format(path)
