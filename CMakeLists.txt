@@ -22,17 +22,25 @@ execute_process(
   OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(pybind11 REQUIRED CONFIG)
 
-# Small translation units, compiled in parallel: five on Pinocchio (the model,
-# the RK4 loops, the per-period dynamics, the servo period, the cooperative
-# pieces), two on Eigen alone (the law, the control period) and three of pybind11
-# bindings, which see no Pinocchio header (see native/model_arrays.hpp). No link-time
-# optimization and -O2: the arithmetic that matters is in libpinocchio, and
-# both would only lengthen the build (measured: same RK4 step time).
+# Two translation units, one a core (CMake's unity build merges the files of
+# each group into one): every file that includes Pinocchio's headers in one,
+# and the rest (Eigen only: the bindings, which see no Pinocchio header, see
+# native/model_arrays.hpp, the laws and periods, the decompositions) in the
+# other. Most of a unit's compile is Pinocchio's and Eigen's templates, which a
+# unit instantiates once for all its files; native/decompositions.cpp moves the
+# SVD and eigen solver to the second unit so that the two take about as long.
+# No link-time optimization and -O2: the arithmetic that matters is in
+# libpinocchio, and both would only lengthen the build.
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
-pybind11_add_module(_native native/module.cpp native/model.cpp native/plant_rk4.cpp
-                    native/period_dynamics.cpp native/servo_period.cpp
-                    native/servo_period_bindings.cpp native/task_law.cpp native/control_period.cpp
-                    native/coop.cpp native/coop_bindings.cpp native/coop_period.cpp)
+set(PINOCCHIO_SOURCES native/model.cpp native/plant_rk4.cpp native/period_dynamics.cpp
+                      native/servo_period.cpp native/coop.cpp)
+set(EIGEN_SOURCES native/decompositions.cpp native/task_law.cpp native/control_period.cpp
+                  native/coop_period.cpp native/module.cpp native/servo_period_bindings.cpp
+                  native/coop_bindings.cpp)
+pybind11_add_module(_native ${PINOCCHIO_SOURCES} ${EIGEN_SOURCES})
+set_target_properties(_native PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(${PINOCCHIO_SOURCES} PROPERTIES UNITY_GROUP pinocchio)
+set_source_files_properties(${EIGEN_SOURCES} PROPERTIES UNITY_GROUP eigen)
 target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
 # (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the

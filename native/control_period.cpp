@@ -2,7 +2,7 @@
 
 #include "control_period.hpp"
 
-#include "model.hpp"
+#include "model_arrays.hpp"
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>

@@ -7,6 +7,7 @@
 
 #include "coop.hpp"
 
+#include "decompositions.hpp"
 #include "model.hpp"
 
 #include <pinocchio/algorithm/crba.hpp>
@@ -18,7 +19,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include <limits>
 #include <stdexcept>
@@ -126,7 +126,7 @@ DistributedQuantities ShareModel::distributed(const Matrix3Ref& rotation_in,
   for (std::size_t i = 0; i < b.rows.size(); ++i) out.gjm.row(i) = out.full.row(b.rows[i]);
   out.determinant = out.gjm.rows() == out.gjm.cols() ? out.gjm.determinant()
                                                      : std::numeric_limits<double>::quiet_NaN();
-  out.smallest_singular = Eigen::JacobiSVD<MatrixXd>(out.gjm).singularValues().minCoeff();
+  out.smallest_singular = singular_values(out.gjm).minCoeff();
   // H*ʰ = M_jj − M_jr (M_rr + T⁻¹ A_h H_0s B⁻¹)⁻¹ M_rj, B⁻¹ = diag(R, R), in θʰ order.
   const Matrix6d base_inverse = blocks(rotation, zero, zero, rotation);
   const Matrix6d root =

@@ -3,7 +3,7 @@
 
 #include "coop_period.hpp"
 
-#include "model.hpp"
+#include "model_arrays.hpp"
 
 #include <Eigen/Geometry>
 

@@ -17,9 +17,6 @@ namespace gjmctl {
 /// other than these.
 const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays);
 
-/// Throws std::invalid_argument unless ``size == expected``.
-void check_size(const char* name, Eigen::Index size, Eigen::Index expected);
-
 /// Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on the root free flyer (the first six
 /// entries, se(3), bracket = Motion::cross), ξ on the joints: the rate of the
 /// Lie-algebra coordinates that RKMK4 integrates (gjmctl.integrator.algebra_rate).

@@ -36,4 +36,7 @@ struct ModelArrays {
 /// The Pinocchio version the module was compiled against.
 std::string pinocchio_version();
 
+/// Throws std::invalid_argument unless ``size == expected``.
+void check_size(const char* name, Eigen::Index size, Eigen::Index expected);
+
 }  // namespace gjmctl

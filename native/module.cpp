@@ -6,9 +6,10 @@
 
 #include "column_list.hpp"
 #include "control_period.hpp"
-#include "period_dynamics.hpp"
 #include "coop.hpp"
 #include "coop_period.hpp"
+#include "decompositions.hpp"
+#include "period_dynamics.hpp"
 #include "plant_rk4.hpp"
 #include "servo_period.hpp"
 #include "task_law.hpp"

@@ -7,6 +7,7 @@
 
 #include "period_dynamics.hpp"
 
+#include "decompositions.hpp"
 #include "model.hpp"
 
 #include <pinocchio/algorithm/crba.hpp>
@@ -15,9 +16,7 @@
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include <limits>
 #include <stdexcept>
@@ -105,7 +104,7 @@ struct PeriodDynamics::Pass {
     out.momentum_angular = about_origin.angular();
     out.kinetic_energy = 0.5 * velocity.dot(mass * velocity);
 
-    out.singular_values = Eigen::BDCSVD<MatrixXd>(out.gjm).singularValues();
+    out.singular_values = singular_values(out.gjm);
     out.determinant = out.gjm.rows() == out.gjm.cols()
                           ? Eigen::PartialPivLU<MatrixXd>(out.gjm).determinant()
                           : std::numeric_limits<double>::quiet_NaN();
@@ -119,27 +118,6 @@ struct PeriodDynamics::Pass {
   std::vector<int> rows;
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;  // getFrameJacobian's output
 };
-
-double damping_margin(const Eigen::Ref<const MatrixXd>& reduced_inertia,
-                      const Eigen::Ref<const MatrixXd>& gjm,
-                      const Eigen::Ref<const MatrixXd>& damping, double period) {
-  const Eigen::Index n = reduced_inertia.rows();
-  check_size("reduced_inertia columns", reduced_inertia.cols(), n);
-  check_size("gjm columns", gjm.cols(), n);
-  check_size("damping rows", damping.rows(), gjm.rows());
-  check_size("damping columns", damping.cols(), gjm.rows());
-  // The solver reduces the pencil with H*'s Cholesky factor without checking it.
-  if (Eigen::LLT<MatrixXd>(reduced_inertia).info() != Eigen::Success) {
-    throw std::invalid_argument("H* is not positive definite");
-  }
-  const MatrixXd stiffness = gjm.transpose() * damping * gjm;
-  const Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> pencil(
-      stiffness, reduced_inertia, Eigen::EigenvaluesOnly | Eigen::Ax_lBx);
-  if (pencil.info() != Eigen::Success) {
-    throw std::invalid_argument("the generalized eigenvalue solver did not converge");
-  }
-  return period * pencil.eigenvalues()(n - 1);
-}
 
 namespace {
 

@@ -51,12 +51,6 @@ struct Slot {
   bool vector;
 };
 
-/// μ = T λ_max(H*⁻¹ Jᵀ K J), the sampled damping margin (§damping-margin), from the
-/// symmetric-definite pencil (Jᵀ K J, H*) (the lower triangles are read).
-double damping_margin(const Eigen::Ref<const MatrixXd>& reduced_inertia,
-                      const Eigen::Ref<const MatrixXd>& gjm,
-                      const Eigen::Ref<const MatrixXd>& damping, double period);
-
 /// The per-period dynamics of one robot: a model, its controlled frame and task rows.
 class PeriodDynamics {
  public:

@@ -2,7 +2,7 @@
 
 #include "task_law.hpp"
 
-#include "period_dynamics.hpp"
+#include "decompositions.hpp"
 
 #include <algorithm>
 #include <cmath>
