@@ -107,8 +107,8 @@ double TaskController::margin(const PeriodQuantities& state, double period) cons
 HeldTorquePeriod::HeldTorquePeriod(const ModelArrays& arrays, double step, int steps)
     : rk4_(arrays), step_(step), steps_(steps) {}
 
-PlantPeriod HeldTorquePeriod::advance(const VectorXd& q, const VectorXd& v,
-                                      const PeriodQuantities&, const VectorXd& torque) {
+PeriodResult HeldTorquePeriod::advance(const VectorXd& q, const VectorXd& v,
+                                       const PeriodQuantities&, const VectorXd& torque) {
   auto [q_next, v_next] = rk4_.advance(q, v, torque, step_, steps_);
   return {std::move(q_next), std::move(v_next), VectorXd()};
 }
@@ -117,8 +117,8 @@ ServoTwoRatePeriod::ServoTwoRatePeriod(const ModelArrays& arrays, double time_co
                                        double fast_period, int substeps, int steps)
     : servos_(arrays, time_constant, fast_period, substeps, steps) {}
 
-PlantPeriod ServoTwoRatePeriod::advance(const VectorXd& q, const VectorXd& v,
-                                        const PeriodQuantities& state, const VectorXd& torque) {
+PeriodResult ServoTwoRatePeriod::advance(const VectorXd& q, const VectorXd& v,
+                                         const PeriodQuantities& state, const VectorXd& torque) {
   // H*(k) is held for the period's n rate commands: inverted once, as the converter does
   // (TwoRateConverter.command; symmetric positive definite, well conditioned).
   const Eigen::MatrixXd inverse = state.reduced_inertia.inverse();
@@ -169,7 +169,7 @@ StepStatus ControlPeriod::step(double time, const TaskTarget& target, bool advan
   write.matrix(attitude(q_));  // the base's
 
   if (!advance) return StepStatus::running;
-  PlantPeriod moved = plant_->advance(q_, v_, state, out.torque);
+  PeriodResult moved = plant_->advance(q_, v_, state, out.torque);
   if (plant_->holds_torque()) {  // held over [kT, (k+1)T)
     Eigen::Map<VectorXd>(row.data() + applied_offset_, n) = out.torque;
   } else {  // the servos received rate commands, the first recorded

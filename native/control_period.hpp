@@ -75,7 +75,7 @@ class TaskController {
 };
 
 /// Where one period [kT, (k+1)T) of the plant takes the state, and what the record keeps of it.
-struct PlantPeriod {
+struct PeriodResult {
   VectorXd q, v;        ///< the state at (k+1)T
   VectorXd first_rate;  ///< the period's first rate command (velocity servos), else empty
 };
@@ -85,8 +85,8 @@ class PeriodPlant {
  public:
   virtual ~PeriodPlant() = default;
   /// The plant over [kT, (k+1)T) from (q, v), measured as ``state``, with τ(k) = ``torque``.
-  virtual PlantPeriod advance(const VectorXd& q, const VectorXd& v,
-                              const PeriodQuantities& state, const VectorXd& torque) = 0;
+  virtual PeriodResult advance(const VectorXd& q, const VectorXd& v,
+                               const PeriodQuantities& state, const VectorXd& torque) = 0;
   /// Whether the joints receive the torque (recorded as applied) rather than rate commands.
   virtual bool holds_torque() const = 0;
 };
@@ -95,8 +95,8 @@ class PeriodPlant {
 class HeldTorquePeriod : public PeriodPlant {
  public:
   HeldTorquePeriod(const ModelArrays& arrays, double step, int steps);
-  PlantPeriod advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
-                      const VectorXd& torque) override;
+  PeriodResult advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
+                       const VectorXd& torque) override;
   bool holds_torque() const override { return true; }
 
  private:
@@ -114,8 +114,8 @@ class ServoTwoRatePeriod : public PeriodPlant {
   /// ``fast_period`` [s], each ``steps`` RKMK4 steps.
   ServoTwoRatePeriod(const ModelArrays& arrays, double time_constant, double fast_period,
                      int substeps, int steps);
-  PlantPeriod advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
-                      const VectorXd& torque) override;
+  PeriodResult advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
+                       const VectorXd& torque) override;
   bool holds_torque() const override { return false; }
 
  private:

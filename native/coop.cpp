@@ -187,10 +187,9 @@ ShareQuantities ShareModel::share_model(const Matrix3Ref& rotation_in,
 struct CoopServoRK4::Tree {
   explicit Tree(const ModelArrays& arrays) : data(build(model, arrays)), n(model.nv - 6) {}
 
-  /// The root rows of M at q: M_rr (symmetric) and M_rj. Kept speed trick: the CRBA is
-  /// skipped at the configuration of the last call (bit for bit the same q, so the same M),
-  /// which the next T1 starts from: two CRBAs of six a T1, 17–30 µs of a ``coop_velocity``
-  /// period's ≈ 300 (interleaved runs, servo period 197–201 µs against 215–263).
+  /// The root rows of M at q: M_rr (symmetric) and M_rj. At the configuration of the last
+  /// call (bit for bit the same q, so the same M), where the next T1 starts, the CRBA is
+  /// skipped: two CRBAs fewer of six a T1.
   void root_rows(const VectorXd& q) {
     if (last_q.size() == q.size() && last_q == q) return;
     pinocchio::crba(model, data, VectorRef(q), pinocchio::Convention::WORLD);

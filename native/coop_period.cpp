@@ -66,8 +66,8 @@ CoopHeldTorque::CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double step,
   if (!loop_) throw std::invalid_argument("the held-torque plant needs its RK4 loop");
 }
 
-CoopPlantPeriod CoopHeldTorque::advance(const VectorXd& q, const VectorXd& v,
-                                        const std::vector<VectorXd>&, const VectorXd& stacked) {
+CoopPeriodResult CoopHeldTorque::advance(const VectorXd& q, const VectorXd& v,
+                                         const std::vector<VectorXd>&, const VectorXd& stacked) {
   auto [q_next, v_next] = loop_->advance(q, v, stacked, step_, steps_);
   return {std::move(q_next), std::move(v_next), VectorXd(), MatrixXd()};
 }
@@ -78,9 +78,9 @@ CoopServoTwoRate::CoopServoTwoRate(std::shared_ptr<CoopServoPeriod> period,
   if (!period_) throw std::invalid_argument("the servo plant needs its compiled period");
 }
 
-CoopPlantPeriod CoopServoTwoRate::advance(const VectorXd& q, const VectorXd& v,
-                                          const std::vector<VectorXd>& torques,
-                                          const VectorXd&) {
+CoopPeriodResult CoopServoTwoRate::advance(const VectorXd& q, const VectorXd& v,
+                                           const std::vector<VectorXd>& torques,
+                                           const VectorXd&) {
   auto [q_next, v_next, first, estimates] = period_->run(q, v, torques, observers_, wrench_);
   return {std::move(q_next), std::move(v_next), std::move(first), std::move(estimates)};
 }
@@ -241,7 +241,7 @@ StepStatus CoopPeriod::step(double time, const TaskTarget& target,
     }
     return StepStatus::running;
   }
-  CoopPlantPeriod moved = plant_->advance(q_, v_, torques, stacked);
+  CoopPeriodResult moved = plant_->advance(q_, v_, torques, stacked);
   if (plant_->holds_torque()) {  // held over [kT, (k+1)T)
     Eigen::Map<VectorXd>(row.data() + applied_offset_, n) = command;
   } else {  // the servos received rate commands, the first recorded

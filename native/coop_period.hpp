@@ -33,7 +33,7 @@ struct CoopRobot {
 
 /// Where one period [kT, (k+1)T) of the cooperative plant takes the tree, and what the
 /// record keeps of it.
-struct CoopPlantPeriod {
+struct CoopPeriodResult {
   VectorXd q, v;        ///< the tree's state at (k+1)T
   VectorXd first_rate;  ///< the period's first rate commands (robot by robot), else empty
   MatrixXd estimates;   ///< the observers' f̂ʰ right after their update at kT (m × 6), else empty
@@ -45,9 +45,9 @@ class CoopPlant {
   virtual ~CoopPlant() = default;
   /// The period from the tree's (q, v) with each robot's τ_dʰ(k) (its own order) and
   /// their stack in the tree's joint order.
-  virtual CoopPlantPeriod advance(const VectorXd& q, const VectorXd& v,
-                                  const std::vector<VectorXd>& torques,
-                                  const VectorXd& stacked) = 0;
+  virtual CoopPeriodResult advance(const VectorXd& q, const VectorXd& v,
+                                   const std::vector<VectorXd>& torques,
+                                   const VectorXd& stacked) = 0;
   /// Whether the joints receive the torques (recorded as applied) rather than rate commands.
   virtual bool holds_torque() const = 0;
   /// Whether the robots run disturbance observers (50): the record keeps f̂ʰ and fʰ.
@@ -63,8 +63,8 @@ class CoopPlant {
 class CoopHeldTorque : public CoopPlant {
  public:
   CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double step, int steps);
-  CoopPlantPeriod advance(const VectorXd& q, const VectorXd& v,
-                          const std::vector<VectorXd>& torques, const VectorXd& stacked) override;
+  CoopPeriodResult advance(const VectorXd& q, const VectorXd& v,
+                           const std::vector<VectorXd>& torques, const VectorXd& stacked) override;
   bool holds_torque() const override { return true; }
 
  private:
@@ -79,8 +79,8 @@ class CoopServoTwoRate : public CoopPlant {
  public:
   CoopServoTwoRate(std::shared_ptr<CoopServoPeriod> period, std::vector<ObserverState> observers,
                    const Vector6d& wrench);
-  CoopPlantPeriod advance(const VectorXd& q, const VectorXd& v,
-                          const std::vector<VectorXd>& torques, const VectorXd& stacked) override;
+  CoopPeriodResult advance(const VectorXd& q, const VectorXd& v,
+                           const std::vector<VectorXd>& torques, const VectorXd& stacked) override;
   bool holds_torque() const override { return false; }
   bool observes() const override { return true; }
   MatrixXd last_estimates(const VectorXd& q, const VectorXd& v) override;

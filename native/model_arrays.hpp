@@ -3,9 +3,9 @@
 // (gjmctl._native links Pinocchio's library, not its Python bindings, so a
 // pin.Model cannot be passed as it is).
 //
-// This header names no Pinocchio type, so that the Pinocchio translation units
-// and the pybind11 one (module.cpp) compile in parallel, each with only its
-// own library's headers.
+// This header names no Pinocchio type, so that the files without Pinocchio
+// (the bindings, the laws and periods) compile in a unit of their own, in
+// parallel with the Pinocchio files and without their headers (CMakeLists.txt).
 
 #pragma once
 
