@@ -98,6 +98,12 @@ target_compile_features(_native PRIVATE cxx_std_17)
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 # The deprecation warnings come from inside Pinocchio's headers.
 target_compile_options(_native PRIVATE -O2 -Wno-deprecated-declarations)
+# GCC names a system header by its resolved path, which would take the
+# temporary path behind each link of the build environment (above) into what
+# the compiler cache sees; it keeps the path as written with this flag.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(_native PRIVATE -fno-canonical-system-headers)
+endif()
 # Installed, the module sits in <site-packages>/gjmctl, the libpinocchio
 # wheel's libraries in <site-packages>/cmeel.prefix/lib (`import pinocchio`, done by
 # gjmctl.plant first, has loaded them already).
