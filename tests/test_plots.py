@@ -314,6 +314,7 @@ def _cli(*arguments: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_cli_plot_overlays_runs_and_draws_the_motion(tmp_path):
     first = save_synthetic(tmp_path / "case1.npz", "planar3", steps=20)
     second = save_synthetic(tmp_path / "case2.npz", "planar3", steps=15)

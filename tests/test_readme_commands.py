@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # about 2 min: every shell block of the manual, run as written
+
 ROOT = Path(__file__).resolve().parent.parent
 #: The manual: README and the guide it points to.
 MANUAL = "\n".join(

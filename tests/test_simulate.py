@@ -86,6 +86,7 @@ def test_sixdof_fast_wrist_diverges_and_keeps_the_partial_record(tmp_path):
     assert record.steps == caught.value.record.steps > 1
 
 
+@pytest.mark.slow
 def test_sixdof_fast_wrist_converges_on_the_discrete_model():
     record = run_scenario(
         "sixdof_fast_wrist", simulation__plant="discrete_model", simulation__duration=20.0
