@@ -1,18 +1,27 @@
 """Playback in a notebook: docs/playback.ipynb run by a real kernel, its cell shown in Chromium.
 
 The notebook runs in a fresh IPython kernel (nbclient, a ``test`` extra) whose working
-folder, Jupyter and IPython folders are all in the test's ``tmp_path``; its inline cell,
-written to an HTML page there, is scrubbed in the headless Chromium of
-``tests/test_playback.py`` (same fixture and helpers, same skip reasons) once the kernel and
-its meshcat server are gone. Measured: about 10 s for the module on 2 shared cores.
+folder, Jupyter and IPython folders are all in the test's ``tmp_path``. Its cell frames the
+page file the notebook writes; Chromium (the fixture and helpers of ``tests/test_playback.py``,
+same skip reasons) scrubs it as Jupyter shows it: the cell on a page, the file beside it served
+sandboxed as the Jupyter server's ``/files/`` serves it (``Content-Security-Policy: sandbox
+allow-scripts``), by a server of the test's on 127.0.0.1. Where Jupyter Notebook itself is
+installed (``pip install 'gjmctl[notebook]'``), the saved notebook is also opened in it.
+Measured: about 15 s for the module on 2 shared cores, 35 s with Jupyter Notebook.
 """
 
 from __future__ import annotations
 
+import functools
 import html.parser
+import http.server
+import importlib.util
 import json
+import subprocess
 import sys
 import tempfile
+import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -34,12 +43,17 @@ from test_playback import (
     browser,  # noqa: F401 (the fixture)
 )
 
-from gjmctl.exceptions import PlaybackError
+from gjmctl.exceptions import OutputError, PlaybackError
 from gjmctl.viz import notebook_view, play
 
 NOTEBOOK = Path(__file__).resolve().parent.parent / "docs" / "playback.ipynb"
-#: The notebook's cell that shows the run, and the run's last time [s] (sixdof_basic, 1 s).
-VIEW_CELL, DURATION = 2, 1.0
+#: The notebook's cell that shows the run, the page file it writes, and the run's last time
+#: [s] (sixdof_basic, 1 s).
+VIEW_CELL, PAGE, DURATION = 2, "sixdof_basic.html", 1.0
+#: Most bytes of one cell's outputs as the notebook file stores them (issue: ~1 MB a cell).
+OUTPUT_CAP = 100_000
+#: What the Jupyter server's /files/ sends with a page (jupyter_server.files.handlers).
+SANDBOX = "frame-ancestors 'self'; sandbox allow-scripts"
 
 
 class _Frames(html.parser.HTMLParser):
@@ -60,11 +74,16 @@ def _frames(text: str) -> list[dict[str, str | None]]:
     return parser.frames
 
 
+def _stored_size(outputs: list) -> int:
+    """Bytes of a cell's outputs in the notebook file (JSON, as nbformat writes it)."""
+    return len(json.dumps(outputs, indent=1, ensure_ascii=False).encode("utf-8"))
+
+
 @pytest.fixture(scope="module", autouse=True)
 def home(tmp_path_factory) -> Iterator[Path]:
     """A home, temporary and Jupyter folders inside the test's tmp_path, for the whole module.
 
-    The kernel, its meshcat server and Chromium (started after this) write there only.
+    The kernel, its meshcat server, Jupyter and Chromium (started after this) write there only.
     """
     root = tmp_path_factory.mktemp("home")
     with pytest.MonkeyPatch.context() as patch:
@@ -113,41 +132,90 @@ def executed(home):
     nbclient.NotebookClient(
         notebook, timeout=120, kernel_name="gjmctl-test", resources={"metadata": {"path": str(cwd)}}
     ).execute()
-    return notebook, home
+    return notebook, cwd
 
 
 @pytest.fixture(scope="module")
-def cell_page(executed) -> Path:
-    """The notebook's inline cell as Jupyter renders it, on an HTML page of its own."""
-    notebook, root = executed
+def cell_html(executed) -> str:
+    """The notebook's view cell as Jupyter renders it: its one result's HTML."""
+    notebook, _ = executed
     outputs = notebook.cells[VIEW_CELL].outputs
     assert [output.output_type for output in outputs] == ["execute_result"]
-    page = root / "cell.html"
-    page.write_text(
-        '<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>'
-        + outputs[0].data["text/html"]
-        + "</body></html>",
-        encoding="utf-8",
+    return outputs[0].data["text/html"]
+
+
+class _FilesLikeJupyter(http.server.SimpleHTTPRequestHandler):
+    """The notebook's folder as the Jupyter server serves it, and the cell at ``/cell.html``."""
+
+    cell = ""
+
+    def do_GET(self) -> None:
+        if self.path != "/cell.html":
+            super().do_GET()
+            return
+        body = (
+            '<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>'
+            f"{self.cell}</body></html>"
+        ).encode()
+        self.send_response(200)
+        self.send_header("Content-Type", "text/html; charset=utf-8")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def end_headers(self) -> None:
+        if self.path != "/cell.html":  # a notebook's files: sandboxed, as Jupyter's /files/
+            self.send_header("Content-Security-Policy", SANDBOX)
+        super().end_headers()
+
+    def log_message(self, *args) -> None:
+        pass
+
+
+@pytest.fixture(scope="module")
+def served_cell(executed, cell_html) -> Iterator[str]:
+    """The address of the cell's page, its page file beside it, on 127.0.0.1."""
+    _, cwd = executed
+    handler = type("Handler", (_FilesLikeJupyter,), {"cell": cell_html})
+    server = http.server.ThreadingHTTPServer(
+        ("127.0.0.1", 0), functools.partial(handler, directory=str(cwd))
     )
-    return page
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}/cell.html"
+    server.shutdown()
+    server.server_close()
 
 
-def test_the_notebook_cell_is_the_static_page_and_needs_no_server(executed, cell_page):
-    notebook, root = executed
-    assert not list((root / "cwd").iterdir())  # the notebook writes nothing
-    text = cell_page.read_text(encoding="utf-8")
-    (frame,) = _frames(text)
-    assert "src" not in frame
-    assert "MeshCat.Viewer" in frame["srcdoc"] and "handle_command_bytearray" in frame["srcdoc"]
-    assert "127.0.0.1" not in text and "http://" not in frame["srcdoc"].split("<script>")[-1]
-    assert "text/plain" in notebook.cells[VIEW_CELL].outputs[0].data
+def test_every_output_cell_of_the_run_notebook_is_at_most_100_kB(executed, cell_html):
+    notebook, cwd = executed
+    sizes = [_stored_size(cell.get("outputs", [])) for cell in notebook.cells]
+    # Measured: the view cell 1.1 kB (its HTML ~300 bytes); the frame held the page, 1.0 MB.
+    assert max(sizes) <= OUTPUT_CAP, f"output bytes per cell: {sizes}"
+    assert sizes[VIEW_CELL] > 0  # the view cell has its output
+    (frame,) = _frames(cell_html)
+    assert frame["src"] == PAGE and "srcdoc" not in frame
+    assert sorted(path.name for path in cwd.iterdir()) == [PAGE]  # that page, no temporary file
+    page = (cwd / PAGE).read_text(encoding="utf-8")
+    assert "MeshCat.Viewer" in page and "handle_command_bytearray" in page
+    assert "http://" not in page.split("<script>")[-1]  # no server: the scene is inline data
+    assert "127.0.0.1" not in cell_html
+    assert PAGE in notebook.cells[VIEW_CELL].outputs[0].data["text/plain"]
 
 
-def test_chromium_plays_the_notebook_cell_and_the_robot_moves(browser, cell_page):  # noqa: F811
+def test_the_committed_notebook_has_no_outputs_and_shows_the_small_cell():
+    cells = json.loads(NOTEBOOK.read_text(encoding="utf-8"))["cells"]
+    assert all(_stored_size(cell.get("outputs", [])) <= OUTPUT_CAP for cell in cells)
+    assert all(not cell.get("outputs") for cell in cells)  # a few kB in git, no page
+    sources = ["".join(cell["source"]) for cell in cells]
+    assert f'notebook_view(record, path="{PAGE}")' in sources[VIEW_CELL]
+
+
+def test_chromium_plays_the_notebook_cell_and_the_robot_moves(browser, served_cell):  # noqa: F811
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support.ui import WebDriverWait
 
-    browser.get(cell_page.as_uri())
+    browser.get(served_cell)
     browser.switch_to.frame(browser.find_element(By.TAG_NAME, "iframe"))
     try:
         WebDriverWait(browser, 20).until(
@@ -155,6 +223,7 @@ def test_chromium_plays_the_notebook_cell_and_the_robot_moves(browser, cell_page
                 "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"
             )
         )
+        assert browser.execute_script("return window.origin") == "null"  # sandboxed, as Jupyter
         assert browser.execute_script("return viewer.animator.duration") == pytest.approx(
             DURATION, abs=1e-3
         )
@@ -184,7 +253,80 @@ def test_chromium_plays_the_notebook_cell_and_the_robot_moves(browser, cell_page
         browser.switch_to.default_content()
 
 
-def test_a_live_playback_shows_its_scene_inline_and_links_its_viewer():
+def test_jupyter_notebook_shows_the_saved_notebook_and_its_robot(browser, executed, home):  # noqa: F811
+    if importlib.util.find_spec("notebook") is None:
+        pytest.skip("Jupyter Notebook is not installed (pip install 'gjmctl[notebook]')")
+    import nbformat
+    from nbformat.sign import NotebookNotary
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    notebook, cwd = executed
+    saved = cwd / "playback.ipynb"
+    NotebookNotary(data_dir=str(home / "jupyter-data")).sign(notebook)  # as Jupyter on save
+    nbformat.write(notebook, saved)
+    token = "gjmctl-test"
+    command = [sys.executable, "-m", "notebook", "--no-browser", "--allow-root", "--port=0"]
+    command += [
+        "--ip=127.0.0.1",
+        f"--IdentityProvider.token={token}",
+        f"--ServerApp.root_dir={cwd}",
+    ]
+    command += ["--LabApp.news_url=None", "--LabApp.extension_manager=readonly"]  # no fetching
+    command += ["--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"]
+    server = subprocess.Popen(
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        found, deadline = [], time.monotonic() + 60
+        while not found and time.monotonic() < deadline and server.poll() is None:
+            time.sleep(0.5)
+            found = list((home / "jupyter-runtime").glob("jpserver-*.json"))
+        assert found, "Jupyter Notebook did not start within 60 s"
+        port = json.loads(found[0].read_text())["port"]
+        browser.get(f"http://127.0.0.1:{port}/notebooks/{saved.name}?token={token}")
+        output = ".jp-OutputArea-output iframe"
+        WebDriverWait(browser, 60).until(lambda d: d.find_elements(By.CSS_SELECTOR, output))
+        frame = browser.find_element(By.CSS_SELECTOR, output)
+        assert f"/files/{PAGE}" in frame.get_attribute("src")  # Jupyter serves the file
+        browser.execute_script("arguments[0].scrollIntoView()", frame)
+        browser.switch_to.frame(frame)
+        try:
+            WebDriverWait(browser, 30).until(
+                lambda d: d.execute_script(
+                    "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"
+                )
+            )
+            _set_visible(browser, "markers", False)
+            shot = _screenshot(browser)
+            _set_visible(browser, "robots", False)
+            mask = _changed(shot, _screenshot(browser))
+            # Measured: 17,000 robot pixels, 14,000 of them gold.
+            assert mask.sum() > 5000 and _hue_pixels(shot, mask, GOLD_HUE) > 5000
+        finally:
+            browser.switch_to.default_content()
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+        saved.unlink()
+
+
+def test_a_cell_with_a_path_frames_the_page_file_by_its_address(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    view = notebook_view(synthetic_record("planar3", steps=20), path="runs/a b.html")
+    cell = view._repr_html_()
+    (frame,) = _frames(cell)
+    assert frame["src"] == "runs/a%20b.html" and "srcdoc" not in frame
+    assert (tmp_path / "runs" / "a b.html").read_text(encoding="utf-8") == view.page
+    assert len(cell.encode()) < 1000 < 100 * len(cell.encode()) < len(view.page)
+    inline = notebook_view(synthetic_record("planar3", steps=20))._repr_html_()
+    assert len(inline.encode()) > 500_000  # without a path the cell holds the page (~1 MB)
+
+
+def test_a_live_playback_shows_its_scene_inline_and_links_its_viewer(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     playback = play(synthetic_record("planar3", steps=20))
     try:
         cell = playback._repr_html_()
@@ -194,6 +336,10 @@ def test_a_live_playback_shows_its_scene_inline_and_links_its_viewer():
         assert f'href="{playback.url}"' in cell
         (frame,) = _frames(notebook_view(playback, live=True, height=300)._repr_html_())
         assert frame["src"] == playback.url and "srcdoc" not in frame
+        cell = notebook_view(playback, path="live.html")._repr_html_()
+        (frame,) = _frames(cell)
+        assert frame["src"] == "live.html" and f'href="{playback.url}"' in cell
+        assert 'id="gjmctl-slider"' in (tmp_path / "live.html").read_text(encoding="utf-8")
     finally:
         playback.close()
     assert playback._repr_html_() is None  # a stopped playback shows its URL only
@@ -202,20 +348,24 @@ def test_a_live_playback_shows_its_scene_inline_and_links_its_viewer():
 
 
 @pytest.mark.parametrize(
-    ("arguments", "message"),
+    ("arguments", "error", "message"),
     [
-        ({"height": 0}, r"height 0 is not a whole number of pixels >= 1"),
-        ({"height": 2.5}, r"height 2.5 is not a whole number"),
-        ({"live": True}, r"live=True needs a running playback"),
+        ({"height": 0}, PlaybackError, r"height 0 is not a whole number of pixels >= 1"),
+        ({"height": 2.5}, PlaybackError, r"height 2.5 is not a whole number"),
+        ({"live": True}, PlaybackError, r"live=True needs a running playback"),
+        ({"live": True, "path": "x.html"}, PlaybackError, r"give one of them"),
+        (
+            {"path": "."},
+            OutputError,
+            r"playback page \. is a folder; give a file name, e\.g\. playback\.html",
+        ),
     ],
 )
-def test_bad_notebook_view_arguments_are_refused_in_one_line(arguments, message):
-    with pytest.raises(PlaybackError, match=message) as caught:
+def test_bad_notebook_view_arguments_are_refused_in_one_line(
+    arguments, error, message, tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(error, match=message) as caught:
         notebook_view(synthetic_record("planar3", steps=5), **arguments)
     assert "\n" not in str(caught.value)
-
-
-def test_the_notebook_has_no_stored_outputs():
-    cells = json.loads(NOTEBOOK.read_text(encoding="utf-8"))["cells"]
-    assert all(not cell.get("outputs") for cell in cells)  # a few kB in git, not a page per cell
-    assert any("notebook_view(record)" in "".join(cell["source"]) for cell in cells)
+    assert not list(tmp_path.iterdir())

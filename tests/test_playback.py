@@ -130,13 +130,23 @@ def _hide_page_controls(driver) -> None:
 
 
 def _control(driver, name: str):
-    """The dat.GUI row of meshcat's control named ``name`` (controls must be open)."""
-    from selenium.webdriver.common.by import By
+    """The dat.GUI row of meshcat's control named ``name`` (controls must be open).
 
-    for row in driver.find_elements(By.CSS_SELECTOR, "li.cr"):
-        if row.find_element(By.CSS_SELECTOR, "span.property-name").text == name:
-            return row
-    raise AssertionError(f"meshcat has no control {name!r}")
+    Found in one script: a WebDriver call per row (meshcat has one for every scene node)
+    took a minute on a loaded machine.
+    """
+    row = driver.execute_script(
+        "for (const row of document.querySelectorAll('li.cr')) {"
+        "  const label = row.querySelector('span.property-name');"
+        "  if (label && label.textContent === arguments[0] && row.getClientRects().length)"
+        "    return row;"
+        "}"
+        "return null;",
+        name,
+    )
+    if row is None:
+        raise AssertionError(f"meshcat has no control {name!r} shown")
+    return row
 
 
 def _toggle_controls(driver) -> None:

@@ -3,7 +3,10 @@
 meshcat's own server (``meshcat.servers.zmqserver``) serves its page on every
 network interface. This one binds the page to ``--host`` (default 127.0.0.1)
 and its ZeroMQ command socket to 127.0.0.1 always; with ``--title`` its page
-carries the playback controls (:mod:`gjmctl.viz.page_controls`). Run as
+carries the playback controls (:mod:`gjmctl.viz.page_controls`). Every request, page and
+WebSocket alike, whose ``Host`` header is not the address the page is bound to is refused
+with 403 (:mod:`gjmctl.viz.host_check`: no DNS rebinding), before meshcat's handlers and
+Tornado's WebSocket Origin check see it. Run as
 ``python -m gjmctl.viz._server --host H [--port P] [--parent PID] [--title T]``; it
 prints ``zmq_url=...`` and ``web_url=...`` lines, then serves until killed —
 or, with ``--parent``, until the process PID is gone: a thread watches it
@@ -22,9 +25,11 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import tornado.routing
 import tornado.web
 from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, ZMQWebSocketBridge
 
+from gjmctl.viz.host_check import HostRule, url_host
 from gjmctl.viz.page_controls import with_controls
 
 #: Seconds between two looks at the parent process.
@@ -57,23 +62,53 @@ class ControlsPage(tornado.web.RequestHandler):
         self.write(with_controls(page, self._title))
 
 
+class HostRefused(tornado.web.RequestHandler):
+    """403 and one line of text for a request whose Host header is not the server's."""
+
+    def initialize(self, bridge: BoundBridge) -> None:
+        self._bridge = bridge
+
+    def prepare(self) -> None:
+        self.set_status(403)
+        self.set_header("Content-Type", "text/plain; charset=utf-8")
+        self.finish(self._bridge.host_rule.refusal(self.request.headers.get("Host")) + "\n")
+
+
+class ForeignHost(tornado.routing.Matcher):
+    """Matches the requests whose Host header the bridge's :class:`HostRule` refuses."""
+
+    def __init__(self, bridge: BoundBridge) -> None:
+        self._bridge = bridge
+
+    def match(self, request) -> dict | None:
+        return None if self._bridge.host_rule.allows(request.headers.get("Host")) else {}
+
+
 class BoundBridge(ZMQWebSocketBridge):
     """meshcat's ZeroMQ-to-WebSocket bridge with its web server bound to ``web_host``.
 
-    With a ``title`` its page carries the playback controls under that title.
+    It answers only the Host headers of :attr:`host_rule`. With a ``title`` its page
+    carries the playback controls under that title.
+
+    Attributes:
+        host_rule: The Host headers answered: ``web_host`` and the bound port.
     """
 
     def __init__(self, web_host: str, port: int | None, title: str | None = None) -> None:
         self._web_host = web_host
         self._title = title
-        super().__init__(host="127.0.0.1", port=port)
-        self.web_url = f"http://{web_host}:{self.fileserver_port}/static/"
+        super().__init__(host="127.0.0.1", port=port)  # listens: the port is known after
+        self.host_rule = HostRule.bound_to(web_host, self.fileserver_port)
+        self.web_url = f"http://{url_host(web_host)}:{self.fileserver_port}/static/"
 
     def make_app(self):
         app = super().make_app()
         if self._title is not None:  # host rules added later are matched first
             rule = (r"/static/(?:index\.html)?", ControlsPage, {"title": self._title})
             app.add_handlers(r".*", [rule])
+        # Before every other rule: a foreign Host meets no handler of meshcat's.
+        refusal = tornado.routing.Rule(ForeignHost(self), HostRefused, {"bridge": self})
+        app.default_router.rules.insert(0, refusal)
         app.listen = functools.partial(app.listen, address=self._web_host)
         return app
 

@@ -25,7 +25,8 @@ current time, play/pause, a time slider to scrub and a loop box.
 :func:`play` serves the scene (the page listens on 127.0.0.1 unless asked
 otherwise); :func:`export_html` writes meshcat's self-contained static page
 (:func:`static_page` returns it). In a notebook a :class:`Playback` shows that
-page inline (:func:`inline_frame`; :mod:`gjmctl.viz.notebook` shows a record).
+page inline (:func:`inline_frame`; :mod:`gjmctl.viz.notebook` shows a record, and can
+show the page from a file instead, in a cell of a few hundred bytes).
 """
 
 from __future__ import annotations
@@ -127,8 +128,9 @@ class Playback(str):
         """In a notebook: the scene's static page inline, with a link to this live viewer.
 
         The page comes from the server through the kernel, so it shows also
-        when the browser cannot reach the server's address; a stopped playback
-        shows its URL only.
+        when the browser cannot reach the server's address; it makes a cell of
+        about 1 MB (``notebook_view(playback, path=...)``: a few hundred bytes).
+        A stopped playback shows its URL only.
         """
         if self.process.poll() is not None:
             return None
@@ -206,7 +208,15 @@ def export_html(
         ModelChangedWarning: The URDF file changed since the run was recorded.
         MissingMeshWarning: Mesh files of the model are not found (its skeleton is drawn).
     """
-    page = static_page(run, autoplay=autoplay)
+    return write_page(static_page(run, autoplay=autoplay), path)
+
+
+def write_page(page: str, path: str | os.PathLike) -> Path:
+    """Write a page (UTF-8) atomically to ``path``, a regular file or none; return the path.
+
+    Raises:
+        OutputError: ``path`` is a folder, a FIFO or a device, or writing failed.
+    """
     path = Path(path)
     write_atomically(path, lambda stream: stream.write(page.encode("utf-8")))
     return path
@@ -237,14 +247,18 @@ def page_title(run: RunRecord) -> str:
 
 
 def inline_frame(
-    page: str, height: int = CELL_HEIGHT, url: str | None = None, live: bool = False
+    page: str | None, height: int = CELL_HEIGHT, url: str | None = None, src: str | None = None
 ) -> str:
-    """A notebook cell's HTML: ``page`` in an ``<iframe srcdoc>`` (``live``: the page at ``url``).
+    """A notebook cell's HTML: a frame that loads ``src``, or else holds ``page`` (``srcdoc``).
 
-    With ``url``, a link to that live viewer follows the frame. The frame is
-    ``height`` pixels high and can be resized from its corner.
+    ``src`` is an address (the live viewer's, or a page file's relative to the notebook); a
+    frame holding ``page`` carries all of it, about 1 MB. With ``url``, a link to that live
+    viewer follows the frame. The frame is ``height`` pixels high and can be resized from its
+    corner.
     """
-    source = f'src="{html.escape(url or "")}"' if live else f'srcdoc="{html.escape(page)}"'
+    source = (
+        f'src="{html.escape(src)}"' if src is not None else f'srcdoc="{html.escape(page or "")}"'
+    )
     cell = (
         f'<div style="height: {height}px; width: 100%; resize: vertical; overflow: hidden">'
         f'<iframe {source} title="gjmctl playback" style="width: 100%; height: 100%; border: 0">'
