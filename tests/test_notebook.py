@@ -190,7 +190,7 @@ def served_cell(executed, cell_html) -> Iterator[str]:
 def test_every_output_cell_of_the_run_notebook_is_at_most_100_kB(executed, cell_html):
     notebook, cwd = executed
     sizes = [_stored_size(cell.get("outputs", [])) for cell in notebook.cells]
-    # Measured: the view cell 1.1 kB (its HTML ~300 bytes); the frame held the page, 1.0 MB.
+    # Measured: the view cell 404 bytes; with the page in the frame (srcdoc) it was 1,102,825.
     assert max(sizes) <= OUTPUT_CAP, f"output bytes per cell: {sizes}"
     assert sizes[VIEW_CELL] > 0  # the view cell has its output
     (frame,) = _frames(cell_html)
