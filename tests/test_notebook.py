@@ -7,7 +7,8 @@ same skip reasons) scrubs it as Jupyter shows it: the cell on a page, the file b
 sandboxed as the Jupyter server's ``/files/`` serves it (``Content-Security-Policy: sandbox
 allow-scripts``), by a server of the test's on 127.0.0.1. Where Jupyter Notebook itself is
 installed (``pip install 'gjmctl[notebook]'``), the saved notebook is also opened in it.
-Measured: about 15 s for the module on 2 shared cores, 35 s with Jupyter Notebook.
+Measured on 2 shared cores: 40 s to 90 s for the module as the load varies (Chromium draws in
+software), 30 s to 45 s more with Jupyter Notebook.
 """
 
 from __future__ import annotations
