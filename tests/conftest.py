@@ -104,6 +104,14 @@ def robot(request: pytest.FixtureRequest) -> gjmctl.Robot:
     return robot_named(request.param, task="spatial" if request.param == "planar3" else None)
 
 
+@pytest.hookimpl(tryfirst=True)  # before -m deselects (pyproject.toml: the slow marker)
+def pytest_collection_modifyitems(items) -> None:
+    """Every test that drives headless Chromium (the ``browser`` fixture) is marked slow."""
+    for item in items:
+        if "browser" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_terminal_summary(terminalreporter) -> None:
     """After the property tests (tests/test_properties.py): the inputs they generated."""
     import sys
