@@ -33,6 +33,7 @@ from gjmctl.exceptions import GjmctlError, OutputError, RunRecordError, did_you_
 from gjmctl.file_io import open_file, plain_file_name, write_atomically
 from gjmctl.record_schema import (
     CHANNELS,
+    DERIVED_SOURCES,
     FORMAT,
     META_KEYS,
     UNPACKED_LIMIT,
@@ -64,7 +65,7 @@ class RunRecord:
     save_error: str | None = field(default=None, compare=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A stored channel, or ``theta`` (derived from ``q``, :attr:`theta`).
+        """A stored channel, or one derived from them (``theta``, ``rotation_trace``).
 
         Raises:
             RunRecordError: No such channel (the message lists them and the closest names).
@@ -72,8 +73,8 @@ class RunRecord:
         channel = self.channels.get(name)
         if channel is not None:
             return channel
-        if name == "theta" and "q" in self.channels:
-            return self.theta
+        if name in self._derivable():
+            return getattr(self, name)
         label = str(self.path) if self.path is not None else "the record"
         hint = did_you_mean(name, self.names)
         hint = f"; {hint}" if hint else ""
@@ -96,9 +97,16 @@ class RunRecord:
 
     @property
     def names(self) -> list[str]:
-        """The channels it holds, and ``theta`` (derived from ``q``)."""
-        derived = ["theta"] if "q" in self.channels and "theta" not in self.channels else []
-        return [*self.channels, *derived]
+        """The channels it holds, and those it derives from them (:data:`DERIVED_SOURCES`)."""
+        return [*self.channels, *self._derivable()]
+
+    def _derivable(self) -> list[str]:
+        """The derived channels whose sources it holds and that it does not store itself."""
+        return [
+            name
+            for name, sources in DERIVED_SOURCES.items()
+            if name not in self.channels and all(source in self.channels for source in sources)
+        ]
 
     @property
     def theta(self) -> np.ndarray:
@@ -113,6 +121,16 @@ class RunRecord:
         if not robots:
             return q[:, 7:]
         return np.concatenate([q[:, start + 7 : stop] for start, stop in _q_slices(robots)], axis=1)
+
+    @property
+    def rotation_trace(self) -> np.ndarray:
+        """tr(A_Eᵀ(k) A_T(k)) = n_Eᵀn_T + s_Eᵀs_T + a_Eᵀa_T = 1 + 2 cos φ(k) [-], shape (steps,).
+
+        φ is the hand's rotation from the target; Theorem 1's condition (21) asks for a trace
+        above −1 (φ < π), where E_A = 0 ⇔ e_A = 0 (:mod:`gjmctl.stability`).
+        """
+        frame, target = self.channels["frame_rotation"], self.channels["target_rotation"]
+        return np.einsum("kij,kij->k", frame, target)
 
     def to_pandas(self) -> Any:
         """The record as a ``pandas.DataFrame``: a row per control step, a column per component.
@@ -130,8 +148,7 @@ class RunRecord:
                 f'RunRecord.to_pandas needs pandas ({exc}); pip install "gjmctl[pandas]"'
             ) from None
         channels = dict(self.channels)
-        if "theta" not in channels and "q" in channels:
-            channels["theta"] = self.theta
+        channels.update((name, getattr(self, name)) for name in self._derivable())
         return pandas.DataFrame(record_columns(channels, self.meta))
 
     @property

@@ -109,6 +109,17 @@ DIGITAL_CHANNELS: dict[str, tuple[str, str, str]] = {
 #: Channels a loaded record derives rather than stores (:class:`gjmctl.record.RunRecord`).
 DERIVED_CHANNELS: dict[str, tuple[str, str, str]] = {
     "theta": ("n", "rad", "joint angles θ: the joints of q, robot by robot"),
+    "rotation_trace": (
+        "",
+        "-",
+        "tr(A_Eᵀ A_T) = 1 + 2 cos φ, the hand's rotation φ from the target; Theorem 1's "
+        "condition (21) holds while it is above −1",
+    ),
+}
+#: The stored channels each derived channel is computed from.
+DERIVED_SOURCES: dict[str, tuple[str, ...]] = {
+    "theta": ("q",),
+    "rotation_trace": ("frame_rotation", "target_rotation"),
 }
 
 #: Keys every record's ``meta`` has.

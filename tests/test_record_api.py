@@ -48,7 +48,9 @@ def test_to_pandas_names_every_component_with_its_unit(basic, coop) -> None:
         frame["torque_command[joint3] [N·m]"], basic["torque_command"][:, 2]
     )
     width = sum(int(np.prod(values.shape[1:])) for values in basic.channels.values())
-    assert frame.shape[1] == width + basic.theta.shape[1]  # every component once, θ added
+    # every component once, the derived θ and rotation trace added
+    assert frame.shape[1] == width + basic.theta.shape[1] + 1
+    np.testing.assert_array_equal(frame["rotation_trace"], basic["rotation_trace"])
     wide = coop.to_pandas()
     assert "estimated_wrench[0,5] [N·m]" in wide.columns and len(wide) == coop.steps
 
