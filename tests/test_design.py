@@ -349,8 +349,8 @@ def test_design_command_writes_a_scenario_that_runs_and_a_figure(tmp_path, capsy
     [
         (["coop_basic"], "single-robot scenarios only"),
         (["planar_tracking_velocity"], "valid: 'torque'"),
-        (["sixdof_basic", "--margin", "1.5"], "expected a number in (0, 1]"),
-        (["sixdof_basic", "--delay", "-1"], "expected a number >= 0"),
+        (["sixdof_basic", "--margin", "1.5"], "valid: numbers in (0, 1]"),
+        (["sixdof_basic", "--delay", "-1"], "valid: numbers from 0 to 100"),
     ],
 )
 def test_design_refuses_what_it_does_not_cover_in_one_line(arguments, message, tmp_path, capsys):

@@ -22,7 +22,7 @@ import pytest
 import gjmctl
 from gjmctl.cli import main
 from gjmctl.cli.design import report
-from gjmctl.design.dispersed import design_dispersed
+from gjmctl.design.dispersed import MAX_MODELS, design_dispersed
 from gjmctl.exceptions import DivergenceError, ScenarioError
 from gjmctl.sim import load_scenario
 from gjmctl.sweep import expand, run_point
@@ -78,8 +78,9 @@ def test_each_samples_peak_mu_is_its_recorded_plant_mu(result):
 def test_a_scenario_without_a_dispersion_is_refused_by_name():
     with pytest.raises(ScenarioError, match=r"needs a \[dispersion\] section"):
         design_dispersed("sixdof_basic", 3)
-    with pytest.raises(ScenarioError, match="a whole number ≥ 1, got 0"):
-        design_dispersed("sixdof_dispersed", 0)
+    for models in (0, MAX_MODELS + 1):  # refused before the nominal run
+        with pytest.raises(ScenarioError, match=f"from 1 to {MAX_MODELS}, got {models}$"):
+            design_dispersed("sixdof_dispersed", models)
 
 
 def test_the_command_prints_the_answer_and_refuses_a_scenario_without_one(result, capsys):

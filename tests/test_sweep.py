@@ -328,7 +328,7 @@ def test_cli_sweep_and_plot(scenario_files, cluster, tmp_path: Path, capsys) -> 
         (["--set", "controller.kL"], "expected FIELD=VALUES"),
         (["--set", "controller.kL=1", "--set", "controller.kL=2"], "given twice"),
         (["--set", "nothing.here=1"], "unknown field"),
-        (["--set", "controller.kL=1", "--workers", "0"], "at least 1"),
+        (["--set", "controller.kL=1", "--workers", "0"], "valid: whole numbers from 1 to"),
         (["--set", "controller.kL=1", "--scheduler", "nonsense"], "cannot connect"),
         (["--set", "controller.kL=1", "--workers", "2", "--scheduler", "x"], "own"),
     ],

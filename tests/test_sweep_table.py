@@ -167,7 +167,7 @@ def test_to_pandas_without_pandas(legacy: Path, monkeypatch: pytest.MonkeyPatch)
 
 
 def test_resuming_maps_only_a_reworded_scenario(legacy: Path) -> None:
-    from gjmctl.sweep.runner import resumed_scenario
+    from gjmctl.sweep.resume import resumed_scenario
 
     stored = json.loads((legacy / "sweep.json").read_text())["scenario_text"]
     reworded = load_scenario("sixdof_fast_wrist")

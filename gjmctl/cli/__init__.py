@@ -26,10 +26,12 @@ design, sweep or viz module, nor Dask, meshcat or matplotlib):
 * :mod:`~gjmctl.cli.play` — ``play``;
 * :mod:`~gjmctl.cli.plot` — ``plot``;
 * :mod:`~gjmctl.cli.sweep` — ``sweep``, ``sweep-plot``;
-* :mod:`~gjmctl.cli.design` — ``design`` (with ``--dispersion N``, ``--delay-region``);
+* :mod:`~gjmctl.cli.design` — ``design`` (with ``--dispersion N``, ``--delay-region``),
+  its arguments and the checks of its numeric flags in :mod:`~gjmctl.cli.design_flags`;
 * :mod:`~gjmctl.cli.settings` — ``--set SECTION.KEY=VALUE`` (``run``, ``design``, ``sweep``);
 * :mod:`~gjmctl.cli.common` — the exit statuses, one-line messages, the parser (every
-  help ends with examples), ``--version`` and the note of a replaced file.
+  help ends with examples), the ranges of numeric flags (:class:`~gjmctl.cli.common.Bounded`),
+  ``--version`` and the note of a replaced file.
 """
 
 from __future__ import annotations

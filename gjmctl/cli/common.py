@@ -3,7 +3,9 @@
 The parser is :class:`Parser`: argparse with one-line errors, examples at the end of
 each help (``examples=``), and a subcommand's arguments added only when that subcommand
 is parsed or its help shown (``arguments=``), so that building the whole command line
-imports none of the modules a subcommand needs.
+imports none of the modules a subcommand needs. Every numeric flag's type is a
+:class:`Bounded` range, checked as the command line is parsed (before any scenario,
+model or cluster is loaded) and stated in the flag's help.
 
 A command that replaces an existing file says so on stderr, one line after it ran
 (``gjmctl: note: replaced run.npz``): :func:`noting_replaced` watches the outputs a
@@ -15,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
+import math
 import os
 import stat
 import sys
@@ -161,26 +165,56 @@ def say(line: str) -> None:
         print(one_line(line), file=sys.stderr, flush=True)
 
 
-def port(text: str) -> int:
-    """A TCP port number, 1–65535 (argparse type)."""
-    try:
-        number = int(text)
-    except ValueError:
-        number = -1
-    if not 1 <= number <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a TCP port; valid ports: 1-65535")
-    return number
+@dataclasses.dataclass(frozen=True)
+class Bounded:
+    """An argparse type: a finite number in a stated range, which its error and help state.
+
+    ``Bounded("a TCP port", 1, 65535, whole=True)("70000")`` raises
+    ``'70000' is not a TCP port; valid: whole numbers from 1 to 65535``, which argparse
+    prints after the flag's name; ``nan``, ``inf`` and numbers too long to read are out
+    of every range.
+
+    Attributes:
+        what: What the number is, for the message (``"a TCP port"``).
+        low: The smallest valid value (excluded with ``open_low``).
+        high: The largest valid value.
+        whole: Whole numbers (``int``) only, else any real number (``float``).
+        open_low: ``low`` itself is not valid (a range ``(low, high]``).
+    """
+
+    what: str
+    low: float
+    high: float
+    whole: bool = False
+    open_low: bool = False
+
+    @property
+    def range(self) -> str:
+        """The valid values in words: ``whole numbers from 1 to 256``, ``numbers in (0, 1]``."""
+        kind = "whole numbers" if self.whole else "numbers"
+        if self.open_low:
+            return f"{kind} in ({self.low:g}, {self.high:g}]"
+        return f"{kind} from {self.low:g} to {self.high:g}"
+
+    def __call__(self, text: str) -> int | float:
+        """The number ``text`` says (an ``int`` if :attr:`whole`).
+
+        Raises:
+            argparse.ArgumentTypeError: Not a number, or not in the range.
+        """
+        try:
+            value = int(text) if self.whole else float(text) + 0.0  # + 0.0: no -0.0
+        except ValueError:  # not a number, or an int of more digits than Python reads
+            value = math.nan
+        above_low = self.low < value if self.open_low else self.low <= value
+        if not (above_low and value <= self.high):  # NaN is in no range
+            shown = text if len(text) <= 40 else text[:37] + "..."
+            raise argparse.ArgumentTypeError(f"{shown!r} is not {self.what}; valid: {self.range}")
+        return value
 
 
-def positive(text: str) -> int:
-    """A whole number ≥ 1 (argparse type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number, at least 1")
-    return value
+#: ``--port``: a TCP port.
+PORT = Bounded("a TCP port", 1, 65535, whole=True)
 
 
 @contextlib.contextmanager

@@ -23,9 +23,9 @@ A thin layer over :mod:`gjmctl.design`, in three forms:
 The long work (the N models, the region's runs) shows a tqdm bar on stderr, none
 with ``-q``; the results go to stdout.
 
-The arguments are added when ``design`` is parsed (:class:`~gjmctl.cli.common.Parser`):
-their defaults and choices come from :mod:`gjmctl.design`, which no other
-subcommand loads.
+The arguments (:mod:`gjmctl.cli.design_flags`, with the ranges of the numeric flags)
+are added when ``design`` is parsed (:class:`~gjmctl.cli.common.Parser`): their
+defaults and choices come from :mod:`gjmctl.design`, which no other subcommand loads.
 """
 
 from __future__ import annotations
@@ -37,7 +37,8 @@ from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
 from gjmctl.cli.common import RUN_FAILED, Commands, say, watch
-from gjmctl.cli.settings import add_set_argument, load_with_settings
+from gjmctl.cli.design_flags import add_arguments, check_region_flags, check_run_flags
+from gjmctl.cli.settings import load_with_settings
 
 if TYPE_CHECKING:
     from gjmctl.design.dispersed import DispersedDesign
@@ -48,59 +49,6 @@ if TYPE_CHECKING:
 Progress = Callable[[int, int], None]
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The arguments of ``gjmctl design``, ``--dispersion N`` and ``--delay-region`` among them."""
-    from gjmctl.design.bounds import DEFAULT_MARGIN
-    from gjmctl.design.suggest import CHANGES
-
-    parser.add_argument("scenario", help="bundled scenario name or TOML file")
-    add_set_argument(parser)
-    parser.add_argument("-o", "--output", help="suggested scenario (default NAME_designed.toml)")
-    parser.add_argument("--figure", metavar="FIG", help="design figure (.png, .pdf or .svg)")
-    parser.add_argument(
-        "--margin",
-        type=_fraction,
-        default=DEFAULT_MARGIN,
-        help=f"the suggestion's fraction of the boundary, in (0, 1] ({DEFAULT_MARGIN:g})",
-    )
-    parser.add_argument(
-        "--delay", type=_nonnegative, help="computation delay in periods (the scenario's)"
-    )
-    parser.add_argument(
-        "--duration", type=_seconds, help="length of the run read [s] (the scenario's)"
-    )
-    parser.add_argument(
-        "--change",
-        choices=CHANGES,
-        default=CHANGES[0],
-        help="what the suggested scenario sets: the gains at T, or T (gains)",
-    )
-    parser.add_argument(
-        "--delay-region",
-        action="store_true",
-        help="instead: the stable region over T and the delay, runs against the predicted "
-        "boundary (with --figure; about a minute)",
-    )
-    parser.add_argument(
-        "--dispersion",
-        type=int,
-        metavar="N",
-        help="also answer for N models sampled from the scenario's [dispersion] (seeds "
-        "seed .. seed+N-1), and write the suggestion for all of them",
-    )
-    parser.add_argument(
-        "--dispersion-figure",
-        metavar="FIG",
-        help="with --dispersion: mu of every sampled model along the motion (.png, .pdf, .svg)",
-    )
-    parser.add_argument(
-        "-q",
-        "--quiet",
-        action="store_true",
-        help="no progress bar (--dispersion, --delay-region)",
-    )
-
-
 def run_design(arguments: argparse.Namespace) -> None:
     """Design the scenario, check and write the suggestion (and the figure), print the result.
 
@@ -108,32 +56,35 @@ def run_design(arguments: argparse.Namespace) -> None:
     written; with ``--delay-region`` the region instead (:func:`run_delay_region`).
 
     Raises:
-        GjmctlError: A bad scenario or output (checked before the runs).
+        GjmctlError: A bad scenario, flag (:func:`~gjmctl.cli.design_flags.check_run_flags`)
+            or output (checked before the runs).
         DivergenceError: Every run of the scenario diverged, even scaled down.
     """
     if arguments.delay_region:
         run_delay_region(arguments)
         return
+    from gjmctl.design.bounds import DEFAULT_MARGIN
     from gjmctl.design.suggest import design_scenario, write_scenario
     from gjmctl.design.verify import checked_suggestion
     from gjmctl.file_io import check_output, plain_file_name
 
     scenario = load_with_settings(arguments.scenario, arguments.set, "design")
-    models = getattr(arguments, "dispersion", None)
+    check_run_flags(scenario, arguments.delay, arguments.duration)
+    margin = DEFAULT_MARGIN if arguments.margin is None else arguments.margin
+    models = arguments.dispersion
     if models is not None:
-        from gjmctl.design.dispersed import check_models, sampled_spreads
+        from gjmctl.design.dispersed import sampled_spreads
 
         sampled_spreads(scenario)
-        check_models(models)
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
     check_output(output, "suggested scenario", "designed.toml")
     watch(output)
-    for figure in (arguments.figure, getattr(arguments, "dispersion_figure", None)):
+    for figure in (arguments.figure, arguments.dispersion_figure):
         if figure is not None:
             check_output(figure, "figure", "figure.png")
     dispersed = None
     if models is None:
-        result = design_scenario(scenario, arguments.margin, arguments.delay, arguments.duration)
+        result = design_scenario(scenario, margin, arguments.delay, arguments.duration)
         designed, note = result, ""
     else:
         from gjmctl.design.dispersed import design_dispersed
@@ -142,7 +93,7 @@ def run_design(arguments: argparse.Namespace) -> None:
             dispersed = design_dispersed(
                 scenario,
                 models,
-                arguments.margin,
+                margin,
                 arguments.delay,
                 arguments.duration,
                 progress=bar,
@@ -277,8 +228,8 @@ def run_dispersed_design(arguments: argparse.Namespace) -> None:
     """``gjmctl design`` (:func:`run_design`), ``--dispersion-figure`` refused without N.
 
     Raises:
-        ScenarioError: ``--dispersion-figure`` without ``--dispersion N``, a scenario
-            without ``[dispersion]`` or N < 1 (before any run).
+        ScenarioError: ``--dispersion-figure`` without ``--dispersion N``, or a
+            scenario without ``[dispersion]`` (before any run).
     """
     from gjmctl.exceptions import ScenarioError
 
@@ -318,11 +269,13 @@ def run_delay_region(arguments: argparse.Namespace) -> None:
     """Simulate the region, print the boundaries, draw the figure (if ``--figure``).
 
     Raises:
-        GjmctlError: A bad scenario or figure path (checked before the runs).
+        GjmctlError: A flag it does not use, a bad scenario or figure path (checked
+            before the runs).
     """
     from gjmctl.design.delay_region import delay_region
     from gjmctl.file_io import check_output
 
+    check_region_flags(arguments)
     scenario = load_with_settings(arguments.scenario, arguments.set, "design")
     if arguments.figure is not None:
         check_output(arguments.figure, "figure", "figure.png")
@@ -374,26 +327,3 @@ def add_commands(commands: Commands) -> None:
         ),
     )
     design.set_defaults(handler=_design, outputs=("figure", "dispersion_figure"))
-
-
-def _number(text: str, valid: str, accept: Callable[[float], bool]) -> float:
-    """A finite number that ``accept`` takes (argparse type)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (math.isfinite(value) and accept(value)):
-        raise argparse.ArgumentTypeError(f"{text!r}: expected {valid}")
-    return value
-
-
-def _fraction(text: str) -> float:
-    return _number(text, "a number in (0, 1]", lambda value: 0.0 < value <= 1.0)
-
-
-def _nonnegative(text: str) -> float:
-    return _number(text, "a number >= 0", lambda value: value >= 0.0)
-
-
-def _seconds(text: str) -> float:
-    return _number(text, "a time in s, > 0", lambda value: value > 0.0)

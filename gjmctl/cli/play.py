@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from gjmctl.cli.common import Commands, port
+from gjmctl.cli.common import PORT, Commands
 
 
 def _play(arguments: argparse.Namespace) -> int:
@@ -55,7 +55,7 @@ def add_commands(commands: Commands) -> None:
     play.add_argument("run", help="run record (.npz)")
     play.add_argument("--host", default="127.0.0.1", help="interface to serve on (127.0.0.1)")
     play.add_argument(
-        "--port", type=port, help="HTTP port, 1-65535 (default: first free from 7000)"
+        "--port", type=PORT, help=f"HTTP port, {PORT.range} (default: first free from 7000)"
     )
     play.add_argument(
         "-o",

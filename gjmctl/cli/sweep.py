@@ -1,14 +1,16 @@
 """``gjmctl sweep SCENARIO`` and ``gjmctl sweep-plot DIR``: a grid of runs on Dask, its plot.
 
 A sweep's ``--set FIELD=VALUES`` is read as ``gjmctl run --set`` (:mod:`gjmctl.cli.settings`):
-one value is a field set for every point, several are an axis of the grid.
+one value is a field set for every point, several are an axis of the grid. Its arguments
+are added when ``sweep`` is parsed (:class:`~gjmctl.cli.common.Parser`): the cap of
+``--workers`` comes from :mod:`gjmctl.sweep.cluster`, which no other subcommand loads.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from gjmctl.cli.common import INTERRUPTED, Commands, positive, say
+from gjmctl.cli.common import INTERRUPTED, Bounded, Commands, say
 from gjmctl.cli.settings import split_settings
 
 
@@ -51,30 +53,44 @@ def _sweep_plot(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(commands: Commands) -> None:
-    """``gjmctl sweep`` and ``gjmctl sweep-plot``."""
-    sweep = commands.add_parser(
-        "sweep",
-        help="run a scenario over a grid of field values on Dask process workers",
-        description="Run a scenario at every point of a grid of field values, on Dask process\n"
-        "workers, and write a results table. The same command resumes an interrupted sweep.",
-        examples=(
-            "gjmctl sweep planar_case1 --set controller.kL=1e4,5e4 -o kl_sweep",
-            "gjmctl sweep planar_case1 --set initial.theta=random:8:seed=1 -o starts -q",
-        ),
-    )
-    sweep.add_argument("scenario", help="bundled scenario name or TOML file")
-    sweep.add_argument(
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``gjmctl sweep``."""
+    from gjmctl.sweep.cluster import MAX_WORKERS
+
+    workers = Bounded("a number of process workers", 1, MAX_WORKERS, whole=True)
+    parser.add_argument("scenario", help="bundled scenario name or TOML file")
+    parser.add_argument(
         "--set",
         action="append",
         required=True,
         metavar="FIELD=VALUES",
         help="section.key=1e4,5e4 or =[0,0,0],[0.1,0,0] or =random:N:seed=S (repeat: grid)",
     )
-    sweep.add_argument("--workers", type=positive, help="local process workers (default: the CPUs)")
-    sweep.add_argument("--scheduler", metavar="ADDRESS", help="use this Dask scheduler instead")
-    sweep.add_argument("-o", "--output", required=True, metavar="SWEEP_DIR", help="sweep folder")
-    sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--workers",
+        type=workers,
+        metavar="N",
+        help=f"local process workers, {workers.range} (default: the CPUs)",
+    )
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="use this Dask scheduler instead")
+    parser.add_argument("-o", "--output", required=True, metavar="SWEEP_DIR", help="sweep folder")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def add_commands(commands: Commands) -> None:
+    """``gjmctl sweep`` (its arguments added when it is parsed) and ``gjmctl sweep-plot``."""
+    sweep = commands.add_parser(
+        "sweep",
+        help="run a scenario over a grid of field values on Dask process workers",
+        description="Run a scenario at every point of a grid of field values, on Dask process\n"
+        "workers, and write a results table. The same command resumes an interrupted sweep,\n"
+        "running again the finished points whose records are missing or damaged.",
+        arguments=add_sweep_arguments,
+        examples=(
+            "gjmctl sweep planar_case1 --set controller.kL=1e4,5e4 -o kl_sweep",
+            "gjmctl sweep planar_case1 --set initial.theta=random:8:seed=1 -o starts -q",
+        ),
+    )
     sweep.set_defaults(handler=_sweep)
     plot = commands.add_parser(
         "sweep-plot",

@@ -25,9 +25,13 @@ from gjmctl.dispersion import Spreads, dispersed_robot
 from gjmctl.exceptions import ScenarioError
 from gjmctl.sim.build import build
 from gjmctl.sim.spec import Scenario, load_scenario
+from gjmctl.sim.values import MAX_SAMPLES
 
 #: Sampled models when none is said.
 DEFAULT_MODELS = 20
+#: Most sampled models: as many as a sweep's ``random:N`` draws (each model ≈ 0.1 s, so
+#: 10⁵ take about 3 h).
+MAX_MODELS = MAX_SAMPLES
 
 
 class SampledModel(NamedTuple):
@@ -112,14 +116,15 @@ def sampled_spreads(scenario: Scenario) -> Spreads:
 
 
 def check_models(models: int) -> int:
-    """N, the number of sampled models: a whole number ≥ 1.
+    """N, the number of sampled models: a whole number from 1 to :data:`MAX_MODELS`.
 
     Raises:
-        ScenarioError: Not a whole number ≥ 1.
+        ScenarioError: Not a whole number in that range.
     """
-    if isinstance(models, bool) or not isinstance(models, int) or models < 1:
+    if isinstance(models, bool) or not isinstance(models, int) or not 1 <= models <= MAX_MODELS:
         raise ScenarioError(
-            f"the number of sampled models must be a whole number ≥ 1, got {models!r}"
+            f"the number of sampled models must be a whole number from 1 to {MAX_MODELS}, "
+            f"got {models!r}"
         )
     return models
 

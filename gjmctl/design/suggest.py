@@ -26,6 +26,7 @@ from gjmctl.exceptions import GainError
 from gjmctl.file_io import write_atomically
 from gjmctl.robot import Robot
 from gjmctl.sim.build import build
+from gjmctl.sim.digital import MAX_DELAY
 from gjmctl.sim.spec import Scenario, load_scenario
 
 #: Configurations of the motion the design evaluates at most (evenly spaced, first and last kept).
@@ -67,8 +68,9 @@ def design_scenario(
     Args:
         source: A bundled scenario name, a TOML path or a :class:`Scenario`.
         margin: The design margin m in (0, 1]: the suggestion is m times the boundary.
-        delay: Computation delay d ≥ 0 [periods]; default the scenario's
-            ``[digital] delay`` (0 without one).
+        delay: Computation delay d [periods], 0 to :data:`~gjmctl.sim.digital.MAX_DELAY`
+            as ``[digital] delay``; default the scenario's (0 without one). The sampled
+            loop grows with d: 2 ms a configuration at d = 10, 2.3 s at d = 100 (six joints).
         duration: Length of the run whose motion is used [s]; default the scenario's.
         robot: The model μ and the loop are evaluated with (default the
             scenario's; e.g. a dispersed copy, same joints and frame).
@@ -81,8 +83,11 @@ def design_scenario(
     """
     scenario = source if isinstance(source, Scenario) else load_scenario(source)
     delay = scenario_delay(scenario) if delay is None else delay
-    if isinstance(delay, bool) or not isinstance(delay, int | float) or not delay >= 0.0:
-        raise GainError(f"the delay must be a number of periods >= 0, got {delay!r}")
+    if isinstance(delay, bool) or not isinstance(delay, int | float) or not 0 <= delay <= MAX_DELAY:
+        raise GainError(
+            f"the delay must be a number of periods from 0 to {MAX_DELAY:g} (as [digital] "
+            f"delay), got {delay!r}"
+        )
     motion = run_motion(scenario, duration)
     setup = build(scenario)
     period = scenario.simulation.period

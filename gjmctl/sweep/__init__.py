@@ -13,6 +13,8 @@ One module per concern:
 * :mod:`gjmctl.sweep.metrics` — the headline numbers of a point's record;
 * :mod:`gjmctl.sweep.runner` — points and their ids, one point on a worker,
   the Dask orchestration, resuming and failures;
+* :mod:`gjmctl.sweep.resume` — resuming: the finished points whose records reopen,
+  the others run again (:class:`~gjmctl.sweep.resume.ResumeWarning` says which);
 * :mod:`gjmctl.sweep.cluster` — the Dask cluster a sweep runs on (a local one
   of process workers with its settings, or an existing scheduler);
 * :mod:`gjmctl.sweep.table` — the results table (also as a pandas DataFrame)
@@ -38,6 +40,7 @@ from gjmctl.sweep.metrics import (
     metrics,
     settling_time,
 )
+from gjmctl.sweep.resume import ResumeWarning
 from gjmctl.sweep.runner import PointResult, SweepPoint, expand, point_id, run_point, sweep
 from gjmctl.sweep.table import FORMAT, STATUSES, SweepTable, load_sweep
 
@@ -50,6 +53,7 @@ __all__ = [
     "STATUSES",
     "FieldKind",
     "PointResult",
+    "ResumeWarning",
     "SweepError",
     "SweepMetrics",
     "SweepPoint",

@@ -5,17 +5,29 @@ thread each (the Pinocchio bindings hold the GIL, so threads would not run
 points side by side), its dashboard on a free local port, and Dask's monitors
 slowed to a batch job's pace (:data:`CLUSTER_CONFIG`): the dashboard then has no
 profile page and its resource plots sample every 2 s.
+
+A local cluster that cannot start — its temporary folder (Dask's
+``temporary-directory``, else the system's) unusable, a worker process whose
+interpreter exits before it reports — is one :class:`~gjmctl.SweepError` naming the
+cause; the log lines Dask writes while it starts go into that message, not to stderr.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from gjmctl.exceptions import SweepError
+from gjmctl.exceptions import SweepError, one_line
+
+#: Most process workers of a local cluster. Each is an interpreter with Pinocchio and Dask
+#: loaded, ≈ 125 MB resident after a point (measured on planar3), so 256 ask ≈ 32 GB; and
+#: a point runs on one thread, so workers beyond the CPUs only share them. A larger
+#: cluster is a scheduler's (``scheduler=``).
+MAX_WORKERS = 256
 
 #: Dask settings of a sweep's local cluster. All are monitors, not scheduling: results and
 #: retries do not depend on them. An idle 2-worker cluster takes ≈ 4.7 % of a core in this
@@ -43,24 +55,82 @@ def local_cluster(workers: int, quiet: int = logging.ERROR) -> Iterator[Any]:
 
     Args:
         workers: Process workers.
-        quiet: Log level below which the cluster's logs are silenced.
+        quiet: Log level below which the cluster's logs are silenced (once it runs).
 
     Yields:
         The ``dask.distributed.LocalCluster`` (closed on exit).
+
+    Raises:
+        SweepError: The cluster did not start (module doc); names the cause.
     """
     import dask
     from dask.distributed import LocalCluster
 
-    with dask.config.set(CLUSTER_CONFIG):  # read as the cluster starts; the nannies pass it on
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address="127.0.0.1:0",  # no fixed port, local only
-            silence_logs=quiet,
-        )
+    with dask.config.set(CLUSTER_CONFIG), _held_logs() as held:  # the nannies pass it on
+        try:
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address="127.0.0.1:0",  # no fixed port, local only
+                silence_logs=quiet,
+            )
+        except Exception as exc:  # Dask raises RuntimeError, OSError, TimeoutError, ...
+            raise SweepError(
+                f"cannot start a local Dask cluster of {workers} process workers: "
+                f"{_start_failure(exc)}"
+            ) from exc
+    for record in held:  # it started: what it logged meanwhile is shown as it would have been
+        logging.getLogger(record.name).handle(record)
     with cluster:
         yield cluster
+
+
+@contextmanager
+def _held_logs() -> Iterator[list[logging.LogRecord]]:
+    """The records of Dask's loggers, held (not printed) while the block runs."""
+    held: list[logging.LogRecord] = []
+
+    def hold(record: logging.LogRecord) -> bool:
+        held.append(record)
+        return False
+
+    handlers = logging.getLogger("distributed").handlers
+    for handler in handlers:
+        handler.addFilter(hold)
+    try:
+        yield held
+    finally:
+        for handler in handlers:
+            handler.removeFilter(hold)
+
+
+def _start_failure(error: BaseException) -> str:
+    """Why a local cluster did not start, in words: the deepest cause and what to check."""
+    causes = [error]
+    while (cause := causes[-1].__cause__ or causes[-1].__context__) and cause not in causes:
+        causes.append(cause)
+    oserror = next((c for c in causes if isinstance(c, OSError) and c.filename), None)
+    if oserror is not None:
+        import dask
+
+        words = f"{oserror.strerror or oserror}: {oserror.filename}"
+        folder = dask.config.get("temporary-directory", None) or tempfile.gettempdir()
+        if os.fspath(oserror.filename).startswith(os.fspath(folder)):
+            words += (
+                f" (in its temporary folder {folder}: point Dask's temporary-directory, or "
+                "TMPDIR, at a folder it can write)"
+            )
+        return words
+    if any("failed to start worker process" in str(cause) for cause in causes):
+        from multiprocessing.spawn import get_executable
+
+        executable = os.fsdecode(get_executable())
+        return (
+            f"a worker process exited before it reported to the scheduler (its interpreter: "
+            f"{executable}; check that {executable} -c 'import gjmctl' runs)"
+        )
+    return one_line(f"{type(causes[-1]).__name__}: {causes[-1]}")
 
 
 @contextmanager

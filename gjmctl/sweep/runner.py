@@ -7,8 +7,9 @@ Points and resuming
     and of the scenario text (canonical JSON), so it does not depend on the
     order of the fields. Each finished point leaves ``runs/<id>.npz`` (its run
     record, partial for a diverged run) and ``runs/<id>.json`` (its row); a
-    re-run of the sweep skips every point whose row exists, so an interrupted
-    sweep resumes where it stopped.
+    re-run of the sweep skips every point whose row exists and whose record
+    reopens, and runs the others again (:mod:`gjmctl.sweep.resume`), so an
+    interrupted sweep resumes where it stopped.
 
 Failures and lost workers
     A point whose simulation raises :class:`~gjmctl.GjmctlError` (a
@@ -31,7 +32,6 @@ Where records are saved
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -47,10 +47,11 @@ from gjmctl.exceptions import DivergenceError, GjmctlError, SweepError
 from gjmctl.file_io import read_text
 from gjmctl.record import RunRecord
 from gjmctl.sim import run_scenario
-from gjmctl.sim.spec import Scenario, load_scenario, parse_scenario
+from gjmctl.sim.spec import Scenario, load_scenario
 from gjmctl.sim.values import axis_values
-from gjmctl.sweep.cluster import client, cpu_count
+from gjmctl.sweep.cluster import MAX_WORKERS, client, cpu_count
 from gjmctl.sweep.metrics import SweepMetrics, metrics
+from gjmctl.sweep.resume import finished_rows, resumed_scenario
 from gjmctl.sweep.table import FORMAT, SweepTable, jsonable, read_row, write_table, write_text
 
 #: Most points in one sweep.
@@ -101,26 +102,6 @@ def expand(scenario: Scenario, sets: Mapping[str, Sequence[Any] | str | float]) 
         point = SweepPoint(point_id(parameters, text_hash), parameters)
         points.setdefault(point.id, point)
     return list(points.values())
-
-
-def resumed_scenario(directory: Path, scenario: Scenario) -> Scenario:
-    """The scenario with the text of an earlier sweep in ``directory`` when only words differ.
-
-    Point ids hash the scenario text. When the folder holds a sweep of a
-    scenario whose text differs from ``scenario``'s only in comments and its
-    ``description`` (the same spec otherwise), that sweep's text is kept, so
-    its points keep their ids and resume instead of running again.
-    """
-    try:
-        stored = json.loads(read_text(directory / "sweep.json", "sweep file", SweepError))
-        text = stored["scenario_text"]
-        earlier = parse_scenario(text, scenario.path)
-    except (ValueError, KeyError, TypeError, GjmctlError):
-        return scenario
-    if text == scenario.text:
-        return scenario
-    same = {**earlier.to_dict(), "description": None} == {**scenario.to_dict(), "description": None}
-    return dataclasses.replace(scenario, text=text) if same else scenario
 
 
 def point_id(parameters: Mapping[str, Any], scenario_hash: str = "") -> str:
@@ -222,8 +203,9 @@ def sweep(
         sets: Field (``section.key``) -> values (see :mod:`gjmctl.sim.values`),
             e.g. ``{"controller.kL": "1e4,5e4,1e5", "initial.theta": "random:100:seed=1"}``.
         output_dir: The sweep directory (created; an existing one is resumed).
-        workers: Process workers of the local cluster (default: the CPUs
-            available, at most one per pending point).
+        workers: Process workers of the local cluster, 1 to
+            :data:`~gjmctl.sweep.cluster.MAX_WORKERS` (default: the CPUs available, at
+            most one per pending point).
         scheduler: Address of an existing Dask scheduler (e.g.
             ``tcp://10.0.0.5:8786``) to use instead of a local cluster. Its
             workers need gjmctl installed; records travel back to this process.
@@ -243,11 +225,15 @@ def sweep(
     points = expand(scenario, sets)
     if workers is not None and scheduler is not None:
         raise SweepError("workers applies to the local cluster; with a scheduler, it has its own")
-    for key, value, least in (("workers", workers, 1), ("retries", retries, 0)):
+    for key, value, least, most in (
+        ("workers", workers, 1, MAX_WORKERS),
+        ("retries", retries, 0, math.inf),
+    ):
         if value is not None and (
-            isinstance(value, bool) or not isinstance(value, int) or value < least
+            isinstance(value, bool) or not isinstance(value, int) or not least <= value <= most
         ):
-            raise SweepError(f"{key} = {value!r}; expected a whole number, at least {least}")
+            limits = f"from {least} to {most}" if most < math.inf else f"at least {least}"
+            raise SweepError(f"{key} = {value!r}; expected a whole number {limits}")
     directory = Path(output_dir)
     runs = directory / "runs"
     try:
@@ -271,11 +257,7 @@ def sweep(
             indent=1,
         ),
     )
-    rows: dict[str, dict[str, Any]] = {}
-    for point in points:
-        row = read_row(runs / f"{point.id}.json")
-        if row is not None:
-            rows[point.id] = row
+    rows = finished_rows(directory, points)
     pending = [point for point in points if point.id not in rows]
     try:
         if pending:
