@@ -84,6 +84,18 @@ class Parser(argparse.ArgumentParser):
         self._complete()
         return super().format_help()
 
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:
+        """As argparse's, except that ``--flag=--`` gives the flag the value ``--``.
+
+        Python 3.11's argparse drops a ``--`` given as an option's value and sets the
+        option to ``[]``, past its type: ``--delay=--`` would reach the command as a list.
+        """
+        if action.option_strings and action.nargs is None and arg_strings == ["--"]:
+            value = self._get_value(action, "--")
+            self._check_value(action, value)
+            return value
+        return super()._get_values(action, arg_strings)
+
     def error(self, message: str) -> NoReturn:
         """Print the mistake as one line and exit with status 2."""
         hint = f" (see {self.prog} --help)"

@@ -62,8 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--duration",
         type=duration,
         metavar="S",
-        help=f"length of the run read [s], 1 to {MAX_STEPS} periods T (as [simulation] "
-        "duration; default: the scenario's)",
+        help=f"length of the run read [s], {duration.range} making 1 to {MAX_STEPS} periods "
+        "T (as [simulation] duration; default: the scenario's)",
     )
     parser.add_argument(
         "--change",
@@ -116,8 +116,8 @@ def check_run_flags(scenario: Scenario, delay: float | None, duration: float | N
     ):
         raise ScenarioError(
             f"--duration {duration:g} s is {duration / period:.3g} periods of T = {period:g} s; "
-            f"valid: {period:g} to {MAX_STEPS * period:g} s (1 to {MAX_STEPS} periods, as "
-            "[simulation] duration)"
+            f"valid: 1 to {MAX_STEPS} periods ({period:g} to {MAX_STEPS * period:g} s), as "
+            "[simulation] duration"
         )
     periods = round((scenario.simulation.duration if duration is None else duration) / period)
     if delay is not None and delay > periods:

@@ -77,7 +77,8 @@ def local_cluster(workers: int, quiet: int = logging.ERROR) -> Iterator[Any]:
             )
         except Exception as exc:  # Dask raises RuntimeError, OSError, TimeoutError, ...
             raise SweepError(
-                f"cannot start a local Dask cluster of {workers} process workers: "
+                f"cannot start a local Dask cluster of {workers} process "
+                f"worker{'s' if workers != 1 else ''}: "
                 f"{_start_failure(exc)}"
             ) from exc
     for record in held:  # it started: what it logged meanwhile is shown as it would have been

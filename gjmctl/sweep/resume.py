@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from gjmctl.sweep.runner import SweepPoint
 
 #: Damaged files a :class:`ResumeWarning` names; it counts the others.
-NAMED = 3
+NAMED = 5
 
 
 class ResumeWarning(UserWarning):
