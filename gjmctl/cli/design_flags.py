@@ -82,7 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=models,
         metavar="N",
         help=f"also answer for N models sampled from the scenario's [dispersion], "
-        f"{models.range} (seeds seed .. seed+N-1, about 0.1 s a model), and write the "
+        f"{models.range} (seeds seed .. seed+N-1; under a second a model), and write the "
         "suggestion for all of them",
     )
     parser.add_argument(

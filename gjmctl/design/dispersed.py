@@ -29,8 +29,9 @@ from gjmctl.sim.values import MAX_SAMPLES
 
 #: Sampled models when none is said.
 DEFAULT_MODELS = 20
-#: Most sampled models: as many as a sweep's ``random:N`` draws (each model ≈ 0.1 s, so
-#: 10⁵ take about 3 h).
+#: Most sampled models: as many as a sweep's ``random:N`` draws. A model of
+#: ``sixdof_dispersed`` (200 configurations) takes 0.7 to 0.9 s on a busy 2-core machine,
+#: so 10⁵ of them about a day.
 MAX_MODELS = MAX_SAMPLES
 
 
