@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import math
 import subprocess
 import sys
 import time
@@ -250,3 +251,22 @@ def test_the_issues_flags_end_in_one_line_at_once(argv: list[str], expected: str
     # Parsed before anything loads: the interpreter's start and the imports (about 1 s here,
     # against a traceback for --delay 1e9 and months for --dispersion 1e8); 30 s on a busy CI.
     assert seconds < 30.0, seconds
+
+
+def test_the_python_api_keeps_the_same_limits(tmp_path: Path) -> None:
+    from gjmctl.design.dispersed import MAX_MODELS, check_models
+    from gjmctl.design.suggest import design_scenario
+    from gjmctl.exceptions import GainError, ScenarioError, SweepError
+    from gjmctl.sweep import sweep
+    from gjmctl.sweep.cluster import MAX_WORKERS
+
+    for delay in (-1.0, math.nextafter(MAX_DELAY, math.inf), math.nan, 1e9):  # before any run
+        with pytest.raises(GainError, match=f"from 0 to {MAX_DELAY:g} .* got {delay!r}$"):
+            design_scenario(SCENARIO, delay=delay)
+    with pytest.raises(ScenarioError, match=f"from 1 to {MAX_MODELS}, got {MAX_MODELS + 1}$"):
+        check_models(MAX_MODELS + 1)
+    with pytest.raises(
+        SweepError, match=f"workers = {MAX_WORKERS + 1}; .* from 1 to {MAX_WORKERS}"
+    ):
+        sweep("planar_case1", {"controller.kL": "1e4"}, tmp_path / "sweep", workers=MAX_WORKERS + 1)
+    assert not (tmp_path / "sweep").exists()
