@@ -38,6 +38,33 @@ duration = 1.0
 
 
 @functools.cache
+def short_planar_scenario(duration: float, plant: str | None = None) -> str:
+    """A short sweep-sized scenario: robot B (planar3) to a stationary point, named "short".
+
+    Args:
+        duration: Its ``[simulation] duration`` [s].
+        plant: Its ``[simulation] plant``, or ``None`` for the default.
+    """
+    plant_line = f'plant = "{plant}"\n' if plant else ""
+    return f"""name = "short"
+[robot]
+model = "planar3"
+[initial]
+theta = [-0.8, 1.5, 0.8]
+[target]
+position = [5.5, 2.6, 0.0]
+[controller]
+law = "transpose"
+kL = 5e4
+kA = 5e4
+KL = [5e3, 5e3]
+KA = 5e3
+[simulation]
+period = 0.01
+duration = {duration}
+{plant_line}"""
+
+
 def robot_named(name: str, task: str | None = None) -> gjmctl.Robot:
     """A robot by test name: a bundled model or an arm mounted on :data:`SATELLITE`."""
     if name in gjmctl.BUNDLED_MODELS:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import short_planar_scenario
 
 import gjmctl
 from gjmctl.cli import main
@@ -30,25 +31,7 @@ from gjmctl.sweep import SweepError, expand, metrics, run_point, sweep
 from gjmctl.sweep.cluster import CLUSTER_CONFIG, local_cluster
 from gjmctl.sweep.runner import finished_row
 
-SHORT = """
-name = "short"
-[robot]
-model = "planar3"
-[initial]
-theta = [-0.8, 1.5, 0.8]
-[target]
-position = [5.5, 2.6, 0.0]
-[controller]
-law = "transpose"
-kL = 5e4
-kA = 5e4
-KL = [5e3, 5e3]
-KA = 5e3
-[simulation]
-period = 0.01
-duration = 2.0
-plant = "torque"
-"""
+SHORT = short_planar_scenario(2.0, plant="torque")
 LONGER = SHORT.replace("duration = 2.0", "duration = 8.0").replace('"short"', '"longer"')
 #: Worker and single runs execute the same code on the same binaries; the
 #: records agree bit for bit in practice, this leaves room for BLAS threading.

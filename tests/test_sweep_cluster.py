@@ -18,29 +18,13 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from conftest import short_planar_scenario
 
 import gjmctl
 from gjmctl.exceptions import SweepError
 from gjmctl.sweep.cluster import local_cluster
 
-SHORT = """
-name = "short"
-[robot]
-model = "planar3"
-[initial]
-theta = [-0.8, 1.5, 0.8]
-[target]
-position = [5.5, 2.6, 0.0]
-[controller]
-law = "transpose"
-kL = 5e4
-kA = 5e4
-KL = [5e3, 5e3]
-KA = 5e3
-[simulation]
-period = 0.01
-duration = 0.5
-"""
+SHORT = short_planar_scenario(0.5)
 #: gjmctl's command line with multiprocessing's interpreter for new processes set to argv[1].
 WITH_INTERPRETER = (
     "import multiprocessing, sys; multiprocessing.set_executable(sys.argv.pop(1)); "

@@ -14,30 +14,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import short_planar_scenario
 
 import gjmctl
 from gjmctl.cli import main
 from gjmctl.sweep import ResumeWarning, load_sweep, sweep
 from gjmctl.sweep.cluster import local_cluster
 
-SHORT = """
-name = "short"
-[robot]
-model = "planar3"
-[initial]
-theta = [-0.8, 1.5, 0.8]
-[target]
-position = [5.5, 2.6, 0.0]
-[controller]
-law = "transpose"
-kL = 5e4
-kA = 5e4
-KL = [5e3, 5e3]
-KA = 5e3
-[simulation]
-period = 0.01
-duration = 1.0
-"""
+SHORT = short_planar_scenario(1.0)
 #: Six points that run, and kL = -1, which the law refuses before the run (no record).
 GAINS = "2e4,3e4,4e4,5e4,6e4,7e4,-1"
 
