@@ -1,6 +1,6 @@
-# gjmctl's one compiled module, gjmctl._native (the held-torque plant's RK4 loop
-# and the per-period dynamics), built by scikit-build-core (pyproject.toml). It
-# is optional: without it gjmctl runs the same computations in Python.
+# gjmctl's one compiled module, gjmctl._native (the plants' RK4 loops, a control
+# period's dynamics, the laws and the whole periods), built by scikit-build-core
+# (pyproject.toml). It is optional: without it gjmctl runs the same steps in Python.
 cmake_minimum_required(VERSION 3.18)
 project(gjmctl_native LANGUAGES CXX)
 
