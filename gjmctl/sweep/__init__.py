@@ -40,8 +40,9 @@ from gjmctl.sweep.metrics import (
     metrics,
     settling_time,
 )
+from gjmctl.sweep.point import SweepPoint
 from gjmctl.sweep.resume import ResumeWarning
-from gjmctl.sweep.runner import PointResult, SweepPoint, expand, point_id, run_point, sweep
+from gjmctl.sweep.runner import PointResult, expand, point_id, run_point, sweep
 from gjmctl.sweep.table import FORMAT, STATUSES, SweepTable, load_sweep
 
 __all__ = [

@@ -21,16 +21,14 @@ import os
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from gjmctl.exceptions import GjmctlError, RunRecordError, SweepError
 from gjmctl.file_io import read_text
 from gjmctl.record import load_run
 from gjmctl.sim.spec import Scenario, parse_scenario
+from gjmctl.sweep.point import SweepPoint
 from gjmctl.sweep.table import read_row
-
-if TYPE_CHECKING:
-    from gjmctl.sweep.runner import SweepPoint
 
 #: Damaged files a :class:`ResumeWarning` names; it counts the others.
 NAMED = 5

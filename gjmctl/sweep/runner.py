@@ -39,7 +39,6 @@ import math
 import time
 import uuid
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -51,29 +50,12 @@ from gjmctl.sim.spec import Scenario, load_scenario
 from gjmctl.sim.values import axis_values
 from gjmctl.sweep.cluster import MAX_WORKERS, client, cpu_count
 from gjmctl.sweep.metrics import SweepMetrics, metrics
+from gjmctl.sweep.point import SweepPoint
 from gjmctl.sweep.resume import finished_rows, resumed_scenario
 from gjmctl.sweep.table import FORMAT, SweepTable, jsonable, read_row, write_table, write_text
 
 #: Most points in one sweep.
 MAX_POINTS = 1_000_000
-
-
-@dataclass(frozen=True)
-class SweepPoint:
-    """One point of a sweep.
-
-    Attributes:
-        id: Stable hash of the parameters and the scenario text (16 hex digits).
-        parameters: Field (``section.key``) -> value, in the order of the fields.
-    """
-
-    id: str
-    parameters: dict[str, Any]
-
-    @property
-    def overrides(self) -> dict[str, Any]:
-        """The parameters as :func:`~gjmctl.run_scenario` keywords."""
-        return {field.replace(".", "__", 1): value for field, value in self.parameters.items()}
 
 
 def expand(scenario: Scenario, sets: Mapping[str, Sequence[Any] | str | float]) -> list[SweepPoint]:
