@@ -43,6 +43,7 @@ COMPILED = {
     "planar_tracking",
     "planar_tracking_velocity",
     "planar_tracking_velocity_once",
+    "singularity_crossing",
     "singularity_transpose",
     "sixdof_basic",
     "sixdof_fast_wrist",

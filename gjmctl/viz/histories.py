@@ -129,12 +129,40 @@ def draw_histories(panels: dict[str, Axes], run: RunRecord, name: str, colour: s
         panels["GJM determinant"].set_ylabel("σ_min(J*) [-] (J* not square)")
     else:
         components("GJM determinant", determinant, robots)
+        _mark_sign_changes(panels, time, determinant, colour)
     if has_values(run, "lyapunov"):
         components("Lyapunov W", run["lyapunov"], ["W"])
     axes_of("linear momentum", "momentum_linear", linear)
     axes_of("angular momentum", "momentum_angular", angular)
     if "observer forces" in panels and has_values(run, "estimated_wrench"):
         _draw_observers(panels, run, name, colour)
+
+
+def sign_changes(time: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The times [s] at which ``values`` changes sign, linearly interpolated between samples."""
+    values = np.asarray(values, dtype=float)
+    index = np.nonzero(np.sign(values[1:]) * np.sign(values[:-1]) < 0)[0]
+    fraction = values[index] / (values[index] - values[index + 1])
+    return time[index] + fraction * (time[index + 1] - time[index])
+
+
+def _mark_sign_changes(
+    panels: dict[str, Axes], time: np.ndarray, determinant: np.ndarray, colour: str | None
+) -> None:
+    """Mark where each robot's det J* crosses zero (a singular configuration) in its panel."""
+    if "GJM determinant" not in panels:
+        return
+    for j in range(determinant.shape[1]):
+        crossings = sign_changes(time, determinant[:, j])
+        if crossings.size:
+            panels["GJM determinant"].plot(
+                crossings,
+                np.zeros_like(crossings),
+                "x",
+                color=colour or f"C{j % 10}",
+                markersize=9,
+                label=f"det J* = 0 at {', '.join(f'{t:.2f}' for t in crossings[:3])} s",
+            )
 
 
 def _draw_observers(panels: dict[str, Axes], run: RunRecord, name: str, colour: str | None) -> None:

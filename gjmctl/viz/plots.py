@@ -73,7 +73,8 @@ def plot_run(
     run e_L in x, y and e_A about z), joint angles θ, joint torques, joint
     rates (measured θ̇, command dashed, or thin with several runs; velocity
     servos only), the GJM determinant per
-    robot, the Lyapunov function W (when the controller states it), the total
+    robot (each sign change marked ×: a singular configuration passed), the
+    Lyapunov function W (when the controller states it), the total
     linear and angular momentum and, for cooperative runs with disturbance
     observers, each robot's estimate f̂ʰ (forces and moments on the task rows;
     solid) beside the true fʰ it estimates seen through the observer's filter
