@@ -7,6 +7,8 @@
 * :func:`plot_run`, :func:`plot_motion` — time histories and the top-view
   motion figure (:mod:`gjmctl.viz.plots`);
 * :func:`plot_sweep` — a metric against a swept field (:mod:`gjmctl.viz.sweep_plot`);
+* :func:`plot_observer_shares` — each robot's observer estimate against its share of the
+  external wrench (:mod:`gjmctl.viz.observer_plot`);
 * :func:`load_run` — read a record (:func:`gjmctl.record.load_run`).
 
 meshcat and matplotlib are imported on first use of the functions that need them.
@@ -22,6 +24,7 @@ from gjmctl.viz.recorded_models import MissingMeshWarning, ModelChangedWarning, 
 
 if TYPE_CHECKING:
     from gjmctl.viz.notebook import notebook_view
+    from gjmctl.viz.observer_plot import observer_shares, plot_observer_shares
     from gjmctl.viz.playback import Playback, PlaybackError, export_html, play
     from gjmctl.viz.plots import plot_motion, plot_run, save_figure
     from gjmctl.viz.sweep_plot import plot_sweep
@@ -32,6 +35,8 @@ _LAZY = {
     "export_html": "gjmctl.viz.playback",
     "play": "gjmctl.viz.playback",
     "notebook_view": "gjmctl.viz.notebook",
+    "observer_shares": "gjmctl.viz.observer_plot",
+    "plot_observer_shares": "gjmctl.viz.observer_plot",
     "plot_motion": "gjmctl.viz.plots",
     "plot_run": "gjmctl.viz.plots",
     "save_figure": "gjmctl.viz.plots",
@@ -49,8 +54,10 @@ __all__ = [
     "export_html",
     "load_run",
     "notebook_view",
+    "observer_shares",
     "play",
     "plot_motion",
+    "plot_observer_shares",
     "plot_run",
     "plot_sweep",
     "save_figure",
