@@ -1,4 +1,4 @@
-"""What one robot's observer estimate means (docs/theory.md#observed-wrench, issue 24 item 5).
+"""What one robot's observer estimate means (docs/theory.md#observed-wrench, #one-estimate).
 
 ``coop_velocity`` (experiment 5.3.3, three planar3_arm robots, observers (50) with
 T_f = 1 s) with a known constant external wrench F_ext = [30, −20, 0, 0, 0, 15]

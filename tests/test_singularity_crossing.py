@@ -27,7 +27,7 @@ from gjmctl.viz.histories import sign_changes
 
 #: The damped-least-squares λ of the damped run [task units].
 DAMPING = 0.3
-#: "Ends within 1 % of its initial error" (issue 24, item 2).
+#: The transpose law ends within this fraction of its initial error (the distance to the target).
 FINAL_FRACTION = 0.01
 #: Before the crossing means up to this long before it [s]; around it, this long either side.
 WINDOW = 0.5
