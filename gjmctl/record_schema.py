@@ -65,6 +65,12 @@ COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
     "robot_lyapunov": ("m", "J", "Wʰ(k) of each robot's law (gjmctl.coop.control)"),
     "robot_damping_margin": ("m", "-", "μʰ(k) of each robot (NaN once broken)"),
     "robot_broken": ("m", "-", "1 once robot h has broken down, else 0"),
+    "torque_residual": (
+        "m",
+        "N·m",
+        "each robot's largest |commanded − measured| joint torque ([coop] reconfigure only)",
+    ),
+    "robot_detected": ("m", "-", "1 once robot h's residual has flagged it ([coop] reconfigure)"),
     "estimated_wrench": (
         "m x 6",
         "N, N·m",

@@ -20,6 +20,7 @@ from gjmctl.coop.distributed import check_shares
 from gjmctl.coop.faults import Fault, check_faults
 from gjmctl.coop.grasp import ObjectBody, rim_grasp
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
+from gjmctl.coop.reconfigure import ReconfiguringSystem
 from gjmctl.coop.robots_system import CoopRobotsSystem
 from gjmctl.coop.system import CooperativeSystem, assemble
 from gjmctl.coop.two_rate import CoopTwoRateConverter
@@ -95,11 +96,20 @@ def build_cooperative(scenario: Scenario) -> Setup:
     )
     parts = PLANTS[simulation.plant].builder(cooperative=True)(scenario, plant_tree, laws, faults)
     digital = digital_settings(scenario.digital, scenario.where, [r.n for r in robots], None)
-    system = (
-        CoopRobotsSystem(tree, shares, faults)
-        if plant_tree is tree
-        else DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws)
-    )
+    if spec.reconfigure != "none":  # no [dispersion] here (scenario_rules)
+        system: CoopRobotsSystem = ReconfiguringSystem(
+            tree,
+            shares,
+            faults,
+            laws,
+            spec.reconfigure,
+            spec.residual_threshold,
+            spec.residual_periods,
+        )
+    elif plant_tree is tree:
+        system = CoopRobotsSystem(tree, shares, faults)
+    else:
+        system = DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws)
     return scenario_setup(scenario, system, parts, trajectory, start, meta, digital)
 
 

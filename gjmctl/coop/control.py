@@ -165,6 +165,19 @@ class DistributedLaw(Controller):
         """Pickled as its arguments: the compiled kernel and share pass are rebuilt."""
         return DistributedLaw, (self.system, self.index, self.law, self.share, self.damping)
 
+    def set_share(self, share: object) -> None:
+        """Give robot h a new share A_h from now on (a team's reconfiguration, §fault-tolerance).
+
+        Args:
+            share: A_h (scalar, 6 diagonal entries or 6×6 diagonal).
+
+        Raises:
+            ShareError: ``share`` is not a diagonal share.
+        """
+        self.share = _share_matrix(share, self.index)
+        self.compiled = share_pass(self.system, self.index, self.share)
+        self._last = None
+
     def poi_pose(self, measurement: RobotMeasurement) -> FramePose:
         """Pose (A_E, p_E) of the point of interest from the measured object pose."""
         placement = measurement.object_pose * self.system.poi.to_se3()

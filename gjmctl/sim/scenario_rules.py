@@ -201,6 +201,11 @@ def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
             f"{len(coop.grasp_angles)}"
         )
     _check_cooperative_plant(where, simulation, coop)
+    if coop.reconfigure != "none" and sections.get("dispersion") is not None:
+        raise ScenarioError(
+            f"{where}: [coop] reconfigure = {coop.reconfigure!r} needs the controllers' own "
+            "models as the plant (no [dispersion])"
+        )
 
 
 def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
@@ -212,6 +217,11 @@ def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
                     f"{where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
                 )
         return
+    if coop.reconfigure != "none":
+        raise ScenarioError(
+            f"{where}: [coop] reconfigure = {coop.reconfigure!r} reads joint-torque residuals: "
+            "it needs [simulation] plant = 'torque'"
+        )
     if simulation.servo_time_constant != 0.0:
         raise ScenarioError(
             f"{where}: [simulation] servo_time_constant: a [coop] velocity-servo run "

@@ -14,6 +14,9 @@ from typing import Any
 
 from gjmctl.sim.registry import LAWS, PLANTS, ROUTES
 
+#: ``[coop] reconfigure``: what a team does once it has detected a breakdown.
+RESPONSES = ("none", "shares", "brakes", "both")
+
 
 def _key(
     doc: str,
@@ -252,6 +255,22 @@ class CoopSpec:
         default=(), metadata=_key("inline tables {robot = h, time = t, mode = 'limp'}")
     )
     """Breakdowns ``{robot = h, time = t [s], mode = "limp" | "lock"}``."""
+    reconfigure: str = field(
+        default="none",
+        metadata=_key("the team's answer to a detected breakdown", choices=RESPONSES),
+    )
+    """What the team does once a robot's joint-torque residual flags it
+    (``gjmctl.coop.reconfigure``): ``"none"``, ``"shares"`` (its share to the healthy robots),
+    ``"brakes"`` (its brakes lock its joints) or ``"both"``; torque plant only."""
+    residual_threshold: float = field(
+        default=1.0,
+        metadata=_key("the joint-torque residual that flags a robot in N·m", positive=True),
+    )
+    """The joint-torque residual |commanded − measured| of one joint that counts [N·m]."""
+    residual_periods: int = field(
+        default=3, metadata=_key("the periods in a row the residual must exceed it", positive=True)
+    )
+    """A robot is flagged once its residual exceeded the threshold in this many periods in a row."""
     observer_time_constant: float | None = field(
         default=None, metadata=_key("the observer time constant Tf in s", positive=True)
     )
