@@ -1,4 +1,4 @@
-"""Fault tolerance beyond the paper (issue 24.1; docs/theory.md#fault-tolerance).
+"""Fault tolerance beyond the paper (docs/theory.md#fault-tolerance).
 
 What the paper's set-up (``coop_singular``, robot 3 limp from 2.5 s, fixed shares) does
 run on to 60 s, why its W grows (the limp robot's free joints, not the fixed shares), and
@@ -7,7 +7,7 @@ own joint-torque residual, brakes its joints and gives its share to robots 1 and
 holds the disc to 60 s within 1 % of the 2.25 m moved, W below its 0-15 s peak, torques
 within the URDF's effort limits and joints within their limits.
 
-Every number is read from a fresh record; the thresholds are the issue's (22.5 mm = 1 % of
+Every number is read from a fresh record; the thresholds are the task's (22.5 mm = 1 % of
 2.25 m; W over 15-60 s against W over 0-15 s) or the URDF's (effort, joint limits).
 """
 
@@ -26,7 +26,7 @@ from gjmctl.sim.compiled.route import Declined
 
 PAPER, RECONFIGURED = "coop_singular", "coop_singular_reconfigured"
 FAULT_ROBOT, FAULT_TIME = 2, 2.5
-#: The issue's bound: 1 % of the 2.25 m the disc moves [m].
+#: The holding bound: 1 % of the 2.25 m the disc moves [m].
 HOLD_BOUND = 0.01 * 2.25
 #: A drive limit that never acts [N·m] (the analysis runs take the paper's unlimited drives).
 NO_LIMIT = 1e9
@@ -71,7 +71,7 @@ def sign_change_times(record: gjmctl.RunRecord, h: int) -> np.ndarray:
 def test_papers_set_up_exceeds_the_effort_limit_inside_15_s():
     record = run(PAPER)
     peak = np.abs(record["torque_command"]).max()
-    # Measured: 3566 N·m (robot 1's elbow, t ≈ 6.5 s) against 1000 N·m.
+    # Measured: 3566 N·m (robot 1's third joint, at 8.5 s) against 1000 N·m.
     assert peak > 3.0 * effort_limit()
 
 

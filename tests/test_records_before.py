@@ -72,7 +72,14 @@ def test_every_bundled_scenario_is_pinned() -> None:
     assert set(SCENARIOS) == set(bundled_scenarios())
 
 
-@pytest.mark.parametrize("name", SCENARIOS)
+#: Scenarios whose run takes longer than ~10 s (60 s of the Python step): marked slow.
+SLOW = {"coop_singular_reconfigured"}
+
+
+@pytest.mark.parametrize(
+    "name",
+    [pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name for name in SCENARIOS],
+)
 def test_record_matches_the_pinned_one(name: str) -> None:
     with np.load(FIXTURES / f"{name}.npz") as pinned:
         fixture = {key: pinned[key] for key in pinned.files}
