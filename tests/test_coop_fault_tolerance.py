@@ -202,3 +202,27 @@ def test_reconfigure_needs_the_torque_plant():
         gjmctl.run_scenario(
             "coop_velocity_basic", coop__reconfigure="both", simulation__duration=0.1
         )
+
+
+def test_the_figure_draws_the_chosen_panels_on_a_symmetric_log_scale(tmp_path):
+    # The figure of docs/experiments.md: e_L and W only, both on symlog axes whose linear
+    # band is 1 % of the smaller run's peak (so a held and a lost object both show).
+    held = run(RECONFIGURED, coop__faults=(), simulation__duration=3.0)
+    lost = run(PAPER, simulation__duration=3.0)
+    panels = ["position error", "Lyapunov W"]
+    figure = gjmctl.plot_run(
+        [lost, held],
+        tmp_path / "f.png",
+        labels=["lost", "held"],
+        panels=panels,
+        log_panels=panels,
+    )
+    axes = [a for a in figure.get_axes() if a.get_title()]
+    assert [a.get_title() for a in axes] == panels
+    assert all(a.get_yscale() == "symlog" for a in axes)
+    smaller = min(np.abs(r["lyapunov"]).max() for r in (held, lost))
+    linear = axes[1].yaxis.get_transform().linthresh
+    np.testing.assert_allclose(linear, 0.01 * smaller, rtol=1e-12)
+    assert (tmp_path / "f.png").stat().st_size > 0
+    with pytest.raises(gjmctl.GjmctlError, match="panel"):
+        gjmctl.plot_run([held], panels=["no such panel"])

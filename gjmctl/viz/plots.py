@@ -23,6 +23,8 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure, SubFigure
 
 from gjmctl.exceptions import GjmctlError, UnknownNameError
@@ -64,6 +66,8 @@ def plot_run(
     runs: RunRecord | str | os.PathLike | Sequence[RunRecord | str | os.PathLike],
     path: str | os.PathLike | None = None,
     labels: Sequence[str] | None = None,
+    panels: Sequence[str] | None = None,
+    log_panels: Sequence[str] = (),
 ) -> Figure:
     """Time histories of one run, or of several overlaid (Cases 1–3, say).
 
@@ -88,13 +92,19 @@ def plot_run(
         runs: A run record, a path, or a sequence of them.
         path: Save the figure here (``.png``, ``.pdf`` or ``.svg``), atomically.
         labels: Legend names of the runs; default their scenario names.
+        panels: Only these panels (titles of :data:`PANELS`), in this order; default all
+            the runs have.
+        log_panels: Panels drawn on a symmetric log scale, linear within 1 % of the
+            smallest run's peak there (runs that differ by decades, such as a lost and a
+            held object).
 
     Returns:
         The figure; its axes carry the panel titles.
 
     Raises:
         RunRecordError: An input is not a readable run record.
-        UnknownNameError: ``path`` has an unsupported extension.
+        UnknownNameError: ``path`` has an unsupported extension, or a panel of
+            ``panels`` or ``log_panels`` is not one the runs have.
         GjmctlError: ``labels`` does not match ``runs``.
 
     Warns:
@@ -108,6 +118,10 @@ def plot_run(
         require_channels(run, _CHANNELS)
         check_model(run)
     titles = panel_titles(records)
+    for title in [*(panels or ()), *log_panels]:
+        if title not in titles:
+            raise UnknownNameError("panel", title, titles)
+    titles = list(panels or titles)
     columns = 2
     rows = -(-len(titles) // columns)
     figure, area = _canvas((14.0, 2.6 * rows + 0.6), _incomplete_marks(records, names))
@@ -127,6 +141,8 @@ def plot_run(
             axes.set_ylabel(PANELS[title])
         axes.grid(True, alpha=0.3)
         legend_outside(axes, names if several else ())
+        if title in log_panels:
+            _symmetric_log(axes, several)
     area.suptitle(figure_title(records, names))
     if path is not None:
         save_figure(figure, path)
@@ -222,6 +238,17 @@ def plot_motion(
     if path is not None:
         save_figure(figure, path)
     return figure
+
+
+def _symmetric_log(axes: Axes, several: bool) -> None:
+    """A symmetric log y scale, linear within 1 % of the smallest run's (or line's) peak."""
+    peaks: dict[str, float] = {}
+    for line in axes.get_lines():
+        values = np.abs(np.asarray(line.get_ydata(), dtype=float))
+        key = str(line.get_color()) if several else str(id(line))
+        peaks[key] = max(peaks.get(key, 0.0), float(np.nanmax(values, initial=0.0)))
+    positive = [peak for peak in peaks.values() if peak > 0.0]
+    axes.set_yscale("symlog", linthresh=0.01 * min(positive) if positive else 1.0)
 
 
 def save_figure(figure: Figure, path: str | os.PathLike) -> Path:
