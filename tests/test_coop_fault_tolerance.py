@@ -226,3 +226,10 @@ def test_the_figure_draws_the_chosen_panels_on_a_symmetric_log_scale(tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 0
     with pytest.raises(gjmctl.GjmctlError, match="panel"):
         gjmctl.plot_run([held], panels=["no such panel"])
+
+
+def test_an_unknown_response_is_named():
+    setup = gjmctl.build(gjmctl.load_scenario(RECONFIGURED))
+    system = setup.system
+    with pytest.raises(gjmctl.UnknownNameError, match="both"):
+        type(system)(system.tree, system.shares, system.faults, system.laws, "brake", 1.0, 3)

@@ -33,6 +33,7 @@ from gjmctl.coop.faults import Fault
 from gjmctl.coop.robots_system import CoopRobotsSystem
 from gjmctl.coop.state import CoopState
 from gjmctl.coop.system import CooperativeSystem
+from gjmctl.exceptions import UnknownNameError
 from gjmctl.plant import PlantState
 from gjmctl.sim.compiled.route import Declined
 from gjmctl.sim.sections import RESPONSES
@@ -65,6 +66,9 @@ class ReconfiguringSystem(CoopRobotsSystem):
         response: ``"none"``, ``"shares"``, ``"brakes"`` or ``"both"``.
         threshold: Joint-torque residual that counts [N·m], > 0.
         periods: Periods in a row the residual must exceed it, ≥ 1.
+
+    Raises:
+        UnknownNameError: ``response`` is not one of :data:`~gjmctl.sim.sections.RESPONSES`.
     """
 
     def __init__(
@@ -79,7 +83,7 @@ class ReconfiguringSystem(CoopRobotsSystem):
     ) -> None:
         super().__init__(tree, shares, faults)
         if response not in RESPONSES:
-            raise ValueError(f"response {response!r}; valid: {', '.join(RESPONSES)}")
+            raise UnknownNameError("reconfigure response", response, RESPONSES)
         self.laws, self.response = laws, response
         self.threshold, self.periods = float(threshold), int(periods)
         self.start_shares = [share.copy() for share in shares]
