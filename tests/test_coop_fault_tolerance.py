@@ -91,6 +91,20 @@ def test_papers_set_up_loses_the_disc_after_15_s():
     assert 15.0 < first < 30.0
 
 
+@pytest.mark.slow
+def test_papers_loss_is_the_dynamics_not_the_plant_step():
+    # The same run on a plant step of 0.5 ms (20 RK4 steps a period) to 30 s: the same
+    # errors (measured: 37.5 mm, 0.193 m, 0.504 m at 20, 25, 30 s on both) with momentum
+    # conserved to 3.3e-6; 1 % covers the two steps' truncation difference.
+    coarse = run(PAPER, simulation__duration=60.0)
+    fine = run(PAPER, simulation__duration=30.0, simulation__max_step=5e-4)
+    for t in (20.0, 25.0, 30.0):
+        at = [int(np.argmin(np.abs(r["time"] - t))) for r in (coarse, fine)]
+        np.testing.assert_allclose(error(fine)[at[1]], error(coarse)[at[0]], rtol=1e-2)
+    assert np.abs(fine["momentum_linear"]).max() < 1e-5
+    assert np.abs(fine["momentum_angular"]).max() < 1e-5
+
+
 def test_fault_free_run_robots_2_and_3_change_sign_of_det_j():
     record = run(PAPER, coop__faults=())
     changes = [sign_change_times(record, h) for h in range(3)]
