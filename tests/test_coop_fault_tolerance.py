@@ -83,6 +83,10 @@ def test_papers_set_up_loses_the_disc_after_15_s():
     assert e[inside][-1] < HOLD_BOUND  # Fig. 13 as the paper shows it: 13.4 mm at 15 s
     # Measured: 37 mm at 20 s, 0.19 m at 25 s, 0.51 m at 30 s, 1.14 m at 40 s, 4.6 m max.
     assert e[after].max() > 50 * HOLD_BOUND
+    at = [int(np.argmin(np.abs(record["time"] - t))) for t in (15.0, 20.0, 25.0, 30.0)]
+    # The table of docs/experiments.md (the 0.5 ms plant gives the same, see below).
+    np.testing.assert_allclose(e[at], [0.0134, 0.0375, 0.193, 0.504], rtol=1e-2)
+    assert np.nanmax(record["damping_margin"]) < 0.6  # not the sampled-data margin
     w = record["lyapunov"]
     assert w[after].max() > 100 * w[inside].max()  # 1.5e6 J against 1.9e3 J
     assert np.abs(record["torque_command"]).max() > 100 * effort_limit()  # 3.7e5 N·m
@@ -132,15 +136,23 @@ def test_new_shares_alone_do_not_hold_the_disc():
 
 
 @pytest.mark.slow
-def test_brakes_alone_hold_the_disc_on_the_papers_path():
-    # Brakes at detection, fixed shares, the paper's 10 s path: the disc is held (the
-    # torques are not within the effort limit: the paper's path needs 3.7e3 N·m even
-    # without a fault, so the bundled variant takes 20 s).
+def test_the_slower_path_alone_does_not_hold_the_disc():
+    # The bundled variant's 20 s path and drive limit without a response: lost (6.6 m).
+    record = run(RECONFIGURED, coop__reconfigure="none")
+    assert error(record)[window(record, 15.0, 60.0)].max() > 10 * HOLD_BOUND
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("path", "limit"), [(10.0, NO_LIMIT), (20.0, 1000.0)])
+def test_brakes_alone_hold_the_disc(path: float, limit: float):
+    # Brakes at detection, fixed shares: the disc is held on the paper's 10 s path
+    # (unlimited drives: that path needs 3.7e3 N·m even without a fault, so the bundled
+    # variant takes 20 s) and on the variant's (measured: 10.2 mm and 12.1 mm).
     record = run(
         RECONFIGURED,
         coop__reconfigure="brakes",
-        target__duration=10.0,
-        digital__torque_limit=NO_LIMIT,
+        target__duration=path,
+        digital__torque_limit=limit,
     )
     after = window(record, 15.0, 60.0)
     assert record.complete
