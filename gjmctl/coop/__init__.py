@@ -21,6 +21,8 @@ In a run (everything cooperative lives here; :mod:`gjmctl.sim` imports none of i
 * :mod:`gjmctl.coop.robots_system` — the robots as the loop sees them
   (:class:`~gjmctl.coop.robots_system.CoopRobotsSystem`, its record channels);
   :mod:`gjmctl.coop.dispersed_system` — the same on a dispersed plant;
+  :mod:`gjmctl.coop.reconfigure` — the same robots detecting a breakdown from their
+  joint-torque residuals and braking the broken robot or sharing out its load;
 * :mod:`gjmctl.coop.build` — a ``[coop]`` scenario built (a :data:`gjmctl.sim.registry.SYSTEMS`
   entry, and the cooperative builders of the plants);
 * :mod:`gjmctl.coop.compiled_period`, :mod:`gjmctl.coop.compiled_servos` — the compiled
