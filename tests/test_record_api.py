@@ -96,8 +96,9 @@ def test_any_object_with_command_runs() -> None:
     assert np.abs(record["torque_command"]).max() == 0.0
 
 
-def test_a_run_stopped_before_its_first_row_keeps_an_empty_record() -> None:
-    """A law that fails at k = 0: DivergenceError with a record of no step, not a KeyError."""
+def test_a_run_stopped_in_its_first_period_keeps_that_period_and_an_empty_one_says_so() -> None:
+    """A law that fails at k = 0: DivergenceError with a record of that one period (its state,
+    NaN torques), not a KeyError; a record of no step reads as empty."""
 
     class Broken:
         def command(self, state, target):
@@ -106,4 +107,7 @@ def test_a_run_stopped_before_its_first_row_keeps_an_empty_record() -> None:
     with pytest.raises(gjmctl.DivergenceError, match="singular at the start") as stopped:
         gjmctl.run_scenario("sixdof_basic", controller=Broken(), simulation__duration=0.1)
     record = stopped.value.record
-    assert record.steps == 0 and not record.complete and "empty" in repr(record)
+    assert record.steps == 1 and not record.complete and "1 steps to t = 0 s" in repr(record)
+    assert np.isnan(record["torque_command"]).all() and np.isfinite(record["q"]).all()
+    empty = gjmctl.record.Recorder({"scenario_name": "x"}).record(False, "stopped")
+    assert empty.steps == 0 and "empty" in repr(empty)

@@ -60,6 +60,7 @@ from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.sim.compiled.route import choose_route
 from gjmctl.sim.compiled.stepper import kernel_stepper
+from gjmctl.sim.controller_checks import ControllerGuard, begin_controllers
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.divergence import divergence
 from gjmctl.sim.limits import note_joint_limits
@@ -151,10 +152,7 @@ def run(
     system, plant, period = setup.system, setup.plant, setup.period
     steps = round(setup.duration / period)
     system.begin(plant)
-    for controller in setup.controllers:  # every run of a setup starts alike
-        begin = getattr(controller, "begin", None)  # a plain object with command() has none
-        if begin is not None:
-            begin()
+    begin_controllers(setup.controllers)  # every run of a setup starts alike
     plan = choose_route(setup)
     meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta(), **plan.route.meta()}
     recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
@@ -204,10 +202,11 @@ def _stepper(
     one compiled call where it applies). ``servos``: the compiled servo period where it
     applies (:class:`~gjmctl.sim.compiled.RoutePlan`), else ``None``.
     """
+    guard = ControllerGuard(setup.controllers)  # what the controllers return is checked
     system, plant, controllers, period = (
         setup.system,
         setup.plant,
-        setup.controllers,
+        guard.controllers,
         setup.period,
     )
     target_at = setup.trajectory.target
@@ -235,7 +234,7 @@ def _stepper(
             for h, out in enumerate(outputs)
         ]
         applied, rates, estimates, dense = none, none, None, None
-        if step < steps:
+        if step < steps and guard.failure is None:  # a failed controller's period is the last
             if samples:  # one held torque a period (a whole delay, checked)
                 held = digital.torques(torques, broken)[-1][1]
                 dense = advance_dense(plant, state, system.stack(held), period, samples)
@@ -276,6 +275,7 @@ def _stepper(
                 dense_theta_dot=inside[1],
             )
         recorder.append(**row)
+        guard.check(step)  # a controller that failed ends the run, its period's row kept
         margins_so_far.append(peak(margins))
         return divergence(state, np.asarray(margins_so_far))
 
