@@ -14,6 +14,11 @@ output path that is a folder, a FIFO or a device is refused with
 :class:`~gjmctl.exceptions.OutputError` and left as it is. A symbolic link
 is followed (the file it names is replaced, the link kept).
 :func:`check_output` makes the same checks before a long computation starts.
+A Ctrl-C during a write is held until the file is written; the temporary file,
+``.NAME.gjmctl.tmp``, is locked while it is written, removed on every failure,
+and one left by a write that was killed (SIGKILL, a power cut) is taken over by
+the next write to the same path. :func:`write_or_keep` writes a file that must
+not be lost to the temporary folder when its own place fails.
 """
 
 from __future__ import annotations
@@ -22,12 +27,14 @@ import codecs
 import contextlib
 import os
 import re
+import secrets
 import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, BinaryIO
 
+from gjmctl.atomic import held_interrupts, temporary_file
 from gjmctl.exceptions import GjmctlError, OutputError
 
 #: Largest file gjmctl reads, per kind [bytes]. A URDF of the bundled or
@@ -241,9 +248,11 @@ def write_atomically(path: str | os.PathLike, write: Callable[[IO[bytes]], None]
     """Write a file through ``write(stream)`` into a temporary file, then ``os.replace`` it.
 
     A reader never sees half a file; the file gets the usual permissions
-    (0666 less the umask), not ``mkstemp``'s 0600. Only a regular file is
-    ever replaced (:func:`check_output`); the temporary file is removed on
-    any failure.
+    (0666 less the umask). Only a regular file is ever replaced
+    (:func:`check_output`). A Ctrl-C while it writes waits until the file is
+    written (:func:`gjmctl.atomic.held_interrupts`). The temporary file
+    (:func:`gjmctl.atomic.temporary_file`) is removed on any failure, and one left by a
+    write that was killed is taken over by the next write to the same path.
 
     Returns:
         The path given.
@@ -252,29 +261,71 @@ def write_atomically(path: str | os.PathLike, write: Callable[[IO[bytes]], None]
         OutputError: The path is not a regular file, or writing failed
             (a full disk, a folder that cannot be created, ...).
     """
-    given = Path(path)
-    target = check_output(given, "file")
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(
-            dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
-        )
-    except OSError as exc:
-        raise OutputError(f"cannot write {given}: {_reason(exc)}") from exc
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            write(stream)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
-        check_output(target, "file")  # still a regular file (or absent) right before replacing
-        os.replace(temporary, target)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        raise OutputError(f"cannot write {given}: {_reason(exc)}") from exc
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        raise
+    with held_interrupts():
+        given = Path(path)
+        target = check_output(given, "file")
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            handle, temporary = temporary_file(target)
+        except OSError as exc:
+            raise OutputError(f"cannot write {given}: {_reason(exc)}") from exc
+        try:  # the descriptor, and so the lock, is kept until the file is in place
+            with os.fdopen(handle, "wb", closefd=False) as stream:
+                write(stream)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(temporary, 0o666 & ~umask)
+            check_output(target, "file")  # still a regular file (or absent) right before replacing
+            os.replace(temporary, target)
+        except BaseException as exc:
+            with contextlib.suppress(OSError):
+                os.unlink(temporary)
+            if isinstance(exc, OSError):
+                raise OutputError(f"cannot write {given}: {_reason(exc)}") from exc
+            raise
+        finally:
+            os.close(handle)
     return given
+
+
+def write_or_keep(
+    path: str | os.PathLike, write: Callable[[Path], object], what: str, stem: str, suffix: str
+) -> tuple[Path | None, str | None]:
+    """``write(path)``; if that fails, ``write`` to a new file in the temporary folder.
+
+    The new file is ``gjmctl-STEM-XXXXXXXX`` + ``suffix`` (nothing is made there before it
+    is written whole: no empty file is left when that write fails too).
+
+    Args:
+        path: Where the file is asked for.
+        write: Writes the file at the path it is given (atomically: :func:`write_atomically`).
+        what: The file in words, for the message (``"the record"``).
+        stem: A plain file name (:func:`plain_file_name`) for the fallback's name.
+        suffix: The fallback's suffix (``".npz"``).
+
+    Returns:
+        Where it was written (``None``: nowhere), and why not at ``path`` (``None``: it was),
+        a phrase that names where it went instead.
+    """
+    try:
+        write(Path(path))
+        return Path(path), None
+    except (OutputError, OSError) as exc:
+        reason = str(exc) if isinstance(exc, OutputError) else _reason(exc)
+    folder = tempfile.gettempdir()
+    try:
+        fallback = _new_file_name(Path(folder), f"gjmctl-{stem}-", suffix)
+        write(fallback)
+    except (OutputError, OSError) as exc:
+        failed = exc if isinstance(exc, OutputError) else _reason(exc)
+        return None, f"{reason}; saving it in the temporary folder {folder} failed: {failed}"
+    return fallback, f"{reason}; {what} is saved in {fallback} instead"
+
+
+def _new_file_name(folder: Path, prefix: str, suffix: str) -> Path:
+    """A name in ``folder`` that no file has (nothing is made)."""
+    for _ in range(100):
+        candidate = folder / f"{prefix}{secrets.token_hex(4)}{suffix}"
+        if not os.path.lexists(candidate):
+            return candidate
+    raise OutputError(f"no free file name {prefix}*{suffix} in {folder}")

@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,8 +27,8 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl._version import __version__
-from gjmctl.exceptions import GjmctlError, OutputError, RunRecordError, did_you_mean
-from gjmctl.file_io import open_file, plain_file_name, write_atomically
+from gjmctl.exceptions import GjmctlError, RunRecordError, did_you_mean
+from gjmctl.file_io import open_file, plain_file_name, write_atomically, write_or_keep
 from gjmctl.record_schema import (
     CHANNELS,
     FORMAT,
@@ -166,28 +164,20 @@ class RunRecord:
 def keep_record(record: RunRecord, output: str | Path) -> bool:
     """Save ``record`` to ``output``, or, when that fails, in the temporary folder.
 
+    A record of no control period is not written (no file would load it).
+
     Returns:
         Whether it was written to ``output``. If not, ``record.save_error``
         says why and where the copy went (``record.path``; ``None`` when even
-        the temporary folder could not be written).
+        the temporary folder could not be written, or for a record of no period).
     """
-    try:
-        record.save(output)
-        return True
-    except (OutputError, OSError) as exc:
-        reason = str(exc)
-    stem = plain_file_name(str(record.meta.get("scenario_name") or "run"), "")
-    folder = tempfile.gettempdir()
-    try:
-        handle, fallback = tempfile.mkstemp(prefix=f"gjmctl-{stem}-", suffix=".npz", dir=folder)
-        os.close(handle)
-        record.save(fallback)
-    except (OutputError, OSError) as exc:
-        record.path = None
-        record.save_error = f"{reason}; saving it in the temporary folder {folder} failed: {exc}"
+    if not record.steps:
+        record.path, record.save_error = None, "no control period was recorded: nothing to keep"
         return False
-    record.save_error = f"{reason}; the record is saved in {fallback} instead"
-    return False
+    stem = plain_file_name(str(record.meta.get("scenario_name") or "run"), "")
+    path, record.save_error = write_or_keep(output, record.save, "the record", stem, ".npz")
+    record.path = path
+    return record.save_error is None
 
 
 def model_meta(robot: Robot) -> dict[str, Any]:

@@ -1,9 +1,9 @@
 """Exit statuses and signals of the command line, run as a user runs it (subprocesses).
 
 README's promise: 2 for a user mistake or an output refused before the run, 1 for a divergence
-or a failed final write, 130 for Ctrl-C (one line, the partial record's path), 141 and no
-message for a closed output pipe; a playback server ends with the gjmctl that started it, even
-when that one is killed with SIGKILL.
+or a failed final write, 130 for Ctrl-C (one line, the partial record's path; ``play`` too),
+141 and no message for a closed output pipe; a playback server ends with the gjmctl that
+started it, even when that one is killed with SIGKILL. (More on Ctrl-C: test_interrupts.py.)
 """
 
 from __future__ import annotations
@@ -143,6 +143,10 @@ def test_a_port_in_use_is_told_at_once(tmp_path, capsys):
     assert f"port {port} on 127.0.0.1 is in use" in capsys.readouterr().err
 
 
+def _lines(err: bytes) -> list[str]:
+    return [line for line in err.decode().replace("\r", "\n").splitlines() if line.strip()]
+
+
 def _children(pid: int) -> list[int]:
     found = []
     for entry in os.listdir("/proc"):
@@ -181,3 +185,21 @@ def test_the_playback_server_ends_when_gjmctl_is_killed_with_sigkill(tmp_path):
     finally:
         if process.poll() is None:
             process.kill()
+
+
+def test_ctrl_c_stops_play_with_130_one_line_and_its_server_gone(tmp_path):
+    record = save_synthetic(tmp_path / "run.npz", steps=3)
+    process = gjmctl("play", str(record))
+    try:
+        url = _read_until(process.stdout, b"\n", timeout=90)
+        assert url.startswith(b"http://127.0.0.1:"), (url, process.stderr.read())
+        _read_until(process.stderr, b"Ctrl-C stops the playback server", timeout=30)
+        servers = _children(process.pid)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130
+    assert _lines(err) == ["gjmctl: interrupted; the playback server is stopped"]
+    assert servers and all(_gone(server) for server in servers)

@@ -20,6 +20,7 @@ import stat
 import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 from typing import Any, NoReturn
 
 from gjmctl.exceptions import one_line
@@ -143,6 +144,7 @@ def noting_replaced(arguments: argparse.Namespace) -> Iterator[None]:
     The outputs named by ``arguments.outputs`` (attribute names) are watched first.
     """
     _WATCHED.clear()
+    _KEPT_ELSEWHERE.clear()
     for name in getattr(arguments, "outputs", ()):
         value = getattr(arguments, name, None)
         watch(value if isinstance(value, str) else None)
@@ -153,6 +155,39 @@ def noting_replaced(arguments: argparse.Namespace) -> Iterator[None]:
             if before is not None and _signature(path) not in (None, before):
                 say(f"gjmctl: note: replaced {path}")
         _WATCHED.clear()
+
+
+_KEPT_ELSEWHERE: list[str] = []
+
+
+def keep(path: str, what: str, write: Callable[..., object], *before: object) -> Path | str:
+    """``write(*before, path)``, or, when that fails, into the temporary folder.
+
+    For ``design``'s outputs: the command's last line then says where (:func:`kept_elsewhere`),
+    as ``run`` does for its record (:func:`gjmctl.file_io.write_or_keep`).
+
+    Returns:
+        Where it was written, or ``"(not written)"``.
+    """
+    from gjmctl.file_io import plain_file_name, write_or_keep
+
+    stem = plain_file_name(Path(path).stem, "")
+    written, why = write_or_keep(path, lambda to: write(*before, to), what, stem, Path(path).suffix)
+    if why is not None:
+        _KEPT_ELSEWHERE.append(why)
+    return written or "(not written)"
+
+
+def kept_elsewhere() -> int:
+    """The status after :func:`keep`: 0, or 1 (:data:`RUN_FAILED`) after one line saying where.
+
+    The line names each output that could not be written and where it went instead.
+    """
+    if not _KEPT_ELSEWHERE:
+        return 0
+    say(f"gjmctl: error: {'; '.join(_KEPT_ELSEWHERE)}")
+    _KEPT_ELSEWHERE.clear()
+    return RUN_FAILED
 
 
 def say(line: str) -> None:

@@ -36,7 +36,7 @@ import math
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
-from gjmctl.cli.common import RUN_FAILED, Commands, say, watch
+from gjmctl.cli.common import RUN_FAILED, Commands, keep, kept_elsewhere, say, watch
 from gjmctl.cli.settings import add_set_argument, load_with_settings
 
 if TYPE_CHECKING:
@@ -154,19 +154,19 @@ def run_design(arguments: argparse.Namespace) -> None:
         for line in report(dispersed):
             print(line)
     suggestion = checked_suggestion(designed, arguments.change, note)
-    write_scenario(suggestion.scenario, output)
-    for line in suggestion_lines(suggestion, output, dispersed is not None):
+    written = keep(output, "the scenario", write_scenario, suggestion.scenario)
+    for line in suggestion_lines(suggestion, str(written), dispersed is not None):
         print(line)
     if arguments.figure is not None:
         from gjmctl.viz.design_plot import plot_design
 
-        plot_design(result, arguments.figure)
-        print(f"  figure {arguments.figure}")
+        figure = keep(arguments.figure, "the figure", plot_design, result)
+        print(f"  figure {figure}")
     if dispersed is not None and arguments.dispersion_figure is not None:
         from gjmctl.viz.dispersion_plot import plot_dispersed_design
 
-        plot_dispersed_design(dispersed, arguments.dispersion_figure)
-        print(f"  dispersion figure {arguments.dispersion_figure}")
+        figure = keep(arguments.dispersion_figure, "the figure", plot_dispersed_design, dispersed)
+        print(f"  dispersion figure {figure}")
 
 
 def design_lines(result: ScenarioDesign) -> list[str]:
@@ -346,8 +346,8 @@ def run_delay_region(arguments: argparse.Namespace) -> None:
     if arguments.figure is not None:
         from gjmctl.viz.delay_region_plot import plot_delay_region
 
-        plot_delay_region(region, arguments.figure)
-        print(f"  figure {arguments.figure}")
+        figure = keep(arguments.figure, "the figure", plot_delay_region, region)
+        print(f"  figure {figure}")
 
 
 def _design(arguments: argparse.Namespace) -> int:
@@ -358,7 +358,7 @@ def _design(arguments: argparse.Namespace) -> int:
     except DivergenceError as exc:  # every run of the scenario diverged, even scaled down
         say(f"gjmctl: error: {exc}")
         return RUN_FAILED
-    return 0
+    return kept_elsewhere()  # an output its folder refused is in the temporary folder: 1
 
 
 def add_commands(commands: Commands) -> None:

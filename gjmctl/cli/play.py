@@ -1,7 +1,8 @@
 """``gjmctl play RUN``: a run record in meshcat (browser), or exported as HTML.
 
 It prints the page's address (or the HTML file's path) on stdout, and on
-stderr what to do with it and, for the server, that Ctrl-C stops it.
+stderr what to do with it and, for the server, that Ctrl-C stops it (status 130,
+as every Ctrl-C).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from gjmctl.cli.common import Commands, port
+from gjmctl.cli.common import INTERRUPTED, Commands, port, say
 
 
 def _play(arguments: argparse.Namespace) -> int:
@@ -34,8 +35,10 @@ def _play(arguments: argparse.Namespace) -> int:
     )
     try:
         playback.wait()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # how the playback is meant to end: 130, as for every Ctrl-C
         playback.close()
+        say("gjmctl: interrupted; the playback server is stopped")
+        return INTERRUPTED
     return 0
 
 

@@ -61,17 +61,29 @@ def _run(arguments: argparse.Namespace) -> int:
             record = getattr(interrupt, "record", None)
             if record is None:
                 raise
-            kept = record.save_error or f"partial record kept in {record.path}"
-            say(f"gjmctl: {record.meta['status']}; {kept}")
+            say(f"gjmctl: {_interrupted(record)}")
             return INTERRUPTED
-    summary = summarize(record)
-    print(f"{scenario.name}: {record.meta['status']}, record {output}")
-    if scenario.overrides:
-        print(f"set: {', '.join(scenario.overrides)} (the record keeps the values)")
-    if record.meta.get("route") == "python":  # the compiled period did not apply: say why
-        print(f"route: the loop's Python step ({record.meta['route_reason']})")
-    print("\n".join(summary.lines()))
+    try:
+        summary = summarize(record)
+        print(f"{scenario.name}: {record.meta['status']}, record {output}")
+        if scenario.overrides:
+            print(f"set: {', '.join(scenario.overrides)} (the record keeps the values)")
+        if record.meta.get("route") == "python":  # the compiled period did not apply: say why
+            print(f"route: the loop's Python step ({record.meta['route_reason']})")
+        print("\n".join(summary.lines()))
+    except KeyboardInterrupt:  # the record is saved: say where
+        say(f"gjmctl: {_interrupted(record)}")
+        return INTERRUPTED
     return 0
+
+
+def _interrupted(record: Any) -> str:
+    """What a Ctrl-C of ``gjmctl run`` left: the partial or the complete record, and where."""
+    if record.complete:
+        return f"interrupted once the run was complete; the record is kept in {record.path}"
+    return (
+        f"{record.meta['status']}; {record.save_error or f'partial record kept in {record.path}'}"
+    )
 
 
 def _scenarios(arguments: argparse.Namespace) -> int:

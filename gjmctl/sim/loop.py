@@ -30,9 +30,14 @@ two: the controllers see the measurements through its sensors (noise,
 quantization) and the plant holds their commands delayed and clipped; the
 record keeps the true state.
 
+On the Python step every controller is called through a
+:class:`~gjmctl.sim.controller_checks.ControllerGuard`, which checks what it returns every
+period; a controller that fails ends the run at that period, whose row is recorded.
+
 A run that diverges (:mod:`gjmctl.sim.divergence`: a non-finite state, or
-joint rates above ``DIVERGED_RATE``) stops with
-:class:`~gjmctl.exceptions.DivergenceError`, an interrupted one (Ctrl-C) with
+joint rates above ``DIVERGED_RATE``) or whose controller fails stops with
+:class:`~gjmctl.exceptions.DivergenceError`, an interrupted one (Ctrl-C, raised
+after the period it came in: :mod:`gjmctl.sim.interrupts`) with
 ``KeyboardInterrupt``; both carry or save the partial record
 (``complete: false``), saved first to the output path if one was given — or,
 if that write fails, to the temporary folder (``record.path``,
@@ -63,6 +68,7 @@ from gjmctl.sim.compiled.stepper import kernel_stepper
 from gjmctl.sim.controller_checks import ControllerGuard, begin_controllers
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.divergence import divergence
+from gjmctl.sim.interrupts import PeriodInterrupts
 from gjmctl.sim.limits import note_joint_limits
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
@@ -139,13 +145,19 @@ def run(
 
     Raises:
         OutputError: ``output`` cannot be written (checked before the run starts).
-        DivergenceError: The state exploded, or a law or the plant raised a
-            :class:`~gjmctl.GjmctlError` or a numerical ``ValueError`` (a singular
-            matrix, H* not positive definite) part-way; ``.record`` is the partial record.
+        DivergenceError: The state exploded, a controller failed (its ``__cause__`` is the
+            :class:`~gjmctl.exceptions.ControllerError`, :mod:`gjmctl.sim.controller_checks`),
+            or the plant raised a :class:`~gjmctl.GjmctlError` or a numerical ``ValueError``
+            (a singular matrix) part-way; ``.record`` is the partial record.
         RecordWriteError: The run is complete but ``output`` could not be
             written; ``.record.path`` is its copy in the temporary folder.
-        KeyboardInterrupt: Interrupted; the partial record is saved to ``output``
-            and is the exception's ``record`` attribute.
+        ControllerError: A controller's ``begin()`` raised (before the first period).
+        KeyboardInterrupt: Ctrl-C: raised after the period it came in (whose row is recorded)
+            or after the record is saved (:mod:`gjmctl.sim.interrupts`); the record — partial,
+            or complete when the run had finished — is saved to ``output`` and is the
+            exception's ``record`` attribute.
+        Exception: Anything else raised part-way (your ``progress``): the partial record is
+            kept as well, as the exception's ``record`` attribute, and a note says where.
     """
     if output is not None:  # refused before the run (OutputError), not after it
         check_output(output, "run record")
@@ -163,8 +175,10 @@ def run(
         step_once = _stepper(setup, recorder, steps, plan.servos)
     started = time.perf_counter()
     name = setup.meta.get("scenario_name", "run")
+    interrupts = PeriodInterrupts()  # Ctrl-C: after the period it comes in, never in a save
 
     def finish(complete: bool, status: str) -> RunRecord:
+        interrupts.saving = True  # a Ctrl-C from here on waits: the record is written whole
         record = recorder.record(complete, status)
         record.meta["wall_time"] = time.perf_counter() - started
         note_joint_limits(record, system)
@@ -181,6 +195,7 @@ def run(
                 raise DivergenceError(f"{name}: {message}", finish(False, message))
             if progress is not None:
                 progress(step, steps)
+            interrupts.check()  # a Ctrl-C during the period: raised now, its row recorded
     except KeyboardInterrupt as interrupt:
         interrupt.record = finish(False, f"interrupted at t = {step * period:.3f} s")
         raise
@@ -190,7 +205,17 @@ def run(
         kind = "" if isinstance(exc, GjmctlError) else f"{type(exc).__name__}: "
         message = f"failed at t = {step * period:.3f} s: {kind}{exc}"
         raise DivergenceError(f"{name}: {message}", finish(False, message)) from exc
-    return finish(True, "complete")
+    except Exception as exc:  # anything else (your progress callback, a bug): the record kept
+        record = finish(False, f"failed at t = {step * period:.3f} s: {type(exc).__name__}: {exc}")
+        exc.add_note(f"{name}: {record.save_error or f'partial record kept in {record.path}'}")
+        exc.record = record  # type: ignore[attr-defined]
+        raise
+    else:
+        record = finish(True, "complete")
+        interrupts.check(record)  # a Ctrl-C during the final save: raised now, the record kept
+        return record
+    finally:
+        interrupts.close()
 
 
 def _stepper(
