@@ -18,7 +18,7 @@ built-in class each one also derives from where it has one::
     ├── UnknownNameError        (KeyError) a name that is not one of the valid ones
     ├── StateError              (ValueError) a state vector of the wrong size or values
     ├── GainError               (ValueError) an invalid controller parameter
-    ├── ControllerError         (RuntimeError) a law that cannot compute a command
+    ├── ControllerError         (RuntimeError) a law that cannot compute or give a command
     ├── TrajectoryError         (ValueError) invalid trajectory parameters
     ├── ScenarioError           a scenario file's key, type or value
     ├── DivergenceError         a run that exploded; .record holds the partial record
@@ -173,7 +173,12 @@ class GainError(GjmctlError, ValueError):
 
 
 class ControllerError(GjmctlError, RuntimeError):
-    """A controller cannot compute a command (e.g. an exactly singular GJM, a missing hold)."""
+    """A controller cannot compute a command (e.g. an exactly singular GJM, a missing hold).
+
+    Also: what a controller returned in a run is not a command, or it raised
+    (:mod:`gjmctl.sim.controller_checks`: the controller, the period and what was wrong are
+    named, its own exception is the ``__cause__``).
+    """
 
 
 class TrajectoryError(GjmctlError, ValueError):

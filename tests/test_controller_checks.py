@@ -118,9 +118,17 @@ finite = st.floats(-1e3, 1e3, allow_nan=False)
 vectors = st.lists(finite, min_size=JOINTS, max_size=JOINTS)
 
 
+class Unprintable:
+    """An object whose ``repr`` raises (the message must not)."""
+
+    def __repr__(self) -> str:
+        raise RuntimeError("no repr")
+
+
 def _not_an_output() -> st.SearchStrategy[tuple[Any, str]]:
     things = st.one_of(
         st.none(),
+        st.builds(Unprintable),
         finite,
         st.text(max_size=5),
         vectors,  # a bare list of torques
@@ -201,6 +209,8 @@ def test_a_bad_output_ends_the_run_naming_controller_and_period_with_the_record_
         _assert_stopped_at(stopped, record, bad_at, what)
         if isinstance(output, BaseException):  # the user's own exception, chained
             assert stopped.__cause__.__cause__ is output
+        else:  # a value: nothing to chain
+            assert stopped.__cause__.__cause__ is None
         assert [p.name for p in folder.iterdir()] == ["run.npz"]  # no temporary left
 
     check()

@@ -46,10 +46,6 @@ _OUTPUT_TYPES: set[type] = {ControlOutput}
 _FLOAT = np.dtype(np.float64)
 
 
-class _RefusedError(Exception):
-    """What a controller returned is not a command; the message says why."""
-
-
 class ControllerGuard:
     """The controllers of one run, each called through a :class:`GuardedController`.
 
@@ -125,6 +121,8 @@ class GuardedController:
         """Whether it failed (it is not called again)."""
 
     def __getattr__(self, name: str) -> Any:
+        if name in GuardedController.__slots__ or name.startswith("__"):
+            raise AttributeError(name)  # not set yet (copying, pickling): not the controller's
         return getattr(self.controller, name)
 
     def command(self, measurement: Any, target: Any) -> Any:
@@ -140,8 +138,8 @@ class GuardedController:
             else:
                 try:
                     return checked_output(output, joints)
-                except _RefusedError as refused:
-                    self._fail(f"command() returned {refused}")
+                except Exception as refused:  # a ControllerError: what it is instead
+                    self._fail(f"command() returned {_phrase(refused)}", _cause(refused))
         return NoCommand(np.full(joints, np.nan))
 
     def damping_margin(self, measurement: Any, period: float, *target: Any) -> float:
@@ -156,8 +154,8 @@ class GuardedController:
             return math.nan
         try:
             return real_number(value, allow_nan=True)
-        except _RefusedError as refused:
-            self._fail(f"damping_margin() returned {refused}")
+        except Exception as refused:  # as in command()
+            self._fail(f"damping_margin() returned {_phrase(refused)}", _cause(refused))
             return math.nan
 
     def _fail(self, what: str, cause: BaseException | None = None) -> None:
@@ -199,6 +197,18 @@ class _NaNFields:
 _NAN_FIELDS = _NaNFields()
 
 
+def _phrase(refused: Exception) -> str:
+    """What a check found (a ControllerError's phrase), or what went wrong looking."""
+    if isinstance(refused, ControllerError):
+        return str(refused)
+    return f"something that cannot be checked ({type(refused).__name__}: {refused})"
+
+
+def _cause(refused: Exception) -> Exception | None:
+    """The exception to chain: none for what a check found, else what went wrong looking."""
+    return None if isinstance(refused, ControllerError) else refused
+
+
 def controller_name(controller: Any) -> str:
     """The controller's class, and the law inside a wrapper (``TwoRateConverter(TrackingLaw)``)."""
     try:
@@ -213,13 +223,13 @@ def checked_output(output: Any, joints: int) -> Any:
     """``output`` if it is a command for ``joints`` joints (module doc), its torque as floats.
 
     Raises:
-        _RefusedError: What is wrong with it (a phrase after "command() returned").
+        ControllerError: What is wrong with it (a phrase after "command() returned").
     """
     kind = type(output)
     if kind not in _OUTPUT_TYPES:
         fields = getattr(kind, "_fields", ())
         if not (isinstance(output, tuple) and "torque" in fields and "lyapunov" in fields):
-            raise _RefusedError(
+            raise ControllerError(
                 f"{_described(output)}, not a gjmctl.ControlOutput; return "
                 "ControlOutput(torque), one torque per joint [N·m]"
             )
@@ -235,12 +245,12 @@ def checked_output(output: Any, joints: int) -> Any:
     # τ·τ is finite for finite τ (to |τ| ~ 1e154), a third of np.isfinite(τ).all()'s time
     if not math.isfinite(torque.dot(torque)) and not np.isfinite(torque).all():
         bad = int(np.flatnonzero(~np.isfinite(torque))[0])
-        raise _RefusedError(f"a torque that is not finite: torque[{bad}] = {torque[bad]}")
+        raise ControllerError(f"a torque that is not finite: torque[{bad}] = {torque[bad]}")
     if not isinstance(lyapunov, float) or math.isinf(lyapunov):  # np.float64 is a float
         try:
             lyapunov = real_number(lyapunov, allow_nan=True)
-        except _RefusedError as refused:
-            raise _RefusedError(f"lyapunov = {refused} (W [J])") from None
+        except ControllerError as refused:
+            raise ControllerError(f"lyapunov = {refused} (W [J])") from None
         output = output._replace(lyapunov=lyapunov)
     return output
 
@@ -251,18 +261,18 @@ def _torque_vector(torque: Any, joints: int) -> np.ndarray:
     try:
         values = np.asarray(torque)
     except Exception as exc:  # ragged lists, objects NumPy cannot take
-        raise _RefusedError(
+        raise ControllerError(
             f"a torque NumPy cannot read ({type(exc).__name__}); {expected}"
         ) from None
     kind = values.dtype.kind
     if kind not in "iuf":
         what = {"c": "complex", "b": "boolean"}.get(kind, f"non-numeric ({values.dtype})")
-        raise _RefusedError(f"{what} torques; {expected}")
+        raise ControllerError(f"{what} torques; {expected}")
     if values.ndim == 0:
-        raise _RefusedError(f"the scalar torque {values.item()!r}; {expected}")
+        raise ControllerError(f"the scalar torque {values.item()!r}; {expected}")
     if values.shape != (joints,):
         what = f"{len(values)} torques" if values.ndim == 1 else f"torques of shape {values.shape}"
-        raise _RefusedError(f"{what} for {joints} joints; {expected}")
+        raise ControllerError(f"{what} for {joints} joints; {expected}")
     return values.astype(float)
 
 
@@ -274,15 +284,15 @@ def real_number(value: Any, allow_nan: bool = False) -> float:
     """``value`` as a float if it is one real, finite number (or NaN, with ``allow_nan``).
 
     Raises:
-        _RefusedError: What it is instead (a phrase).
+        ControllerError: What it is instead (a phrase).
     """
     number = value[()] if isinstance(value, np.ndarray) and value.ndim == 0 else value
     if isinstance(number, bool | np.bool_) or not isinstance(number, _REAL):
-        raise _RefusedError(f"{_described(value)}, not a real number")
+        raise ControllerError(f"{_described(value)}, not a real number")
     number = float(number)
     if not (math.isfinite(number) or (allow_nan and math.isnan(number))):
         none = ", or NaN for none" if allow_nan else ""
-        raise _RefusedError(f"{number}, not a finite number{none}")
+        raise ControllerError(f"{number}, not a finite number{none}")
     return number
 
 
@@ -298,5 +308,8 @@ def _described(value: Any) -> str:
     )
     if isinstance(value, np.ndarray):
         return f"a {name} of shape {value.shape}"
-    text = repr(value)
+    try:
+        text = repr(value)
+    except Exception:  # anyone's __repr__
+        return name
     return f"{name} {text}" if len(text) <= 40 else name
