@@ -10,14 +10,15 @@ The run is ``sixdof_basic`` (robot A, 5 s simulated: 501 periods) with :class:`U
 law (18) whose ``command`` is a user's own, so it takes the Python step. :func:`test_rounds`
 times, in interleaved rounds after a warm-up round, the order turned every round:
 
-* ``checked``: the run as it is;
+* ``checked``: the run as it is, CPU time per period;
 * ``unchecked``: the same run with the guard replaced by one that passes the controllers
   through and checks nothing (:class:`Unchecked`) — the baseline, measured in the same run;
+  ``run difference``: the round's checked − unchecked;
 * ``guarded call`` and ``bare call``: one ``command()`` and one ``damping_margin()`` at a
   state of the run, through the guard and straight, in :data:`PAIRS` interleaved pairs of
   batches of :data:`CALLS` calls, each the fastest batch's time per call (the least disturbed
   by other work on the machine); ``checks``: their difference;
-* ``compiled``: ``sixdof_basic`` itself (law (18), the compiled route), per period, and
+* ``compiled``: ``sixdof_basic`` itself (law (18), the compiled route), CPU time per period, and
   ``interrupt check``: one :meth:`~gjmctl.sim.interrupts.PeriodInterrupts.check`.
 
 :func:`test_target` asserts the rule on the medians, from the calls (the run's difference is
@@ -49,7 +50,7 @@ from gjmctl.sim.spec import load_scenario
 NAME = "sixdof_basic"
 DURATION = 5.0  # [s] simulated
 TARGET_SHARE = 0.05  # at most, of a control period
-ROUNDS = 7
+ROUNDS = 9
 CALLS = 200
 PAIRS = 25
 SAMPLES: list[dict[str, float]] = []  # one per round: quantity -> s (a run) or s per call
@@ -98,9 +99,9 @@ COMPILED = build(load_scenario(NAME).with_overrides({"simulation.duration": DURA
 
 def _timed_run(checks: bool, setup: Any = SETUP, route: str = "python") -> float:
     with contextlib.nullcontext() if checks else unchecked():
-        start = time.perf_counter()
+        start = time.process_time()  # this process's CPU: less moved by other work than the wall
         record = run(setup)
-        elapsed = time.perf_counter() - start
+        elapsed = time.process_time() - start
     assert record.complete and record.meta["route"] == route, record.meta["route_reason"]
     return elapsed / record.steps
 
@@ -146,6 +147,7 @@ def one_round(calls: dict[str, Any]) -> None:
             batches[name].append(timeit.timeit(calls[name], number=CALLS) / CALLS)
     times.update({name: min(batch) for name, batch in batches.items()})  # the least disturbed
     times["checks"] = times["guarded call"] - times["bare call"]
+    times["run difference"] = times["checked"] - times["unchecked"]
     times["interrupt check"] = _interrupt_check()
     SAMPLES.append(times)
 
@@ -163,7 +165,7 @@ def shares(found: dict[str, float]) -> tuple[float, float, float]:
     checked Python period, and the interrupt check's as a share of a compiled period."""
     period = found["checked"]
     calls = found["checks"] / period
-    runs = (found["checked"] - found["unchecked"]) / period
+    runs = found["run difference"] / period
     return calls, runs, found["interrupt check"] / found["compiled"]
 
 
@@ -177,7 +179,7 @@ def test_rounds(benchmark, capsys: pytest.CaptureFixture[str]) -> None:
     benchmark.extra_info.update(found)
     calls, runs, interrupt = shares(found)
     lines = [
-        f"period, checked {found['checked'] * 1e6:.1f} µs, unchecked "
+        f"CPU per period, checked {found['checked'] * 1e6:.1f} µs, unchecked "
         f"{found['unchecked'] * 1e6:.1f} µs: difference {runs:+.2%} of a period",
         f"command() + damping_margin(): guarded {found['guarded call'] * 1e6:.2f} µs, bare "
         f"{found['bare call'] * 1e6:.2f} µs: the checks {found['checks'] * 1e6:.2f} µs, "

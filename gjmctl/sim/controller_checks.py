@@ -152,6 +152,8 @@ class GuardedController:
         except Exception as exc:  # as in command()
             self._fail(f"damping_margin() raised {type(exc).__name__}: {exc}", exc)
             return math.nan
+        if isinstance(value, float) and not math.isinf(value):  # the usual: a float, or NaN
+            return value
         try:
             return real_number(value, allow_nan=True)
         except Exception as refused:  # as in command()
