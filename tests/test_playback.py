@@ -436,7 +436,7 @@ def test_cli_play_says_what_to_open_and_that_ctrl_c_stops_it(tmp_path):
         with urllib.request.urlopen(url, timeout=10) as response:
             assert b"gjmctl-slider" in response.read()
         process.send_signal(signal.SIGINT)
-        assert process.wait(timeout=30) == 0
+        assert process.wait(timeout=30) == 130  # as every Ctrl-C (README)
     finally:
         if process.poll() is None:
             process.kill()
