@@ -7,6 +7,7 @@
 
 #include "coop.hpp"
 
+#include "decompositions.hpp"
 #include "model.hpp"
 
 #include <pinocchio/algorithm/crba.hpp>
@@ -18,7 +19,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include <limits>
 #include <stdexcept>
@@ -126,7 +126,7 @@ DistributedQuantities ShareModel::distributed(const Matrix3Ref& rotation_in,
   for (std::size_t i = 0; i < b.rows.size(); ++i) out.gjm.row(i) = out.full.row(b.rows[i]);
   out.determinant = out.gjm.rows() == out.gjm.cols() ? out.gjm.determinant()
                                                      : std::numeric_limits<double>::quiet_NaN();
-  out.smallest_singular = Eigen::JacobiSVD<MatrixXd>(out.gjm).singularValues().minCoeff();
+  out.smallest_singular = singular_values(out.gjm).minCoeff();
   // H*ʰ = M_jj − M_jr (M_rr + T⁻¹ A_h H_0s B⁻¹)⁻¹ M_rj, B⁻¹ = diag(R, R), in θʰ order.
   const Matrix6d base_inverse = blocks(rotation, zero, zero, rotation);
   const Matrix6d root =
@@ -187,10 +187,9 @@ ShareQuantities ShareModel::share_model(const Matrix3Ref& rotation_in,
 struct CoopServoRK4::Tree {
   explicit Tree(const ModelArrays& arrays) : data(build(model, arrays)), n(model.nv - 6) {}
 
-  /// The root rows of M at q: M_rr (symmetric) and M_rj. Kept speed trick: the CRBA is
-  /// skipped at the configuration of the last call (bit for bit the same q, so the same M),
-  /// which the next T1 starts from: two CRBAs of six a T1, 17–30 µs of a ``coop_velocity``
-  /// period's ≈ 300 (interleaved runs, servo period 197–201 µs against 215–263).
+  /// The root rows of M at q: M_rr (symmetric) and M_rj. At the configuration of the last
+  /// call (bit for bit the same q, so the same M), where the next T1 starts, the CRBA is
+  /// skipped: two CRBAs fewer of six a T1.
   void root_rows(const VectorXd& q) {
     if (last_q.size() == q.size() && last_q == q) return;
     pinocchio::crba(model, data, VectorRef(q), pinocchio::Convention::WORLD);
