@@ -145,9 +145,9 @@ def test_a_pass_that_disagrees_with_pinocchio_is_refused(monkeypatch):
             views[6] = views[6] * (1.0 + 1e-6)  # J*
             return views
 
+    robot = robot_named("planar3")  # built (and cached) before the module is skewed
     module = type("Module", (), {"PeriodDynamics": Skewed, "PINOCCHIO_VERSION": "0.0.0"})
     monkeypatch.setattr(gjmctl.dynamics_pass, "compiled", module)
-    robot = robot_named("planar3")
     with pytest.raises(ModelError, match=r"disagree with Pinocchio .* in gjm; reinstall"):
         DynamicsPass(robot.model, robot.data, robot.frame_id, robot.rows, "'planar3'")
 
