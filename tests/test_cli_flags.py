@@ -37,6 +37,7 @@ COMMANDS = {
     "design": ["design", "sixdof_basic", "-q", "-o", "{out}/designed.toml"],
     "sweep": ["sweep", "planar_case1", "--set", "controller.kL=1e4", "-q", "-o", "{out}/sweep"],
     "play": ["play", "{out}/run.npz", "-o", "{out}/page.html"],
+    "plot": ["plot", "{out}/run.npz", "--motion", "-o", "{out}/motion.png"],
 }
 #: Texts no range takes: non-finite, too long to read, empty, not numbers.
 JUNK = ("nan", "NaN", "-nan", "inf", "+inf", "-inf", "1e999", "-1e999", "", " ", "abc", "0x10")
@@ -162,6 +163,8 @@ def test_values_in_range_parse_to_themselves(tmp_path: Path) -> None:
         flag = action.option_strings[-1]
         parsed = build_parser().parse_args(argv_for(command, tmp_path, f"{flag}={text}"))
         value = getattr(parsed, action.dest)
+        if isinstance(action, argparse._AppendAction):  # a repeatable flag, given once
+            (value,) = value
         expected = int(text) if action.type.whole else float(text)
         assert value == expected and type(value) is type(expected), (flag, text, value)
 

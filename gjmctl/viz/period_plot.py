@@ -163,3 +163,60 @@ def plot_rates_inside_periods(
     axes.set_title("Joint rate inside the control periods")
     axes.legend(fontsize="small")
     return figure
+
+
+def plot_torque_and_rate(
+    run: RunRecord, start: float = 4.0, end: float = 4.1, joint: int = 1
+) -> Figure:
+    """One joint's held torque and its rate inside the periods of [start, end] (Fig. 8(b)).
+
+    The paper draws joint 2 of the tracking run over 4.0–4.1 s: the input torque,
+    constant over each period T, and the angular velocity it drives, which
+    changes inside every period. Both are read from the record: the applied
+    torque of each period (``torque_applied``, the command where the plant
+    recorded none) and θ̇ at the dense samples inside the periods.
+
+    Args:
+        run: A single-robot held-torque run recorded with ``[simulation]
+            dense_samples = N`` (see :func:`rates_inside_periods`).
+        start: Start of the window [s], rounded down to a control instant.
+        end: End of the window [s], rounded up to a control instant.
+        joint: Index of the joint drawn (1: the paper's joint 2).
+
+    Raises:
+        RunRecordError: The record has no samples inside its periods, or lacks
+            ``time``, ``theta_dot`` or ``torque_command``.
+        GjmctlError: The window is empty or not in the run.
+    """
+    require_channels(run, ("time", "theta_dot", "torque_command"))
+    times = np.asarray(run["time"], dtype=float)
+    first = int(np.searchsorted(times, start + 1e-9, "right")) - 1
+    last = int(np.searchsorted(times, end - 1e-9, "left"))
+    if not (end > start and first >= 0):
+        raise GjmctlError(f"{run_label(run)}: the window {start}..{end} s is not in the run")
+    inside = rates_inside_periods(run, first, last - first)
+    torque = np.asarray(run["torque_command"], dtype=float)
+    if "torque_applied" in run.channels and np.all(np.isfinite(run["torque_applied"][first:last])):
+        torque = np.asarray(run["torque_applied"], dtype=float)
+    figure, rate_axes = plt.subplots(figsize=(7.0, 3.6), layout="constrained")
+    torque_axes = rate_axes.twinx()
+    steps = slice(first, last + 1)
+    torque_axes.step(
+        times[steps], torque[steps, joint], where="post", color="tab:red", label="input torque τ"
+    )
+    rate_times = np.append(inside.times, times[last])
+    rates = np.append(inside.theta_dot[:, joint], run["theta_dot"][last, joint])
+    rate_axes.plot(rate_times, rates, "k-", label="angular velocity θ̇")
+    rate_axes.plot(times[steps], run["theta_dot"][steps, joint], "ko", ms=3, label="θ̇ at kT")
+    for k in range(first, last + 1):
+        rate_axes.axvline(times[k], color="0.85", lw=0.8, zorder=0)
+    rate_axes.set_xlabel("time t [s]")
+    rate_axes.set_ylabel(f"θ̇ of joint {joint + 1} [rad/s]")
+    torque_axes.set_ylabel(f"τ of joint {joint + 1} [N·m]", color="tab:red")
+    rate_axes.set_title(f"{run_label(run)}: torque and rate of joint {joint + 1}, periods of T")
+    handles = [
+        *rate_axes.get_legend_handles_labels()[0],
+        *torque_axes.get_legend_handles_labels()[0],
+    ]
+    rate_axes.legend(handles=handles, fontsize="small", loc="best")
+    return figure

@@ -23,6 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.figure import Figure, SubFigure
 
 from gjmctl.exceptions import GjmctlError, UnknownNameError
@@ -57,7 +58,9 @@ _CHANNELS = (
     "momentum_linear",
     "momentum_angular",
 )
-_MOTION_CHANNELS = ("q", "frame_position", "target_position", "base_position")
+#: Outline colours of the snapshots (none of the paths' red, green, gray).
+_SNAPSHOT_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "black", "tab:brown", "tab:cyan")
+_MOTION_CHANNELS = ("time", "q", "frame_position", "target_position", "base_position")
 
 
 def plot_run(
@@ -136,6 +139,7 @@ def plot_run(
 def plot_motion(
     run: RunRecord | str | os.PathLike,
     path: str | os.PathLike | None = None,
+    at: Sequence[float] | None = None,
 ) -> Figure:
     """The motion of a run: in 3-D for a spatial task, else seen from above.
 
@@ -144,13 +148,17 @@ def plot_motion(
     joint chain and body wireframes at the start and the end). Otherwise the
     top view (x–y): the path of the controlled point (``frame_position``), the target
     path (``target_position``), the base's path (``base_position``) and, for
-    the first and last recorded configurations, each robot's outline: the
+    the first and last recorded configurations (or those at the times ``at``: the
+    snapshots of Figs. 14(a) and 16(a)), each robot's outline: the
     x–y convex hull of every visual body (its bounding box placed by forward
     kinematics of the recorded ``q``) and the chain of joint positions.
 
     Args:
         run: A run record or the path of one.
         path: Save the figure here (``.png``, ``.pdf`` or ``.svg``), atomically.
+        at: Times [s] whose recorded configurations are outlined (each the last
+            control instant at or before it), instead of the start and the end;
+            top view only.
 
     Returns:
         The figure (one axes, equal scale).
@@ -158,6 +166,8 @@ def plot_motion(
     Raises:
         RunRecordError: ``run`` is not a readable run record.
         UnknownNameError: ``path`` has an unsupported extension.
+        GjmctlError: A time of ``at`` is outside the run, or ``at`` is given for a
+            single robot's spatial task (drawn in 3-D).
 
     Warns:
         ModelChangedWarning: The URDF file changed since the run was recorded.
@@ -167,9 +177,14 @@ def plot_motion(
         _figure_format(path)
     run = _as_runs(run)[0]
     require_channels(run, _MOTION_CHANNELS)
+    moments = _moments(run, at)
     check_model(run)
     figure, area = _canvas((7.0, 7.0), _incomplete_marks([run], [run_label(run)]))
     if run.meta.get("task") == "spatial" and "tree_q" not in run.channels:
+        if at is not None:
+            raise GjmctlError(
+                f"{run_label(run)}: at= draws top-view snapshots; a 3-D motion has none"
+            )
         plot_motion_3d(run, area)
         figure.axes[0].set_title(f"motion: {figure_title([run], [run_label(run)])}")
         if path is not None:
@@ -189,10 +204,10 @@ def plot_motion(
     radius = run.meta.get("object", {}).get("radius")
     for recorded in recorded_robots(run):
         configurations = recorded.configurations(run)
-        for moment, k, colour in (("start", 0, "tab:blue"), ("end", -1, "black")):
+        for moment, k, colour in moments:
             draw_outline(axes, recorded, configurations[k], colour, f"{moment} outline")
     if radius is not None and "object_position" in run.channels:
-        for moment, k, colour in (("start", 0, "tab:blue"), ("end", -1, "black")):
+        for moment, k, colour in moments:
             centre = run["object_position"][k, :2]
             axes.add_patch(
                 plt.Circle(
@@ -222,6 +237,26 @@ def plot_motion(
     if path is not None:
         save_figure(figure, path)
     return figure
+
+
+def _moments(run: RunRecord, at: Sequence[float] | None) -> list[tuple[str, int, str]]:
+    """(legend name, recorded step, colour) of each outlined configuration."""
+    if at is None:
+        return [("start", 0, "tab:blue"), ("end", -1, "black")]
+    times = np.asarray(run["time"], dtype=float)
+    moments = []
+    for index, moment in enumerate(at):
+        if not times[0] <= float(moment) <= times[-1]:
+            where = str(run.path) if run.path is not None else run_label(run)
+            raise GjmctlError(
+                f"{where}: snapshot time {moment} s is outside the run "
+                f"({times[0]:g} to {times[-1]:g} s)"
+            )
+        k = int(np.searchsorted(times, float(moment) + 1e-9 * max(1.0, times[-1]), "right")) - 1
+        moments.append(
+            (f"t = {times[k]:g} s", k, _SNAPSHOT_COLOURS[index % len(_SNAPSHOT_COLOURS)])
+        )
+    return moments
 
 
 def save_figure(figure: Figure, path: str | os.PathLike) -> Path:
