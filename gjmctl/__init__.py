@@ -21,7 +21,7 @@ matplotlib nor meshcat.
 Layers, bottom to top: a module imports only from its own layer and the layers below it
 (``tests/test_layout.py`` holds the code to this list):
 
-1. base — _version, exceptions, file_io, state_checks, native, record_schema, meshes
+1. base — _version, exceptions, file_io, state_checks, native, record_schema, meshes, claims
 2. spatial — integrator, pose, pose_error, urdf_structure, urdf_model
 3. model — descriptions, dynamics, dynamics_pass, robot, reference, dispersion
 4. control — control, trajectory
