@@ -33,8 +33,7 @@ def add_commands(commands: Commands) -> None:
         examples=(
             "gjmctl plot sixdof_basic.npz -o basic.png",
             "gjmctl plot slow.npz fast.npz --label slow --label fast -o both.pdf",
-            "gjmctl plot planar_case1.npz --motion -o motion.svg",
-            "gjmctl plot coop_tracking.npz --motion --at 0 --at 4 --at 8 --at 15 -o snaps.png",
+            "gjmctl plot coop_tracking.npz --motion --at 4 --at 8 -o motion.svg",
         ),
     )
     moment = Bounded("a time in s", 0.0, 1e9)
