@@ -9,6 +9,7 @@ itself (the compiled plant's last bits and the order of sums on another machine)
 * Experiment 3.1: ‖e_L‖, ‖e_A‖ and μ of ``sixdof_basic`` at 0, 10, 20, 40 and 80 s;
 * Experiments 4.1 and 4.2: peak ‖e_L‖ over 0–10 s and 10–12 s and μ max of the five runs;
 * Fig. 6's size: Case 1–3's peak ‖e_L‖ over 10–12 s for the path ending at 10.0–10.5 s.
+* joint damping: the Panda's self-motion after 1 s, each plant, without and with D.
 """
 
 from __future__ import annotations
@@ -142,4 +143,22 @@ def test_fig_6s_path_end_table():
             value = peak_planar_error(record, 10.0, 12.0)
             if not agrees(value, cell):
                 off.append((ends, case, cell, value))
+    assert off == []
+
+
+def test_the_joint_damping_table():
+    """‖(E − J*⁺J*) θ̇‖ after 1 s over its start, each plant, without and with D (the Panda)."""
+    from gjmctl.sim.spec import parse_scenario
+    from tests.test_joint_damping import self_motion_ratio, self_motion_scenario
+
+    keys = {"no joint damping": "", "d = 0.5 N·m·s/rad on every joint": "joint_damping = 0.5"}
+    off = []
+    rows = table("| | held-torque plant | discrete model (7) |")
+    assert [row[0] for row in rows] == list(keys)
+    for label, *cells in rows:
+        for plant, cell in zip(("torque", "discrete_model"), cells, strict=True):
+            scenario = parse_scenario(self_motion_scenario(keys[label], plant=plant))
+            value = self_motion_ratio(gjmctl.run_scenario(scenario))
+            if not agrees(value, cell):
+                off.append((label, plant, cell, value))
     assert off == []
