@@ -192,7 +192,7 @@ CLAIMS: tuple[Claim, ...] = (
     ),
     Claim(
         "singular_start",
-        "§9 (why the transpose)",
+        "§inverse-law (why the transpose)",
         "the inverse-GJM law loses control at a singular configuration, the transpose does not",
         "from a singular start: transpose peak \\|τ\\| {transpose:.4g} N·m, final ‖e_L‖ "
         "{final:.1e} m; inverse cut off at t = {stop:.2g} s, peak command ~{inverse:.1e} N·m; "

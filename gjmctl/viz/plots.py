@@ -3,10 +3,10 @@
 :func:`plot_run` draws one panel per quantity (titles in :data:`PANELS`),
 overlaying several runs with a legend; :func:`plot_motion` draws the path of
 the controlled point, the target path, the base's path and the robot outlines
-at the start and the end (or at given times: snapshots), seen from above (x–y plane). Both read run records
-only: the outlines come from forward kinematics of the recorded ``q`` on the
-recorded URDF, nothing is re-simulated. An incomplete run is drawn with an
-"INCOMPLETE: <status>" mark in the figure.
+at the start and the end (or at given times: snapshots), seen from above (x–y
+plane). Both read run records only: the outlines come from forward kinematics
+of the recorded ``q`` on the recorded URDF, nothing is re-simulated. An
+incomplete run is drawn with an "INCOMPLETE: <status>" mark in the figure.
 
 matplotlib runs on its Agg backend (no display needed). Figures are saved
 atomically as PNG, PDF or SVG, chosen by the file's extension.
