@@ -205,11 +205,23 @@ CLAIMS: tuple[Claim, ...] = (
             "damped": 0.108,
             "transpose_error": 0.073,
         },
-        "yes, at the start (not mid-motion)",
+        "yes, at the start (mid-motion: the next row)",
         "the inverse's command is ‖a‖/σ_min with σ_min at rounding level (3e-17): its size is "
         "rounding-driven, only its order of magnitude is tested; `singularity_transpose`, "
         "`singularity_inverse`",
         {"final": 0.05, "inverse": 0.9},
+    ),
+    Claim(
+        "singular_crossing",
+        "§inverse-law (why the transpose)",
+        "the same where det J* changes sign in mid-motion",
+        "det J* changes sign at {crossing:.3g} s of the 10 s motion; transpose peak \\|τ\\| "
+        "{transpose:.3g} N·m; inverse {inverse:.3g} N·m at {inverse_time:.3g} s",
+        {"crossing": 5.87, "transpose": 591, "inverse": 2.29e6, "inverse_time": 5.82},
+        "yes, in mid-motion",
+        "`singularity_crossing`, `singularity_crossing_inverse`, "
+        "[mid-motion](#mid-motion-singularity), `tests/test_singularity_crossing.py`",
+        {"crossing": 0.002, "inverse_time": 0.002},
     ),
     Claim(
         "dispersion",

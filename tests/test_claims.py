@@ -183,6 +183,19 @@ def singular_start() -> dict[str, float]:
     }
 
 
+def singular_crossing() -> dict[str, float]:
+    transpose, inverse = run("singularity_crossing"), run("singularity_crossing_inverse")
+    determinant = transpose["gjm_determinant"][:, 0]
+    (crossing,) = transpose["time"][1:][np.diff(np.sign(determinant)) != 0]  # once
+    command = np.abs(inverse["torque_command"]).max(axis=1)
+    return {
+        "crossing": float(crossing),
+        "transpose": float(np.abs(transpose["torque_command"]).max()),
+        "inverse": float(command.max()),
+        "inverse_time": float(inverse["time"][command.argmax()]),
+    }
+
+
 def dispersion() -> dict[str, float]:
     nominal, dispersed = run("sixdof_basic", simulation__duration=10.0), run("sixdof_dispersed")
     base = np.abs(dispersed["base_position"] - nominal["base_position"]).max(axis=0)
@@ -234,6 +247,7 @@ MEASURES: dict[str, Callable[[], dict[str, float]]] = {
     "fig14": fig14,
     "fig16": fig16,
     "singular_start": singular_start,
+    "singular_crossing": singular_crossing,
     "dispersion": dispersion,
     "dispersion_seeds": dispersion_seeds,
     "design_sixdof_basic": design_sixdof_basic,
