@@ -21,14 +21,14 @@ matplotlib nor meshcat.
 Layers, bottom to top: a module imports only from its own layer and the layers below it
 (``tests/test_layout.py`` holds the code to this list):
 
-1. base — _version, exceptions, file_io, state_checks, native, record_schema, meshes, claims
+1. base — _version, exceptions, atomic, file_io, state_checks, native, record_schema, meshes
 2. spatial — integrator, pose, pose_error, urdf_structure, urdf_model
 3. model — descriptions, dynamics, dynamics_pass, robot, reference, dispersion
 4. control — control, trajectory
 5. plant — plant, dense, record_table, record, summary, stability
 6. sim — sim
 7. coop — coop
-8. studies — design, sweep
+8. studies — design, sweep, claims
 9. viz — viz
 10. cli — cli, __main__, gjmctl
 """

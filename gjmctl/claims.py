@@ -162,10 +162,12 @@ CLAIMS: tuple[Claim, ...] = (
         "Fig. 13",
         "robot 1's det J changes sign because robot 3 breaks down",
         "no fault: det J⁰ never below {start:.4g}; robot 3 limp at 2.5 s: first sign change "
-        "{first:.4g} s",
-        {"start": 3.408, "first": 10.53},
-        "yes, with the limp model",
-        "`coop_singular`, [cooperative](#cooperative), `tests/test_coop_fig13.py`",
+        "{first:.4g} s; inside 15 s the torques peak at {torque:.4g} N·m against the 1000 N·m "
+        "effort limit; run on, the disc is lost (0.19 m at 25 s, 4.6 m by 60 s)",
+        {"start": 3.408, "first": 10.53, "torque": 3566},
+        "yes inside 15 s, with the limp model; not past it (see *Fault tolerance*)",
+        "`coop_singular`, [cooperative](#cooperative), `tests/test_coop_fig13.py`, "
+        "`tests/test_coop_fault_tolerance.py` (past 15 s)",
         {"first": 0.005},
     ),
     Claim(

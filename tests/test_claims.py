@@ -136,7 +136,11 @@ def fig13() -> dict[str, float]:
     determinant = limp["gjm_determinant"][:, 0]
     changes = limp["time"][1:][np.diff(np.sign(determinant)) != 0]
     assert free.min() >= free[0]  # never below its start
-    return {"start": float(free[0]), "first": float(changes[0])}
+    return {
+        "start": float(free[0]),
+        "first": float(changes[0]),
+        "torque": float(np.abs(limp["torque_command"]).max()),
+    }
 
 
 def fig14() -> dict[str, float]:
