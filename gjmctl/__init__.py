@@ -28,7 +28,7 @@ Layers, bottom to top: a module imports only from its own layer and the layers b
 5. plant — plant, dense, record_table, record, summary, stability
 6. sim — sim
 7. coop — coop
-8. studies — design, sweep
+8. studies — design, sweep, claims
 9. viz — viz
 10. cli — cli, __main__, gjmctl
 """
