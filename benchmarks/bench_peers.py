@@ -5,9 +5,11 @@ The peer benchmark: robot A, law (18) with the saturations (34)(35), T = 0.01 s,
 period), numbers from ``scenarios/sixdof_basic.toml``. Each script sets up its
 model, initial state and target inside its timed call, as ``run_scenario`` does.
 
-* ``gjmctl``: ``run_scenario("sixdof_basic")`` in memory, all 25 record
-  channels (one compiled call a period, :mod:`gjmctl.sim.compiled_period`);
-  ``gjmctl npz``: the same, the ``.npz`` written to ``tmp_path``.
+* ``gjmctl``: ``run_scenario("sixdof_basic")`` in memory with ``integrator = "fixed"``
+  (the peers' fixed RK4 steps; the default error-controlled steps are timed in
+  ``bench_control.test_sixdof_basic_run``), all record channels (one compiled call a
+  period, :mod:`gjmctl.sim.compiled_period`); ``gjmctl npz``: the same, the ``.npz``
+  written to ``tmp_path``.
 * ``mujoco`` (a), MuJoCo + NumPy: robot A's MJCF from the URDF
   (:func:`benchmarks.bench_control.mujoco_model`: free base, zero gravity, no
   contacts or constraints), ``mj_step`` with ``mjINT_RK4`` at the plant's step.
@@ -236,10 +238,14 @@ def from_record(record) -> PeerRun:
     return PeerRun(time_, record["q"][:, 7:], torque, e_L, e_A, record["q"][-1])
 
 
+#: gjmctl's plant as the peers': equal RK4 steps of ``max_step``.
+FIXED = {"simulation__integrator": "fixed"}
+
+
 def gjmctl_run(max_step: float = STEP, duration: float = DURATION) -> PeerRun:
-    """gjmctl's run of the scenario with this RK4 step and duration."""
+    """gjmctl's run of the scenario with this fixed RK4 step and duration."""
     return from_record(
-        run_scenario(NAME, simulation__max_step=max_step, simulation__duration=duration)
+        run_scenario(NAME, simulation__max_step=max_step, simulation__duration=duration, **FIXED)
     )
 
 
@@ -346,8 +352,8 @@ def one_round(output) -> None:
     model, data, frame = bare_model()
     target = TARGET.rotation, TARGET.position
     runs = {
-        "gjmctl": lambda: from_record(run_scenario(NAME)),
-        "gjmctl npz": lambda: from_record(run_scenario(NAME, output)),
+        "gjmctl": lambda: from_record(run_scenario(NAME, **FIXED)),
+        "gjmctl npz": lambda: from_record(run_scenario(NAME, output, **FIXED)),
         "bare": bare_script,
         **({"mujoco": mujoco_script} if HAVE_MUJOCO else {}),
     }

@@ -10,7 +10,7 @@ loop's Python step with the compiled servo period
 (:class:`gjmctl.sim.compiled.single.CompiledServoPeriod`; ``servo period``, the route
 ``"auto"`` takes for it), and the Python step with the Python servo period
 (:meth:`~gjmctl.control.TwoRateConverter.rate_command` and
-:meth:`~gjmctl.plant.VelocityServoPlant.advance` at each T1; ``python``, route ``"python"``).
+:meth:`~gjmctl.servo_plant.VelocityServoPlant.advance` at each T1; ``python``, route ``"python"``).
 The compiled servo period is kept where ``servo period`` saves at least 5 % of ``python``.
 :func:`test_rounds` times, in interleaved rounds after a warm-up round:
 

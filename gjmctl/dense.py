@@ -5,7 +5,8 @@ over [kT, (k+1)T) the joint rates are not constant inside the period — the
 reason the torque law (18)/(38) cannot simply be sent to velocity servos once
 per period (docs/theory.md#two-rate). :func:`advance_dense` integrates one
 period exactly as :meth:`gjmctl.plant.TorquePlant.advance` does (the same RK4
-steps, one at a time) and samples θ and θ̇ at evenly spaced instants inside it,
+steps, fixed or error-controlled, :meth:`~gjmctl.plant.TorquePlant.advance_steps`)
+and samples θ and θ̇ at evenly spaced instants inside it,
 by cubic Hermite interpolation between the step ends: on a step [t_i, t_i + h]
 with s = (t − t_i)/h,
 
@@ -31,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gjmctl.plant import PlantState, TorquePlant, rk4_steps
+from gjmctl.plant import PlantState, TorquePlant
 
 
 class DenseOutput(NamedTuple):
@@ -65,17 +66,15 @@ def advance_dense(
         duration: The period [s].
         samples: Instants sampled, j·duration/samples for j = 0 … samples − 1.
     """
-    steps = rk4_steps(duration, plant.max_step)
-    step = duration / steps
-    ends = [state]
-    for _ in range(steps):  # the same steps as plant.advance, one at a time
-        ends.append(plant.advance(ends[-1], torque, step))
+    instants, ends = plant.advance_steps(state, torque, duration)  # advance's steps
     angles = np.array([end.q[7:] for end in ends])
     rates = np.array([end.v[6:] for end in ends])
     accelerations = np.array([plant.acceleration(end.q, end.v, torque)[6:] for end in ends])
     times = duration * np.arange(samples) / samples
-    index = np.minimum((times // step).astype(int), steps - 1)
-    h00, h10, h01, h11 = (basis[:, None] for basis in hermite(times / step - index))
+    index = np.clip(np.searchsorted(instants, times, side="right") - 1, 0, len(ends) - 2)
+    step = (instants[index + 1] - instants[index])[:, None]
+    s = (times - instants[index]) / step[:, 0]
+    h00, h10, h01, h11 = (basis[:, None] for basis in hermite(s))
     theta = h00 * angles[index] + step * h10 * rates[index]
     theta = theta + h01 * angles[index + 1] + step * h11 * rates[index + 1]
     theta_dot = h00 * rates[index] + step * h10 * accelerations[index]

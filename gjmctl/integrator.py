@@ -23,11 +23,32 @@ second bracket the method keeps the classical tableau's order four (the
 neglected terms are O(h⁴) in each stage rate, O(h⁵) in a step); measured:
 base position, base orientation and joints all converge at order 4.0
 (``tests/test_integrator.py``).
+
+**Error control** (docs/theory.md#step-control). The classical tableau has a
+free embedded third-order solution: with K₅ the algebra rate at the step's
+end (Θ = the step's increment, x its new value; within a hold interval the
+next step's first stage, "first same as last"), the weights
+(1/6, 1/3, 1/3, 0, 1/6) are of order three, so the fourth-order step's local
+error is estimated by (K₄ − K₅)/6 and h(F₄ − F₅)/6 (:func:`lie_rk4_pair`).
+:func:`integrate_interval` steps a hold interval with it: a step is accepted
+when the largest of these, in SI units (m, rad, m/s, rad/s, or kg·m/s and
+kg·m²/s for a momentum), is at most the tolerance, and the next step follows
+one rule, the same in the compiled plants (native/step_control.hpp): h·min(5,
+max(0.2, 0.9 ε^(−1/4))), ε the estimate over the tolerance, never longer than
+``max_step``, the rest of the interval split into equal steps no longer than
+that, so the interval's end is met exactly and an interval without rejected
+steps is the fixed-step grid. Where a step below :data:`SMALLEST_STEP` ×
+``max_step`` would be needed (a motion that has left any tolerance behind: a
+torque of 1e13 N·m, rates on their way to the divergence check) the rule gives
+up on the interval and takes its rest in fixed steps (``StepCount.gave_up``);
+the loop's divergence check and conservation monitor judge what follows.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -52,6 +73,55 @@ def algebra_rate(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     rate = np.array(velocity, dtype=float)
     rate[:6] += 0.5 * once.vector + base.cross(once).vector / 12.0
     return rate
+
+
+#: The default tolerance on each coordinate's local error estimate per step [m, rad, m/s, rad/s]
+#: (docs/theory.md#step-control: every bundled run's momentum within 1e-8).
+DEFAULT_TOLERANCE = 1e-13
+#: The step controller's bounds on one change of the step, and its safety factor.
+GROWTH, SHRINK, SAFETY = 5.0, 0.2, 0.9
+#: Below this fraction of ``max_step`` the rule gives up on an interval (module doc).
+SMALLEST_STEP = 1e-7
+
+
+class StepControl(NamedTuple):
+    """How the RKMK4 steps of a hold interval are chosen (module doc)."""
+
+    max_step: float
+    """The longest step h_max [s]: the fixed step's bound, or the adaptive steps' ceiling."""
+    tolerance: float = DEFAULT_TOLERANCE
+    """The bound on each coordinate's local error estimate (adaptive) [SI units]."""
+    adaptive: bool = True
+    """Error-controlled steps; ``False``: equal steps no longer than ``max_step``."""
+
+
+class StepCount(NamedTuple):
+    """Where an interval's error-controlled steps ended."""
+
+    proposal: float
+    """The step the controller proposes for the next interval [s]."""
+    accepted: int
+    """Steps accepted."""
+    rejected: int
+    """Steps rejected (tried again shorter)."""
+    gave_up: int = 0
+    """Intervals finished in fixed steps: the step would have fallen below its floor."""
+
+
+def equal_steps(duration: float, longest: float) -> int:
+    """How many equal steps, none longer than ``longest`` [s], make up ``duration`` [s]."""
+    return max(1, math.ceil(duration / longest - 1e-9))
+
+
+def next_step(step: float, ratio: float) -> float:
+    """The step after one of ``step`` [s] whose error estimate is ``ratio`` × the tolerance.
+
+    h·min(5, max(0.2, 0.9·ratio^(−1/4))): the exponent of a third-order estimate; a zero
+    estimate grows the step fivefold.
+    """
+    if ratio <= 0.0:
+        return GROWTH * step
+    return step * min(GROWTH, max(SHRINK, SAFETY * ratio**-0.25))
 
 
 def lie_rk4_step(
@@ -86,3 +156,114 @@ def lie_rk4_step(
     k4 = step * algebra_rate(theta, velocity)
     q_next = pin.integrate(model, q, (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0)
     return q_next, x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+
+
+def lie_rk4_pair(
+    model: pin.Model,
+    q: np.ndarray,
+    x: np.ndarray,
+    step: float,
+    field: Field,
+    first: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray]]:
+    """One RKMK4 step (:func:`lie_rk4_step`, the same arithmetic) and its error estimate.
+
+    Args:
+        model: The Pinocchio model (its root joint a free flyer).
+        q: Configuration, shape (nq,).
+        x: The vector carried beside q.
+        step: Step h [s].
+        field: ``field(q, x) -> (ξ, ẋ)``.
+        first: ``field(q, x)``, already evaluated (the previous step's last).
+
+    Returns:
+        q and x after the step; the largest entry of the local error estimate
+        (K₄ − K₅)/6, h(F₄ − F₅)/6 [the units of q's algebra and of x]; and
+        ``field`` at the step's end (the next step's first stage).
+    """
+    velocity, rate = first
+    k1 = step * velocity
+    theta = 0.5 * k1
+    velocity, rate2 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate)
+    k2 = step * algebra_rate(theta, velocity)
+    theta = 0.5 * k2
+    velocity, rate3 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate2)
+    k3 = step * algebra_rate(theta, velocity)
+    theta = k3
+    velocity, rate4 = field(pin.integrate(model, q, theta), x + step * rate3)
+    k4 = step * algebra_rate(theta, velocity)
+    theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+    q_next = pin.integrate(model, q, theta)
+    x_next = x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+    last = field(q_next, x_next)
+    k5 = step * algebra_rate(theta, last[0])
+    error = float(np.abs(k4 - k5).max(initial=0.0)) / 6.0
+    if x.size:
+        error = max(error, step * float(np.abs(rate4 - last[1]).max()) / 6.0)
+    return q_next, x_next, error, last
+
+
+def integrate_interval(
+    model: pin.Model,
+    q: np.ndarray,
+    x: np.ndarray,
+    duration: float,
+    field: Field,
+    control: StepControl,
+    proposal: float,
+    ends: list[tuple[float, np.ndarray, np.ndarray]] | None = None,
+) -> tuple[np.ndarray, np.ndarray, StepCount]:
+    """Error-controlled RKMK4 steps of q̇ = q·ξ(q, x), ẋ = f(q, x) over one hold interval.
+
+    The rule of the module doc: each try splits the rest of the interval into equal
+    steps no longer than min(proposal, ``max_step``) and takes the first; it is accepted
+    when its error estimate is at most ``control.tolerance`` (or not finite: the state
+    has stopped being finite, which the caller's divergence check reports), else tried
+    again with the step :func:`next_step` gives.
+
+    Args:
+        model: The Pinocchio model (its root joint a free flyer).
+        q: Configuration at the interval's start, shape (nq,).
+        x: The vector carried beside q.
+        duration: The interval [s].
+        field: ``field(q, x) -> (ξ, ẋ)``, fixed over the interval (the held command).
+        control: The step rule (``adaptive``).
+        proposal: The step proposed by the previous interval [s] (``max_step`` at a run's
+            start).
+        ends: If given, each accepted step's (time from the interval's start [s], q, x) is
+            appended to it.
+
+    Returns:
+        q and x at the interval's end, and the proposal and step counts.
+
+    A step shorter than :data:`SMALLEST_STEP` × ``max_step`` is never tried: the rest of
+    the interval is then taken in equal steps no longer than ``max_step``, whatever their
+    estimates (module doc), and counted in ``gave_up``.
+    """
+    remaining, accepted, rejected = duration, 0, 0
+    first = field(q, x)
+    while True:
+        pieces = equal_steps(remaining, min(proposal, control.max_step))
+        step = remaining / pieces
+        if step < SMALLEST_STEP * control.max_step:  # the rest in fixed steps
+            rest = equal_steps(remaining, control.max_step)
+            fixed = remaining / rest
+            for _ in range(rest):
+                q, x, _, first = lie_rk4_pair(model, q, x, fixed, field, first)
+                remaining = remaining - fixed
+                if ends is not None:
+                    ends.append((duration - remaining, q, x))
+            return q, x, StepCount(control.max_step, accepted + rest, rejected, 1)
+        q_next, x_next, error, last = lie_rk4_pair(model, q, x, step, field, first)
+        ratio = error / control.tolerance
+        if ratio <= 1.0 or not math.isfinite(ratio):
+            accepted += 1
+            q, x, first, remaining = q_next, x_next, last, remaining - step
+            proposal = next_step(step, ratio) if math.isfinite(ratio) else step
+            if ends is not None:
+                ends.append((duration - remaining, q, x))
+            if pieces == 1:
+                return q, x, StepCount(proposal, accepted, rejected)
+        else:
+            rejected += 1
+            proposal = next_step(step, ratio)

@@ -107,6 +107,11 @@ def controlled_frame(model: pin.Model, frame_id: int, rows: tuple[int, ...]) -> 
     }
 
 
+def step_control(plant: Any) -> Any:
+    """The compiled ``StepControl`` of a plant's ``max_step``, ``tolerance`` and ``adaptive``."""
+    return compiled.StepControl(plant.max_step, plant.tolerance, plant.adaptive)
+
+
 #: Methods a compiled kernel never replaces: the loop calls them on every route.
 KEPT_METHODS = frozenset({"begin"})
 

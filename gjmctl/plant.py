@@ -7,11 +7,12 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
   on all 6 + n degrees of freedom (Pinocchio's ABA, the base force-free),
   torques held over each control period (zero-order hold), integrated with
   the Lie-group RK4 of :mod:`gjmctl.integrator` (fourth order in the base
-  pose and the joints).
-* :class:`VelocityServoPlant` — joints with ideal velocity servos: θ̇ follows
-  the commanded rate held over T1, the base responds through momentum
-  conservation (q̇ = [−M_bb⁻¹M_bj θ̇; θ̇]); optionally a first-order servo of
-  bandwidth ``1/time_constant``.
+  pose and the joints), its steps error-controlled within each hold interval
+  (or fixed, ``adaptive=False``).
+* :class:`~gjmctl.servo_plant.VelocityServoPlant` (:mod:`gjmctl.servo_plant`) —
+  joints with ideal velocity servos: θ̇ follows the commanded rate held over T1,
+  the base responds through momentum conservation (q̇ = [−M_bb⁻¹M_bj θ̇; θ̇]);
+  optionally a first-order servo of bandwidth ``1/time_constant``.
 * :class:`DiscreteModelPlant` — the paper's analysis model (7): backward Euler
   on the reduced dynamics, with the torque of step k depending on θ̇(k). It is
   stable for any positive gains, unlike the held-torque plant (§damping-margin).
@@ -19,7 +20,6 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
@@ -28,7 +28,14 @@ import pinocchio as pin
 
 from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
-from gjmctl.integrator import lie_rk4_step
+from gjmctl.integrator import (
+    DEFAULT_TOLERANCE,
+    StepControl,
+    StepCount,
+    equal_steps,
+    integrate_interval,
+    lie_rk4_step,
+)
 from gjmctl.native import compiled, model_arrays, warn_missing
 from gjmctl.robot import Robot
 
@@ -99,14 +106,76 @@ class PythonHeldTorqueRK4:
         self, q: np.ndarray, v: np.ndarray, torque: np.ndarray, step: float, steps: int
     ) -> PlantState:
         """``steps`` RK4 steps of ``step`` [s] with ``torque`` [N·m] held."""
+        field, state = self._field(torque), PlantState(q, v)
+        for _ in range(steps):
+            state = PlantState(*lie_rk4_step(self.model, *state, step, field))
+        return state
+
+    def interval(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        torque: np.ndarray,
+        duration: float,
+        max_step: float,
+        tolerance: float,
+        adaptive: bool,
+        proposal: float,
+    ) -> tuple[np.ndarray, np.ndarray, float, int, int, int]:
+        """One hold interval of ``duration`` [s] with ``torque`` [N·m] held, by the step rule.
+
+        Returns:
+            q, v at the end, then the next proposal [s] and the steps accepted, rejected and
+            given up (:class:`~gjmctl.integrator.StepCount`).
+        """
+        control = StepControl(max_step, tolerance, adaptive)
+        return self._interval(q, v, torque, duration, control, proposal, None)
+
+    def interval_ends(
+        self, q: np.ndarray, v: np.ndarray, torque: np.ndarray, *rule: Any
+    ) -> tuple[list[float], list[np.ndarray], list[np.ndarray], float, int, int, int]:
+        """:meth:`interval` (its arguments after ``torque``), with each accepted step's end.
+
+        Returns:
+            The steps' end times from the interval's start [s], their q and v, then the
+            count as :meth:`interval` gives it.
+        """
+        duration, *control, proposal = rule
+        ends: list[tuple[float, np.ndarray, np.ndarray]] = []
+        count = self._interval(q, v, torque, duration, StepControl(*control), proposal, ends)[2:]
+        times, qs, vs = (list(column) for column in zip(*ends, strict=True))
+        return times, qs, vs, *count
+
+    def _interval(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        torque: np.ndarray,
+        duration: float,
+        control: StepControl,
+        proposal: float,
+        ends: list | None,
+    ) -> tuple[np.ndarray, np.ndarray, float, int, int, int]:
+        """:meth:`interval`; with ``ends``, each accepted step's (time, q, v) appended to it."""
+        if control.adaptive:
+            field = self._field(torque)
+            q, v, count = integrate_interval(
+                self.model, q, v, duration, field, control, proposal, ends
+            )
+            return q, v, *count
+        steps = equal_steps(duration, control.max_step)
+        if ends is None:
+            return *self.advance(q, v, torque, duration / steps, steps), proposal, steps, 0, 0
+        for i in range(1, steps + 1):  # the same steps, one at a time
+            q, v = self.advance(q, v, torque, duration / steps, 1)
+            ends.append((i * (duration / steps), q, v))
+        return q, v, proposal, steps, 0, 0
+
+    def _field(self, torque: np.ndarray) -> Callable:
+        """(q, v) -> (v, ABA(q, v, [0; torque])), the torque held."""
         self._force[6:] = torque
         model, data, force, world = self.model, self._data, self._force, pin.Convention.WORLD
-        state = PlantState(q, v)
-        for _ in range(steps):
-            state = rk4_step(
-                model, *state, step, lambda q, v: pin.aba(model, data, q, v, force, world)
-            )
-        return state
+        return lambda q, v: (v, pin.aba(model, data, q, v, force, world))
 
 
 def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldTorqueRK4:
@@ -158,21 +227,54 @@ def held_torque_loop(model: pin.Model, name: str) -> HeldTorqueRK4 | PythonHeldT
     return loop
 
 
-def rk4_steps(duration: float, max_step: float) -> int:
-    """How many equal RK4 steps, none longer than ``max_step``, make up ``duration``."""
-    return max(1, math.ceil(duration / max_step - 1e-9))
+class SteppedPlant:
+    """What the plants share: the step rule over each hold interval, and its counts.
+
+    The step proposal carries from one hold interval to the next (the held command
+    changes, the motion does not); :meth:`begin`, which every run calls first,
+    forgets it and the counts.
+
+    Attributes:
+        max_step: Largest RK4 step [s]; tolerance: bound on each coordinate's local error
+            estimate per step; adaptive: error-controlled steps, else equal steps no longer
+            than ``max_step`` (:class:`~gjmctl.integrator.StepControl`).
+    """
+
+    max_step: float
+    tolerance: float
+    adaptive: bool
+
+    def begin(self) -> None:
+        """Start a run: the first step is tried at ``max_step``, no step counted."""
+        self.count = StepCount(self.max_step, 0, 0)
+        """The proposal for the next interval and the steps accepted and rejected so far."""
+
+    @property
+    def control(self) -> StepControl:
+        """The step rule (:class:`~gjmctl.integrator.StepControl`)."""
+        return StepControl(self.max_step, self.tolerance, self.adaptive)
+
+    def counted(self, proposal: float, *steps: int) -> None:
+        """Keep an interval's proposal [s]; add its steps (accepted, rejected, given up)."""
+        self.count = StepCount(
+            proposal, *(a + b for a, b in zip(self.count[1:], steps, strict=True))
+        )
 
 
-class TorquePlant:
+class TorquePlant(SteppedPlant):
     """Floating-base dynamics under joint torques held over each period (zero-order hold).
 
     The RK4 steps are those of :func:`rk4_step` with Pinocchio's ABA, run by
-    the loop of :func:`held_torque_loop` (compiled if built).
+    the loop of :func:`held_torque_loop` (compiled if built), chosen by the step
+    rule of :mod:`gjmctl.integrator` (:class:`SteppedPlant`).
 
     Args:
         robot: The robot.
-        max_step: Largest RK4 step [s]; each hold interval is split into equal
-            steps no longer than this.
+        max_step: Largest RK4 step [s].
+        tolerance: Bound on each coordinate's local error estimate per step
+            [m, rad, m/s, rad/s] (``adaptive``).
+        adaptive: Error-controlled steps; ``False``: each hold interval split
+            into equal steps no longer than ``max_step``.
 
     Raises:
         ModelError: ``pin.aba`` is not finite on this model, or the compiled
@@ -181,15 +283,22 @@ class TorquePlant:
 
     implicit = False
 
-    def __init__(self, robot: Robot, max_step: float = 0.01) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        max_step: float = 0.01,
+        tolerance: float = DEFAULT_TOLERANCE,
+        adaptive: bool = True,
+    ) -> None:
         self.robot = robot
-        self.max_step = max_step
+        self.max_step, self.tolerance, self.adaptive = max_step, tolerance, adaptive
         self.loop = held_torque_loop(robot.model, f"robot {robot.name!r}")
         """The RK4 loop on ABA: the compiled ``HeldTorqueRK4``, or :class:`PythonHeldTorqueRK4`."""
+        self.begin()
 
-    def __reduce__(self) -> tuple[type, tuple[Robot, float]]:
-        """Pickled as its robot and step: the compiled loop is rebuilt where it is unpickled."""
-        return TorquePlant, (self.robot, self.max_step)
+    def __reduce__(self) -> tuple[type, tuple[Robot, float, float, bool]]:
+        """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
+        return TorquePlant, (self.robot, self.max_step, self.tolerance, self.adaptive)
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ from ABA with zero base wrench and joint torques ``torque`` [m/s², rad/s²]."""
@@ -197,104 +306,26 @@ class TorquePlant:
 
     def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
         """Integrate over ``duration`` [s] with ``torque`` [N·m] held constant."""
-        steps = rk4_steps(duration, self.max_step)
-        return PlantState(*self.loop.advance(state.q, state.v, torque, duration / steps, steps))
-
-
-class PythonServoRK4:
-    """The velocity-servo RK4 loop in Python: :func:`~gjmctl.integrator.lie_rk4_step`.
-
-    What :class:`VelocityServoPlant` uses when ``gjmctl._native`` is not built:
-    the methods of its ``ServoRK4``, the same stages in the same order.
-
-    Args:
-        model: The Pinocchio model (first joint a free flyer).
-    """
-
-    def __init__(self, model: pin.Model) -> None:
-        self.model = model
-        self._data = model.createData()
-
-    def velocity(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
-        """The zero-momentum velocity [−M_bb⁻¹ M_bj θ̇; θ̇] at ``q`` (eq. (2))."""
-        mass = pin.crba(self.model, self._data, q, pin.Convention.WORLD)
-        return np.concatenate((-np.linalg.solve(mass[:6, :6], mass[:6, 6:] @ theta_dot), theta_dot))
-
-    def advance(
-        self,
-        q: np.ndarray,
-        theta_dot: np.ndarray,
-        command: np.ndarray,
-        time_constant: float,
-        step: float,
-        steps: int,
-    ) -> PlantState:
-        """``steps`` RKMK4 steps of ``step`` [s] under the held rate ``command`` [rad/s].
-
-        θ̇(t) = c + (θ̇(0) − c) e^(−t/τ) for τ = ``time_constant`` > 0, c for
-        τ = 0, evaluated at each stage's time; returns q and v at the end.
-        """
-        command = np.asarray(command, dtype=float)
-        elapsed, clock = np.zeros(1), np.ones(1)  # time since the step began, and its rate
-
-        def servo(start: np.ndarray, time: float) -> np.ndarray:
-            if time_constant == 0.0:
-                return command
-            return command + (start - command) * math.exp(-time / time_constant)
-
-        for _ in range(steps):
-
-            def field(q: np.ndarray, time: np.ndarray, start=theta_dot) -> tuple:
-                """q̇ = q·v(q, θ̇(t)), with the servo's θ̇ at the stage's time."""
-                return self.velocity(q, servo(start, float(time[0]))), clock
-
-            q, _ = lie_rk4_step(self.model, q, elapsed, step, field)
-            theta_dot = servo(theta_dot, step)
-        return PlantState(q, self.velocity(q, theta_dot))
-
-
-def servo_loop(model: pin.Model) -> Any:
-    """The velocity-servo RK4 loop of a model: compiled (``ServoRK4``) if built, else Python."""
-    if compiled is None:
-        warn_missing()
-        return PythonServoRK4(model)
-    return compiled.ServoRK4(model_arrays(model))
-
-
-class VelocityServoPlant:
-    """Joints following commanded rates; the base moves so that momentum stays zero.
-
-    The joint rates follow the command held over each interval (ideal servos,
-    or first order with a time constant); q follows q̇ = q·[−X θ̇; θ̇] by the
-    Lie-group RK4 (:mod:`gjmctl.integrator`), compiled where ``gjmctl._native``
-    is built (:func:`servo_loop`).
-
-    Args:
-        robot: The robot.
-        time_constant: Servo time constant [s]; 0 means an ideal servo
-            (θ̇ = command at once).
-        max_step: Largest RK4 step [s] of the base/joint kinematics.
-    """
-
-    implicit = False
-
-    def __init__(self, robot: Robot, time_constant: float = 0.0, max_step: float = 0.001) -> None:
-        self.robot = robot
-        self.time_constant = time_constant
-        self.max_step = max_step
-        self.loop = servo_loop(robot.model)
-
-    def __reduce__(self) -> tuple[type, tuple[Robot, float, float]]:
-        """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
-        return type(self), (self.robot, self.time_constant, self.max_step)
-
-    def advance(self, state: PlantState, rate: np.ndarray, duration: float) -> PlantState:
-        """Integrate over ``duration`` [s] with the rate command ``rate`` [rad/s] held."""
-        steps = rk4_steps(duration, self.max_step)
-        q, v = self.loop.advance(
-            state.q, state.v[6:], rate, self.time_constant, duration / steps, steps
+        q, v, *count = self.loop.interval(
+            state.q, state.v, torque, duration, *self.control, self.count.proposal
         )
+        self.counted(*count)
         return PlantState(q, v)
+
+    def advance_steps(
+        self, state: PlantState, torque: np.ndarray, duration: float
+    ) -> tuple[np.ndarray, list[PlantState]]:
+        """:meth:`advance`, with every step's end: the same steps, the same last state.
+
+        Returns:
+            The times from the interval's start [s], 0 first, and the states there.
+        """
+        times, qs, vs, *count = self.loop.interval_ends(
+            state.q, state.v, torque, duration, *self.control, self.count.proposal
+        )
+        self.counted(*count)
+        ends = [PlantState(q, v) for q, v in zip(qs, vs, strict=True)]
+        return np.array([0.0, *times]), [state, *ends]
 
 
 class DiscreteModelPlant:

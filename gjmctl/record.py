@@ -281,8 +281,17 @@ class Recorder:
         return table
 
     def wrote(self, count: int) -> None:
-        """The first ``count`` rows of :meth:`table` are written."""
+        """The first ``count`` rows of :meth:`table` are written (or kept: fewer ends a record)."""
         self._count = count
+
+    def channel(self, name: str) -> np.ndarray:
+        """Channel ``name``'s rows so far (a view: rows past :attr:`count` are not yet written)."""
+        return self._arrays[name][: self._count]
+
+    @property
+    def count(self) -> int:
+        """Rows written."""
+        return self._count
 
     def record(self, complete: bool, status: str) -> RunRecord:
         """The record of the steps appended so far."""

@@ -48,6 +48,7 @@ CHANNELS: dict[str, tuple[str, str, str]] = {
     "momentum_linear": ("3", "kg·m/s", "total linear momentum"),
     "momentum_angular": ("3", "kg·m²/s", "total angular momentum about the inertial origin"),
     "center_of_mass": ("3", "m", "system centre of mass"),
+    "kinetic_energy": ("", "J", "total kinetic energy ½ vᵀ M v"),
     "gjm_determinant": ("m", "-", "det J* per robot (NaN if J* is not square)"),
     "gjm_min_singular": ("m", "-", "smallest singular value of J* per robot"),
     "base_position": ("3", "m", "base position p_B"),

@@ -61,6 +61,7 @@ void write_task_channels(RowWriter& write, const VectorXd& theta_dot, const Vect
   write.matrix(state.momentum_linear);
   write.matrix(state.momentum_angular);
   write.matrix(state.center_of_mass);
+  write.scalar(state.kinetic_energy);
 }
 
 StepStatus status_of(const VectorXd& q, const VectorXd& v, double diverged_rate) {
@@ -104,18 +105,26 @@ double TaskController::margin(const PeriodQuantities& state, double period) cons
   return law_.margin(state.reduced_inertia, state.gjm, period);
 }
 
-HeldTorquePeriod::HeldTorquePeriod(const ModelArrays& arrays, double step, int steps)
-    : rk4_(arrays), step_(step), steps_(steps) {}
+HeldTorquePeriod::HeldTorquePeriod(const ModelArrays& arrays, double duration,
+                                   const StepControl& control)
+    : rk4_(arrays), duration_(duration), control_(control) {
+  if (!(duration > 0.0) || !(control.max_step > 0.0) ||
+      (control.adaptive && !(control.tolerance > 0.0))) {
+    throw std::invalid_argument("the period, max_step and tolerance must be > 0");
+  }
+  count_.proposal = control.max_step;
+}
 
 PlantPeriod HeldTorquePeriod::advance(const VectorXd& q, const VectorXd& v,
                                       const PeriodQuantities&, const VectorXd& torque) {
-  auto [q_next, v_next] = rk4_.advance(q, v, torque, step_, steps_);
+  auto [q_next, v_next] = rk4_.interval(q, v, torque, duration_, control_, count_);
   return {std::move(q_next), std::move(v_next), VectorXd()};
 }
 
 ServoTwoRatePeriod::ServoTwoRatePeriod(const ModelArrays& arrays, double time_constant,
-                                       double fast_period, int substeps, int steps)
-    : servos_(arrays, time_constant, fast_period, substeps, steps) {}
+                                       double fast_period, int substeps,
+                                       const StepControl& control)
+    : servos_(arrays, time_constant, fast_period, substeps, control) {}
 
 PlantPeriod ServoTwoRatePeriod::advance(const VectorXd& q, const VectorXd& v,
                                         const PeriodQuantities& state, const VectorXd& torque) {

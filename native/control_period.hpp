@@ -37,8 +37,8 @@ Eigen::Matrix3d attitude(const VectorXd& q);
 
 /// Writes the channels of task_channels() in their order: θ̇ and τ_d(k); the plant's
 /// commands (``torque_applied``, ``rate_command``) as NaN, for the plant to fill in; the
-/// target; the controlled frame's pose and twist, its momentum and CoM (``state``); its
-/// pose errors; W(k) and μ(k).
+/// target; the controlled frame's pose and twist; its pose errors; W(k) and μ(k); the
+/// momentum, CoM and kinetic energy (``state``).
 void write_task_channels(RowWriter& write, const VectorXd& theta_dot, const VectorXd& torque,
                          const TaskTarget& target, const PeriodQuantities& state,
                          const PoseErrors& errors, double lyapunov, double margin);
@@ -89,20 +89,25 @@ class PeriodPlant {
                               const PeriodQuantities& state, const VectorXd& torque) = 0;
   /// Whether the joints receive the torque (recorded as applied) rather than rate commands.
   virtual bool holds_torque() const = 0;
+  /// The plant's RKMK4 steps so far: accepted and rejected (step_control.hpp).
+  virtual StepCount steps() const = 0;
 };
 
-/// The held-torque plant (gjmctl.plant.TorquePlant): ``steps`` RKMK4 steps of ``step`` s.
+/// The held-torque plant (gjmctl.plant.TorquePlant): each period of ``duration`` [s] in
+/// RKMK4 steps chosen by ``control`` (step_control.hpp).
 class HeldTorquePeriod : public PeriodPlant {
  public:
-  HeldTorquePeriod(const ModelArrays& arrays, double step, int steps);
+  HeldTorquePeriod(const ModelArrays& arrays, double duration, const StepControl& control);
   PlantPeriod advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
                       const VectorXd& torque) override;
   bool holds_torque() const override { return true; }
+  StepCount steps() const override { return count_; }
 
  private:
   HeldTorqueRK4 rk4_;
-  double step_;
-  int steps_;
+  double duration_;
+  StepControl control_;
+  StepCount count_;
 };
 
 /// Velocity servos under the two-rate conversion (40) (gjmctl.plant.VelocityServoPlant
@@ -111,12 +116,13 @@ class HeldTorquePeriod : public PeriodPlant {
 class ServoTwoRatePeriod : public PeriodPlant {
  public:
   /// ``time_constant`` [s] of the servos (0: ideal); a period is ``substeps`` T1 =
-  /// ``fast_period`` [s], each ``steps`` RKMK4 steps.
+  /// ``fast_period`` [s], each in RKMK4 steps chosen by ``control``.
   ServoTwoRatePeriod(const ModelArrays& arrays, double time_constant, double fast_period,
-                     int substeps, int steps);
+                     int substeps, const StepControl& control);
   PlantPeriod advance(const VectorXd& q, const VectorXd& v, const PeriodQuantities& state,
                       const VectorXd& torque) override;
   bool holds_torque() const override { return false; }
+  StepCount steps() const override { return servos_.steps(); }
 
  private:
   ServoPeriod servos_;
@@ -143,6 +149,9 @@ class ControlPeriod {
   /// Step k at time ``time``: writes the record row into ``row`` and, with
   /// ``advance``, moves the plant to (k+1)T (the last instant has no period).
   StepStatus step(double time, const TaskTarget& target, bool advance, Eigen::Ref<VectorXd> row);
+
+  /// The plant's RKMK4 steps so far (accepted, rejected).
+  StepCount plant_steps() const { return plant_->steps(); }
 
  private:
   TaskController controller_;

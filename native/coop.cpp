@@ -297,28 +297,88 @@ std::pair<VectorXd, VectorXd> CoopServoRK4::advance(const VectorRef& q0, const V
   return {q, t.velocity(q, rates, x)};
 }
 
+std::pair<VectorXd, VectorXd> CoopServoRK4::interval(const VectorRef& q0, const VectorRef& v0,
+                                                     const VectorRef& rates_in,
+                                                     const Vector6d& wrench, double duration,
+                                                     const StepControl& control,
+                                                     StepCount& count) {
+  Tree& t = *tree_;
+  check_size("rates", rates_in.size(), t.n);
+  if (!control.adaptive) {
+    const int steps = equal_steps(duration, control.max_step);
+    count.accepted += steps;
+    return advance(q0, v0, rates_in, wrench, duration / steps, steps);
+  }
+  const VectorXd rates = rates_in;
+  const bool wrench_free = wrench.isZero(0.0);
+  auto rate = [&](const VectorXd& at) -> Vector6d {
+    return wrench_free ? Vector6d::Zero() : Tree::momentum_rate(at, wrench);
+  };
+  VectorXd q = q0, q_next(t.model.nq), stage(t.model.nq), theta;
+  Vector6d x = momentum(q0, v0), x_next, f1 = rate(q), f5;
+  VectorXd xi1 = t.velocity(q, rates, x), xi5;
+  // gjmctl.integrator.lie_rk4_pair with ξ = ν(q, θ̇, [P; L]), in its arithmetic.
+  auto attempt = [&](double step) {
+    const VectorXd k1 = step * xi1;
+    theta = 0.5 * k1;
+    const Vector6d x2 = x + 0.5 * step * f1;
+    pinocchio::integrate(t.model, q, theta, stage);
+    const VectorXd k2 = step * algebra_rate(theta, t.velocity(stage, rates, x2));
+    const Vector6d f2 = rate(stage);
+    theta = 0.5 * k2;
+    const Vector6d x3 = x + 0.5 * step * f2;
+    pinocchio::integrate(t.model, q, theta, stage);
+    const VectorXd k3 = step * algebra_rate(theta, t.velocity(stage, rates, x3));
+    const Vector6d f3 = rate(stage);
+    theta = k3;
+    const Vector6d x4 = x + step * f3;
+    pinocchio::integrate(t.model, q, theta, stage);
+    const VectorXd k4 = step * algebra_rate(theta, t.velocity(stage, rates, x4));
+    const Vector6d f4 = rate(stage);
+    theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+    pinocchio::integrate(t.model, q, theta, q_next);
+    x_next = x + step / 6.0 * (f1 + 2.0 * f2 + 2.0 * f3 + f4);
+    xi5 = t.velocity(q_next, rates, x_next);
+    f5 = rate(q_next);
+    const VectorXd k5 = step * algebra_rate(theta, xi5);
+    return std::max((k4 - k5).cwiseAbs().maxCoeff() / 6.0,
+                    step * (f4 - f5).cwiseAbs().maxCoeff() / 6.0);
+  };
+  step_interval(duration, control, count, attempt, [&](double) {
+    q.swap(q_next);
+    x = x_next;
+    xi1.swap(xi5);
+    f1 = f5;
+  });
+  return {q, xi1};  // the last try was the accepted one: xi1 is ν at its end
+}
+
 CoopServoPeriod::CoopServoPeriod(const ModelArrays& tree, const std::vector<ModelArrays>& branches,
                                  const std::vector<Vector6d>& shares,
                                  const std::vector<std::vector<int>>& v_indices,
                                  const std::vector<Eigen::Matrix<double, 6, 6>>& nominal_inertias,
                                  double object_mass, const Eigen::Matrix3d& object_inertia,
                                  const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
-                                 double fast_period, int substeps, double step, int steps)
+                                 double fast_period, int substeps,
+                                 const StepControl& control)
     : plant_(std::make_unique<CoopServoRK4>(tree)),
       v_indices_(v_indices),
       nominal_(nominal_inertias),
       mask_(Vector6d::Zero()),
       decay_(decay),
       fast_period_(fast_period),
-      step_(step),
       substeps_(substeps),
-      steps_(steps),
+      control_(control),
       n_(0) {
   const std::size_t count = branches.size();
   if (shares.size() != count || v_indices.size() != count || nominal_inertias.size() != count) {
     throw std::invalid_argument("need one branch, share, index list and H̄_0 per robot");
   }
-  if (substeps < 1 || steps < 1) throw std::invalid_argument("substeps and steps must be >= 1");
+  if (substeps < 1) throw std::invalid_argument("substeps must be >= 1");
+  if (!(control.max_step > 0.0) || (control.adaptive && !(control.tolerance > 0.0))) {
+    throw std::invalid_argument("max_step and tolerance must be > 0");
+  }
+  count_.proposal = control.max_step;
   for (std::size_t h = 0; h < count; ++h) {
     models_.push_back(std::make_unique<ShareModel>(branches[h], shares[h], object_mass,
                                                    object_inertia, poi, rows));
@@ -425,7 +485,7 @@ std::tuple<VectorXd, VectorXd, VectorXd, MatrixXd> CoopServoPeriod::run(
       observer.last = std::move(model);
       observer.has_last = true;
     }
-    std::tie(q, v) = plant_->advance(q, v, rates, wrench, step_, steps_);
+    std::tie(q, v) = plant_->interval(q, v, rates, wrench, fast_period_, control_, count_);
   }
   return {q, v, first, estimates};
 }

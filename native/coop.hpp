@@ -19,6 +19,7 @@
 #pragma once
 
 #include "model_arrays.hpp"
+#include "step_control.hpp"
 
 #include <memory>
 #include <tuple>
@@ -119,6 +120,14 @@ class CoopServoRK4 {
                                         const VectorRef& rates, const Vector6d& wrench,
                                         double step, int steps);
 
+  /// One hold interval of ``duration`` [s] under the held ``rates`` and ``wrench``, its
+  /// steps chosen by ``control`` (step_control.hpp; the estimate covers q's algebra
+  /// and [P; L]); ``count`` carries the proposal. Returns (q, v) at the end.
+  std::pair<VectorXd, VectorXd> interval(const VectorRef& q, const VectorRef& v,
+                                         const VectorRef& rates, const Vector6d& wrench,
+                                         double duration, const StepControl& control,
+                                         StepCount& count);
+
  private:
   struct Tree;  // the pinocchio::Model and Data, in coop.cpp
   std::unique_ptr<Tree> tree_;
@@ -142,14 +151,14 @@ class CoopServoPeriod {
   /// the tree v indices of θ̇ʰ (robot order; the q index of θʰ_i is its v index
   /// plus one) and H̄_0ʰ (49); the object, poi and task rows as for
   /// ShareModel; the observer's decay a = exp(−T1/T_f); n = T/T1; the plant's
-  /// RK4 ``step`` and ``steps`` per T1.
+  /// step rule over each T1.
   CoopServoPeriod(const ModelArrays& tree, const std::vector<ModelArrays>& branches,
                   const std::vector<Vector6d>& shares,
                   const std::vector<std::vector<int>>& v_indices,
                   const std::vector<Eigen::Matrix<double, 6, 6>>& nominal_inertias,
                   double object_mass, const Eigen::Matrix3d& object_inertia,
                   const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
-                  double fast_period, int substeps, double step, int steps);
+                  double fast_period, int substeps, const StepControl& control);
   ~CoopServoPeriod();
 
   /// The period from the tree's (q, v) at kT with each robot's held torque
@@ -165,6 +174,9 @@ class CoopServoPeriod {
   /// instant, which no period follows. Returns the estimates (m × 6) after it.
   MatrixXd observe(const VectorRef& q, const VectorRef& v, std::vector<ObserverState>& observers);
 
+  /// The plant's RKMK4 steps so far: accepted and rejected.
+  StepCount steps() const { return count_; }
+
  private:
   /// Robot h's share model (47) at the tree's (q, v): its measurement of the object
   /// (attitude R, twist ξ_0) and of its own joints.
@@ -179,8 +191,10 @@ class CoopServoPeriod {
   std::vector<std::vector<int>> v_indices_;
   std::vector<Eigen::Matrix<double, 6, 6>> nominal_;
   Vector6d mask_;
-  double decay_, fast_period_, step_;
-  int substeps_, steps_;
+  double decay_, fast_period_;
+  int substeps_;
+  StepControl control_;
+  StepCount count_;
   Eigen::Index n_;  // Σ n_h
 };
 

@@ -69,24 +69,46 @@ void bind_coop(py::module_& module) {
       .def("advance", &CoopServoRK4::advance, py::arg("q"), py::arg("v"), py::arg("rates"),
            py::arg("wrench"), py::arg("step"), py::arg("steps"),
            "``steps`` RKMK4 steps with the joint rates held and a constant object wrench; "
-           "returns (q, v).");
+           "returns (q, v).")
+      .def(
+          "interval",
+          [](CoopServoRK4& self, const VectorRef& q, const VectorRef& v, const VectorRef& rates,
+             const Vector6d& wrench, double duration, double max_step, double tolerance,
+             bool adaptive, double proposal) {
+            StepCount count{proposal, 0, 0};
+            const StepControl control{max_step, tolerance, adaptive};
+            auto [q1, v1] = self.interval(q, v, rates, wrench, duration, control, count);
+            return py::make_tuple(q1, v1, count.proposal, count.accepted, count.rejected,
+                                  count.gave_up);
+          },
+          py::arg("q"), py::arg("v"), py::arg("rates"), py::arg("wrench"), py::arg("duration"),
+          py::arg("max_step"), py::arg("tolerance"), py::arg("adaptive"), py::arg("proposal"),
+          "One hold interval of ``duration`` s by the step rule; returns (q, v, the next "
+          "proposal [s], steps accepted, rejected, intervals given up).");
   py::class_<CoopServoPeriod, std::shared_ptr<CoopServoPeriod>>(module, "CoopServoPeriod")
       .def(py::init([](const ModelArrays& tree, const std::vector<ModelArrays>& branches,
                        std::vector<Vector6d> shares, std::vector<std::vector<int>> v_indices,
                        std::vector<Eigen::Matrix<double, 6, 6>> nominal_inertias,
                        double object_mass, const Eigen::Matrix3d& object_inertia,
                        const Eigen::Vector3d& poi, std::vector<int> rows, double decay,
-                       double fast_period, int substeps, double step, int steps) {
+                       double fast_period, int substeps, const StepControl& control) {
              return new CoopServoPeriod(tree, branches, shares, v_indices, nominal_inertias,
                                         object_mass, object_inertia, poi, std::move(rows), decay,
-                                        fast_period, substeps, step, steps);
+                                        fast_period, substeps, control);
            }),
            py::arg("tree"), py::arg("branches"), py::arg("shares"), py::arg("v_indices"),
            py::arg("nominal_inertias"), py::arg("object_mass"), py::arg("object_inertia"),
            py::arg("poi"), py::arg("rows"), py::arg("decay"), py::arg("fast_period"),
-           py::arg("substeps"), py::arg("step"), py::arg("steps"),
+           py::arg("substeps"), py::arg("control"),
            "The plant's tree, each robot's branch, share diagonal, tree v indices and H̄_0ʰ; "
-           "the object, poi, task rows; the observer's decay, T1, T/T1 and the RK4 steps.")
+           "the object, poi, task rows; the observer's decay, T1, T/T1 and the step rule.")
+      .def_property_readonly(
+          "plant_steps",
+          [](const CoopServoPeriod& self) {
+            const StepCount count = self.steps();
+            return py::make_tuple(count.accepted, count.rejected, count.gave_up);
+          },
+          "The plant's RKMK4 steps so far: (accepted, rejected, intervals given up).")
       .def(
           "run",
           [](CoopServoPeriod& self, const VectorRef& q, const VectorRef& v,
@@ -125,10 +147,10 @@ void bind_coop_period(py::module_& module) {
   py::class_<CoopPlant, std::shared_ptr<CoopPlant>>(
       module, "CoopPlant", "A cooperative plant as CoopPeriod drives it, one period at a time.");
   py::class_<CoopHeldTorque, CoopPlant, std::shared_ptr<CoopHeldTorque>>(module, "CoopHeldTorque")
-      .def(py::init<std::shared_ptr<HeldTorqueRK4>, double, int>(), py::arg("loop"),
-           py::arg("step"), py::arg("steps"),
-           "The tree's held-torque plant: its compiled RK4 loop, ``steps`` steps of ``step`` s "
-           "a period.");
+      .def(py::init<std::shared_ptr<HeldTorqueRK4>, double, const StepControl&>(),
+           py::arg("loop"), py::arg("duration"), py::arg("control"),
+           "The tree's held-torque plant: its compiled RK4 loop, each period of ``duration`` "
+           "s in steps chosen by ``control``.");
   py::class_<CoopServoTwoRate, CoopPlant, std::shared_ptr<CoopServoTwoRate>>(module,
                                                                             "CoopServoTwoRate")
       .def(py::init([](std::shared_ptr<CoopServoPeriod> period, py::list observers,
@@ -186,6 +208,13 @@ void bind_coop_period(py::module_& module) {
           py::arg("target_angular_velocity"), py::arg("broken"), py::arg("advance"),
           "Step k: write the record row, move the plant to (k+1)T with ``advance``; returns "
           "0 running, 1 a non-finite state, 2 joint rates above the divergence rate.")
+      .def_property_readonly(
+          "plant_steps",
+          [](const CoopPeriod& self) {
+            const StepCount count = self.plant_steps();
+            return py::make_tuple(count.accepted, count.rejected, count.gave_up);
+          },
+          "The plant's RKMK4 steps so far: (accepted, rejected, intervals given up).")
       .def_property_readonly("q", &CoopPeriod::q, "The tree's configuration.")
       .def_property_readonly("v", &CoopPeriod::v, "The tree's velocity.");
 }

@@ -61,14 +61,20 @@ double peak(const VectorXd& values) {
 
 MatrixXd CoopPlant::last_estimates(const VectorXd&, const VectorXd&) { return {}; }
 
-CoopHeldTorque::CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double step, int steps)
-    : loop_(std::move(loop)), step_(step), steps_(steps) {
+CoopHeldTorque::CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double duration,
+                               const StepControl& control)
+    : loop_(std::move(loop)), duration_(duration), control_(control) {
   if (!loop_) throw std::invalid_argument("the held-torque plant needs its RK4 loop");
+  if (!(duration > 0.0) || !(control.max_step > 0.0) ||
+      (control.adaptive && !(control.tolerance > 0.0))) {
+    throw std::invalid_argument("the period, max_step and tolerance must be > 0");
+  }
+  count_.proposal = control.max_step;
 }
 
 CoopPlantPeriod CoopHeldTorque::advance(const VectorXd& q, const VectorXd& v,
                                         const std::vector<VectorXd>&, const VectorXd& stacked) {
-  auto [q_next, v_next] = loop_->advance(q, v, stacked, step_, steps_);
+  auto [q_next, v_next] = loop_->interval(q, v, stacked, duration_, control_, count_);
   return {std::move(q_next), std::move(v_next), VectorXd(), MatrixXd()};
 }
 

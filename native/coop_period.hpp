@@ -56,21 +56,27 @@ class CoopPlant {
   virtual MatrixXd last_estimates(const VectorXd& q, const VectorXd& v);
   /// The external wrench [F; τ] on the object (world axes, about its CoM) [N, N·m].
   virtual Vector6d object_wrench() const { return Vector6d::Zero(); }
+  /// The plant's RKMK4 steps so far: accepted and rejected (step_control.hpp).
+  virtual StepCount steps() const = 0;
 };
 
 /// The tree under held joint torques (gjmctl.coop.plant.CoopTorquePlant, no robot locked):
-/// ``steps`` RKMK4 steps of ``step`` s of the plant's own compiled loop.
+/// each period of ``duration`` [s] in steps chosen by ``control`` of the plant's own
+/// compiled loop.
 class CoopHeldTorque : public CoopPlant {
  public:
-  CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double step, int steps);
+  CoopHeldTorque(std::shared_ptr<HeldTorqueRK4> loop, double duration,
+                 const StepControl& control);
   CoopPlantPeriod advance(const VectorXd& q, const VectorXd& v,
                           const std::vector<VectorXd>& torques, const VectorXd& stacked) override;
   bool holds_torque() const override { return true; }
+  StepCount steps() const override { return count_; }
 
  private:
   std::shared_ptr<HeldTorqueRK4> loop_;
-  double step_;
-  int steps_;
+  double duration_;
+  StepControl control_;
+  StepCount count_;
 };
 
 /// The tree on velocity servos under the robots' two-rate conversion (48) and observers
@@ -85,6 +91,7 @@ class CoopServoTwoRate : public CoopPlant {
   bool observes() const override { return true; }
   MatrixXd last_estimates(const VectorXd& q, const VectorXd& v) override;
   Vector6d object_wrench() const override { return wrench_; }
+  StepCount steps() const override { return period_->steps(); }
 
  private:
   std::shared_ptr<CoopServoPeriod> period_;
@@ -117,6 +124,9 @@ class CoopPeriod {
   /// its W is left out of the sum.
   StepStatus step(double time, const TaskTarget& target, const std::vector<bool>& broken,
                   bool advance, Eigen::Ref<VectorXd> row);
+
+  /// The plant's RKMK4 steps so far (accepted, rejected).
+  StepCount plant_steps() const { return plant_->steps(); }
 
  private:
   /// fʰ of every robot over the period ending at ``time`` (docs/theory.md#observed-wrench),

@@ -150,16 +150,18 @@ void bind_control_period(py::module_& module) {
       module, "PeriodPlant", "A plant as ControlPeriod drives it, one period at a time.");
   py::class_<gjmctl::HeldTorquePeriod, gjmctl::PeriodPlant,
              std::shared_ptr<gjmctl::HeldTorquePeriod>>(module, "HeldTorquePeriod")
-      .def(py::init<const gjmctl::ModelArrays&, double, int>(),
-           py::arg("model"), py::arg("step"), py::arg("steps"),
-           "The held-torque plant's period: ``steps`` RKMK4 steps of ``step`` seconds.");
+      .def(py::init<const gjmctl::ModelArrays&, double, const gjmctl::StepControl&>(),
+           py::arg("model"), py::arg("duration"), py::arg("control"),
+           "The held-torque plant's period of ``duration`` seconds, in RKMK4 steps chosen by "
+           "``control``.");
   py::class_<gjmctl::ServoTwoRatePeriod, gjmctl::PeriodPlant,
              std::shared_ptr<gjmctl::ServoTwoRatePeriod>>(module, "ServoTwoRatePeriod")
-      .def(py::init<const gjmctl::ModelArrays&, double, double, int, int>(),
+      .def(py::init<const gjmctl::ModelArrays&, double, double, int,
+                    const gjmctl::StepControl&>(),
            py::arg("model"), py::arg("time_constant"), py::arg("fast_period"),
-           py::arg("substeps"), py::arg("steps"),
+           py::arg("substeps"), py::arg("control"),
            "Velocity servos under the two-rate conversion (40): a period of ``substeps`` "
-           "T1 = ``fast_period`` [s], each ``steps`` RKMK4 steps (ServoPeriod).");
+           "T1 = ``fast_period`` [s], each in RKMK4 steps chosen by ``control`` (ServoPeriod).");
   py::class_<ControlPeriod>(module, "ControlPeriod")
       .def(py::init<const gjmctl::ModelArrays&, int, const Eigen::Matrix4d&, std::vector<int>,
                     TaskLaw, std::shared_ptr<gjmctl::PeriodPlant>, double, double>(),
@@ -191,8 +193,29 @@ void bind_control_period(py::module_& module) {
           py::arg("target_angular_velocity"), py::arg("advance"),
           "Step k: the record row into ``row``, then (``advance``) the plant to (k+1)T; "
           "0 running, 1 non-finite state, 2 joint rates above the divergence rate.")
+      .def_property_readonly(
+          "plant_steps",
+          [](const ControlPeriod& self) {
+            const gjmctl::StepCount count = self.plant_steps();
+            return py::make_tuple(count.accepted, count.rejected, count.gave_up);
+          },
+          "The plant's RKMK4 steps so far: (accepted, rejected, intervals given up).")
       .def_property_readonly("q", &ControlPeriod::q, "The plant configuration.")
       .def_property_readonly("v", &ControlPeriod::v, "The plant velocity.");
+}
+
+/// StepControl (step_control.hpp).
+void bind_step_control(py::module_& module) {
+  using gjmctl::StepControl;
+  py::class_<StepControl>(module, "StepControl")
+      .def(py::init([](double max_step, double tolerance, bool adaptive) {
+             return StepControl{max_step, tolerance, adaptive};
+           }),
+           py::arg("max_step"), py::arg("tolerance"), py::arg("adaptive"),
+           "How a plant's RKMK4 steps are chosen (gjmctl.integrator.StepControl).")
+      .def_readonly("max_step", &StepControl::max_step)
+      .def_readonly("tolerance", &StepControl::tolerance)
+      .def_readonly("adaptive", &StepControl::adaptive);
 }
 
 }  // namespace
@@ -208,6 +231,7 @@ PYBIND11_MODULE(_native, module) {
            py::arg("armature"), py::arg("gravity"),
            "A Pinocchio model's joints 1.. as plain arrays, what every compiled class "
            "rebuilds its model from (gjmctl.native.model_arrays).");
+  bind_step_control(module);
   gjmctl::bind_coop(module);
   py::class_<HeldTorqueRK4, std::shared_ptr<HeldTorqueRK4>>(module, "HeldTorqueRK4")
       .def(py::init<const gjmctl::ModelArrays&>(),
@@ -220,7 +244,37 @@ PYBIND11_MODULE(_native, module) {
            py::arg("torque"), "v̇ = ABA(q, v, [0; torque]) [m/s², rad/s²].")
       .def("advance", &HeldTorqueRK4::advance, py::arg("q"), py::arg("v"), py::arg("torque"),
            py::arg("step"), py::arg("steps"),
-           "``steps`` RK4 steps of ``step`` seconds with the joint torques held; returns (q, v).");
+           "``steps`` RK4 steps of ``step`` seconds with the joint torques held; returns (q, v).")
+      .def(
+          "interval",
+          [](HeldTorqueRK4& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v,
+             const gjmctl::VectorRef& torque, double duration, double max_step, double tolerance,
+             bool adaptive, double proposal) {
+            gjmctl::StepCount count{proposal, 0, 0};
+            auto [q1, v1] =
+                self.interval(q, v, torque, duration, {max_step, tolerance, adaptive}, count);
+            return py::make_tuple(q1, v1, count.proposal, count.accepted, count.rejected,
+                                  count.gave_up);
+          },
+          py::arg("q"), py::arg("v"), py::arg("torque"), py::arg("duration"),
+          py::arg("max_step"), py::arg("tolerance"), py::arg("adaptive"), py::arg("proposal"),
+          "One hold interval of ``duration`` s by the step rule (gjmctl.integrator); returns "
+          "(q, v, the next proposal [s], steps accepted, rejected, intervals given up).")
+      .def(
+          "interval_ends",
+          [](HeldTorqueRK4& self, const gjmctl::VectorRef& q, const gjmctl::VectorRef& v,
+             const gjmctl::VectorRef& torque, double duration, double max_step, double tolerance,
+             bool adaptive, double proposal) {
+            gjmctl::StepCount count{proposal, 0, 0};
+            gjmctl::StepEnds ends;
+            self.interval(q, v, torque, duration, {max_step, tolerance, adaptive}, count, &ends);
+            return py::make_tuple(ends.times, ends.q, ends.v, count.proposal, count.accepted,
+                                  count.rejected, count.gave_up);
+          },
+          py::arg("q"), py::arg("v"), py::arg("torque"), py::arg("duration"),
+          py::arg("max_step"), py::arg("tolerance"), py::arg("adaptive"), py::arg("proposal"),
+          "The same error-controlled interval, with each accepted step's end: (times [s], "
+          "[q], [v], proposal, accepted, rejected, given up).");
   py::class_<gjmctl::ServoRK4>(module, "ServoRK4")
       .def(py::init<const gjmctl::ModelArrays&>(),
            py::arg("model"), "The velocity-servo plant's RK4 loop on a model_arrays model.")
@@ -228,7 +282,24 @@ PYBIND11_MODULE(_native, module) {
            "v = [−M_bb⁻¹ M_bj θ̇; θ̇] at q (zero momentum, eq. (2)).")
       .def("advance", &gjmctl::ServoRK4::advance, py::arg("q"), py::arg("theta_dot"),
            py::arg("command"), py::arg("time_constant"), py::arg("step"), py::arg("steps"),
-           "``steps`` RKMK4 steps under the held rate command; returns (q, v) at the end.");
+           "``steps`` RKMK4 steps under the held rate command; returns (q, v) at the end.")
+      .def(
+          "interval",
+          [](gjmctl::ServoRK4& self, const gjmctl::VectorRef& q,
+             const gjmctl::VectorRef& theta_dot, const gjmctl::VectorRef& command,
+             double time_constant, double duration, double max_step, double tolerance,
+             bool adaptive, double proposal) {
+            gjmctl::StepCount count{proposal, 0, 0};
+            auto [q1, v1] = self.interval(q, theta_dot, command, time_constant, duration,
+                                          {max_step, tolerance, adaptive}, count);
+            return py::make_tuple(q1, v1, count.proposal, count.accepted, count.rejected,
+                                  count.gave_up);
+          },
+          py::arg("q"), py::arg("theta_dot"), py::arg("command"), py::arg("time_constant"),
+          py::arg("duration"), py::arg("max_step"), py::arg("tolerance"), py::arg("adaptive"),
+          py::arg("proposal"),
+          "One hold interval of ``duration`` s under the held rate command by the step rule; "
+          "returns (q, v, the next proposal [s], steps accepted, rejected, intervals given up).");
   module.def("damping_margin", &gjmctl::damping_margin, py::arg("reduced_inertia"),
              py::arg("gjm"), py::arg("damping"), py::arg("period"),
              "μ = T λ_max(H*⁻¹ Jᵀ K J) (gjmctl.control.task.sampled_damping_margin).");

@@ -18,6 +18,7 @@
 
 #include <Eigen/Cholesky>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -37,6 +38,34 @@ struct HeldTorqueRK4::Dynamics {
     pinocchio::integrate(model, q, dq, out);
   }
 
+  /// One RKMK4 step of ``step`` [s] from (q, v), whose ABA is ``a1``, into (q_out, v_out)
+  /// and a_out = ABA there (the next step's first stage): the arithmetic of
+  /// HeldTorqueRK4::advance. Returns the local error estimate max(|K₄ − K₅|, h|a₄ − a₅|)/6.
+  double pair(const VectorXd& q, const VectorXd& v, const VectorXd& a1, double step,
+              VectorXd& q_out, VectorXd& v_out, VectorXd& a_out) {
+    const double half = 0.5 * step;
+    k1 = step * v;
+    v2 = v + half * a1;
+    integrate(q, theta = 0.5 * k1, stage);
+    a2 = aba(stage, v2);
+    k2 = step * algebra_rate(theta, v2);
+    v3 = v + half * a2;
+    integrate(q, theta = 0.5 * k2, stage);
+    a3 = aba(stage, v3);
+    k3 = step * algebra_rate(theta, v3);
+    v4 = v + step * a3;
+    integrate(q, theta = k3, stage);
+    a4 = aba(stage, v4);
+    k4 = step * algebra_rate(theta, v4);
+    theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+    integrate(q, theta, q_out);
+    v_out = v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    a_out = aba(q_out, v_out);
+    k5 = step * algebra_rate(theta, v_out);
+    return std::max((k4 - k5).cwiseAbs().maxCoeff() / 6.0,
+                    step * (a4 - a_out).cwiseAbs().maxCoeff() / 6.0);
+  }
+
   /// Check the sizes and hold the torque: force = [0; torque].
   void hold(const VectorRef& q, const VectorRef& v, const VectorRef& torque) {
     check_size("q", q.size(), model.nq);
@@ -48,6 +77,7 @@ struct HeldTorqueRK4::Dynamics {
   pinocchio::Model model;  // filled by build() before data is made from it
   pinocchio::Data data;
   VectorXd force;  // generalized force [0; τ]: the base force-free
+  VectorXd stage, theta, a2, a3, a4, v2, v3, v4, k1, k2, k3, k4, k5;  // pair()'s stages
 };
 
 HeldTorqueRK4::HeldTorqueRK4(const ModelArrays& arrays)
@@ -98,6 +128,43 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::advance(const VectorRef& q0, const 
   return {q, v};
 }
 
+std::pair<VectorXd, VectorXd> HeldTorqueRK4::interval(const VectorRef& q0, const VectorRef& v0,
+                                                      const VectorRef& torque, double duration,
+                                                      const StepControl& control,
+                                                      StepCount& count, StepEnds* ends) {
+  if (!control.adaptive) {
+    const int steps = equal_steps(duration, control.max_step);
+    count.accepted += steps;
+    if (ends == nullptr) return advance(q0, v0, torque, duration / steps, steps);
+    std::pair<VectorXd, VectorXd> state{q0, v0};
+    for (int i = 1; i <= steps; ++i) {  // the same steps, one at a time
+      state = advance(state.first, state.second, torque, duration / steps, 1);
+      ends->times.push_back(i * (duration / steps));
+      ends->q.push_back(state.first);
+      ends->v.push_back(state.second);
+    }
+    return state;
+  }
+  Dynamics& d = *dynamics_;
+  d.hold(q0, v0, torque);
+  d.stage.resize(d.model.nq);
+  VectorXd q = q0, v = v0, a = d.aba(q, v), q_next(d.model.nq), v_next, a_next;
+  step_interval(
+      duration, control, count,
+      [&](double step) { return d.pair(q, v, a, step, q_next, v_next, a_next); },
+      [&](double time) {
+        q.swap(q_next);
+        v.swap(v_next);
+        a.swap(a_next);
+        if (ends != nullptr) {
+          ends->times.push_back(time);
+          ends->q.push_back(q);
+          ends->v.push_back(v);
+        }
+      });
+  return {q, v};
+}
+
 // --- the velocity-servo plant (servo_kinematics.hpp) ---
 
 ZeroMomentum::ZeroMomentum(const ModelArrays& arrays) : data(build(model, arrays)) {}
@@ -142,6 +209,62 @@ void servo_rk4_step(ZeroMomentum& k, VectorXd& q, ServoResponse& servo, double s
   servo.start = servo.at(step);
 }
 
+namespace {
+
+/// One RKMK4 step of ``step`` [s] from q at ``time`` [s] into the interval (the servos'
+/// θ̇ from its start), ``first`` the velocity at q: into ``q_out`` (the kinematics at it),
+/// the clock ``time_out`` and ``last``, the velocity there. Returns the error estimate.
+double servo_rk4_pair(ZeroMomentum& k, const VectorXd& q, const VectorXd& first,
+                      const ServoResponse& servo, double time, double step, VectorXd& q_out,
+                      double& time_out, VectorXd& last) {
+  VectorXd stage(k.model.nq), theta;
+  auto velocity = [&](const VectorXd& coordinates, double t) {
+    pinocchio::integrate(k.model, q, coordinates, stage);
+    k.at(stage);
+    return k.velocity(servo.at(t));
+  };
+  // gjmctl.integrator.lie_rk4_pair with x = the clock (ẋ = 1), in its arithmetic.
+  const VectorXd k1 = step * first;
+  theta = 0.5 * k1;
+  const VectorXd k2 = step * algebra_rate(theta, velocity(theta, time + 0.5 * step * 1.0));
+  theta = 0.5 * k2;
+  const VectorXd k3 = step * algebra_rate(theta, velocity(theta, time + 0.5 * step * 1.0));
+  theta = k3;
+  const VectorXd k4 = step * algebra_rate(theta, velocity(theta, time + step * 1.0));
+  theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+  pinocchio::integrate(k.model, q, theta, q_out);
+  time_out = time + step / 6.0 * 6.0;
+  k.at(q_out);
+  last = k.velocity(servo.at(time_out));
+  const VectorXd k5 = step * algebra_rate(theta, last);
+  return (k4 - k5).cwiseAbs().maxCoeff() / 6.0;
+}
+
+}  // namespace
+
+void servo_interval(ZeroMomentum& k, VectorXd& q, ServoResponse& servo, double duration,
+                    const StepControl& control, StepCount& count) {
+  if (!control.adaptive) {
+    const int steps = equal_steps(duration, control.max_step);
+    count.accepted += steps;
+    for (int i = 0; i < steps; ++i) servo_rk4_step(k, q, servo, duration / steps);
+    return;
+  }
+  double time = 0.0, time_next = 0.0;
+  VectorXd first = k.velocity(servo.at(0.0)), q_next(k.model.nq), last;
+  step_interval(
+      duration, control, count,
+      [&](double step) {
+        return servo_rk4_pair(k, q, first, servo, time, step, q_next, time_next, last);
+      },
+      [&](double) {
+        q.swap(q_next);
+        first.swap(last);
+        time = time_next;
+      });
+  servo.start = servo.at(time);  // the last try was the accepted one: k is at q
+}
+
 // The plant's model and scratch data: the shared kinematics, under the name plant_rk4.hpp gives.
 struct ServoRK4::Kinematics : ZeroMomentum {
   using ZeroMomentum::ZeroMomentum;
@@ -174,6 +297,23 @@ std::pair<VectorXd, VectorXd> ServoRK4::advance(const VectorRef& q0, const Vecto
   ServoResponse servo{command, time_constant, theta_dot};
   k.at(q);
   for (int i = 0; i < steps; ++i) servo_rk4_step(k, q, servo, step);
+  return {q, k.velocity(servo.start)};
+}
+
+std::pair<VectorXd, VectorXd> ServoRK4::interval(const VectorRef& q0, const VectorRef& theta_dot,
+                                                 const VectorRef& command, double time_constant,
+                                                 double duration, const StepControl& control,
+                                                 StepCount& count) {
+  ZeroMomentum& k = *kinematics_;
+  const Eigen::Index n = k.model.nv - 6;
+  check_size("q", q0.size(), k.model.nq);
+  check_size("theta_dot", theta_dot.size(), n);
+  check_size("command", command.size(), n);
+  if (!(time_constant >= 0.0)) throw std::invalid_argument("time_constant must be >= 0");
+  VectorXd q = q0;
+  ServoResponse servo{command, time_constant, theta_dot};
+  k.at(q);
+  servo_interval(k, q, servo, duration, control, count);
   return {q, k.velocity(servo.start)};
 }
 

@@ -15,11 +15,19 @@
 #pragma once
 
 #include "model_arrays.hpp"
+#include "step_control.hpp"
 
 #include <memory>
 #include <utility>
+#include <vector>
 
 namespace gjmctl {
+
+/// Each accepted step's end over a hold interval (for the dense output, gjmctl.dense).
+struct StepEnds {
+  std::vector<double> times;  ///< from the interval's start [s]
+  std::vector<VectorXd> q, v;
+};
 
 /// RKMK4 of q̇ = q·v, v̇ = ABA(q, v, [0; τ]) with the joint torques τ held.
 class HeldTorqueRK4 {
@@ -40,6 +48,15 @@ class HeldTorqueRK4 {
   /// the same order, as gjmctl.integrator.lie_rk4_step.
   std::pair<VectorXd, VectorXd> advance(const VectorRef& q, const VectorRef& v,
                                         const VectorRef& torque, double step, int steps);
+
+  /// One hold interval of ``duration`` [s] from (q, v) with ``torque`` held, its steps
+  /// chosen by ``control`` (step_control.hpp; the error estimate is the embedded
+  /// third-order solution, gjmctl.integrator.lie_rk4_pair); ``count`` carries the
+  /// proposal in and out. With ``ends``, each accepted step's end is appended to it.
+  std::pair<VectorXd, VectorXd> interval(const VectorRef& q, const VectorRef& v,
+                                         const VectorRef& torque, double duration,
+                                         const StepControl& control, StepCount& count,
+                                         StepEnds* ends = nullptr);
 
  private:
   struct Dynamics;  // the pinocchio::Model and Data, in plant_rk4.cpp
@@ -65,6 +82,13 @@ class ServoRK4 {
   std::pair<VectorXd, VectorXd> advance(const VectorRef& q, const VectorRef& theta_dot,
                                         const VectorRef& command, double time_constant,
                                         double step, int steps);
+
+  /// One hold interval of ``duration`` [s] under the held command, its steps chosen by
+  /// ``control`` (servo_kinematics.hpp, servo_interval); ``count`` carries the proposal.
+  std::pair<VectorXd, VectorXd> interval(const VectorRef& q, const VectorRef& theta_dot,
+                                         const VectorRef& command, double time_constant,
+                                         double duration, const StepControl& control,
+                                         StepCount& count);
 
  private:
   struct Kinematics;  // the pinocchio::Model and Data, in plant_rk4.cpp

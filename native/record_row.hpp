@@ -27,7 +27,7 @@ struct Column {
 using Shapes = std::vector<std::pair<std::string, std::vector<Eigen::Index>>>;
 
 /// The channels every run records between its state and its model's measures
-/// (gjmctl.record.CHANNELS, ``theta_dot`` to ``center_of_mass``), for n joints.
+/// (gjmctl.record.CHANNELS, ``theta_dot`` to ``kinetic_energy``), for n joints.
 inline Shapes task_channels(Eigen::Index n) {
   return {
       {"theta_dot", {n}},
@@ -48,6 +48,7 @@ inline Shapes task_channels(Eigen::Index n) {
       {"momentum_linear", {3}},
       {"momentum_angular", {3}},
       {"center_of_mass", {3}},
+      {"kinetic_energy", {}},
   };
 }
 

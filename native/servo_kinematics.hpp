@@ -14,6 +14,7 @@
 #pragma once
 
 #include "model_arrays.hpp"
+#include "step_control.hpp"
 
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
@@ -57,5 +58,14 @@ struct ServoResponse {
 /// configuration, ``kinematics`` is at it and ``servo.start`` is θ̇ at the end
 /// of the step. Four CRBAs: one for each of stages 2–4 and one at the new q.
 void servo_rk4_step(ZeroMomentum& kinematics, VectorXd& q, ServoResponse& servo, double step);
+
+/// One hold interval of ``duration`` [s] of q̇ = q·v(q, θ̇(t)) under the held command, its
+/// steps chosen by ``control`` (step_control.hpp): fixed, servo_rk4_step; error-controlled,
+/// the same stages with the time from the interval's start and the embedded estimate
+/// (K₄ − K₅)/6 (gjmctl.integrator.lie_rk4_pair; K₅ costs no CRBA: the step's end is
+/// evaluated anyway). ``kinematics`` at ``q`` on entry and on return; ``servo.start``
+/// becomes θ̇ at the interval's end.
+void servo_interval(ZeroMomentum& kinematics, VectorXd& q, ServoResponse& servo, double duration,
+                    const StepControl& control, StepCount& count);
 
 }  // namespace gjmctl

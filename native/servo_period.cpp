@@ -16,17 +16,15 @@
 namespace gjmctl {
 
 struct ServoPeriod::Loop {
-  Loop(const ModelArrays& arrays, double tau, double t1, int n, int per_t1)
-      : kinematics(arrays),
-        time_constant(tau),
-        fast_period(t1),
-        substeps(n),
-        steps(per_t1),
-        step(t1 / per_t1) {
+  Loop(const ModelArrays& arrays, double tau, double t1, int n, const StepControl& rule)
+      : kinematics(arrays), time_constant(tau), fast_period(t1), substeps(n), control(rule) {
     if (!(tau >= 0.0)) throw std::invalid_argument("time_constant must be >= 0");
     if (!(t1 > 0.0)) throw std::invalid_argument("fast_period must be > 0");
     if (n < 1) throw std::invalid_argument("substeps must be at least 1");
-    if (per_t1 < 1) throw std::invalid_argument("steps must be at least 1");
+    if (!(rule.max_step > 0.0) || (rule.adaptive && !(rule.tolerance > 0.0))) {
+      throw std::invalid_argument("max_step and tolerance must be > 0");
+    }
+    count.proposal = rule.max_step;
   }
 
   /// c* = c_j − M_jb M_bb⁻¹ c_b (3) at the configuration ``kinematics`` is at and
@@ -43,15 +41,18 @@ struct ServoPeriod::Loop {
 
   ZeroMomentum kinematics;
   double time_constant, fast_period;
-  int substeps, steps;
-  double step;  // T1 / steps, the RKMK4 step [s]
+  int substeps;
+  StepControl control;  // the plant's step rule over each T1
+  StepCount count;      // and its steps so far
 };
 
 ServoPeriod::ServoPeriod(const ModelArrays& arrays, double time_constant, double fast_period,
-                         int substeps, int steps)
-    : loop_(std::make_unique<Loop>(arrays, time_constant, fast_period, substeps, steps)) {}
+                         int substeps, const StepControl& control)
+    : loop_(std::make_unique<Loop>(arrays, time_constant, fast_period, substeps, control)) {}
 
 ServoPeriod::~ServoPeriod() = default;
+
+StepCount ServoPeriod::steps() const { return loop_->count; }
 
 ServoPeriodResult ServoPeriod::advance(const VectorRef& q0, const VectorRef& v0,
                                        const VectorRef& bias, const VectorRef& torque,
@@ -77,7 +78,7 @@ ServoPeriodResult ServoPeriod::advance(const VectorRef& q0, const VectorRef& v0,
     const VectorXd rate = v.tail(n) - loop.fast_period * (inverse * (reduced_bias - torque));
     if (k1 == 0) out.first_rate = rate;
     ServoResponse servo{rate, loop.time_constant, v.tail(n)};
-    for (int i = 0; i < loop.steps; ++i) servo_rk4_step(kinematics, q, servo, loop.step);
+    servo_interval(kinematics, q, servo, loop.fast_period, loop.control, loop.count);
     v.tail(n) = servo.start;
   }
   out.v = kinematics.velocity(v.tail(n));

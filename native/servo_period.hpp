@@ -18,6 +18,7 @@
 #pragma once
 
 #include "model_arrays.hpp"
+#include "step_control.hpp"
 
 #include <memory>
 
@@ -39,10 +40,11 @@ class ServoPeriod {
  public:
   /// Rebuild the model (free-flyer root, free-flyer and revolute joints): the
   /// controller's and the plant's, which are the same robot here. Each T1
-  /// ``fast_period`` [s] is ``steps`` RKMK4 steps of the servos with time
-  /// constant ``time_constant`` [s] (0: ideal); a period is ``substeps`` T1.
+  /// ``fast_period`` [s] is a hold interval of the servos with time constant
+  /// ``time_constant`` [s] (0: ideal), in RKMK4 steps chosen by ``control``
+  /// (step_control.hpp); a period is ``substeps`` T1.
   ServoPeriod(const ModelArrays& arrays, double time_constant, double fast_period, int substeps,
-              int steps);
+              const StepControl& control);
   ~ServoPeriod();
   ServoPeriod(const ServoPeriod&) = delete;
   ServoPeriod& operator=(const ServoPeriod&) = delete;
@@ -53,6 +55,9 @@ class ServoPeriod {
   ServoPeriodResult advance(const VectorRef& q, const VectorRef& v, const VectorRef& bias,
                             const VectorRef& torque,
                             const Eigen::Ref<const Eigen::MatrixXd>& inverse);
+
+  /// The plant's RKMK4 steps so far: accepted and rejected.
+  StepCount steps() const;
 
  private:
   struct Loop;  // the shared servo kinematics (servo_kinematics.hpp), in servo_period.cpp

@@ -17,11 +17,19 @@ namespace gjmctl {
 
 void bind_servo_period(py::module_& module) {
   py::class_<ServoPeriod>(module, "ServoPeriod")
-      .def(py::init<const ModelArrays&, double, double, int, int>(), py::arg("model"),
-           py::arg("time_constant"), py::arg("fast_period"),
-           py::arg("substeps"), py::arg("steps"),
+      .def(py::init<const ModelArrays&, double, double, int, const StepControl&>(),
+           py::arg("model"), py::arg("time_constant"), py::arg("fast_period"),
+           py::arg("substeps"), py::arg("control"),
            "The model of gjmctl.native.model_arrays on velocity servos of time constant "
-           "[s]; a period is ``substeps`` T1 = ``fast_period`` [s], each ``steps`` RKMK4 steps.")
+           "[s]; a period is ``substeps`` T1 = ``fast_period`` [s], each in RKMK4 steps "
+           "chosen by ``control``.")
+      .def_property_readonly(
+          "plant_steps",
+          [](const ServoPeriod& self) {
+            const StepCount count = self.steps();
+            return py::make_tuple(count.accepted, count.rejected, count.gave_up);
+          },
+          "The plant's RKMK4 steps so far: (accepted, rejected, intervals given up).")
       .def(
           "advance",
           [](ServoPeriod& self, const VectorRef& q, const VectorRef& v, const VectorRef& bias,

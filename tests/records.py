@@ -89,6 +89,7 @@ def synthetic_record(
             "momentum_linear": state.momentum.linear,
             "momentum_angular": state.momentum.angular,
             "center_of_mass": state.center_of_mass,
+            "kinetic_energy": state.kinetic_energy,
             "gjm_determinant": [singular.determinant],
             "gjm_min_singular": [singular.smallest_singular_value],
             "base_position": base.translation,

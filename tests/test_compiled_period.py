@@ -71,16 +71,42 @@ def python_run(setup, output=None):
     return run(dataclasses.replace(setup, route="python"), output)
 
 
-#: Meta entries that say how the run went, not what it computed.
-HOW = {"wall_time", "route", "route_reason"}
+#: Meta entries that say how the run went, not what it computed; the conservation monitor's
+#: largest drifts are rounding noise in these runs (its verdict is ``status``, compared).
+HOW = {"wall_time", "route", "route_reason", "conservation"}
+
+
+#: Meta entries of a diverging run compared to rounding (below).
+GROWING = {"plant_steps", "joint_limits"}
+#: A diverging run's routes may differ in this fraction of their plant-step decisions.
+DECISIONS = 1e-4
 
 
 def assert_records_agree(ours, reference) -> None:
-    """Same channels, shapes, NaN pattern and rows, values to TOLERANCE (of sizes above 1)."""
+    """Same channels, shapes, NaN pattern and rows, values to TOLERANCE (of sizes above 1).
+
+    The meta compared includes ``plant_steps``: both routes accept and reject the same plant
+    steps (one step rule, gjmctl.integrator and native/step_control.hpp). In a run that
+    diverges, the routes' rounding differences (1e-14 of the state) grow with the motion, and
+    an error estimate within that of the tolerance falls on either side: measured, one
+    decision of 39 558 in sixdof_fast_wrist, one of 227 890 at T = 40 ms; so there the
+    counts agree to DECISIONS of the steps, and the angle at which a joint left its limits
+    to TOLERANCE.
+    """
     assert ours.channels.keys() == reference.channels.keys()
-    assert {k: v for k, v in ours.meta.items() if k not in HOW} == {
-        k: v for k, v in reference.meta.items() if k not in HOW
+    skip = HOW | (GROWING if not reference.complete else set())
+    assert {k: v for k, v in ours.meta.items() if k not in skip} == {
+        k: v for k, v in reference.meta.items() if k not in skip
     }
+    if not reference.complete:
+        steps, expected = ours.meta["plant_steps"], reference.meta["plant_steps"]
+        allowed = max(2.0, DECISIONS * expected["accepted"])
+        assert all(abs(steps[k] - expected[k]) <= allowed for k in expected), (steps, expected)
+        limits, expected = ours.meta["joint_limits"], reference.meta["joint_limits"]
+        assert limits.keys() == expected.keys()
+        for joint, left in expected.items():
+            assert limits[joint]["time"] == left["time"], joint
+            assert limits[joint]["angle"] == pytest.approx(left["angle"], rel=TOLERANCE), joint
     for name, expected in reference.channels.items():
         actual = ours[name]
         assert actual.shape == expected.shape, name

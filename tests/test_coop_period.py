@@ -160,7 +160,8 @@ def test_bad_arguments_are_refused_by_the_compiled_period() -> None:
     setup = setup_of("coop_basic", **{"simulation.duration": 0.1})
     system, tree = setup.system, setup.system.tree
     laws = list(setup.controllers)
-    plant = compiled.CoopHeldTorque(setup.plant.loop, step=0.01, steps=1)
+    control = compiled.StepControl(max_step=0.01, tolerance=1e-13, adaptive=True)
+    plant = compiled.CoopHeldTorque(setup.plant.loop, duration=0.01, control=control)
     arguments = dict(
         tree=tree.dynamics.kernel,
         views=system.views.kernel,

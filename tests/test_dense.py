@@ -1,10 +1,12 @@
 """Dense output of the held-torque plant (gjmctl.dense): the state inside a period.
 
 Robot A from a random state under random held torques (up to 50 N·m), one
-period T = 0.01 s of four 2.5 ms RK4 steps, 20 samples. Checks:
+period T = 0.01 s, 20 samples, on the fixed-step plant (four 2.5 ms RK4 steps)
+and on the error-controlled one (2.5 ms at most: this period takes 99 steps of
+unequal length). Checks:
 
 * the end state is the one ``TorquePlant.advance`` gives, bit for bit (the
-  same steps, taken one at a time);
+  same steps, from the same first proposal);
 * the first sample is the start state exactly;
 * every sample against the plant at a 64× finer step advanced to that instant:
   θ̇ within 5e-8 rad/s (measured 2.0e-8 mid-step: the cubic Hermite
@@ -26,15 +28,18 @@ from tests.conftest import robot_named
 PERIOD, STEP, SAMPLES = 0.01, 0.0025, 20
 
 
-@pytest.fixture(scope="module")
-def case():
+@pytest.fixture(scope="module", params=[False, True], ids=["fixed", "adaptive"])
+def case(request):
     robot = robot_named("sixdof")
     rng = np.random.default_rng(4)
     start = robot.state(rng.uniform(-1.0, 1.0, 6), rng.uniform(-1.0, 1.0, 6))
     torque = rng.uniform(-50.0, 50.0, 6)
-    plant = TorquePlant(robot, max_step=STEP)
+    plant = TorquePlant(robot, max_step=STEP, adaptive=request.param)
     state = PlantState(start.q, start.v)
-    return robot, plant, state, torque, advance_dense(plant, state, torque, PERIOD, SAMPLES)
+    dense = advance_dense(plant, state, torque, PERIOD, SAMPLES)
+    steps = plant.count.accepted
+    assert steps > 4 if request.param else steps == 4  # the adaptive steps are not the grid
+    return robot, plant, state, torque, dense
 
 
 def test_the_hermite_basis_interpolates_cubics_exactly():
@@ -47,6 +52,7 @@ def test_the_hermite_basis_interpolates_cubics_exactly():
 
 def test_the_end_state_is_the_plants(case):
     _, plant, state, torque, dense = case
+    plant.begin()  # the first step proposed as for dense output's period
     end = plant.advance(state, torque, PERIOD)
     np.testing.assert_array_equal(dense.state.q, end.q)
     np.testing.assert_array_equal(dense.state.v, end.v)
@@ -57,7 +63,7 @@ def test_samples_match_a_finer_plant(case):
     np.testing.assert_allclose(dense.times, PERIOD * np.arange(SAMPLES) / SAMPLES)
     np.testing.assert_array_equal(dense.theta[0], state.q[7:])
     np.testing.assert_array_equal(dense.theta_dot[0], state.v[6:])
-    fine = TorquePlant(robot, max_step=STEP / 64)
+    fine = TorquePlant(robot, max_step=STEP / 64, adaptive=False)
     samples = zip(dense.times[1:], dense.theta[1:], dense.theta_dot[1:], strict=True)
     for time, theta, theta_dot in samples:
         reference = fine.advance(state, torque, time)

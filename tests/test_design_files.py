@@ -148,11 +148,18 @@ def test_a_period_change_reports_the_torques_it_cannot_lower():
 
 
 def test_a_run_that_loses_the_plants_accuracy_is_said_to(tmp_path):
-    # The two-link suggestion run with the scenario's step (0.01 s) for a motion 4.9 times
-    # faster: the drift grows from 3.6e-11 to 1.3e-7, and the printed result says so.
+    # The two-link suggestion run with the scenario's fixed step (0.01 s) for a motion 4.9
+    # times faster: the drift grows from 3.8e-13 to 1.3e-7, and the printed result says so.
     suggestion = checked_suggestion(design_scenario(TWOLINK))
     coarse = measure(
-        suggestion.scenario.with_overrides({"simulation.max_step": 0.01}), suggestion.scale
+        suggestion.scenario.with_overrides(
+            {
+                "simulation.max_step": 0.01,
+                "simulation.integrator": "fixed",
+                "simulation.momentum_drift": 1.0,  # measured here, not stopped
+            }
+        ),
+        suggestion.scale,
     )
     assert coarse.momentum_drift > 1000 * suggestion.nominal_drift
     lost = suggestion._replace(run=coarse)

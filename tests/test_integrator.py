@@ -31,7 +31,8 @@ import pytest
 from gjmctl.coop.plant import CoopVelocityServoPlant
 from gjmctl.integrator import algebra_rate, lie_rk4_step
 from gjmctl.native import model_arrays
-from gjmctl.plant import PlantState, PythonServoRK4, VelocityServoPlant
+from gjmctl.plant import PlantState
+from gjmctl.servo_plant import PythonServoRK4, VelocityServoPlant
 from tests.conftest import robot_named
 
 DURATION = 1.0  # [s]
@@ -180,7 +181,7 @@ def test_without_the_bracket_the_base_is_second_order(problem):
 def test_velocity_servo_plant_is_fourth_order(problem, loop):
     """q̇ = q·v(q, θ̇) with the zero-momentum base twist, rates varying in time (first order)."""
     robot, q, v, _, _ = problem
-    plant = VelocityServoPlant(robot, time_constant=0.3)
+    plant = VelocityServoPlant(robot, time_constant=0.3, adaptive=False)  # the fixed steps' order
     if loop == "python":
         plant.loop = PythonServoRK4(robot.model)
     else:
@@ -203,7 +204,8 @@ def test_cooperative_velocity_servo_plant_is_fourth_order():
 
     setup = build(load_scenario("coop_velocity"))
     system = setup.plant.system
-    plant = CoopVelocityServoPlant(system, object_wrench=np.array([2.0, -1.0, 0.5, 0.3, 0.2, -0.4]))
+    wrench = np.array([2.0, -1.0, 0.5, 0.3, 0.2, -0.4])
+    plant = CoopVelocityServoPlant(system, object_wrench=wrench, adaptive=False)
     rates = 0.3 * np.sin(np.arange(system.n) + 1.0)  # every joint moving, tree order
 
     def final(per_second: int) -> np.ndarray:

@@ -68,8 +68,8 @@ def open_loop(plant_step, period: float, duration: float = 1.0) -> PlantState:
     return state
 
 
-def torque_plant_step(max_step: float):
-    plant = TorquePlant(robot_named("planar3"), max_step=max_step)
+def torque_plant_step(max_step: float, adaptive: bool = True):
+    plant = TorquePlant(robot_named("planar3"), max_step=max_step, adaptive=adaptive)
     return plant.advance
 
 
@@ -89,8 +89,10 @@ def test_the_discrete_model_agrees_with_the_full_plant_to_first_order_in_t():
 
 
 def test_the_full_plant_agrees_with_itself_at_half_the_step():
-    """RK4 is fourth order: halving the step shrinks the difference ~16×; both below 1e-9."""
-    coarse, fine, finer = (open_loop(torque_plant_step(h), 0.01) for h in (0.01, 0.005, 0.0025))
+    """Fixed-step RK4 is fourth order: halving the step shrinks the difference ~16×."""
+    coarse, fine, finer = (
+        open_loop(torque_plant_step(h, adaptive=False), 0.01) for h in (0.01, 0.005, 0.0025)
+    )
     first = np.abs(coarse.v - fine.v).max()
     second = np.abs(fine.v - finer.v).max()
     assert first < 1e-8
@@ -114,7 +116,8 @@ def test_the_compiled_loop_is_rk4_step_on_pin_aba(name):
     v = rng.uniform(-1.0, 1.0, model.nv)
     torque = rng.uniform(-5.0, 5.0, robot.n)
     force = np.concatenate([np.zeros(6), torque])
-    compiled = TorquePlant(robot, max_step=0.0025).advance(PlantState(q, v), torque, 0.02)
+    plant = TorquePlant(robot, max_step=0.0025, adaptive=False)
+    compiled = plant.advance(PlantState(q, v), torque, 0.02)
     python = PlantState(q, v)
     for _ in range(8):
         python = rk4_step(model, *python, 0.0025, lambda q, v: pin.aba(model, data, q, v, force))

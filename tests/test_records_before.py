@@ -1,20 +1,20 @@
 """Every bundled scenario still reproduces its pinned record.
 
 The fixture (``tests/fixtures/before``, written by ``tests/fixtures/pin_records.py``)
-was first written on main before the one-pipeline redesign, which reproduced it
-to ≤ 2.4e-11 of each channel; it was rewritten once since, when the plants
-moved from classical RK4 to the fourth-order Lie-group RK4
-(docs/theory.md#lie-group-rk4): that change moved every scenario by less than
-the old integrator's own error (the table in docs/experiments.md#plant-step,
-made by ``tests/fixtures/integrator_change.py`` against the earlier fixture).
+is rewritten only by a change meant to move the results, once the change is measured
+against it: the plants' integrator (the fourth-order Lie-group RK4, then its
+error-controlled steps, docs/theory.md#step-control) moved every scenario by less than
+the old integrator's own error (the table in docs/experiments.md#plant-step, made by
+``tests/fixtures/integrator_change.py`` against the earlier fixture).
 It keeps each channel's rows at 101 evenly spaced
 control steps and the channel's largest magnitude over the run. Tolerance: every
 sampled value within 1e-9 of that largest magnitude. A 1e-14 perturbation of the
 start moves the channels by at most 3e-11 of their maxima, so 1e-9 leaves room
 for reordered floating-point arithmetic and nothing else. The channels that are
 rounding noise by design keep absolute bounds instead: total momentum below
-1e-8 (where the pinned run kept it there), and the centre-of-mass drift below
-ten times its pinned value (or 1e-10 m). Where the pinned momentum is above
+1e-8 (every pinned run keeps it there: the error-controlled plant's promise,
+docs/theory.md#conservation-monitor), and the centre-of-mass drift below
+ten times its pinned value (or 1e-10 m). Where a pinned momentum is above
 1e-8 it is compared like any channel, but never to less than 1e-9 absolute:
 it is a sum of terms of size |M| |v| (~1e3 kg·m/s in the cooperative runs)
 that cancel, and two exact routes to it (Pinocchio's centroidal pass, or the
@@ -43,8 +43,7 @@ SCENARIOS = sorted(path.stem for path in FIXTURES.glob("*.npz"))
 #: Relative tolerance against each channel's largest magnitude (see the module docstring).
 RELATIVE = 1e-9
 #: Total momentum: rounding noise (an absolute bound) where the pinned run kept it below
-#: MOMENTUM_BOUND; where it did not (integration error of fast or diverging motion:
-#: singularity_transpose, coop_singular, sixdof_fast_wrist) it is compared like any channel.
+#: MOMENTUM_BOUND (every bundled run does); where one did not, it is compared like any channel.
 MOMENTUM = {"momentum_linear", "momentum_angular"}
 MOMENTUM_BOUND = 1e-8  # [kg·m/s], [kg·m²/s]
 #: Smallest tolerance on a momentum channel compared like any other (module docstring).
@@ -90,6 +89,9 @@ def test_record_matches_the_pinned_one(name: str) -> None:
         assert np.abs(record["torque_command"]).max() > SINGULAR_TORQUE
         assert float(fixture["scale/torque_command"]) > SINGULAR_TORQUE
         return
+    for channel in sorted(MOMENTUM):  # every bundled run's, up to its divergence if it diverges
+        drift = float(np.abs(record[channel] - record[channel][0]).max())
+        assert drift < MOMENTUM_BOUND, (channel, drift)  # docs/theory.md#step-control
     for pinned_name in channels:  # a renamed channel is compared under its new name
         channel = RENAMED_CHANNELS.get(pinned_name, pinned_name)
         actual = np.asarray(record[channel], dtype=float)[index]

@@ -32,8 +32,8 @@ LEGACY_SETS = {"controller.kL": "1e4,2e4,4e4", "simulation.duration": "0.3"}
 LEGACY_IDS = ("e62ae5de10e8a9e6", "e2a9cfec7379629c", "ec150ebf33ab3eec")
 #: A re-run point against the row main wrote (same code path, reordered arithmetic allowed).
 RTOL = 1e-9
-#: The rerun point against the row the old plant wrote (see test_legacy_folder_resumes).
-OLD_PLANT_RTOL = 1e-2
+#: The rerun point's overrides (kL = 2e4), as a fresh run.
+FRESH = {"controller__kL": 2e4, "simulation__duration": 0.3}
 
 
 @pytest.fixture
@@ -103,19 +103,23 @@ def test_legacy_folder_resumes(legacy: Path, tmp_path: Path) -> None:
     assert changed == {f"{gone}.json", f"{gone}.npz"}  # exactly that point ran again
     assert [row["id"] for row in rerun] == list(LEGACY_IDS)
     old, new = before[1], rerun[1]
-    assert new["status"] == "done" and new["message"] == ""
     assert new["controller.kL"] == old["controller.kL"] == 2e4
-    assert new["simulated_time"] == old["simulated_time"]
     # The rerun point is today's run of that point (same code path as a fresh run) ...
-    fresh = metrics(gjmctl.run_scenario(scenario, controller__kL=2e4, simulation__duration=0.3))
+    try:
+        fresh_run, status, message = gjmctl.run_scenario(scenario, **FRESH), "done", ""
+    except gjmctl.DivergenceError as error:
+        fresh_run, status, message = error.record, "failed", str(error)
+    fresh = metrics(fresh_run)
+    assert (new["status"], new["message"]) == (status, message)
+    assert new["simulated_time"] == fresh.simulated_time
     for name in ("final_position_error", "final_orientation_error"):
         assert math.isclose(new[name], getattr(fresh, name), rel_tol=RTOL), name
-        # ... and the old plant wrote the folder (classical RK4, second order in the base
-        # pose). The point is past the sampled-data limit (μ = 2.05): its oscillation
-        # grows, and the old plant's own error on sixdof_fast_wrist at its 2.5 ms step is
-        # 1.2e-2 rad in the joints (tests/fixtures/step_study.py, docs/experiments.md).
-        # Measured new − old: 1.4e-4 (position) and 3.5e-3 (orientation) relative.
-        assert math.isclose(new[name], old[name], rel_tol=OLD_PLANT_RTOL), name
+    # ... and not the old plant's row: the point is past the sampled-data limit (μ = 2.05),
+    # its oscillation grows; the old plant (classical RK4, fixed 2.5 ms steps) ran it to
+    # 0.3 s, today's error-controlled plant diverges at 0.20 s, as fixed steps 16 times
+    # finer do (the old row is the old integrator's error, docs/experiments.md#plant-step).
+    assert (old["status"], old["simulated_time"]) == ("done", 0.3)
+    assert status == "failed" and "diverged at t = 0.200 s" in message
     assert rerun[0] == before[0] and rerun[2] == before[2]
 
 

@@ -108,7 +108,12 @@ def torque_plant(
 ) -> PlantParts:
     """The tree's held-torque plant (:class:`~gjmctl.coop.plant.CoopTorquePlant`)."""
     simulation = scenario.simulation
-    plant = CoopTorquePlant(plant_tree, max_step=simulation.max_step or simulation.period)
+    plant = CoopTorquePlant(
+        plant_tree,
+        max_step=simulation.max_step or simulation.period,
+        tolerance=simulation.tolerance,
+        adaptive=simulation.integrator == "adaptive",
+    )
     return PlantParts(list(laws), plant)
 
 
@@ -126,7 +131,11 @@ def velocity_servo_plant(
         CoopTwoRateConverter(law, period, fast, time_constant) for law in laws
     ]
     plant = CoopVelocityServoPlant(
-        plant_tree, max_step=simulation.max_step or fast, object_wrench=spec.object_wrench
+        plant_tree,
+        max_step=simulation.max_step or fast,
+        object_wrench=spec.object_wrench,
+        tolerance=simulation.tolerance,
+        adaptive=simulation.integrator == "adaptive",
     )
     meta = {"observer_time_constant": time_constant, "object_wrench": plant.object_wrench.tolist()}
     return PlantParts(converters, plant, fast, meta)

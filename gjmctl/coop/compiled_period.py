@@ -28,8 +28,7 @@ from typing import Any
 from gjmctl.coop.compiled_servos import CompiledServoPeriod, converter_refusal
 from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
-from gjmctl.native import compiled, redefined
-from gjmctl.plant import rk4_steps
+from gjmctl.native import compiled, redefined, step_control
 from gjmctl.sim.compiled.route import Declined, PeriodKernel
 from gjmctl.sim.divergence import DIVERGED_RATE
 
@@ -108,8 +107,9 @@ def _period_plant(setup: Any) -> Any:
     """The plant as ``CoopPeriod`` drives it: the held-torque RK4 loop, or the servo period."""
     plant = setup.plant
     if setup.rate_period is None:
-        steps = rk4_steps(setup.period, plant.max_step)
-        return compiled.CoopHeldTorque(plant.loop, step=setup.period / steps, steps=steps)
+        return compiled.CoopHeldTorque(
+            plant.loop, duration=setup.period, control=step_control(plant)
+        )
     servos = CompiledServoPeriod(setup.controllers, plant, setup.rate_period)
     return compiled.CoopServoTwoRate(servos.kernel, servos.observer_states(), plant.object_wrench)
 

@@ -31,8 +31,8 @@ import numpy as np
 from gjmctl.control.two_rate import ReducedModel
 from gjmctl.coop.plant import CoopVelocityServoPlant
 from gjmctl.coop.two_rate import CoopTwoRateConverter
-from gjmctl.native import compiled, model_arrays, redefined
-from gjmctl.plant import PlantState, rk4_steps
+from gjmctl.native import compiled, model_arrays, redefined, step_control
+from gjmctl.plant import PlantState
 from gjmctl.sim.compiled.route import Declined
 
 
@@ -56,7 +56,6 @@ class CompiledServoPeriod:
         laws = [c.law for c in self.converters]
         system = laws[0].system  # the controllers' model; the plant's tree may differ (§dispersion)
         first = self.converters[0]
-        steps = rk4_steps(rate_period, plant.max_step)
         self.kernel = compiled.CoopServoPeriod(
             tree=model_arrays(plant.system.model),
             branches=[model_arrays(system.branch_models[law.index]) for law in laws],
@@ -70,10 +69,14 @@ class CompiledServoPeriod:
             decay=first.observer.decay,
             fast_period=first.fast_period,
             substeps=first.substeps,
-            step=rate_period / steps,
-            steps=steps,
+            control=step_control(plant),  # as plant.advance over each T1
         )
         """The compiled ``gjmctl._native.CoopServoPeriod``."""
+
+    @property
+    def plant_steps(self) -> tuple[int, int, int]:
+        """The plant's RK4 steps so far: (accepted, rejected, intervals given up)."""
+        return self.kernel.plant_steps
 
     @property
     def observers(self) -> list[Any]:

@@ -2,9 +2,9 @@
 
 As :mod:`gjmctl.sim.dispersed` for one robot (§dispersion): the controllers measure with the
 nominal tree and the plant simulates the same robots on their dispersed models. The record
-row is the nominal row with the plant tree's momentum and CoM, the observed wrench from the
-plant's branches, and μ of the same gains on the plant's tree (``plant_damping_margin``; per
-robot ``robot_plant_damping_margin``).
+row is the nominal row with the plant tree's momentum, CoM and kinetic energy, the observed
+wrench from the plant's branches, and μ of the same gains on the plant's tree
+(``plant_damping_margin``; per robot ``robot_plant_damping_margin``).
 """
 
 from __future__ import annotations
@@ -50,13 +50,14 @@ class DispersedCoopSystem(CoopRobotsSystem):
         return list(zip(self.plant_laws, self.measurements(measured), strict=True))
 
     def row(self, t: float, measured: CoopState, target: Target, values: StepValues) -> dict:
-        """The nominal row with the plant tree's momentum, CoM and μ (module doc)."""
+        """The nominal row with the plant tree's momentum, CoM, energy and μ (module doc)."""
         row = super().row(t, measured, target, values)
         plant = self.plant_tree.state_from_qv(measured.q, measured.v).tree
         row.update(
             momentum_linear=plant.momentum.linear,
             momentum_angular=plant.momentum.angular,
             center_of_mass=plant.center_of_mass,
+            kinetic_energy=plant.kinetic_energy,
             plant_damping_margin=peak(values.plant_margins),
             robot_plant_damping_margin=values.plant_margins,
         )

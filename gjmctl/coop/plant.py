@@ -4,7 +4,7 @@ The tree of :class:`~gjmctl.coop.CooperativeSystem` (object root, robots as
 reversed branches, bases as free leaves) integrated like the single-robot
 :class:`~gjmctl.plant.TorquePlant`: no external wrench (A3), joint torques
 held over each control period, the Lie-group RK4 of :mod:`gjmctl.integrator`
-(:func:`gjmctl.plant.rk4_step`; the object is the free-flyer root),
+(:func:`gjmctl.integrator.lie_rk4_step`; the object is the free-flyer root),
 accelerations from Pinocchio's ABA; with no robot locked, the same compiled
 loop as the single-robot plant (:func:`gjmctl.plant.held_torque_loop`).
 
@@ -14,7 +14,7 @@ joint accelerations and rates are zero, and the rest of the tree moves by
 joints carry whatever torque that takes.
 
 :class:`CoopVelocityServoPlant` is the velocity-servo counterpart of
-:class:`gjmctl.plant.VelocityServoPlant` for the tree: every joint follows
+:class:`gjmctl.servo_plant.VelocityServoPlant` for the tree: every joint follows
 its commanded rate (ideal servos) and the object — the root — and with it
 the bases move so that the total momentum is what the external wrench on the
 object has made it (zero without one).
@@ -30,18 +30,29 @@ import pinocchio as pin
 
 from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
-from gjmctl.integrator import lie_rk4_step
+from gjmctl.integrator import (
+    DEFAULT_TOLERANCE,
+    StepControl,
+    equal_steps,
+    integrate_interval,
+    lie_rk4_step,
+)
 from gjmctl.native import compiled, model_arrays, warn_missing
-from gjmctl.plant import PlantState, held_torque_loop, rk4_step, rk4_steps
+from gjmctl.plant import PlantState, SteppedPlant, held_torque_loop
 
 
-class CoopTorquePlant:
+class CoopTorquePlant(SteppedPlant):
     """The cooperative tree under joint torques held over each period.
+
+    Its steps follow the step rule of :class:`~gjmctl.plant.SteppedPlant`.
 
     Args:
         system: The cooperative system.
-        max_step: Largest RK4 step [s]; each hold interval is split into equal
-            steps no longer than this.
+        max_step: Largest RK4 step [s].
+        tolerance: Bound on each coordinate's local error estimate per step
+            [m, rad, m/s, rad/s] (``adaptive``).
+        adaptive: Error-controlled steps; ``False``: each hold interval split
+            into equal steps no longer than ``max_step``.
 
     Raises:
         ModelError: The compiled loop disagrees with ``pin.aba`` on the tree.
@@ -49,18 +60,25 @@ class CoopTorquePlant:
 
     implicit = False
 
-    def __init__(self, system: CooperativeSystem, max_step: float = 0.01) -> None:
+    def __init__(
+        self,
+        system: CooperativeSystem,
+        max_step: float = 0.01,
+        tolerance: float = DEFAULT_TOLERANCE,
+        adaptive: bool = True,
+    ) -> None:
         self.system = system
-        self.max_step = max_step
+        self.max_step, self.tolerance, self.adaptive = max_step, tolerance, adaptive
         self._data = system.model.createData()
         self._generalized = np.zeros(system.model.nv)
         self.loop = held_torque_loop(system.model, "the cooperative tree")
         self.locked = np.zeros(0, dtype=int)
         """Indices into v of the joints held rigid (:meth:`lock`)."""
+        self.begin()
 
-    def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float]]:
-        """Pickled as its system and step: the compiled loop is rebuilt where it is unpickled."""
-        return CoopTorquePlant, (self.system, self.max_step)
+    def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float, float, bool]]:
+        """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
+        return CoopTorquePlant, (self.system, self.max_step, self.tolerance, self.adaptive)
 
     @property
     def object_wrench(self) -> np.ndarray:
@@ -125,15 +143,29 @@ class CoopTorquePlant:
                 :meth:`CooperativeSystem.stack`).
             duration: Hold interval [s].
         """
-        steps = rk4_steps(duration, self.max_step)
-        step = duration / steps
-        locked = self.locked
+        locked, control = self.locked, self.control
         if locked.size == 0:
-            return PlantState(*self.loop.advance(state.q, state.v, torque, step, steps))
+            q, v, *count = self.loop.interval(
+                state.q, state.v, torque, duration, *control, self.count.proposal
+            )
+            self.counted(*count)
+            return PlantState(q, v)
         q, v = state
         model = self.system.model
+
+        def field(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return v, self.acceleration(q, v, torque, locked)
+
+        if control.adaptive:
+            q, v, count = integrate_interval(
+                model, q, v, duration, field, control, self.count.proposal
+            )
+            self.counted(*count)
+            return PlantState(q, v)
+        steps = equal_steps(duration, self.max_step)
         for _ in range(steps):
-            q, v = rk4_step(model, q, v, step, lambda q, v: self.acceleration(q, v, torque, locked))
+            q, v = lie_rk4_step(model, q, v, duration / steps, field)
+        self.counted(self.count.proposal, steps, 0)
         return PlantState(q, v)
 
 
@@ -199,20 +231,58 @@ class PythonCoopServoRK4:
         """
         q = np.asarray(q, dtype=float)
         momentum = self.momentum(q, np.asarray(v, dtype=float))
+        field = self._field(rates, wrench)
+        for _ in range(steps):
+            q, momentum = lie_rk4_step(self.model, q, momentum, step, field)
+        return q, self.velocity(q, rates, momentum)
+
+    def interval(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        rates: np.ndarray,
+        wrench: np.ndarray,
+        duration: float,
+        max_step: float,
+        tolerance: float,
+        adaptive: bool,
+        proposal: float,
+    ) -> tuple[np.ndarray, np.ndarray, float, int, int, int]:
+        """One hold interval of ``duration`` [s] under the held ``rates``, by the step rule.
+
+        Fixed: :meth:`advance`'s equal steps no longer than ``max_step`` [s]. Adaptive:
+        :func:`~gjmctl.integrator.integrate_interval` on q and [P; L].
+
+        Returns:
+            q, v at the end, the next proposal [s], the steps accepted and rejected and the
+            intervals given up (:class:`~gjmctl.integrator.StepCount`).
+        """
+        if not adaptive:
+            steps = equal_steps(duration, max_step)
+            q, v = self.advance(q, v, rates, wrench, duration / steps, steps)
+            return q, v, proposal, steps, 0, 0
+        q = np.asarray(q, dtype=float)
+        momentum = self.momentum(q, np.asarray(v, dtype=float))
+        control = StepControl(max_step, tolerance, adaptive)
+        q, momentum, count = integrate_interval(
+            self.model, q, momentum, duration, self._field(rates, wrench), control, proposal
+        )
+        return q, self.velocity(q, rates, momentum), *count
+
+    def _field(self, rates: np.ndarray, wrench: np.ndarray) -> Any:
+        """(q, [P; L]) -> (ν, d[P; L]/dt) under the held ``rates`` and object ``wrench``."""
         wrench_free = not np.any(wrench)
         no_change = np.zeros(6)
+        force, torque = wrench[:3], wrench[3:]
 
         def field(q: np.ndarray, momentum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             """(q̇'s velocity, the momentum's rate): constant momentum without a wrench."""
-            force, torque = wrench[:3], wrench[3:]
             rate = (
                 no_change if wrench_free else np.concatenate([force, torque + _cross(q[:3], force)])
             )
             return self.velocity(q, rates, momentum), rate
 
-        for _ in range(steps):
-            q, momentum = lie_rk4_step(self.model, q, momentum, step, field)
-        return q, self.velocity(q, rates, momentum)
+        return field
 
 
 def coop_servo_loop(model: pin.Model) -> Any:
@@ -223,7 +293,7 @@ def coop_servo_loop(model: pin.Model) -> Any:
     return compiled.CoopServoRK4(model_arrays(model))
 
 
-class CoopVelocityServoPlant:
+class CoopVelocityServoPlant(SteppedPlant):
     """The cooperative tree with ideal joint velocity servos (§velocity-servo-plant).
 
     Every robot's joints follow the rates commanded for the interval (held
@@ -239,17 +309,22 @@ class CoopVelocityServoPlant:
     where ``[F; τ]`` is the external wrench on the object (world axes, about
     its CoM, constant; default none, so ``[P; L]`` keeps its initial value —
     zero for a run that starts at rest, and then ``ν_r = −M_rr⁻¹ M_rj θ̇`` as
-    :class:`~gjmctl.plant.VelocityServoPlant` does for one robot). The
+    :class:`~gjmctl.servo_plant.VelocityServoPlant` does for one robot). The
     configuration and ``[P; L]`` are integrated together by the Lie-group
     RK4 of :func:`gjmctl.integrator.lie_rk4_step` with the rates held,
     compiled where ``gjmctl._native`` is built (:func:`coop_servo_loop`).
 
+    Its steps follow the step rule of :class:`~gjmctl.plant.SteppedPlant`; the error
+    estimate covers q's algebra coordinates [m, rad] and [P; L] [kg·m/s, kg·m²/s].
+
     Args:
         system: The cooperative system.
-        max_step: Largest RK4 step [s]; each hold interval is split into equal
-            steps no longer than this.
+        max_step: Largest RK4 step [s].
         object_wrench: External wrench ``[F; τ]`` on the object, world axes,
             about its CoM, shape (6,) [N, N·m]; ``None`` for none (A3).
+        tolerance: Bound on each coordinate's local error estimate per step (``adaptive``).
+        adaptive: Error-controlled steps; ``False``: each hold interval split into
+            equal steps no longer than ``max_step``.
     """
 
     implicit = False
@@ -259,9 +334,11 @@ class CoopVelocityServoPlant:
         system: CooperativeSystem,
         max_step: float = 0.001,
         object_wrench: np.ndarray | None = None,
+        tolerance: float = DEFAULT_TOLERANCE,
+        adaptive: bool = True,
     ) -> None:
         self.system = system
-        self.max_step = max_step
+        self.max_step, self.tolerance, self.adaptive = max_step, tolerance, adaptive
         wrench = np.zeros(6) if object_wrench is None else np.asarray(object_wrench, dtype=float)
         if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
             raise StateError(
@@ -270,10 +347,13 @@ class CoopVelocityServoPlant:
         self.object_wrench = wrench
         """[F; τ] on the object, world axes, about its CoM [N, N·m]."""
         self.loop = coop_servo_loop(system.model)
+        self.begin()
 
-    def __reduce__(self) -> tuple[type, tuple[CooperativeSystem, float, np.ndarray]]:
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
         """Pickled as its arguments: the compiled loop is rebuilt where it is unpickled."""
-        return CoopVelocityServoPlant, (self.system, self.max_step, self.object_wrench)
+        wrench = self.object_wrench
+        arguments = (self.system, self.max_step, wrench, self.tolerance, self.adaptive)
+        return CoopVelocityServoPlant, arguments
 
     def momentum(self, state: PlantState) -> np.ndarray:
         """[P; L] of a tree state: world axes, L about the inertial origin [kg·m/s, kg·m²/s]."""
@@ -292,15 +372,16 @@ class CoopVelocityServoPlant:
                 :meth:`CooperativeSystem.stack`), shape (Σ n_h,).
             duration: Hold interval [s].
         """
-        steps = rk4_steps(duration, self.max_step)
-        q, v = self.loop.advance(
+        q, v, *count = self.loop.interval(
             state.q,
             state.v,
             np.asarray(rates, dtype=float),
             self.object_wrench,
-            duration / steps,
-            steps,
+            duration,
+            *self.control,
+            self.count.proposal,
         )
+        self.counted(*count)
         return PlantState(q, v)
 
 

@@ -182,6 +182,7 @@ class CoopRobotsSystem:
             "momentum_linear": tree.momentum.linear,
             "momentum_angular": tree.momentum.angular,
             "center_of_mass": tree.center_of_mass,
+            "kinetic_energy": tree.kinetic_energy,
             "gjm_determinant": [out.gjm.determinant for out in values.outputs],
             "gjm_min_singular": [out.gjm.smallest_singular_value for out in values.outputs],
             "base_position": [base.translation for base in bases],

@@ -23,9 +23,10 @@ from gjmctl.control.two_rate import TwoRateConverter
 from gjmctl.descriptions import BaseBody
 from gjmctl.dispersion import Spreads, dispersed_robot
 from gjmctl.exceptions import GjmctlError, ScenarioError
-from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant, VelocityServoPlant
+from gjmctl.plant import DiscreteModelPlant, PlantState, TorquePlant
 from gjmctl.pose import Pose
 from gjmctl.robot import Robot, load_robot, mount_arm
+from gjmctl.servo_plant import VelocityServoPlant
 from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.dispersed import DispersedRobotSystem
 from gjmctl.sim.loop import Setup
@@ -152,6 +153,7 @@ def scenario_setup(
         simulation.dense_samples,
         digital,
         simulation.route,
+        simulation.momentum_drift,
     )
 
 
@@ -160,7 +162,12 @@ def torque_plant(
 ) -> PlantParts:
     """The held-torque plant (:class:`~gjmctl.plant.TorquePlant`) on the plant's model."""
     simulation = scenario.simulation
-    plant = TorquePlant(plant_robot, max_step=simulation.max_step or simulation.period)
+    plant = TorquePlant(
+        plant_robot,
+        max_step=simulation.max_step or simulation.period,
+        tolerance=simulation.tolerance,
+        adaptive=simulation.integrator == "adaptive",
+    )
     return PlantParts([law], plant)
 
 
@@ -181,6 +188,8 @@ def velocity_servo_plant(
         plant_robot,
         time_constant=simulation.servo_time_constant,
         max_step=simulation.max_step or rate_period,
+        tolerance=simulation.tolerance,
+        adaptive=simulation.integrator == "adaptive",
     )
     return PlantParts([TwoRateConverter(law, simulation.period, rate_period)], plant, rate_period)
 

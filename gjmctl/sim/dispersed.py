@@ -5,9 +5,9 @@ simulates the same robot on its dispersed model (:mod:`gjmctl.dispersion`).
 A record row is then the nominal system's row with what only the plant's
 model knows in place of the nominal estimates:
 
-* ``momentum_linear``, ``momentum_angular`` and ``center_of_mass`` are the
-  plant's: the conserved ones (zero, still); the nominal inertias at the
-  same q, v would show a momentum that is not zero;
+* ``momentum_linear``, ``momentum_angular``, ``center_of_mass`` and
+  ``kinetic_energy`` are the plant's: the conserved ones (zero, still); the
+  nominal inertias at the same q, v would show a momentum that is not zero;
 * :data:`~gjmctl.record_schema.DISPERSION_CHANNELS`: μ of the same gains on the
   plant's model (``plant_damping_margin``).
 
@@ -42,7 +42,7 @@ class DispersedRobotSystem(RobotSystem):
         return [(controllers[0], self._plant_state(measured))]
 
     def row(self, t: float, measured: State, target: Target, values: StepValues) -> dict:
-        """The nominal row with the plant's momentum, CoM and μ (module doc)."""
+        """The nominal row with the plant's momentum, CoM, energy and μ (module doc)."""
         row = super().row(t, measured, target, values)
         plant = self._plant_state(measured)
         momentum = plant.momentum
@@ -50,6 +50,7 @@ class DispersedRobotSystem(RobotSystem):
             momentum_linear=momentum.linear,
             momentum_angular=momentum.angular,
             center_of_mass=plant.center_of_mass,
+            kinetic_energy=plant.kinetic_energy,
             plant_damping_margin=values.plant_margins[0],
         )
         return row

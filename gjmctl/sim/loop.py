@@ -60,6 +60,7 @@ from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.sim.compiled.route import choose_route
 from gjmctl.sim.compiled.stepper import kernel_stepper
+from gjmctl.sim.conservation import DEFAULT_DRIFT, monitor
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.divergence import divergence
 from gjmctl.sim.limits import note_joint_limits
@@ -89,6 +90,8 @@ class Setup:
             (:mod:`gjmctl.sim.digital`); default none.
         route: ``"auto"``, ``"python"`` or ``"compiled"``
             (:func:`~gjmctl.sim.compiled.choose_route`).
+        momentum_drift: The conservation monitor's bound, relative to the run's own scale
+            (:mod:`gjmctl.sim.conservation`) [-].
     """
 
     system: Any
@@ -103,6 +106,7 @@ class Setup:
     dense_samples: int = 0
     digital: DigitalSettings = IDEAL
     route: str = "auto"
+    momentum_drift: float = DEFAULT_DRIFT
 
     @property
     def robot(self) -> Any:
@@ -151,6 +155,9 @@ def run(
     system, plant, period = setup.system, setup.plant, setup.period
     steps = round(setup.duration / period)
     system.begin(plant)
+    begin_plant = getattr(plant, "begin", None)  # the step rule's proposal and counts
+    if begin_plant is not None:
+        begin_plant()
     for controller in setup.controllers:  # every run of a setup starts alike
         begin = getattr(controller, "begin", None)  # a plain object with command() has none
         if begin is not None:
@@ -163,24 +170,38 @@ def run(
         step_once = kernel_stepper(kernel.kernel, setup, recorder, steps, kernel.conditions)
     else:
         step_once = _stepper(setup, recorder, steps, plan.servos)
+    watch = monitor(setup, recorder, meta)
     started = time.perf_counter()
     name = setup.meta.get("scenario_name", "run")
 
     def finish(complete: bool, status: str) -> RunRecord:
         record = recorder.record(complete, status)
         record.meta["wall_time"] = time.perf_counter() - started
+        record.meta["plant_steps"] = _plant_steps(plant, plan)
+        record.meta["conservation"] = watch.meta()
         note_joint_limits(record, system)
         if output is not None and not keep_record(record, output) and complete:
             raise RecordWriteError(f"{name}: the run is complete, but {record.save_error}", record)
         return record  # a partial record's save_error is read by whoever catches the exception
+
+    def drifted(rows: int, force: bool) -> None:
+        """End the run at the first row that drifted, if one did (gjmctl.sim.conservation)."""
+        drift = watch.check(rows, force)
+        if drift is not None:
+            row, cause = drift
+            recorder.wrote(row + 1)  # the record ends where the drift is first seen
+            message = f"conservation failed at t = {row * period:.3f} s: {cause}"
+            raise DivergenceError(f"{name}: {message}", finish(False, message))
 
     step = 0
     try:
         for step in range(steps + 1):
             cause = step_once(step)
             if cause is not None:
+                drifted(recorder.count, force=True)  # judged up to the divergence
                 message = f"diverged at t = {(step + 1) * period:.3f} s: {cause}"
                 raise DivergenceError(f"{name}: {message}", finish(False, message))
+            drifted(recorder.count, force=step == steps)
             if progress is not None:
                 progress(step, steps)
     except KeyboardInterrupt as interrupt:
@@ -305,6 +326,24 @@ def _servo_period(
             state = plant.advance(state, system.stack(held), part * setup.rate_period)
         measurements = digital.sense(system.measurements(system.measure(state)))
     return state, first, estimates
+
+
+def _plant_steps(plant: Plant, plan: Any) -> dict[str, int] | None:
+    """The plant's RK4 steps over the run; ``None`` for a plant that counts none.
+
+    Counted where they were taken: the compiled period, the compiled servo period, or the
+    plant (:class:`~gjmctl.plant.SteppedPlant`): steps accepted and rejected, and hold
+    intervals where the error control gave up (:class:`~gjmctl.integrator.StepCount`).
+    """
+    if plan.kernel is not None:
+        counts = plan.kernel.kernel.plant_steps
+    elif plan.servos is not None:
+        counts = plan.servos.plant_steps
+    elif getattr(plant, "count", None) is not None:
+        counts = plant.count[1:]
+    else:
+        return None
+    return dict(zip(("accepted", "rejected", "gave_up"), map(int, counts), strict=True))
 
 
 def _estimates(controllers: Sequence[Any]) -> np.ndarray | None:

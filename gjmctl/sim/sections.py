@@ -12,6 +12,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from gjmctl.integrator import DEFAULT_TOLERANCE
+from gjmctl.sim.conservation import DEFAULT_DRIFT
 from gjmctl.sim.registry import LAWS, PLANTS, ROUTES
 
 
@@ -188,7 +190,28 @@ class SimulationSpec:
     max_step: float | None = field(
         default=None, metadata=_key("the integrator's largest step in s", positive=True)
     )
-    """Largest integrator step [s] (default T, or T1 with velocity servos)."""
+    """Largest integrator step [s] (default T, or T1 with velocity servos): the fixed step's
+    bound, the error-controlled steps' ceiling."""
+    integrator: str = field(
+        default="adaptive",
+        metadata=_key("the plant's step rule", choices=("adaptive", "fixed")),
+    )
+    """``"adaptive"``: error-controlled RK4 steps inside each hold interval, to ``tolerance``;
+    ``"fixed"``: each hold interval split into equal steps no longer than ``max_step``
+    (docs/theory.md#step-control)."""
+    tolerance: float = field(
+        default=DEFAULT_TOLERANCE,
+        metadata=_key("a local error bound per step, in m, rad, m/s, rad/s", positive=True),
+    )
+    """Bound on each coordinate's local error estimate per plant step (``"adaptive"``)
+    [m, rad, m/s, rad/s; kg·m/s, kg·m²/s for a cooperative servo plant's momentum]."""
+    momentum_drift: float = field(
+        default=DEFAULT_DRIFT,
+        metadata=_key("a drift bound relative to the run's own scale", positive=True),
+    )
+    """A run stops as failed when its momentum, or the energy identity of a held-torque plant,
+    drifts by more than this times the run's own scale (docs/theory.md#conservation-monitor)
+    [-]."""
     servo_time_constant: float = field(
         default=0.0, metadata=_key("a time constant in s (0 = ideal)", nonnegative=True)
     )

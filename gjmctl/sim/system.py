@@ -161,6 +161,7 @@ class RobotSystem:
             "momentum_linear": momentum.linear,
             "momentum_angular": momentum.angular,
             "center_of_mass": measured.center_of_mass,
+            "kinetic_energy": measured.kinetic_energy,
             "gjm_determinant": (singular.determinant,),
             "gjm_min_singular": (singular.smallest_singular_value,),
             "base_position": base.translation,

@@ -19,11 +19,12 @@ Both apply only where they compute what the Python step computes (tests/test_com
 and tests/test_servo_period.py compare whole records): the system measures the plant's own
 state (not a dispersed plant, §dispersion); the law is (18) or (38) (:func:`kernel_refusal`);
 on velocity servos a plain :class:`~gjmctl.control.TwoRateConverter` of eq. (40) (no estimator,
-the robot's own model) on the robot's :class:`~gjmctl.plant.VelocityServoPlant`, no delay, rate
-limit or sensor effect; on held torques the robot's :class:`~gjmctl.plant.TorquePlant` with its
-compiled RK4 loop. A bundled class's subclass qualifies where it redefines none of the methods
-the kernel replaces (:func:`gjmctl.native.redefined`). Anything else takes the Python step,
-and the record says why (:mod:`gjmctl.sim.compiled.route`).
+the robot's own model) on the robot's :class:`~gjmctl.servo_plant.VelocityServoPlant`, no
+delay, rate limit or sensor effect; on held torques the robot's
+:class:`~gjmctl.plant.TorquePlant` with its compiled RK4 loop. A bundled class's subclass
+qualifies where it redefines none of the methods the kernel replaces
+(:func:`gjmctl.native.redefined`). Anything else takes the Python step, and the record says
+why (:mod:`gjmctl.sim.compiled.route`).
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ import numpy as np
 
 from gjmctl.control.compiled import kernel_refusal
 from gjmctl.control.two_rate import TwoRateConverter, robot_model
-from gjmctl.native import compiled, controlled_frame, model_arrays, redefined
-from gjmctl.plant import PlantState, TorquePlant, VelocityServoPlant, rk4_steps
+from gjmctl.native import compiled, controlled_frame, model_arrays, redefined, step_control
+from gjmctl.plant import PlantState, TorquePlant
+from gjmctl.servo_plant import VelocityServoPlant
 from gjmctl.sim.compiled.route import Declined, PeriodKernel
 from gjmctl.sim.divergence import DIVERGED_RATE
 
@@ -96,14 +98,18 @@ class CompiledServoPeriod:
 
     def __init__(self, converter: TwoRateConverter, plant: VelocityServoPlant) -> None:
         self.converter = converter
-        steps = rk4_steps(converter.fast_period, plant.max_step)  # as plant.advance over T1
         self._period = compiled.ServoPeriod(
             model_arrays(plant.robot.model),
             time_constant=plant.time_constant,
             fast_period=converter.fast_period,
             substeps=converter.substeps,
-            steps=steps,
+            control=step_control(plant),  # as plant.advance over each T1
         )
+
+    @property
+    def plant_steps(self) -> tuple[int, int, int]:
+        """The plant's RK4 steps so far: (accepted, rejected, intervals given up)."""
+        return self._period.plant_steps
 
     def __call__(
         self, state: PlantState, measurement: State
@@ -166,13 +172,12 @@ def _period_plant(setup: Any, model: Any) -> Any:
     """
     plant = setup.plant
     if setup.rate_period is None:
-        steps = rk4_steps(setup.period, plant.max_step)
-        return compiled.HeldTorquePeriod(model, step=setup.period / steps, steps=steps)
+        return compiled.HeldTorquePeriod(model, duration=setup.period, control=step_control(plant))
     converter = setup.controllers[0]
     return compiled.ServoTwoRatePeriod(
         model,
         time_constant=plant.time_constant,
         fast_period=converter.fast_period,
         substeps=converter.substeps,
-        steps=rk4_steps(converter.fast_period, plant.max_step),
+        control=step_control(plant),
     )
