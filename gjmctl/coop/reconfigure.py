@@ -85,6 +85,8 @@ class ReconfiguringSystem(CoopRobotsSystem):
         if response not in RESPONSES:
             raise UnknownNameError("reconfigure response", response, RESPONSES)
         self.laws, self.response = laws, response
+        self.brakes = response in ("brakes", "both")
+        """Whether a flagged robot's brakes lock its joints (an impulse that takes energy)."""
         self.threshold, self.periods = float(threshold), int(periods)
         self.start_shares = [share.copy() for share in shares]
         self._reset()
@@ -123,7 +125,7 @@ class ReconfiguringSystem(CoopRobotsSystem):
                     if h not in self.answered:
                         law.set_share(shares[h])
                 self._set_shares(shares)
-            if self.response in ("brakes", "both"):
+            if self.brakes:
                 self.braked |= newly
         return super().prepare(state, t, plant)
 

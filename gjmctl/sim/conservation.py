@@ -202,6 +202,7 @@ def monitor(setup: Any, recorder: Recorder, meta: dict[str, Any]) -> Conservatio
     held = setup.rate_period is None and not plant.implicit
     every_torque = float(setup.digital.delay).is_integer()
     locks = any(fault.mode == "lock" for fault in getattr(system, "faults", ()))
+    locks = locks or getattr(system, "brakes", False)  # a team's brakes lock like a fault
     joints = _joint_columns(meta, setup.initial) if held and every_torque and not locks else None
     if getattr(plant, "adaptive", False):
         hint = "lower [simulation] tolerance or max_step"
