@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import statistics
 import time
 import timeit
 from collections.abc import Iterator
@@ -41,6 +40,7 @@ from typing import Any
 import pytest
 
 import gjmctl.sim.loop
+from benchmarks.rounds import round_medians
 from gjmctl.control import TransposeLaw
 from gjmctl.sim import build, run
 from gjmctl.sim.controller_checks import ControllerGuard
@@ -154,10 +154,7 @@ def one_round(calls: dict[str, Any]) -> None:
 
 def medians() -> dict[str, float]:
     """Each quantity's median over the timed rounds (the warm-up left out); {} before."""
-    timed = SAMPLES[1:]
-    if len(timed) < ROUNDS:
-        return {}
-    return {key: statistics.median(sample[key] for sample in timed) for key in timed[0]}
+    return round_medians(SAMPLES, ROUNDS)
 
 
 def shares(found: dict[str, float]) -> tuple[float, float, float]:

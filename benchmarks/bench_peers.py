@@ -38,7 +38,6 @@ from __future__ import annotations
 import functools
 import importlib.util
 import math
-import statistics
 import time
 import timeit
 import tomllib
@@ -50,6 +49,7 @@ import pinocchio as pin
 import pytest
 
 from benchmarks.bench_control import ROBOT, TARGET, TRANSPOSE, Q, V, mujoco_model, transpose_step
+from benchmarks.rounds import round_medians
 from gjmctl.control import CompiledLaw
 from gjmctl.plant import rk4_step
 from gjmctl.sim import bundled_scenarios, run_scenario
@@ -373,11 +373,8 @@ def one_round(output) -> None:
 
 
 def medians() -> dict[str, float]:
-    """Each route's median over the timed rounds (the warm-up left out); {} before they ran."""
-    timed = SAMPLES[1:]
-    if len(timed) < ROUNDS:
-        return {}
-    return {route: statistics.median(sample[route] for sample in timed) for route in timed[0]}
+    """Each quantity's median over the timed rounds (the warm-up left out); {} before."""
+    return round_medians(SAMPLES, ROUNDS)
 
 
 @pytest.mark.benchmark(group="peers: one interleaved round")

@@ -29,12 +29,12 @@ Run: ``python -m pytest benchmarks/bench_servo.py --benchmark-only -s``.
 from __future__ import annotations
 
 import dataclasses
-import statistics
 import time
 import timeit
 
 import pytest
 
+from benchmarks.rounds import round_medians
 from gjmctl.control import TrackingLaw, TwoRateConverter
 from gjmctl.sim import build, run, run_scenario
 from gjmctl.sim.compiled.single import CompiledServoPeriod
@@ -104,10 +104,7 @@ def one_round(period: object) -> None:
 
 def medians() -> dict[str, float]:
     """Each quantity's median over the timed rounds (the warm-up left out); {} before."""
-    timed = SAMPLES[1:]
-    if len(timed) < ROUNDS:
-        return {}
-    return {key: statistics.median(sample[key] for sample in timed) for key in timed[0]}
+    return round_medians(SAMPLES, ROUNDS)
 
 
 @pytest.mark.benchmark(group="servo: one interleaved round")
