@@ -143,7 +143,25 @@ def lie_rk4_step(
     Returns:
         q and x after the step.
     """
-    velocity, rate = field(q, x)
+    q_next, x_next, _, _, _ = _rk4_stages(model, q, x, step, field, field(q, x))
+    return q_next, x_next
+
+
+def _rk4_stages(
+    model: pin.Model,
+    q: np.ndarray,
+    x: np.ndarray,
+    step: float,
+    field: Field,
+    first: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The four RKMK4 stages from ``first`` = field(q, x) (:func:`lie_rk4_step`).
+
+    Returns:
+        q and x after the step; then Θ, the step's algebra increment, K₄ = h Θ̇₄ and F₄,
+        the last stage's rate of x (what :func:`lie_rk4_pair` compares with the step's end).
+    """
+    velocity, rate = first
     k1 = step * velocity  # the rate of Θ at Θ = 0 is ξ itself
     theta = 0.5 * k1
     velocity, rate2 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate)
@@ -154,8 +172,10 @@ def lie_rk4_step(
     theta = k3
     velocity, rate4 = field(pin.integrate(model, q, theta), x + step * rate3)
     k4 = step * algebra_rate(theta, velocity)
-    q_next = pin.integrate(model, q, (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0)
-    return q_next, x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+    theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+    q_next = pin.integrate(model, q, theta)
+    x_next = x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+    return q_next, x_next, theta, k4, rate4
 
 
 def lie_rk4_pair(
@@ -181,20 +201,7 @@ def lie_rk4_pair(
         (K₄ − K₅)/6, h(F₄ − F₅)/6 [the units of q's algebra and of x]; and
         ``field`` at the step's end (the next step's first stage).
     """
-    velocity, rate = first
-    k1 = step * velocity
-    theta = 0.5 * k1
-    velocity, rate2 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate)
-    k2 = step * algebra_rate(theta, velocity)
-    theta = 0.5 * k2
-    velocity, rate3 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate2)
-    k3 = step * algebra_rate(theta, velocity)
-    theta = k3
-    velocity, rate4 = field(pin.integrate(model, q, theta), x + step * rate3)
-    k4 = step * algebra_rate(theta, velocity)
-    theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
-    q_next = pin.integrate(model, q, theta)
-    x_next = x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+    q_next, x_next, theta, k4, rate4 = _rk4_stages(model, q, x, step, field, first)
     last = field(q_next, x_next)
     k5 = step * algebra_rate(theta, last[0])
     error = float(np.abs(k4 - k5).max(initial=0.0)) / 6.0
