@@ -28,6 +28,7 @@ from conftest import short_planar_scenario
 import gjmctl
 from gjmctl.cli import main
 from gjmctl.sweep import SweepError, expand, metrics, run_point, sweep
+from gjmctl.sweep import cluster as sweep_cluster
 from gjmctl.sweep.cluster import CLUSTER_CONFIG, local_cluster
 from gjmctl.sweep.runner import finished_row
 
@@ -149,6 +150,23 @@ def test_local_cluster_settings_reach_the_workers(cluster) -> None:
     with Client(cluster) as client:
         assert list(client.run(settings).values()) == [CLUSTER_CONFIG] * 2
     assert settings() != CLUSTER_CONFIG  # set for the cluster only, not left in this process
+
+
+def test_workers_stop_their_heartbeats_before_the_cluster_closes(monkeypatch) -> None:
+    from dask.distributed import Client
+
+    def beating(dask_worker) -> bool:
+        return dask_worker.periodic_callbacks["heartbeat"].is_running()
+
+    with local_cluster(2, quiet=logging.CRITICAL) as local, Client(local) as observer:
+        assert list(observer.run(beating).values()) == [True, True]
+        sweep_cluster.stop_heartbeats(observer)
+        assert list(observer.run(beating).values()) == [False, False]
+    stopped: list[object] = []
+    monkeypatch.setattr(sweep_cluster, "stop_heartbeats", stopped.append)
+    with sweep_cluster.client(1, None) as connected:  # a sweep's own cluster stops them as it ends
+        assert stopped == []
+    assert stopped == [connected]
 
 
 # --- resuming -----------------------------------------------------------------------------------

@@ -10,6 +10,10 @@ A local cluster that cannot start — its temporary folder (Dask's
 ``temporary-directory``, else the system's) unusable, a worker process whose
 interpreter exits before it reports — is one :class:`~gjmctl.SweepError` naming the
 cause; the log lines Dask writes while it starts go into that message, not to stderr.
+
+When the sweep is done its workers stop their heartbeats before the cluster closes: a
+heartbeat in flight while the scheduler drops that worker's connection is logged as an error
+with a traceback (dask/distributed#7105), on a run that went well.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import logging
 import os
 import tempfile
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from typing import Any
 
 from gjmctl.exceptions import SweepError, one_line
@@ -152,7 +156,21 @@ def client(workers: int, scheduler: str | None) -> Iterator[Any]:
             yield connected
         return
     with local_cluster(workers) as cluster, Client(cluster) as connected:
-        yield connected
+        try:
+            yield connected
+        finally:
+            stop_heartbeats(connected)
+
+
+def stop_heartbeats(connected: Any) -> None:
+    """Stop the heartbeats of ``connected``'s workers to their scheduler (module doc)."""
+    with suppress(Exception):  # a worker that is gone has no heartbeat to stop
+        connected.run(_stop_heartbeat)
+
+
+def _stop_heartbeat(dask_worker: Any) -> None:
+    """Stop this worker's heartbeats (run in each worker process)."""
+    dask_worker.periodic_callbacks["heartbeat"].stop()
 
 
 def cpu_count() -> int:
