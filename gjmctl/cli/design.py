@@ -97,20 +97,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "-q",
         "--quiet",
         action="store_true",
-        help="no progress bar (--dispersion, --delay-region)",
+        help="no progress bar (--dispersion, --delay-region, --tune)",
     )
+    from gjmctl.cli.design_tuned import add_tuning_arguments
+
+    add_tuning_arguments(parser)
 
 
 def run_design(arguments: argparse.Namespace) -> None:
     """Design the scenario, check and write the suggestion (and the figure), print the result.
 
     With ``--dispersion N`` the answer is for N sampled models, and so is the scenario
-    written; with ``--delay-region`` the region instead (:func:`run_delay_region`).
+    written; with ``--delay-region`` the region instead (:func:`run_delay_region`); with
+    ``--tune`` (or a constraint of it) the tuned design instead
+    (:func:`~gjmctl.cli.design_tuned.run_tuned_design`).
 
     Raises:
         GjmctlError: A bad scenario or output (checked before the runs).
         DivergenceError: Every run of the scenario diverged, even scaled down.
     """
+    from gjmctl.cli.design_tuned import run_tuned_design, tuning_asked
+
+    if tuning_asked(arguments):
+        run_tuned_design(arguments)
+        return
     if arguments.delay_region:
         run_delay_region(arguments)
         return

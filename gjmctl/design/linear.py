@@ -99,46 +99,12 @@ def sampled_loop(
     Raises:
         GainError: ``period`` or ``delay`` is not valid.
     """
-    if not (math.isfinite(period) and period > 0.0):
-        raise GainError(f"period must be a positive finite time [s], got {period!r}")
-    if not (math.isfinite(delay) and delay >= 0.0):
-        raise GainError(f"delay must be a finite number of periods >= 0, got {delay!r}")
-    n = inertia.shape[0]
-    whole = math.floor(delay)
-    fraction = delay - whole
-    held = whole + 1 if fraction > 0.0 else whole  # commands u(k−1) … u(k−M) in the state
+    check_timing(period, delay)
     basis = _range_basis(gains.stiffness)
-    rank = basis.shape[1]
+    rank, n = basis.shape[1], inertia.shape[0]
+    matrix = loop_matrix(np.linalg.inv(inertia), gains, period, delay, basis)
+    total = matrix.shape[0]
     size = rank + n
-    inverse = np.linalg.inv(inertia)
-
-    def phi(t: float) -> np.ndarray:
-        matrix = np.eye(size)
-        matrix[:rank, rank:] = t * basis.T
-        return matrix
-
-    def gamma(t: float) -> np.ndarray:
-        return np.vstack((0.5 * t * t * basis.T @ inverse, t * inverse))
-
-    feedback = np.hstack((gains.stiffness @ basis, gains.damping))  # u(k) = −F x(k)
-    inputs = {whole: gamma((1.0 - fraction) * period)}
-    if fraction > 0.0:
-        inputs[whole + 1] = phi((1.0 - fraction) * period) @ gamma(fraction * period)
-    total = size + held * n
-    matrix = np.zeros((total, total))
-    matrix[:size, :size] = phi(period)
-    for age, gain in inputs.items():  # u(k − age) enters x(k+1) through ``gain``
-        if age == 0:
-            matrix[:size, :size] -= gain @ feedback
-        else:
-            start = size + (age - 1) * n
-            matrix[:size, start : start + n] += gain
-    if held:
-        matrix[size : size + n, :size] = -feedback  # the new held command u(k)
-        for slot in range(1, held):  # u(k−j) moves to the next slot
-            matrix[
-                size + slot * n : size + (slot + 1) * n, size + (slot - 1) * n : size + slot * n
-            ] = np.eye(n)
     neutral = _null_basis(np.vstack((gains.damping, basis.T)))  # self-motion rates: θ̈ = 0, ẇ = 0
     free = neutral.shape[1]
     if free:  # quotient by the invariant subspace {(0, v, 0, …): v ∈ null}, eigenvalue 1
@@ -148,6 +114,82 @@ def sampled_loop(
         matrix = complement.T @ matrix @ complement
     radius = float(np.abs(np.linalg.eigvals(matrix)).max(initial=0.0))
     return SampledLoop(matrix, radius, free + n - rank)
+
+
+def check_timing(period: float, delay: float) -> None:
+    """Refuse a period that is not a positive finite time or a delay that is not ≥ 0.
+
+    Raises:
+        GainError: ``period`` or ``delay`` is not valid.
+    """
+    if not (math.isfinite(period) and period > 0.0):
+        raise GainError(f"period must be a positive finite time [s], got {period!r}")
+    if not (math.isfinite(delay) and delay >= 0.0):
+        raise GainError(f"delay must be a finite number of periods >= 0, got {delay!r}")
+
+
+def loop_matrix(
+    inverse: np.ndarray,
+    gains: JointGains,
+    period: float,
+    delay: float = 0.0,
+    basis: np.ndarray | None = None,
+) -> np.ndarray:
+    """The zero-order-hold loop matrix of :func:`sampled_loop`, before any mode is left out.
+
+    The state is z = [w; θ̇; u(k−1); …; u(k−M)] with w = Pᵀδθ (:func:`sampled_loop`);
+    every array may carry leading axes (one loop per configuration of a motion), which
+    the result keeps.
+
+    Args:
+        inverse: H*⁻¹, shape (…, n, n) [1/(kg·m²)].
+        gains: K_p and K_v, shape (…, n, n) each.
+        period: Sampling period T > 0 [s].
+        delay: Computation delay d ≥ 0 in periods [-].
+        basis: P, an orthonormal basis of the offsets kept, shape (…, n, r); default
+            every offset (P = E).
+
+    Returns:
+        The transition matrix, shape (…, r + n + M n, r + n + M n) [-].
+    """
+    n = inverse.shape[-1]
+    basis = np.eye(n) if basis is None else basis
+    rank = basis.shape[-1]
+    size = rank + n
+    whole = math.floor(delay)
+    fraction = delay - whole
+    held = whole + 1 if fraction > 0.0 else whole  # commands u(k−1) … u(k−M) in the state
+    batch = np.broadcast_shapes(inverse.shape[:-2], gains.stiffness.shape[:-2], basis.shape[:-2])
+    projection = np.swapaxes(basis, -1, -2)  # Pᵀ
+
+    def phi(t: float) -> np.ndarray:
+        matrix = np.zeros((*batch, size, size))
+        matrix[..., :, :] = np.eye(size)
+        matrix[..., :rank, rank:] = t * projection
+        return matrix
+
+    def gamma(t: float) -> np.ndarray:
+        return _joined(batch, (0.5 * t * t * projection @ inverse, t * inverse), axis=-2)
+
+    feedback = _joined(batch, (gains.stiffness @ basis, gains.damping), axis=-1)  # u = −F x
+    inputs = {whole: gamma((1.0 - fraction) * period)}
+    if fraction > 0.0:
+        inputs[whole + 1] = phi((1.0 - fraction) * period) @ gamma(fraction * period)
+    total = size + held * n
+    matrix = np.zeros((*batch, total, total))
+    matrix[..., :size, :size] = phi(period)
+    for age, gain in inputs.items():  # u(k − age) enters x(k+1) through ``gain``
+        if age == 0:
+            matrix[..., :size, :size] -= gain @ feedback
+        else:
+            start = size + (age - 1) * n
+            matrix[..., :size, start : start + n] += gain
+    if held:
+        matrix[..., size : size + n, :size] = -feedback  # the new held command u(k)
+        for slot in range(1, held):  # u(k−j) moves to the next slot
+            rows = slice(size + slot * n, size + (slot + 1) * n)
+            matrix[..., rows, rows.start - n : rows.stop - n] = np.eye(n)
+    return matrix
 
 
 def sampled_spectral_radius(
@@ -167,6 +209,11 @@ def sampled_spectral_radius(
         scale: Common gain scale κ (K → κK, k → κ²k) [-].
     """
     return sampled_loop(state.reduced_inertia, joint_gains(state, law, scale), period, delay).radius
+
+
+def _joined(batch: tuple[int, ...], blocks: tuple[np.ndarray, ...], axis: int) -> np.ndarray:
+    """``blocks`` joined along ``axis`` (−1 or −2), their leading axes broadcast to ``batch``."""
+    return np.concatenate([np.broadcast_to(b, (*batch, *b.shape[-2:])) for b in blocks], axis=axis)
 
 
 def _range_basis(matrix: np.ndarray) -> np.ndarray:

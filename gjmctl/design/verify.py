@@ -141,11 +141,17 @@ class Suggestion(NamedTuple):
     @property
     def drift_grew(self) -> bool:
         """Whether the run's momentum drift is far above the scenario's run's (module doc)."""
-        drift, nominal = self.run.momentum_drift, self.nominal_drift
-        allowed = (
-            max(DRIFT_GROWTH * nominal, DRIFT_FLOOR) if math.isfinite(nominal) else DRIFT_FLOOR
-        )
-        return not drift <= allowed
+        return drift_grew(self.run.momentum_drift, self.nominal_drift)
+
+
+def drift_grew(drift: float, nominal: float) -> bool:
+    """Whether a designed run's momentum drift is far above the scenario's run's (module doc).
+
+    Above :data:`DRIFT_GROWTH` times ``nominal`` and :data:`DRIFT_FLOOR` (the floor alone
+    when ``nominal`` is not finite) [kg·m/s, kg·m²/s].
+    """
+    allowed = max(DRIFT_GROWTH * nominal, DRIFT_FLOOR) if math.isfinite(nominal) else DRIFT_FLOOR
+    return not drift <= allowed
 
 
 def torque_limits(scenario: Scenario) -> tuple[tuple[str, ...], np.ndarray, tuple[str, ...]]:

@@ -1,0 +1,281 @@
+"""``gjmctl design --tune``: each gain block chosen for settling (§tuned-design).
+
+A layer over :func:`~gjmctl.design.tuned.tuned_suggestion` and, with ``--tradeoff FIG``
+or ``--choose-period``, :func:`~gjmctl.design.tradeoff.tradeoff`. The flags
+(:func:`add_tuning_arguments`) are ``--tune`` and the user's constraints — ``--keep``
+gain blocks, ``--settle`` a settling time, ``--damping-ratio`` — each of which asks for
+the tuned design too; T is the scenario's (or ``--set simulation.period=...``) unless
+``--choose-period``. The outputs are checked before any run; the long work shows a tqdm
+bar on stderr (none with ``-q``); the lines (:func:`tuned_lines`) say the gains, what the
+frozen loops show, the settling times beside the uniform scaling's and the scenario's
+gains', which is written and what binds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import TYPE_CHECKING
+
+from gjmctl.cli.design import _newton_metres, _number, _progress_bar, design_lines
+from gjmctl.cli.settings import load_with_settings
+
+if TYPE_CHECKING:
+    from gjmctl.design.tradeoff import TradeOff
+    from gjmctl.design.trials import Trial
+    from gjmctl.design.tuned import TunedSuggestion
+
+#: The flags that ask for the tuned design, and their ``argparse`` destinations.
+TUNING_FLAGS = {
+    "--tune": "tune",
+    "--keep": "keep",
+    "--settle": "settle",
+    "--damping-ratio": "damping_ratio",
+    "--choose-period": "choose_period",
+    "--tradeoff": "tradeoff",
+}
+
+
+def add_tuning_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--tune`` and the constraints of the tuned design (module doc)."""
+    from gjmctl.design.gain_blocks import BLOCKS
+    from gjmctl.design.tradeoff import NEAR_FASTEST
+
+    group = parser.add_argument_group("tuned design (each gain block chosen for settling)")
+    group.add_argument(
+        "--tune",
+        action="store_true",
+        help="choose kL, kA, each axis of KL and KA (and a redundant arm's joint damping) "
+        "for the fastest settling within the margin, the radius and the torque limits, "
+        "instead of one scale of all gains",
+    )
+    group.add_argument(
+        "--keep",
+        metavar="BLOCKS",
+        type=_blocks,
+        default=(),
+        help=f"with --tune: keep these blocks as the scenario has them, e.g. KL,kL "
+        f"({', '.join(BLOCKS)})",
+    )
+    group.add_argument(
+        "--settle",
+        metavar="S",
+        type=_settling_time,
+        help="with --tune: the settling time asked [s]: the gains slowed down to settle "
+        "just within it (with --choose-period: the largest T that settles within it)",
+    )
+    group.add_argument(
+        "--damping-ratio",
+        metavar="Z",
+        type=_damping_ratio,
+        help="with --tune: the smallest damping ratio of every mode of the frozen loops, in (0, 1]",
+    )
+    group.add_argument(
+        "--choose-period",
+        action="store_true",
+        help=f"with --tune: also choose T on a grid of 1/4 to 4 times the scenario's: the "
+        f"largest whose tuned gains settle within --settle, or within "
+        f"{NEAR_FASTEST:.0%} of the fastest (slow: five designs)",
+    )
+    group.add_argument(
+        "--tradeoff",
+        metavar="FIG",
+        help="with --tune: figure of the settling time against T, tuned and uniformly "
+        "scaled gains (.png, .pdf or .svg; five designs)",
+    )
+
+
+def tuning_asked(arguments: argparse.Namespace) -> bool:
+    """Whether any flag of the tuned design is given."""
+    return any(
+        getattr(arguments, name, None) not in (None, False, ()) for name in TUNING_FLAGS.values()
+    )
+
+
+def run_tuned_design(arguments: argparse.Namespace) -> None:
+    """Design with tuned gains, write the suggestion (and the figures), print the result.
+
+    Raises:
+        GjmctlError: A flag it does not combine with, a bad scenario or output (checked
+            before the runs), or kept gains that alone break the margin or a limit.
+        DivergenceError: Every run of the scenario diverged, even scaled down.
+    """
+    from gjmctl.cli.common import watch
+    from gjmctl.design.bounds import DEFAULT_MARGIN
+    from gjmctl.design.suggest import design_scenario, write_scenario
+    from gjmctl.exceptions import ScenarioError
+    from gjmctl.file_io import check_output, plain_file_name
+
+    others = (
+        ("--change period", arguments.change != "gains"),
+        ("--dispersion", arguments.dispersion is not None),
+        ("--delay-region", arguments.delay_region),
+    )
+    for flag, given in others:
+        if given:
+            raise ScenarioError(f"--tune chooses the gains at T; it does not combine with {flag}")
+    scenario = load_with_settings(arguments.scenario, arguments.set, "design")
+    margin = DEFAULT_MARGIN if arguments.margin is None else arguments.margin
+    output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
+    check_output(output, "suggested scenario", "designed.toml")
+    watch(output)
+    for figure in (arguments.figure, arguments.tradeoff):
+        if figure is not None:
+            check_output(figure, "figure", "figure.png")
+    result = design_scenario(scenario, margin, arguments.delay, arguments.duration)
+    for line in design_lines(result):
+        print(line)
+    trade = None
+    with _progress_bar(arguments.quiet, f"{scenario.name}: tuned design", "run") as bar:
+        if arguments.choose_period or arguments.tradeoff:
+            suggestion, trade = _over_periods(arguments, scenario, margin, bar)
+        else:
+            from gjmctl.design.tuned import tuned_suggestion
+
+            suggestion = tuned_suggestion(
+                result, arguments.keep, arguments.settle, arguments.damping_ratio, progress=bar
+            )
+    write_scenario(suggestion.scenario, output)
+    lines = tradeoff_lines(trade, arguments.settle) if trade is not None else []
+    for line in [*lines, *tuned_lines(suggestion, output, result.motion.momentum_drift)]:
+        print(line)
+    if arguments.figure is not None:
+        from gjmctl.viz.design_plot import plot_design
+
+        plot_design(result, arguments.figure)
+        print(f"  figure {arguments.figure}")
+    if trade is not None and arguments.tradeoff is not None:
+        from gjmctl.viz.tradeoff_plot import plot_tradeoff
+
+        plot_tradeoff(trade, arguments.tradeoff, arguments.settle)
+        print(f"  trade-off figure {arguments.tradeoff}")
+
+
+def _over_periods(arguments, scenario, margin, bar) -> tuple[TunedSuggestion, TradeOff]:
+    """The trade-off over T, and the suggestion at the scenario's T or the T chosen."""
+    from gjmctl.design.tradeoff import chosen_period, tradeoff
+    from gjmctl.design.tuned import settled_within
+
+    trade = tradeoff(
+        scenario,
+        margin=margin,
+        delay=arguments.delay,
+        duration=arguments.duration,
+        keep=arguments.keep,
+        damping_ratio=arguments.damping_ratio,
+        progress=bar,
+    )
+    if arguments.choose_period:
+        index = chosen_period(trade, arguments.settle)
+    else:
+        index = int(abs(trade.periods / trade.period - 1.0).argmin())
+    return settled_within(trade.designs[index], arguments.settle), trade
+
+
+def tradeoff_lines(trade: TradeOff, settle: float | None) -> list[str]:
+    """The settling times over the periods of the trade-off, and the period chosen."""
+    from gjmctl.design.tradeoff import NEAR_FASTEST, chosen_period
+
+    chosen = chosen_period(trade, settle)
+    rule = (
+        f"the largest that settles within {settle:g} s"
+        if settle is not None
+        else f"the largest within {NEAR_FASTEST:.0%} of the fastest"
+    )
+    lines = [f"  settling time against T ({rule} is chosen):"]
+    for index, (period, design) in enumerate(zip(trade.periods, trade.designs, strict=True)):
+        mark = "  <- chosen" if index == chosen else ""
+        lines.append(
+            f"    T = {period:.4g} s: tuned {_settling(design.tuned)}, uniform scaling "
+            f"{_settling(design.uniform)}{mark}"
+        )
+    return lines
+
+
+def tuned_lines(suggestion: TunedSuggestion, output: str, nominal_drift: float) -> list[str]:
+    """The lines ``gjmctl design --tune`` prints on the suggestion and the file written."""
+    from gjmctl.design.verify import drift_grew
+
+    run, choice, period = suggestion.run, suggestion.choice, suggestion.period
+    gains = ", ".join(
+        f"{key.split('.')[1]} {_gain(value)}"
+        for key, value in suggestion.blocks.overrides(suggestion.factors).items()
+    )
+    lines = [
+        f"  tuned gains at T = {period:g} s: {gains}",
+        f"  frozen loops ({choice.configurations} configurations): slowest decay "
+        f"{choice.decay_rate:.3g} /s, peak mu {choice.damping_margin:.3f}, smallest damping "
+        f"ratio {choice.damping_ratio:.3g}",
+        f"  settling (both errors within 1 % of their largest): tuned "
+        f"{_settling(suggestion.tuned)}; uniform scaling (gains ×{suggestion.uniform_scale:.4g}) "
+        f"{_settling(suggestion.uniform)}"
+        + ("" if suggestion.own is None else f"; the scenario's gains {_settling(suggestion.own)}"),
+        f"  written: the {suggestion.written}"
+        + (" (it settles first)" if suggestion.written != "tuned gains" else ""),
+        f"  bound by: {'; '.join(suggestion.binds)}",
+    ]
+    if suggestion.blocks.keep:
+        lines.append(f"  kept as the scenario's: {', '.join(sorted(suggestion.blocks.keep))}")
+    settle = suggestion.settle
+    if settle is not None and not run.settling_time <= settle:
+        lines.append(
+            f"  warning: the settling time asked ({settle:g} s) is not reached: the fastest "
+            f"design settles {_settling(run)}"
+        )
+    if not run.complete:
+        lines.append(f"  warning: the designed run did not run through: {run.status}")
+    if run.joint_limits:
+        lines.append(
+            f"  warning: the designed run leaves the URDF limits of {', '.join(run.joint_limits)}"
+            " (as the uniform scaling's does)"
+        )
+    joint = int((run.peak_torque / suggestion.limits).argmax())
+    lines.append(
+        f"  designed run: {run.status}, settles {_settling(run)}, peak |tau| "
+        f"{run.peak_torque[joint]:.4g} N·m of {suggestion.joints[joint]} (limit "
+        f"{_newton_metres(suggestion.limits[joint])}), peak mu {run.peak_damping_margin:.3f}, "
+        f"momentum drift {run.momentum_drift:.2g} (the scenario's run: {nominal_drift:.2g})"
+    )
+    if run.complete and drift_grew(run.momentum_drift, nominal_drift):
+        lines.append(
+            f"  warning: the designed run's momentum drift is "
+            f"{run.momentum_drift / nominal_drift:.3g} times the scenario's run's: its plant "
+            "step is too coarse for the motion; lower [simulation] max_step"
+        )
+    lines.append(f"  scenario ({suggestion.written} at T = {period:g} s) {output}")
+    return lines
+
+
+def _settling(run: Trial) -> str:
+    """``in 3.15 s``, or how far it got: ``not within 20 s (errors at the end 12 %, 0.7 %)``."""
+    if math.isfinite(run.settling_time):
+        return f"in {run.settling_time:.3g} s"
+    if not run.complete:
+        return f"diverges at t = {run.time[-1]:.3g} s"
+    position, orientation = run.final_errors
+    return f"not within {run.time[-1]:g} s (errors at the end {position:.2%}, {orientation:.2%})"
+
+
+def _gain(value: float | list) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_gain(item) for item in value) + "]"
+    return f"{value:.4g}"
+
+
+def _blocks(text: str) -> tuple[str, ...]:
+    """``--keep``'s comma-separated block names, each checked (argparse type)."""
+    from gjmctl.design.gain_blocks import check_keep
+    from gjmctl.exceptions import UnknownNameError
+
+    try:
+        return check_keep(text.split(","))
+    except UnknownNameError as error:
+        raise argparse.ArgumentTypeError(str(error)) from error
+
+
+def _settling_time(text: str) -> float:
+    return _number(text, "a time in s, > 0", lambda value: value > 0.0)
+
+
+def _damping_ratio(text: str) -> float:
+    return _number(text, "a number in (0, 1]", lambda value: 0.0 < value <= 1.0)

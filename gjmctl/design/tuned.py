@@ -1,0 +1,500 @@
+"""The tuned design: each gain block chosen for settling, checked on its own run (§tuned-design).
+
+:func:`tuned_suggestion` starts from a scenario's design
+(:func:`~gjmctl.design.suggest.design_scenario`) and
+
+1. chooses the gains whose frozen loops decay fastest within the limits
+   (:func:`~gjmctl.design.fastest.fastest`) at :data:`CONFIGURATIONS` configurations of
+   the motion read, runs them, adds that run's configurations and its torque
+   amplification, and chooses again — at most :data:`ROUNDS` times, until a run keeps the
+   margin and the torques;
+2. brings the last run within them by a common scale of the free blocks, each scale
+   verified by a run (:func:`within_limits`): μ is linear in it and the torques about
+   quadratic along the same motion;
+3. runs the uniform scaling's checked suggestion
+   (:func:`~gjmctl.design.verify.checked_suggestion`); where the tuned run takes a joint
+   out of its limits that the uniform one keeps, moves the tuned gains toward the
+   uniform ones until it does not (:func:`toward`);
+4. runs the scenario's own gains (where its motion read ran through) and writes the
+   fastest to settle of the three among those that keep the margin, the torques and the
+   joint limits — so the design is never slower than the uniform scaling or the
+   scenario's gains;
+5. with a settling time asked, slows the written gains down by a common scale until their
+   run settles within it (:func:`slowed`).
+
+What binds is read from the written run (:func:`binding`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from gjmctl.control.task import task_error
+from gjmctl.design.approach import start_approach
+from gjmctl.design.fastest import Choice, describe, fastest
+from gjmctl.design.frozen import frozen_loops
+from gjmctl.design.gain_blocks import GainBlocks, gain_blocks
+from gjmctl.design.inside import Limits
+from gjmctl.design.suggest import ScenarioDesign, scenario_delay
+from gjmctl.design.trials import Trial, better, trial
+from gjmctl.design.verify import checked_suggestion, drift_grew, torque_limits
+from gjmctl.exceptions import GainError
+from gjmctl.sim.build import build
+from gjmctl.sim.spec import Scenario
+
+#: Configurations of each motion the search evaluates (evenly spaced, first and last kept).
+CONFIGURATIONS = 24
+#: Configurations the search evaluates at most: the last run's and evenly spaced earlier ones.
+MOST_CONFIGURATIONS = 48
+#: Searches (each followed by a run) at most.
+ROUNDS = 3
+#: Runs of the common-scale correction at most.
+CORRECTIONS = 6
+#: The correction aims this fraction below the margin and the limits [-].
+AIM = 1e-3
+#: Runs of the move toward the uniform scaling that keeps the joint limits.
+TOWARD_RUNS = 3
+#: Halvings of the plant's RK4 step at most, for a run that lost the plant's accuracy.
+FINER = 3
+#: Runs of the slow-down to a settling time asked at most.
+SLOWING_RUNS = 6
+#: A settling time within this fraction below the one asked is close enough [-].
+SETTLE_TOLERANCE = 0.05
+#: Closeness to a limit at which the written run is said to reach it [-].
+REACHES = 0.01
+#: A smallest damping ratio within this factor of the one asked reaches it (the search
+#: keeps it as a penalty, and the run's motion differs from the one searched) [-].
+RATIO_REACHES = 1.1
+#: What a tuned suggestion may write, best first in a tie.
+SOURCES = ("tuned gains", "uniform scaling", "scenario's gains")
+
+#: ``progress(done, total)`` of the runs made.
+Progress = Callable[[int, int], None]
+
+
+class TunedSuggestion(NamedTuple):
+    """The tuned design's suggestion, its run and the runs it was compared with."""
+
+    scenario: Scenario
+    """The scenario to write (:func:`~gjmctl.design.suggest.write_scenario`)."""
+    written: str
+    """Which gains it holds: one of :data:`SOURCES`."""
+    run: Trial
+    """Its run."""
+    tuned: Trial
+    """The tuned gains' run (within the limits, before any slow-down)."""
+    uniform: Trial
+    """The uniform scaling's checked suggestion's run."""
+    uniform_scale: float
+    """The uniform scaling's gain scale κ (within the torque limits) [-]."""
+    own: Trial | None
+    """The scenario's own gains' run, where their motion read ran through (else ``None``)."""
+    choice: Choice
+    """What the frozen loops of the written run's motion show for the tuned gains."""
+    blocks: GainBlocks
+    """The gain blocks, and which were kept."""
+    joints: tuple[str, ...]
+    """The joint names, in torque order."""
+    limits: np.ndarray
+    """Each joint's torque limit, shape (n,); ``inf`` where none [N·m]."""
+    limit_kinds: tuple[str, ...]
+    """Each limit's source: ``"effort limit"`` or ``"[digital] torque_limit"``."""
+    margin: float
+    """The design margin m [-]."""
+    settle: float | None
+    """The settling time asked [s]; ``None``: the fastest."""
+    binds: tuple[str, ...]
+    """What the written run reaches (:func:`binding`)."""
+    factors: np.ndarray
+    """The tuned gains as factors on the scenario's (:class:`GainBlocks`)."""
+    runs: int
+    """Runs made (the design's own first run not counted)."""
+    limits_kept: Limits
+    """The limits it was designed for (the margin, the torques, the damping ratio asked)."""
+    nominal_drift: float
+    """The momentum drift of the scenario's run the design read [kg·m/s, kg·m²/s]."""
+
+    @property
+    def period(self) -> float:
+        """Its control period T [s]."""
+        return self.scenario.simulation.period
+
+
+def tuned_suggestion(
+    result: ScenarioDesign,
+    keep: Iterable[str] = (),
+    settle: float | None = None,
+    damping_ratio: float | None = None,
+    note: str = "",
+    progress: Progress | None = None,
+    seeds: Iterable[np.ndarray] = (),
+) -> TunedSuggestion:
+    """The tuned suggestion for a scenario's design (module doc).
+
+    Args:
+        result: The design (:func:`~gjmctl.design.suggest.design_scenario`).
+        keep: Gain blocks kept as the scenario has them (``kL``, ``kA``, ``KL``, ``KA``,
+            ``joint_damping``).
+        settle: A settling time asked [s] (> 0); default: the fastest.
+        damping_ratio: The smallest damping ratio asked of every mode, in (0, 1] [-].
+        note: Words added to the suggested scenario's description.
+        progress: Told ``progress(done, total)`` after each search and run.
+        seeds: Factors the first search also starts from (:func:`~gjmctl.design.fastest.fastest`).
+
+    Raises:
+        GainError: A bad block name, settling time or damping ratio, or kept blocks that
+            alone break the margin or a torque limit.
+    """
+    if settle is not None and not (math.isfinite(settle) and settle > 0.0):
+        raise GainError(f"the settling time asked must be a time in s > 0, got {settle!r}")
+    if damping_ratio is not None and not 0.0 < damping_ratio <= 1.0:
+        raise GainError(f"the damping ratio asked must be in (0, 1], got {damping_ratio!r}")
+    scenario, design = result.scenario, result.design
+    setup = build(scenario)
+    start = setup.robot.state_from_qv(setup.initial.q, setup.initial.v)
+    blocks = gain_blocks(setup.controller, scenario.controller, start.reduced_inertia,
+                         design.period, keep)  # fmt: skip
+    joints, torques, kinds = torque_limits(scenario)
+    target = setup.trajectory.target(0.0)
+    limits = Limits(
+        design.period,
+        design.delay,
+        design.margin,
+        torques,
+        start_torque(setup.controller, start, target),
+        1.0,
+        start_approach(setup.controller, start, target),
+        damping_ratio,
+    )
+    counter = _Counter(progress, 2 * ROUNDS + 3)  # searches and runs
+    candidate = _candidates(result, blocks, note, counter)
+    configurations = _spaced(result.motion.q)
+    factors = None
+    for _ in range(ROUNDS):
+        searched = configurations
+        loops = frozen_loops(setup.robot, searched)
+        choice = fastest(loops, blocks, limits, factors, seeds if factors is None else ())
+        counter.step()
+        factors = choice.factors
+        tried = candidate(factors)
+        limits = limits._replace(amplification=_amplification(tried, limits, factors))
+        configurations = np.vstack(
+            (_spaced(configurations, MOST_CONFIGURATIONS - CONFIGURATIONS), _spaced(tried.q))
+        )
+        if tried.keeps(design.margin, torques):
+            break
+    factors, tuned = within_limits(blocks, limits, factors, tried, candidate)
+    checked = checked_suggestion(result, "gains", note)
+    uniform = trial(checked.scenario)
+    counter.step()
+    if not set(tuned.joint_limits) <= set(uniform.joint_limits):
+        factors, tuned = toward(blocks, limits, factors, checked.scale, uniform, candidate)
+    runs = {SOURCES[0]: tuned} if blocks.keep else {SOURCES[0]: tuned, SOURCES[1]: uniform}
+    if result.motion.scale == 1.0:  # the scenario's own gains ran through
+        runs[SOURCES[2]] = trial(_own(result, note))
+        counter.step()
+    written = _fastest_fitting(runs, design.margin, torques, uniform.joint_limits)
+    read = np.vstack((searched, _spaced(tuned.q)))  # what the last search and the run saw
+    choice = describe(frozen_loops(setup.robot, read), blocks, limits, factors, 0)
+    fastest_run = runs[written]
+    suggestion = TunedSuggestion(
+        scenario=fastest_run.scenario,
+        written=written,
+        run=fastest_run,
+        tuned=tuned,
+        uniform=uniform,
+        uniform_scale=checked.scale,
+        own=runs.get(SOURCES[2]),
+        choice=choice,
+        blocks=blocks,
+        joints=joints,
+        limits=torques,
+        limit_kinds=kinds,
+        margin=design.margin,
+        settle=None,
+        binds=(),
+        factors=factors,
+        runs=counter.done,
+        limits_kept=limits,
+        nominal_drift=result.motion.momentum_drift,
+    )
+    return settled_within(suggestion, settle, counter)
+
+
+def settled_within(
+    suggestion: TunedSuggestion, settle: float | None, counter: _Counter | None = None
+) -> TunedSuggestion:
+    """``suggestion`` slowed down to settle just within ``settle``, and what binds.
+
+    :func:`slowed` where it settles sooner than ``settle``, as it is otherwise (or without
+    ``settle``); :func:`binding` for what its run reaches.
+    """
+    counter = counter or _Counter(None, 0)
+    before = counter.done
+    run = suggestion.run
+    if settle is not None and run.settled and run.settling_time < settle:
+        run = slowed(run, settle, counter)
+    run = accurate(run, suggestion.nominal_drift, counter)
+    choice = suggestion.choice if suggestion.written == SOURCES[0] else None
+    binds = binding(run, suggestion.limits_kept, suggestion.joints, suggestion.limit_kinds,
+                    settle, choice)  # fmt: skip
+    return suggestion._replace(
+        scenario=run.scenario,
+        run=run,
+        settle=settle,
+        binds=binds,
+        runs=suggestion.runs + counter.done - before,
+    )
+
+
+def start_torque(law: Any, state: Any, target: Any) -> np.ndarray:
+    """J*ᵀ K_e ē(0) per unit factor of k_L (row 0) and of k_A (row 1), shape (2, n) [N·m].
+
+    At rest the law's torque is its stiffness part alone (the damping acts on θ̇ = 0).
+    """
+    errors = task_error(state, target, law.split, law.eL_max, law.eA_max)
+    gjm, gains = state.gjm, law.gains
+    linear = gains.position_stiffness * gjm[law.split.linear].T @ errors.linear
+    angular = gains.orientation_stiffness * gjm[law.split.angular].T @ errors.angular
+    return np.vstack((linear, angular))
+
+
+def within_limits(
+    blocks: GainBlocks,
+    limits: Limits,
+    factors: np.ndarray,
+    tried: Trial,
+    candidate: Callable[[np.ndarray], Trial],
+) -> tuple[np.ndarray, Trial]:
+    """``factors`` scaled (free blocks) until their run keeps μ ≤ 2m and the torque limits.
+
+    Each scale is m(1 − :data:`AIM`)·2/μ_peak or (1 − :data:`AIM`)·√(limit/τ_peak) of the
+    last run, whichever is smaller (μ is linear in it along the same motion, the torques
+    about quadratic), and is verified by a run; a run that diverged halves the gains.
+    """
+    for _ in range(CORRECTIONS):
+        if tried.keeps(limits.margin, limits.torque_limits):
+            break
+        scale = 0.5
+        if tried.complete:
+            torque = float(np.max(tried.peak_torque / limits.torque_limits))
+            scale = min(
+                1.0,
+                2.0 * limits.margin * (1.0 - AIM) / tried.peak_damping_margin,
+                (1.0 - AIM) / math.sqrt(torque) if torque > 0.0 else 1.0,
+            )
+        factors = blocks.scaled(factors, scale)
+        tried = candidate(factors)
+    return factors, tried
+
+
+def toward(
+    blocks: GainBlocks,
+    limits: Limits,
+    factors: np.ndarray,
+    scale: float,
+    uniform: Trial,
+    candidate: Callable[[np.ndarray], Trial],
+) -> tuple[np.ndarray, Trial]:
+    """The tuned factors moved toward the uniform scaling's until the run keeps the joint limits.
+
+    The factors f_λ = f^(1−λ) f_u^λ (f_u: every block scaled by the uniform scaling's κ,
+    whose run keeps the joints the scenario's motion keeps) are bisected in λ over
+    :data:`TOWARD_RUNS` runs; the nearest to the tuned ones whose run keeps the limits,
+    the margin and the torques is kept, and the uniform scaling's where none does.
+    """
+    target = blocks.scaled(np.ones(len(factors)), scale)
+    allowed = set(uniform.joint_limits)
+    low, high, best = 0.0, 1.0, (target, uniform)
+    for _ in range(TOWARD_RUNS):
+        middle = 0.5 * (low + high)
+        moved = np.exp((1.0 - middle) * np.log(factors) + middle * np.log(target))
+        tried = candidate(moved)
+        keeps = tried.keeps(limits.margin, limits.torque_limits)
+        if keeps and set(tried.joint_limits) <= allowed:
+            high, best = middle, (moved, tried)
+        else:
+            low = middle
+    return best
+
+
+def slowed(run: Trial, settle: float, counter: _Counter) -> Trial:
+    """``run``'s gains scaled down (every block) until it settles just within ``settle``.
+
+    A common scale κ runs the motion about 1/κ times slower (:mod:`~gjmctl.design.scaling`),
+    so each guess is κ times the last run's settling time over the middle of the window
+    [(1 − :data:`SETTLE_TOLERANCE`) settle, settle] (κ ≤ 1: never faster than ``run``), and is
+    verified by a run; the slowest run that settles within ``settle`` is kept.
+    """
+    from gjmctl.design.scaling import scaled_gains
+
+    aim = (1.0 - 0.5 * SETTLE_TOLERANCE) * settle
+    best, last, scale = run, run, 1.0
+    for _ in range(SLOWING_RUNS):
+        scale = min(1.0, scale * (last.settling_time / aim if last.settled else 1.5))
+        slower = run.scenario.with_overrides(scaled_gains(run.scenario.controller, scale))
+        last = trial(slower)
+        counter.step()
+        if last.settled and best.settling_time < last.settling_time <= settle:
+            best = last
+        if best.settling_time >= (1.0 - SETTLE_TOLERANCE) * settle:
+            break
+    return best
+
+
+def accurate(run: Trial, nominal: float, counter: _Counter) -> Trial:
+    """``run`` with its plant's RK4 step halved until its momentum drift is not far above the
+    scenario's run's (:func:`~gjmctl.design.verify.drift_grew`), at most :data:`FINER` times.
+
+    Gains faster than the scenario's run its motion faster, with more drift per RK4 step;
+    each step is verified by a run, and the last kept where none is accurate enough.
+    """
+    for _ in range(FINER):
+        if not (run.complete and drift_grew(run.momentum_drift, nominal)):
+            break
+        simulation = run.scenario.simulation
+        step = 0.5 * (simulation.max_step or simulation.period)
+        run = trial(run.scenario.with_overrides({"simulation.max_step": step}))
+        counter.step()
+    return run
+
+
+def binding(
+    run: Trial,
+    limits: Limits,
+    joints: tuple[str, ...],
+    kinds: tuple[str, ...],
+    settle: float | None,
+    choice: Choice | None,
+) -> tuple[str, ...]:
+    """What the written run reaches, within :data:`REACHES`.
+
+    E.g. ``("damping margin (mu 1.598)", "effort limit of wrist_1_joint (28 N·m)")``; also
+    the settling time asked and, for tuned gains (``choice``), the spectral radius's margin
+    and the damping ratio asked; ``("none: ...",)`` if none (the search's optimum lies
+    inside the limits).
+    """
+    found = []
+    if settle is not None and run.settled and run.settling_time >= (1 - SETTLE_TOLERANCE) * settle:
+        found.append(f"the settling time asked ({settle:g} s)")
+    margin = limits.margin
+    peak = max(run.peak_damping_margin, choice.damping_margin if choice is not None else 0.0)
+    if peak >= 2.0 * margin * (1.0 - REACHES):
+        found.append(f"damping margin (mu {peak:.4g})")
+    if choice is not None and choice.radius_reached:
+        found.append(f"spectral radius (radius 1 at T/{margin:g})")
+    for name, kind, peak, limit in zip(
+        joints, kinds, run.peak_torque, limits.torque_limits, strict=True
+    ):
+        if peak >= (1.0 - REACHES) * limit:
+            found.append(f"{kind} of {name} ({limit:.4g} N·m)")
+    asked = limits.damping_ratio
+    if choice is not None and asked is not None and choice.damping_ratio <= asked * RATIO_REACHES:
+        found.append(f"damping ratio asked ({asked:g})")
+    return tuple(found) or ("none: the fastest the frozen loops allow",)
+
+
+class _Counter:
+    """Counts runs and tells ``progress(done, total)``; the total grows if it is passed."""
+
+    def __init__(self, progress: Progress | None, total: int) -> None:
+        self.progress, self.total, self.done = progress, total, 0
+
+    def step(self) -> None:
+        self.done += 1
+        self.total = max(self.total, self.done)
+        if self.progress is not None:
+            self.progress(self.done, self.total)
+
+
+def _candidates(
+    result: ScenarioDesign, blocks: GainBlocks, note: str, counter: _Counter
+) -> Callable[[np.ndarray], Trial]:
+    """``candidate(factors)``: the run of the scenario with the gains ``factors`` choose.
+
+    The scenario is named and described as the tuned design's, and holds the delay
+    designed for where that is not the scenario's.
+    """
+    scenario, design = result.scenario, result.design
+    fixed: dict[str, Any] = {"name": f"{scenario.name}_designed"}
+    if design.delay != scenario_delay(scenario):
+        fixed["digital.delay"] = design.delay
+    if result.duration is not None:
+        fixed["simulation.duration"] = result.duration
+    words = f"tuned, margin {design.margin:g}" + (
+        f", delay {design.delay:g} T" if design.delay else ""
+    )
+    kept = f", {', '.join(sorted(blocks.keep))} kept" if blocks.keep else ""
+
+    def candidate(factors: np.ndarray) -> Trial:
+        gains = blocks.overrides(factors)
+        what = ", ".join(f"{key.split('.')[1]} {_short(value)}" for key, value in gains.items())
+        description = (
+            f"{scenario.name} designed by gjmctl design ({words}{kept}{note}): each gain block "
+            f"chosen for settling at T = {design.period:g} s: {what}"
+        )
+        tried = trial(scenario.with_overrides({**gains, **fixed, "description": description}))
+        counter.step()
+        return tried
+
+    return candidate
+
+
+def _own(result: ScenarioDesign, note: str) -> Scenario:
+    """The scenario with its own gains, named and described as the design's suggestion."""
+    scenario = result.scenario
+    overrides: dict[str, Any] = {
+        "name": f"{scenario.name}_designed",
+        "description": f"{scenario.name} designed by gjmctl design (tuned{note}): the "
+        "scenario's own gains, which settle first",
+    }
+    if result.duration is not None:
+        overrides["simulation.duration"] = result.duration
+    return scenario.with_overrides(overrides)
+
+
+def _short(value: Any) -> str:
+    """A gain for a description: 4 significant digits, lists in brackets."""
+    if isinstance(value, list):
+        return "[" + ", ".join(_short(item) for item in value) + "]"
+    return f"{value:.4g}"
+
+
+def _amplification(tried: Trial, limits: Limits, factors: np.ndarray) -> float:
+    """The run's largest torque over its limit, over the start torque's largest (≥ 1)."""
+    start = np.abs(factors[0] * limits.start_torque[0] + factors[1] * limits.start_torque[1])
+    modelled = float(np.max(start / limits.torque_limits))
+    measured = float(np.max(tried.peak_torque / limits.torque_limits))
+    if not (modelled > 0.0 and math.isfinite(measured)):
+        return limits.amplification
+    return max(1.0, measured / modelled)
+
+
+def _fastest_fitting(
+    runs: dict[str, Trial], margin: float, torques: np.ndarray, joints: tuple[str, ...]
+) -> str:
+    """The source whose run settles first among those that keep the limits.
+
+    The limits are the margin, the torques and the joint limits the uniform scaling's run
+    keeps; where no run keeps them, all runs count.
+    """
+    fitting = [
+        source
+        for source, run in runs.items()
+        if run.keeps(margin, torques) and set(run.joint_limits) <= set(joints)
+    ] or list(runs)
+    written = fitting[0]
+    for source in fitting[1:]:
+        if better(runs[source], runs[written]):
+            written = source
+    return written
+
+
+def _spaced(configurations: np.ndarray, count: int = CONFIGURATIONS) -> np.ndarray:
+    """At most ``count`` rows of ``configurations``, evenly spaced, the first and last kept."""
+    index = np.unique(np.linspace(0, len(configurations) - 1, count).round().astype(int))
+    return configurations[index]

@@ -1,0 +1,106 @@
+"""The trade-off figure: settling time against T, tuned gains beside the uniform scaling.
+
+Read from a :class:`~gjmctl.design.tradeoff.TradeOff` only (it never re-simulates): at
+each period of the grid the tuned gains' settling time and the uniform scaling's, on
+logarithmic axes; a run that does not settle within the run's length is drawn as an
+open marker on the line "not settled in D s" above the rest, with its errors at the end.
+The scenario's own T and the period chosen are marked.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from gjmctl.design.tradeoff import TradeOff, chosen_period
+from gjmctl.viz.plots import save_figure
+
+
+def plot_tradeoff(
+    result: TradeOff, output: str | Path | None = None, settle: float | None = None
+) -> Figure:
+    """Draw settling time against T for the tuned gains and the uniform scaling.
+
+    Args:
+        result: The trade-off (:func:`gjmctl.design.tradeoff.tradeoff`).
+        output: Save the figure there (atomically; ``.png``, ``.pdf`` or ``.svg``).
+        settle: The settling time asked [s], drawn as a line and used for the period chosen.
+
+    Returns:
+        The figure.
+    """
+    figure = Figure(figsize=(7.5, 4.8), layout="constrained")
+    axes = figure.subplots()
+    periods = result.periods * 1e3
+    settled = np.concatenate((result.tuned, result.uniform))
+    finite = settled[np.isfinite(settled)]
+    ceiling = 2.0 * (finite.max() if finite.size else result.duration)
+    ceiling = max(ceiling, 1.2 * result.duration) if not np.isfinite(settled).all() else ceiling
+    for times, label, color, marker in (
+        (result.tuned, "tuned gains (each block chosen)", "C0", "o"),
+        (result.uniform, "uniform scaling (gains ×κ)", "C1", "s"),
+    ):
+        shown = np.where(np.isfinite(times), times, np.nan)
+        axes.plot(periods, shown, color=color, marker=marker, label=label)
+        missing = ~np.isfinite(times)
+        if missing.any():
+            axes.plot(
+                periods[missing],
+                np.full(missing.sum(), ceiling),
+                linestyle="none",
+                marker=marker,
+                markerfacecolor="none",
+                color=color,
+            )
+    if not np.isfinite(settled).all():
+        axes.axhline(ceiling, color="0.6", linewidth=0.8, linestyle=":")
+        axes.text(
+            periods[0],
+            ceiling,
+            f" not settled in {result.duration:g} s",
+            va="bottom",
+            fontsize="small",
+            color="0.4",
+        )
+    axes.axvline(result.period * 1e3, color="0.5", linestyle="--", linewidth=0.8)
+    axes.text(
+        result.period * 1e3,
+        _bottom(settled, ceiling),
+        f" scenario's T = {result.period * 1e3:g} ms",
+        rotation=90,
+        va="bottom",
+        fontsize="small",
+        color="0.4",
+    )
+    chosen = chosen_period(result, settle)
+    axes.plot(
+        periods[chosen],
+        result.tuned[chosen] if math.isfinite(result.tuned[chosen]) else ceiling,
+        marker="*",
+        markersize=16,
+        color="C2",
+        linestyle="none",
+        label=f"T chosen: {periods[chosen]:g} ms",
+    )
+    if settle is not None:
+        axes.axhline(settle, color="C3", linestyle="--", label=f"settling time asked {settle:g} s")
+    axes.set_xscale("log")
+    axes.set_yscale("log")
+    axes.set_xticks(periods, [f"{value:g}" for value in periods])
+    axes.set_xlabel("control period T [ms]")
+    axes.set_ylabel("settling time [s] (both errors within 1 % of their largest)")
+    axes.grid(True, which="both", alpha=0.3)
+    axes.legend(loc="best", fontsize="small")
+    axes.set_title(f"{result.scenario}: settling time against T", fontsize="medium")
+    if output is not None:
+        save_figure(figure, output)
+    return figure
+
+
+def _bottom(settled: np.ndarray, ceiling: float) -> float:
+    """Where the vertical label starts: a little below the shortest settling time."""
+    finite = settled[np.isfinite(settled)]
+    return 0.6 * (finite.min() if finite.size else ceiling)
