@@ -31,21 +31,19 @@ subcommand loads.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from gjmctl.cli.common import RUN_FAILED, Commands, say, watch
+from gjmctl.cli.design_output import design_lines
+from gjmctl.cli.design_output import newton_metres as _newton_metres
+from gjmctl.cli.design_output import progress_bar as _progress_bar
 from gjmctl.cli.settings import add_set_argument, load_with_settings
 
 if TYPE_CHECKING:
     from gjmctl.design.dispersed import DispersedDesign
-    from gjmctl.design.suggest import ScenarioDesign
     from gjmctl.design.verify import Suggestion
-
-#: What ``progress=`` of the design's long work takes: ``progress(done, total)``.
-Progress = Callable[[int, int], None]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -179,29 +177,6 @@ def run_design(arguments: argparse.Namespace) -> None:
         print(f"  dispersion figure {arguments.dispersion_figure}")
 
 
-def design_lines(result: ScenarioDesign) -> list[str]:
-    """The lines ``gjmctl design`` prints on the design: the motion, μ and ρ, the boundaries."""
-    design, motion, name = result.design, result.motion, result.scenario.name
-    by_mu, by_rho, suggested = design.by_damping_margin, design.by_radius, design.suggested
-    lines = []
-    if motion.diverged:
-        lines.append(
-            f"{name}: {motion.diverged[0]}; the motion read is a run's with the gains "
-            f"×{motion.scale:.3g}"
-        )
-    return [
-        *lines,
-        f"{name}: T = {design.period:g} s, delay {design.delay:g} T, "
-        f"{len(result.profile.time)} configurations over {motion.time[-1]:.2f} s",
-        f"  peak mu {design.peak_damping_margin:.3f} at t = {design.peak_time:.2f} s, "
-        f"peak radius {design.peak_radius:.4f}",
-        f"  largest T {by_mu.period:.4g} s (gains ×{by_mu.scale:.4g}) by mu < 2, "
-        f"{by_rho.period:.4g} s (gains ×{by_rho.scale:.4g}) by radius < 1; used: {design.bound}",
-        f"  suggested, margin {design.margin:g}: T {suggested.period:.4g} s "
-        f"or gains ×{suggested.scale:.4g}",
-    ]
-
-
 def suggestion_lines(suggestion: Suggestion, output: str, for_all: bool = False) -> list[str]:
     """The lines ``gjmctl design`` prints on the checked suggestion and the file written.
 
@@ -263,10 +238,6 @@ def suggestion_lines(suggestion: Suggestion, output: str, for_all: bool = False)
     return lines
 
 
-def _newton_metres(limit: float) -> str:
-    return f"{limit:.4g} N·m" if math.isfinite(limit) else "none"
-
-
 def report(result: DispersedDesign) -> list[str]:
     """The lines ``gjmctl design --dispersion N`` prints on the N sampled models."""
     worst, largest, suggested = result.worst, result.largest, result.suggested
@@ -295,33 +266,6 @@ def run_dispersed_design(arguments: argparse.Namespace) -> None:
     if arguments.dispersion is None and arguments.dispersion_figure is not None:
         raise ScenarioError("--dispersion-figure FIG needs --dispersion N (the models drawn)")
     run_design(arguments)
-
-
-@contextlib.contextmanager
-def _progress_bar(quiet: bool, name: str, unit: str) -> Iterator[Progress | None]:
-    """A tqdm bar on stderr told ``progress(done, total)``, or ``None`` with ``-q`` (no tqdm).
-
-    The bar starts at the first call, when the total is known.
-    """
-    if quiet:
-        yield None
-        return
-    from tqdm import tqdm
-
-    bars: list[tqdm] = []
-
-    def progress(done: int, total: int) -> None:
-        if not bars:
-            bars.append(tqdm(total=total, desc=name, unit=unit))
-        bar = bars[0]
-        bar.total = total
-        bar.update(done - bar.n)
-
-    try:
-        yield progress
-    finally:
-        for bar in bars:
-            bar.close()
 
 
 def run_delay_region(arguments: argparse.Namespace) -> None:
@@ -381,9 +325,10 @@ def add_commands(commands: Commands) -> None:
             "gjmctl design sixdof_basic -o basic_designed.toml --figure design.png",
             "gjmctl design sixdof_basic --set simulation.period=0.02 --change period",
             "gjmctl design sixdof_dispersed --dispersion 8",
+            "gjmctl design sixdof_fast_wrist --tune --keep KL,kL",
         ),
     )
-    design.set_defaults(handler=_design, outputs=("figure", "dispersion_figure"))
+    design.set_defaults(handler=_design, outputs=("figure", "dispersion_figure", "tradeoff"))
 
 
 def _number(text: str, valid: str, accept: Callable[[float], bool]) -> float:

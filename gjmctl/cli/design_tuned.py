@@ -17,7 +17,7 @@ import argparse
 import math
 from typing import TYPE_CHECKING
 
-from gjmctl.cli.design import _newton_metres, _number, _progress_bar, design_lines
+from gjmctl.cli.design_output import design_lines, newton_metres, progress_bar
 from gjmctl.cli.settings import load_with_settings
 
 if TYPE_CHECKING:
@@ -41,7 +41,11 @@ def add_tuning_arguments(parser: argparse.ArgumentParser) -> None:
     from gjmctl.design.gain_blocks import BLOCKS
     from gjmctl.design.tradeoff import NEAR_FASTEST
 
-    group = parser.add_argument_group("tuned design (each gain block chosen for settling)")
+    group = parser.add_argument_group(
+        "tuned design (each gain block chosen for settling)",
+        "each of these flags asks for the tuned design; T stays the scenario's unless "
+        "--choose-period",
+    )
     group.add_argument(
         "--tune",
         action="store_true",
@@ -54,33 +58,32 @@ def add_tuning_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="BLOCKS",
         type=_blocks,
         default=(),
-        help=f"with --tune: keep these blocks as the scenario has them, e.g. KL,kL "
-        f"({', '.join(BLOCKS)})",
+        help=f"keep these blocks as the scenario has them, e.g. KL,kL ({', '.join(BLOCKS)})",
     )
     group.add_argument(
         "--settle",
         metavar="S",
-        type=_settling_time,
-        help="with --tune: the settling time asked [s]: the gains slowed down to settle "
+        type=float,
+        help="the settling time asked [s]: the gains slowed down to settle "
         "just within it (with --choose-period: the largest T that settles within it)",
     )
     group.add_argument(
         "--damping-ratio",
         metavar="Z",
-        type=_damping_ratio,
-        help="with --tune: the smallest damping ratio of every mode of the frozen loops, in (0, 1]",
+        type=float,
+        help="the smallest damping ratio of every mode of the frozen loops, in (0, 1]",
     )
     group.add_argument(
         "--choose-period",
         action="store_true",
-        help=f"with --tune: also choose T on a grid of 1/4 to 4 times the scenario's: the "
+        help=f"also choose T on a grid of 1/4 to 4 times the scenario's: the "
         f"largest whose tuned gains settle within --settle, or within "
-        f"{NEAR_FASTEST:.0%} of the fastest (slow: five designs)",
+        f"{NEAR_FASTEST * 100:g} %% of the fastest (slow: five designs)",
     )
     group.add_argument(
         "--tradeoff",
         metavar="FIG",
-        help="with --tune: figure of the settling time against T, tuned and uniformly "
+        help="figure of the settling time against T, tuned and uniformly "
         "scaled gains (.png, .pdf or .svg; five designs)",
     )
 
@@ -114,6 +117,7 @@ def run_tuned_design(arguments: argparse.Namespace) -> None:
     for flag, given in others:
         if given:
             raise ScenarioError(f"--tune chooses the gains at T; it does not combine with {flag}")
+    check_tuning_flags(arguments)
     scenario = load_with_settings(arguments.scenario, arguments.set, "design")
     margin = DEFAULT_MARGIN if arguments.margin is None else arguments.margin
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
@@ -126,7 +130,7 @@ def run_tuned_design(arguments: argparse.Namespace) -> None:
     for line in design_lines(result):
         print(line)
     trade = None
-    with _progress_bar(arguments.quiet, f"{scenario.name}: tuned design", "run") as bar:
+    with progress_bar(arguments.quiet, f"{scenario.name}: tuned design", "run") as bar:
         if arguments.choose_period or arguments.tradeoff:
             suggestion, trade = _over_periods(arguments, scenario, margin, bar)
         else:
@@ -149,6 +153,21 @@ def run_tuned_design(arguments: argparse.Namespace) -> None:
 
         plot_tradeoff(trade, arguments.tradeoff, arguments.settle)
         print(f"  trade-off figure {arguments.tradeoff}")
+
+
+def check_tuning_flags(arguments: argparse.Namespace) -> None:
+    """Refuse a settling time that is not a time > 0 or a damping ratio outside (0, 1].
+
+    Raises:
+        GainError: Naming the flag and the value given.
+    """
+    from gjmctl.exceptions import GainError
+
+    settle, ratio = arguments.settle, arguments.damping_ratio
+    if settle is not None and not (math.isfinite(settle) and settle > 0.0):
+        raise GainError(f"--settle {settle:g}: expected a time in s, > 0")
+    if ratio is not None and not 0.0 < ratio <= 1.0:
+        raise GainError(f"--damping-ratio {ratio:g}: expected a number in (0, 1]")
 
 
 def _over_periods(arguments, scenario, margin, bar) -> tuple[TunedSuggestion, TradeOff]:
@@ -180,7 +199,7 @@ def tradeoff_lines(trade: TradeOff, settle: float | None) -> list[str]:
     rule = (
         f"the largest that settles within {settle:g} s"
         if settle is not None
-        else f"the largest within {NEAR_FASTEST:.0%} of the fastest"
+        else f"the largest within {NEAR_FASTEST * 100:g} % of the fastest"
     )
     lines = [f"  settling time against T ({rule} is chosen):"]
     for index, (period, design) in enumerate(zip(trade.periods, trade.designs, strict=True)):
@@ -233,7 +252,7 @@ def tuned_lines(suggestion: TunedSuggestion, output: str, nominal_drift: float) 
     lines.append(
         f"  designed run: {run.status}, settles {_settling(run)}, peak |tau| "
         f"{run.peak_torque[joint]:.4g} N·m of {suggestion.joints[joint]} (limit "
-        f"{_newton_metres(suggestion.limits[joint])}), peak mu {run.peak_damping_margin:.3f}, "
+        f"{newton_metres(suggestion.limits[joint])}), peak mu {run.peak_damping_margin:.3f}, "
         f"momentum drift {run.momentum_drift:.2g} (the scenario's run: {nominal_drift:.2g})"
     )
     if run.complete and drift_grew(run.momentum_drift, nominal_drift):
@@ -271,11 +290,3 @@ def _blocks(text: str) -> tuple[str, ...]:
         return check_keep(text.split(","))
     except UnknownNameError as error:
         raise argparse.ArgumentTypeError(str(error)) from error
-
-
-def _settling_time(text: str) -> float:
-    return _number(text, "a time in s, > 0", lambda value: value > 0.0)
-
-
-def _damping_ratio(text: str) -> float:
-    return _number(text, "a number in (0, 1]", lambda value: 0.0 < value <= 1.0)

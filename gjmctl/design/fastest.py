@@ -46,6 +46,12 @@ RATIO_PENALTY = 100.0
 AXIS_SPREAD = 100.0
 #: Cost evaluations of each Nelder–Mead search, per parameter.
 EVALUATIONS = 40
+#: Searches of half the evaluations from the best gains kicked at random, after the others.
+KICKS = 3
+#: Standard deviation of a kick, in log factor (a factor of e^0.7 ≈ 2) [-].
+KICK = 0.7
+#: Seed of the kicks.
+KICK_SEED = 0
 #: Initial simplex step, in log factor (a factor of e^1.5 ≈ 4.5).
 SIMPLEX_STEP = 1.5
 #: How much larger a common scale must be to lose the radius's margin for it to be reached [-].
@@ -89,7 +95,9 @@ def fastest(
 
     Without ``start``: two searches, one from the scenario's gains and one from the best
     of :func:`isotropic_starts` and ``seeds``, and a third afresh from the better one; with
-    ``start`` (an earlier choice, on fewer configurations) one search from it.
+    ``start`` (an earlier choice, on other configurations) one search from it. Then
+    :data:`KICKS` shorter ones from the best kicked at random: a search that stopped at a
+    kink of the cost, where the slowest mode changes, moves on from there.
 
     Args:
         loops: The frozen configurations.
@@ -111,6 +119,10 @@ def fastest(
         isotropic = search.best_factors
         for origin in (np.ones(len(blocks.free)), isotropic, None):
             search.descend(search.best_factors if origin is None else origin)
+    kicks = np.random.default_rng(KICK_SEED)  # the same kicks every time: reproducible
+    for _ in range(KICKS):
+        spread = kicks.normal(0.0, KICK, len(blocks.free))
+        search.descend(search.best_factors * np.exp(np.where(blocks.free, spread, 0.0)), 0.5)
     return describe(loops, blocks, limits, search.best_factors, search.evaluations)
 
 
@@ -170,8 +182,11 @@ class _Search:
             self.best, self.best_factors = value, factors
         return value
 
-    def descend(self, origin: np.ndarray) -> None:
-        """A Nelder–Mead search over the free parameters' logarithms from ``origin``."""
+    def descend(self, origin: np.ndarray, share: float = 1.0) -> None:
+        """A Nelder–Mead search over the free parameters' logarithms from ``origin``.
+
+        It makes at most ``share`` × :data:`EVALUATIONS` evaluations a free parameter.
+        """
         free = self.blocks.free
         size = int(free.sum())
         if size == 0:
@@ -183,7 +198,7 @@ class _Search:
             np.zeros(size),
             method="Nelder-Mead",
             options={
-                "maxfev": EVALUATIONS * size,
+                "maxfev": int(share * EVALUATIONS * size),
                 "initial_simplex": simplex,
                 "adaptive": True,
                 "xatol": 1e-2,

@@ -9,8 +9,9 @@
   an amplification — how far the last run's peak torque exceeded it, relative to the
   limits; 1 before any run — within each joint's limit.
 
-:func:`inside` brings any gains inside the three by the largest common scale κ ≤ 1 of the
-free blocks (:meth:`~gjmctl.design.gain_blocks.GainBlocks.scaled`) that keeps them.
+:func:`inside` brings any gains inside the three: by a common scale κ ≤ 1 of the free
+blocks (:meth:`~gjmctl.design.gain_blocks.GainBlocks.scaled`) for the margin and the
+radius, and by lowering the free stiffnesses alone for the torques.
 """
 
 from __future__ import annotations
@@ -65,20 +66,38 @@ def inside(
     factors: np.ndarray,
     radius: bool = True,
 ) -> np.ndarray:
-    """``factors`` scaled (free blocks, κ ≤ 1) into the margin, the radius and the torques.
+    """``factors`` brought inside the margin, the torques and the radius (module doc).
 
-    Without kept blocks μ is linear in κ and the start torque quadratic, so κ is found at
-    once; kept blocks make both affine, and κ is bisected. ``radius=False`` leaves the
-    radius out (the search checks it only where it matters).
+    First the largest common scale κ ≤ 1 of the free blocks that keeps μ ≤ 2m (μ is
+    linear in κ; kept blocks make it affine, and κ is bisected); then the free stiffnesses
+    alone times the largest λ ≤ 1 that keeps the start torques (linear in k_L and k_A: the
+    dampings, which the torque at rest does not see, are left as they are); then, unless
+    ``radius=False`` (the search checks it only where it matters), the common scale that
+    keeps the radius's margin.
     """
     if not blocks.keep:
         scale = min(1.0, limits.margin * 2.0 / damping_margin(loops, blocks, limits, factors))
-        torque = torque_ratio(blocks, limits, factors).max()
-        if torque > 0.0:
-            scale = min(scale, 1.0 / math.sqrt(torque))
     else:
-        scale = _largest_scale(lambda s: _keeps(loops, blocks, limits, blocks.scaled(factors, s)))
+        scale = _largest_scale(
+            lambda s: (
+                damping_margin(loops, blocks, limits, blocks.scaled(factors, s))
+                <= 2.0 * limits.margin
+            )
+        )
     factors = blocks.scaled(factors, scale)
+    stiffer = blocks.free & (blocks.powers == 2.0)  # the free k_L, k_A
+
+    def softened(share: float) -> np.ndarray:
+        return np.where(stiffer, factors * share, factors)
+
+    torque = torque_ratio(blocks, limits, factors).max()
+    if torque > 1.0:
+        if stiffer.all() or not blocks.keep:
+            factors = softened(1.0 / torque)
+        else:
+            factors = softened(
+                _largest_scale(lambda s: torque_ratio(blocks, limits, softened(s)).max() <= 1.0)
+            )
     if radius and not stable_with_margin(loops, blocks, limits, factors):
         factors = radius_inside(loops, blocks, limits, factors)
     return factors
@@ -136,13 +155,6 @@ def torque_ratio(blocks: GainBlocks, limits: Limits, factors: np.ndarray) -> np.
     """Each joint's modelled peak torque (start torque × amplification) over its limit [-]."""
     torque = np.abs(factors[0] * limits.start_torque[0] + factors[1] * limits.start_torque[1])
     return torque * limits.amplification / limits.torque_limits
-
-
-def _keeps(loops: FrozenLoops, blocks: GainBlocks, limits: Limits, factors: np.ndarray) -> bool:
-    return (
-        damping_margin(loops, blocks, limits, factors) <= 2.0 * limits.margin
-        and torque_ratio(blocks, limits, factors).max() <= 1.0
-    )
 
 
 def stable_with_margin(

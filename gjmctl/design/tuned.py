@@ -22,7 +22,8 @@
 5. with a settling time asked, slows the written gains down by a common scale until their
    run settles within it (:func:`slowed`).
 
-What binds is read from the written run (:func:`binding`).
+The corrections, each verified by a run, are :mod:`gjmctl.design.adjust`'s; what binds
+is read from the written run (:func:`~gjmctl.design.adjust.binding`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,15 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from gjmctl.control.task import task_error
+from gjmctl.design.adjust import (
+    Progress,
+    RunCounter,
+    accurate,
+    binding,
+    slowed,
+    toward,
+    within_limits,
+)
 from gjmctl.design.approach import start_approach
 from gjmctl.design.fastest import Choice, describe, fastest
 from gjmctl.design.frozen import frozen_loops
@@ -41,7 +51,7 @@ from gjmctl.design.gain_blocks import GainBlocks, gain_blocks
 from gjmctl.design.inside import Limits
 from gjmctl.design.suggest import ScenarioDesign, scenario_delay
 from gjmctl.design.trials import Trial, better, trial
-from gjmctl.design.verify import checked_suggestion, drift_grew, torque_limits
+from gjmctl.design.verify import checked_suggestion, torque_limits
 from gjmctl.exceptions import GainError
 from gjmctl.sim.build import build
 from gjmctl.sim.spec import Scenario
@@ -52,28 +62,8 @@ CONFIGURATIONS = 24
 MOST_CONFIGURATIONS = 48
 #: Searches (each followed by a run) at most.
 ROUNDS = 3
-#: Runs of the common-scale correction at most.
-CORRECTIONS = 6
-#: The correction aims this fraction below the margin and the limits [-].
-AIM = 1e-3
-#: Runs of the move toward the uniform scaling that keeps the joint limits.
-TOWARD_RUNS = 3
-#: Halvings of the plant's RK4 step at most, for a run that lost the plant's accuracy.
-FINER = 3
-#: Runs of the slow-down to a settling time asked at most.
-SLOWING_RUNS = 6
-#: A settling time within this fraction below the one asked is close enough [-].
-SETTLE_TOLERANCE = 0.05
-#: Closeness to a limit at which the written run is said to reach it [-].
-REACHES = 0.01
-#: A smallest damping ratio within this factor of the one asked reaches it (the search
-#: keeps it as a penalty, and the run's motion differs from the one searched) [-].
-RATIO_REACHES = 1.1
 #: What a tuned suggestion may write, best first in a tie.
 SOURCES = ("tuned gains", "uniform scaling", "scenario's gains")
-
-#: ``progress(done, total)`` of the runs made.
-Progress = Callable[[int, int], None]
 
 
 class TunedSuggestion(NamedTuple):
@@ -170,7 +160,7 @@ def tuned_suggestion(
         start_approach(setup.controller, start, target),
         damping_ratio,
     )
-    counter = _Counter(progress, 2 * ROUNDS + 3)  # searches and runs
+    counter = RunCounter(progress, 2 * ROUNDS + 3)  # searches and runs
     candidate = _candidates(result, blocks, note, counter)
     configurations = _spaced(result.motion.q)
     factors = None
@@ -226,14 +216,14 @@ def tuned_suggestion(
 
 
 def settled_within(
-    suggestion: TunedSuggestion, settle: float | None, counter: _Counter | None = None
+    suggestion: TunedSuggestion, settle: float | None, counter: RunCounter | None = None
 ) -> TunedSuggestion:
     """``suggestion`` slowed down to settle just within ``settle``, and what binds.
 
     :func:`slowed` where it settles sooner than ``settle``, as it is otherwise (or without
     ``settle``); :func:`binding` for what its run reaches.
     """
-    counter = counter or _Counter(None, 0)
+    counter = counter or RunCounter(None, 0)
     before = counter.done
     run = suggestion.run
     if settle is not None and run.settled and run.settling_time < settle:
@@ -263,156 +253,8 @@ def start_torque(law: Any, state: Any, target: Any) -> np.ndarray:
     return np.vstack((linear, angular))
 
 
-def within_limits(
-    blocks: GainBlocks,
-    limits: Limits,
-    factors: np.ndarray,
-    tried: Trial,
-    candidate: Callable[[np.ndarray], Trial],
-) -> tuple[np.ndarray, Trial]:
-    """``factors`` scaled (free blocks) until their run keeps μ ≤ 2m and the torque limits.
-
-    Each scale is m(1 − :data:`AIM`)·2/μ_peak or (1 − :data:`AIM`)·√(limit/τ_peak) of the
-    last run, whichever is smaller (μ is linear in it along the same motion, the torques
-    about quadratic), and is verified by a run; a run that diverged halves the gains.
-    """
-    for _ in range(CORRECTIONS):
-        if tried.keeps(limits.margin, limits.torque_limits):
-            break
-        scale = 0.5
-        if tried.complete:
-            torque = float(np.max(tried.peak_torque / limits.torque_limits))
-            scale = min(
-                1.0,
-                2.0 * limits.margin * (1.0 - AIM) / tried.peak_damping_margin,
-                (1.0 - AIM) / math.sqrt(torque) if torque > 0.0 else 1.0,
-            )
-        factors = blocks.scaled(factors, scale)
-        tried = candidate(factors)
-    return factors, tried
-
-
-def toward(
-    blocks: GainBlocks,
-    limits: Limits,
-    factors: np.ndarray,
-    scale: float,
-    uniform: Trial,
-    candidate: Callable[[np.ndarray], Trial],
-) -> tuple[np.ndarray, Trial]:
-    """The tuned factors moved toward the uniform scaling's until the run keeps the joint limits.
-
-    The factors f_λ = f^(1−λ) f_u^λ (f_u: every block scaled by the uniform scaling's κ,
-    whose run keeps the joints the scenario's motion keeps) are bisected in λ over
-    :data:`TOWARD_RUNS` runs; the nearest to the tuned ones whose run keeps the limits,
-    the margin and the torques is kept, and the uniform scaling's where none does.
-    """
-    target = blocks.scaled(np.ones(len(factors)), scale)
-    allowed = set(uniform.joint_limits)
-    low, high, best = 0.0, 1.0, (target, uniform)
-    for _ in range(TOWARD_RUNS):
-        middle = 0.5 * (low + high)
-        moved = np.exp((1.0 - middle) * np.log(factors) + middle * np.log(target))
-        tried = candidate(moved)
-        keeps = tried.keeps(limits.margin, limits.torque_limits)
-        if keeps and set(tried.joint_limits) <= allowed:
-            high, best = middle, (moved, tried)
-        else:
-            low = middle
-    return best
-
-
-def slowed(run: Trial, settle: float, counter: _Counter) -> Trial:
-    """``run``'s gains scaled down (every block) until it settles just within ``settle``.
-
-    A common scale κ runs the motion about 1/κ times slower (:mod:`~gjmctl.design.scaling`),
-    so each guess is κ times the last run's settling time over the middle of the window
-    [(1 − :data:`SETTLE_TOLERANCE`) settle, settle] (κ ≤ 1: never faster than ``run``), and is
-    verified by a run; the slowest run that settles within ``settle`` is kept.
-    """
-    from gjmctl.design.scaling import scaled_gains
-
-    aim = (1.0 - 0.5 * SETTLE_TOLERANCE) * settle
-    best, last, scale = run, run, 1.0
-    for _ in range(SLOWING_RUNS):
-        scale = min(1.0, scale * (last.settling_time / aim if last.settled else 1.5))
-        slower = run.scenario.with_overrides(scaled_gains(run.scenario.controller, scale))
-        last = trial(slower)
-        counter.step()
-        if last.settled and best.settling_time < last.settling_time <= settle:
-            best = last
-        if best.settling_time >= (1.0 - SETTLE_TOLERANCE) * settle:
-            break
-    return best
-
-
-def accurate(run: Trial, nominal: float, counter: _Counter) -> Trial:
-    """``run`` with its plant's RK4 step halved until its momentum drift is not far above the
-    scenario's run's (:func:`~gjmctl.design.verify.drift_grew`), at most :data:`FINER` times.
-
-    Gains faster than the scenario's run its motion faster, with more drift per RK4 step;
-    each step is verified by a run, and the last kept where none is accurate enough.
-    """
-    for _ in range(FINER):
-        if not (run.complete and drift_grew(run.momentum_drift, nominal)):
-            break
-        simulation = run.scenario.simulation
-        step = 0.5 * (simulation.max_step or simulation.period)
-        run = trial(run.scenario.with_overrides({"simulation.max_step": step}))
-        counter.step()
-    return run
-
-
-def binding(
-    run: Trial,
-    limits: Limits,
-    joints: tuple[str, ...],
-    kinds: tuple[str, ...],
-    settle: float | None,
-    choice: Choice | None,
-) -> tuple[str, ...]:
-    """What the written run reaches, within :data:`REACHES`.
-
-    E.g. ``("damping margin (mu 1.598)", "effort limit of wrist_1_joint (28 N·m)")``; also
-    the settling time asked and, for tuned gains (``choice``), the spectral radius's margin
-    and the damping ratio asked; ``("none: ...",)`` if none (the search's optimum lies
-    inside the limits).
-    """
-    found = []
-    if settle is not None and run.settled and run.settling_time >= (1 - SETTLE_TOLERANCE) * settle:
-        found.append(f"the settling time asked ({settle:g} s)")
-    margin = limits.margin
-    peak = max(run.peak_damping_margin, choice.damping_margin if choice is not None else 0.0)
-    if peak >= 2.0 * margin * (1.0 - REACHES):
-        found.append(f"damping margin (mu {peak:.4g})")
-    if choice is not None and choice.radius_reached:
-        found.append(f"spectral radius (radius 1 at T/{margin:g})")
-    for name, kind, peak, limit in zip(
-        joints, kinds, run.peak_torque, limits.torque_limits, strict=True
-    ):
-        if peak >= (1.0 - REACHES) * limit:
-            found.append(f"{kind} of {name} ({limit:.4g} N·m)")
-    asked = limits.damping_ratio
-    if choice is not None and asked is not None and choice.damping_ratio <= asked * RATIO_REACHES:
-        found.append(f"damping ratio asked ({asked:g})")
-    return tuple(found) or ("none: the fastest the frozen loops allow",)
-
-
-class _Counter:
-    """Counts runs and tells ``progress(done, total)``; the total grows if it is passed."""
-
-    def __init__(self, progress: Progress | None, total: int) -> None:
-        self.progress, self.total, self.done = progress, total, 0
-
-    def step(self) -> None:
-        self.done += 1
-        self.total = max(self.total, self.done)
-        if self.progress is not None:
-            self.progress(self.done, self.total)
-
-
 def _candidates(
-    result: ScenarioDesign, blocks: GainBlocks, note: str, counter: _Counter
+    result: ScenarioDesign, blocks: GainBlocks, note: str, counter: RunCounter
 ) -> Callable[[np.ndarray], Trial]:
     """``candidate(factors)``: the run of the scenario with the gains ``factors`` choose.
 

@@ -3,8 +3,9 @@
 Read from a :class:`~gjmctl.design.tradeoff.TradeOff` only (it never re-simulates): at
 each period of the grid the tuned gains' settling time and the uniform scaling's, on
 logarithmic axes; a run that does not settle within the run's length is drawn as an
-open marker on the line "not settled in D s" above the rest, with its errors at the end.
-The scenario's own T and the period chosen are marked.
+open marker on the line "not settled in D s" above the rest. Each tuned point is tagged
+with what binds it — μ (the damping margin), ρ (the radius's margin), τ (a torque
+limit), ζ (the damping ratio asked). The scenario's own T and the period chosen are marked.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
 from gjmctl.design.tradeoff import TradeOff, chosen_period
+from gjmctl.design.tuned import TunedSuggestion, binding
 from gjmctl.viz.plots import save_figure
 
 
@@ -65,16 +68,24 @@ def plot_tradeoff(
             fontsize="small",
             color="0.4",
         )
-    axes.axvline(result.period * 1e3, color="0.5", linestyle="--", linewidth=0.8)
-    axes.text(
+    axes.axvline(
         result.period * 1e3,
-        _bottom(settled, ceiling),
-        f" scenario's T = {result.period * 1e3:g} ms",
-        rotation=90,
-        va="bottom",
-        fontsize="small",
-        color="0.4",
+        color="0.5",
+        linestyle="--",
+        linewidth=0.8,
+        label=f"scenario's T = {result.period * 1e3:g} ms",
     )
+    for period, time, design in zip(periods, result.tuned, result.designs, strict=True):
+        tag = _tag(design)
+        if tag:
+            axes.annotate(
+                tag,
+                (period, time if math.isfinite(time) else ceiling),
+                xytext=(6, 4),
+                textcoords="offset points",
+                fontsize="small",
+                color="C0",
+            )
     chosen = chosen_period(result, settle)
     axes.plot(
         periods[chosen],
@@ -90,6 +101,9 @@ def plot_tradeoff(
     axes.set_xscale("log")
     axes.set_yscale("log")
     axes.set_xticks(periods, [f"{value:g}" for value in periods])
+    axes.xaxis.set_minor_formatter(NullFormatter())
+    axes.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+    axes.yaxis.set_minor_formatter(FormatStrFormatter("%g"))
     axes.set_xlabel("control period T [ms]")
     axes.set_ylabel("settling time [s] (both errors within 1 % of their largest)")
     axes.grid(True, which="both", alpha=0.3)
@@ -100,7 +114,11 @@ def plot_tradeoff(
     return figure
 
 
-def _bottom(settled: np.ndarray, ceiling: float) -> float:
-    """Where the vertical label starts: a little below the shortest settling time."""
-    finite = settled[np.isfinite(settled)]
-    return 0.6 * (finite.min() if finite.size else ceiling)
+def _tag(design: TunedSuggestion) -> str:
+    """What binds the tuned gains at one period, in symbols: μ, ρ, τ (a torque limit), ζ."""
+    binds = binding(
+        design.tuned, design.limits_kept, design.joints, design.limit_kinds, None, design.choice
+    )
+    symbols = {"damping margin": "μ", "spectral radius": "ρ", "damping ratio": "ζ"}
+    tags = [next((v for k, v in symbols.items() if b.startswith(k)), "τ") for b in binds]
+    return " ".join(dict.fromkeys(t for t, b in zip(tags, binds, strict=True) if "none" not in b))
