@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,10 +27,11 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl._version import __version__
-from gjmctl.exceptions import GjmctlError, OutputError, RunRecordError, did_you_mean
-from gjmctl.file_io import open_file, plain_file_name, write_atomically
+from gjmctl.exceptions import GjmctlError, RunRecordError, did_you_mean
+from gjmctl.file_io import open_file, plain_file_name, write_atomically, write_or_keep
 from gjmctl.record_schema import (
     CHANNELS,
+    DERIVED_SOURCES,
     FORMAT,
     META_KEYS,
     UNPACKED_LIMIT,
@@ -64,7 +63,7 @@ class RunRecord:
     save_error: str | None = field(default=None, compare=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A stored channel, or ``theta`` (derived from ``q``, :attr:`theta`).
+        """A stored channel, or one derived from them (``theta``, ``rotation_trace``).
 
         Raises:
             RunRecordError: No such channel (the message lists them and the closest names).
@@ -72,8 +71,8 @@ class RunRecord:
         channel = self.channels.get(name)
         if channel is not None:
             return channel
-        if name == "theta" and "q" in self.channels:
-            return self.theta
+        if name in self._derivable():
+            return getattr(self, name)
         label = str(self.path) if self.path is not None else "the record"
         hint = did_you_mean(name, self.names)
         hint = f"; {hint}" if hint else ""
@@ -96,9 +95,16 @@ class RunRecord:
 
     @property
     def names(self) -> list[str]:
-        """The channels it holds, and ``theta`` (derived from ``q``)."""
-        derived = ["theta"] if "q" in self.channels and "theta" not in self.channels else []
-        return [*self.channels, *derived]
+        """The channels it holds, and those it derives from them (:data:`DERIVED_SOURCES`)."""
+        return [*self.channels, *self._derivable()]
+
+    def _derivable(self) -> list[str]:
+        """The derived channels whose sources it holds and that it does not store itself."""
+        return [
+            name
+            for name, sources in DERIVED_SOURCES.items()
+            if name not in self.channels and all(source in self.channels for source in sources)
+        ]
 
     @property
     def theta(self) -> np.ndarray:
@@ -113,6 +119,16 @@ class RunRecord:
         if not robots:
             return q[:, 7:]
         return np.concatenate([q[:, start + 7 : stop] for start, stop in _q_slices(robots)], axis=1)
+
+    @property
+    def rotation_trace(self) -> np.ndarray:
+        """tr(A_Eᵀ(k) A_T(k)) = n_Eᵀn_T + s_Eᵀs_T + a_Eᵀa_T = 1 + 2 cos φ(k) [-], shape (steps,).
+
+        φ is the hand's rotation from the target; Theorem 1's condition (21) asks for a trace
+        above −1 (φ < π), where E_A = 0 ⇔ e_A = 0 (:mod:`gjmctl.stability`).
+        """
+        frame, target = self.channels["frame_rotation"], self.channels["target_rotation"]
+        return np.einsum("kij,kij->k", frame, target)
 
     def to_pandas(self) -> Any:
         """The record as a ``pandas.DataFrame``: a row per control step, a column per component.
@@ -130,8 +146,7 @@ class RunRecord:
                 f'RunRecord.to_pandas needs pandas ({exc}); pip install "gjmctl[pandas]"'
             ) from None
         channels = dict(self.channels)
-        if "theta" not in channels and "q" in channels:
-            channels["theta"] = self.theta
+        channels.update((name, getattr(self, name)) for name in self._derivable())
         return pandas.DataFrame(record_columns(channels, self.meta))
 
     @property
@@ -166,28 +181,20 @@ class RunRecord:
 def keep_record(record: RunRecord, output: str | Path) -> bool:
     """Save ``record`` to ``output``, or, when that fails, in the temporary folder.
 
+    A record of no control period is not written (no file would load it).
+
     Returns:
         Whether it was written to ``output``. If not, ``record.save_error``
         says why and where the copy went (``record.path``; ``None`` when even
-        the temporary folder could not be written).
+        the temporary folder could not be written, or for a record of no period).
     """
-    try:
-        record.save(output)
-        return True
-    except (OutputError, OSError) as exc:
-        reason = str(exc)
-    stem = plain_file_name(str(record.meta.get("scenario_name") or "run"), "")
-    folder = tempfile.gettempdir()
-    try:
-        handle, fallback = tempfile.mkstemp(prefix=f"gjmctl-{stem}-", suffix=".npz", dir=folder)
-        os.close(handle)
-        record.save(fallback)
-    except (OutputError, OSError) as exc:
-        record.path = None
-        record.save_error = f"{reason}; saving it in the temporary folder {folder} failed: {exc}"
+    if not record.steps:
+        record.path, record.save_error = None, "no control period was recorded: nothing to keep"
         return False
-    record.save_error = f"{reason}; the record is saved in {fallback} instead"
-    return False
+    stem = plain_file_name(str(record.meta.get("scenario_name") or "run"), "")
+    path, record.save_error = write_or_keep(output, record.save, "the record", stem, ".npz")
+    record.path = path
+    return record.save_error is None
 
 
 def model_meta(robot: Robot) -> dict[str, Any]:

@@ -65,6 +65,12 @@ COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
     "robot_lyapunov": ("m", "J", "Wʰ(k) of each robot's law (gjmctl.coop.control)"),
     "robot_damping_margin": ("m", "-", "μʰ(k) of each robot (NaN once broken)"),
     "robot_broken": ("m", "-", "1 once robot h has broken down, else 0"),
+    "torque_residual": (
+        "m",
+        "N·m",
+        "each robot's largest |commanded − measured| joint torque ([coop] reconfigure only)",
+    ),
+    "robot_detected": ("m", "-", "1 once robot h's residual has flagged it ([coop] reconfigure)"),
     "estimated_wrench": (
         "m x 6",
         "N, N·m",
@@ -109,6 +115,17 @@ DIGITAL_CHANNELS: dict[str, tuple[str, str, str]] = {
 #: Channels a loaded record derives rather than stores (:class:`gjmctl.record.RunRecord`).
 DERIVED_CHANNELS: dict[str, tuple[str, str, str]] = {
     "theta": ("n", "rad", "joint angles θ: the joints of q, robot by robot"),
+    "rotation_trace": (
+        "",
+        "-",
+        "tr(A_Eᵀ A_T) = 1 + 2 cos φ, the hand's rotation φ from the target; Theorem 1's "
+        "condition (21) holds while it is above −1",
+    ),
+}
+#: The stored channels each derived channel is computed from.
+DERIVED_SOURCES: dict[str, tuple[str, ...]] = {
+    "theta": ("q",),
+    "rotation_trace": ("frame_rotation", "target_rotation"),
 }
 
 #: Keys every record's ``meta`` has.

@@ -130,13 +130,23 @@ def _hide_page_controls(driver) -> None:
 
 
 def _control(driver, name: str):
-    """The dat.GUI row of meshcat's control named ``name`` (controls must be open)."""
-    from selenium.webdriver.common.by import By
+    """The dat.GUI row of meshcat's control named ``name`` (controls must be open).
 
-    for row in driver.find_elements(By.CSS_SELECTOR, "li.cr"):
-        if row.find_element(By.CSS_SELECTOR, "span.property-name").text == name:
-            return row
-    raise AssertionError(f"meshcat has no control {name!r}")
+    Found in one script: a WebDriver call per row (meshcat has one for every scene node)
+    took a minute on a loaded machine.
+    """
+    row = driver.execute_script(
+        "for (const row of document.querySelectorAll('li.cr')) {"
+        "  const label = row.querySelector('span.property-name');"
+        "  if (label && label.textContent === arguments[0] && row.getClientRects().length)"
+        "    return row;"
+        "}"
+        "return null;",
+        name,
+    )
+    if row is None:
+        raise AssertionError(f"meshcat has no control {name!r} shown")
+    return row
 
 
 def _toggle_controls(driver) -> None:
@@ -436,7 +446,7 @@ def test_cli_play_says_what_to_open_and_that_ctrl_c_stops_it(tmp_path):
         with urllib.request.urlopen(url, timeout=10) as response:
             assert b"gjmctl-slider" in response.read()
         process.send_signal(signal.SIGINT)
-        assert process.wait(timeout=30) == 0
+        assert process.wait(timeout=30) == 130  # as every Ctrl-C (README)
     finally:
         if process.poll() is None:
             process.kill()

@@ -17,14 +17,21 @@ import argparse
 import math
 from typing import TYPE_CHECKING
 
+from gjmctl.cli.common import Bounded, keep, watch
 from gjmctl.cli.design_output import design_lines, newton_metres, progress_bar
 from gjmctl.cli.settings import load_with_settings
 
 if TYPE_CHECKING:
+    from gjmctl.cli.design_output import Progress
     from gjmctl.design.tradeoff import TradeOff
     from gjmctl.design.trials import Trial
     from gjmctl.design.tuned import TunedSuggestion
+    from gjmctl.sim.spec import Scenario
 
+#: ``--settle``: a settling time asked [s] (up to a run's longest, 10⁶ periods of 1 s).
+SETTLING_TIME = Bounded("a settling time in s", 0.0, 1e6, open_low=True)
+#: ``--damping-ratio``: the smallest damping ratio asked of every mode [-].
+DAMPING_RATIO = Bounded("a damping ratio", 0.0, 1.0, open_low=True)
 #: The flags that ask for the tuned design, and their ``argparse`` destinations.
 TUNING_FLAGS = {
     "--tune": "tune",
@@ -56,22 +63,21 @@ def add_tuning_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--keep",
         metavar="BLOCKS",
-        type=_blocks,
-        default=(),
+        default="",
         help=f"keep these blocks as the scenario has them, e.g. KL,kL ({', '.join(BLOCKS)})",
     )
     group.add_argument(
         "--settle",
         metavar="S",
-        type=float,
-        help="the settling time asked [s]: the gains slowed down to settle "
-        "just within it (with --choose-period: the largest T that settles within it)",
+        type=SETTLING_TIME,
+        help="the settling time asked [s]: the gains slowed down to settle just within it "
+        f"(with --choose-period: the largest T that settles within it); {SETTLING_TIME.range}",
     )
     group.add_argument(
         "--damping-ratio",
         metavar="Z",
-        type=float,
-        help="the smallest damping ratio of every mode of the frozen loops, in (0, 1]",
+        type=DAMPING_RATIO,
+        help=f"the smallest damping ratio of every mode of the frozen loops; {DAMPING_RATIO.range}",
     )
     group.add_argument(
         "--choose-period",
@@ -91,7 +97,7 @@ def add_tuning_arguments(parser: argparse.ArgumentParser) -> None:
 def tuning_asked(arguments: argparse.Namespace) -> bool:
     """Whether any flag of the tuned design is given."""
     return any(
-        getattr(arguments, name, None) not in (None, False, ()) for name in TUNING_FLAGS.values()
+        getattr(arguments, name, None) not in (None, False, "") for name in TUNING_FLAGS.values()
     )
 
 
@@ -99,12 +105,14 @@ def run_tuned_design(arguments: argparse.Namespace) -> None:
     """Design with tuned gains, write the suggestion (and the figures), print the result.
 
     Raises:
-        GjmctlError: A flag it does not combine with, a bad scenario or output (checked
-            before the runs), or kept gains that alone break the margin or a limit.
+        GjmctlError: A flag it does not combine with, a bad block name, scenario, flag
+            (:func:`~gjmctl.cli.design_flags.check_run_flags`) or output (checked before
+            the runs), or kept gains that alone break the margin or a limit.
         DivergenceError: Every run of the scenario diverged, even scaled down.
     """
-    from gjmctl.cli.common import watch
+    from gjmctl.cli.design_flags import check_run_flags
     from gjmctl.design.bounds import DEFAULT_MARGIN
+    from gjmctl.design.gain_blocks import check_keep
     from gjmctl.design.suggest import design_scenario, write_scenario
     from gjmctl.exceptions import ScenarioError
     from gjmctl.file_io import check_output, plain_file_name
@@ -117,8 +125,9 @@ def run_tuned_design(arguments: argparse.Namespace) -> None:
     for flag, given in others:
         if given:
             raise ScenarioError(f"--tune chooses the gains at T; it does not combine with {flag}")
-    check_tuning_flags(arguments)
+    kept = check_keep(arguments.keep.split(","))
     scenario = load_with_settings(arguments.scenario, arguments.set, "design")
+    check_run_flags(scenario, arguments.delay, arguments.duration)
     margin = DEFAULT_MARGIN if arguments.margin is None else arguments.margin
     output = arguments.output or plain_file_name(f"{scenario.name}_designed", ".toml")
     check_output(output, "suggested scenario", "designed.toml")
@@ -129,81 +138,75 @@ def run_tuned_design(arguments: argparse.Namespace) -> None:
     result = design_scenario(scenario, margin, arguments.delay, arguments.duration)
     for line in design_lines(result):
         print(line)
-    trade = None
-    with progress_bar(arguments.quiet, f"{scenario.name}: tuned design", "run") as bar:
+    trade, lines = None, []
+    with progress_bar(arguments.quiet, f"{scenario.name}: tuned design", "step") as bar:
         if arguments.choose_period or arguments.tradeoff:
-            suggestion, trade = _over_periods(arguments, scenario, margin, bar)
+            trade, index = _over_periods(arguments, scenario, margin, kept, bar)
+            suggestion = trade.designs[index]
+            lines = tradeoff_lines(trade, index, arguments.choose_period, arguments.settle)
         else:
             from gjmctl.design.tuned import tuned_suggestion
 
             suggestion = tuned_suggestion(
-                result, arguments.keep, arguments.settle, arguments.damping_ratio, progress=bar
+                result, kept, arguments.settle, arguments.damping_ratio, progress=bar
             )
-    write_scenario(suggestion.scenario, output)
-    lines = tradeoff_lines(trade, arguments.settle) if trade is not None else []
-    for line in [*lines, *tuned_lines(suggestion, output, result.motion.momentum_drift)]:
+    if trade is not None:
+        from gjmctl.design.tuned import settled_within
+
+        suggestion = settled_within(suggestion, arguments.settle)
+    written = keep(output, "the scenario", write_scenario, suggestion.scenario)
+    for line in [*lines, *tuned_lines(suggestion, str(written))]:
         print(line)
     if arguments.figure is not None:
         from gjmctl.viz.design_plot import plot_design
 
-        plot_design(result, arguments.figure)
-        print(f"  figure {arguments.figure}")
+        figure = keep(arguments.figure, "the figure", plot_design, result)
+        print(f"  figure {figure}")
     if trade is not None and arguments.tradeoff is not None:
         from gjmctl.viz.tradeoff_plot import plot_tradeoff
 
-        plot_tradeoff(trade, arguments.tradeoff, arguments.settle)
-        print(f"  trade-off figure {arguments.tradeoff}")
+        figure = keep(
+            arguments.tradeoff, "the figure", plot_tradeoff, trade, index, arguments.settle
+        )
+        print(f"  trade-off figure {figure}")
 
 
-def check_tuning_flags(arguments: argparse.Namespace) -> None:
-    """Refuse a settling time that is not a time > 0 or a damping ratio outside (0, 1].
-
-    Raises:
-        GainError: Naming the flag and the value given.
-    """
-    from gjmctl.exceptions import GainError
-
-    settle, ratio = arguments.settle, arguments.damping_ratio
-    if settle is not None and not (math.isfinite(settle) and settle > 0.0):
-        raise GainError(f"--settle {settle:g}: expected a time in s, > 0")
-    if ratio is not None and not 0.0 < ratio <= 1.0:
-        raise GainError(f"--damping-ratio {ratio:g}: expected a number in (0, 1]")
-
-
-def _over_periods(arguments, scenario, margin, bar) -> tuple[TunedSuggestion, TradeOff]:
-    """The trade-off over T, and the suggestion at the scenario's T or the T chosen."""
+def _over_periods(
+    arguments: argparse.Namespace,
+    scenario: Scenario,
+    margin: float,
+    kept: tuple[str, ...],
+    bar: Progress | None,
+) -> tuple[TradeOff, int]:
+    """The trade-off over T, and the index of the period written: chosen, or the scenario's."""
     from gjmctl.design.tradeoff import chosen_period, tradeoff
-    from gjmctl.design.tuned import settled_within
 
     trade = tradeoff(
         scenario,
         margin=margin,
         delay=arguments.delay,
         duration=arguments.duration,
-        keep=arguments.keep,
+        keep=kept,
         damping_ratio=arguments.damping_ratio,
         progress=bar,
     )
     if arguments.choose_period:
-        index = chosen_period(trade, arguments.settle)
-    else:
-        index = int(abs(trade.periods / trade.period - 1.0).argmin())
-    return settled_within(trade.designs[index], arguments.settle), trade
+        return trade, chosen_period(trade, arguments.settle)
+    return trade, int(abs(trade.periods / trade.period - 1.0).argmin())
 
 
-def tradeoff_lines(trade: TradeOff, settle: float | None) -> list[str]:
-    """The settling times over the periods of the trade-off, and the period chosen."""
-    from gjmctl.design.tradeoff import NEAR_FASTEST, chosen_period
+def tradeoff_lines(trade: TradeOff, index: int, chosen: bool, settle: float | None) -> list[str]:
+    """The settling times over the periods of the trade-off, the one written marked."""
+    from gjmctl.design.tradeoff import NEAR_FASTEST
 
-    chosen = chosen_period(trade, settle)
     rule = (
-        f"the largest that settles within {settle:g} s"
+        f"chosen: the largest T that settles within {settle:g} s"
         if settle is not None
-        else f"the largest within {NEAR_FASTEST * 100:g} % of the fastest"
+        else f"chosen: the largest T within {NEAR_FASTEST * 100:g} % of the fastest"
     )
-    lines = [f"  settling time against T ({rule} is chosen):"]
-    for index, (period, design) in enumerate(zip(trade.periods, trade.designs, strict=True)):
-        mark = "  <- chosen" if index == chosen else ""
+    lines = ["  settling time against T (" + (rule if chosen else "T kept: the scenario's") + "):"]
+    for row, (period, design) in enumerate(zip(trade.periods, trade.designs, strict=True)):
+        mark = "  <- written" if row == index else ""
         lines.append(
             f"    T = {period:.4g} s: tuned {_settling(design.tuned)}, uniform scaling "
             f"{_settling(design.uniform)}{mark}"
@@ -211,11 +214,12 @@ def tradeoff_lines(trade: TradeOff, settle: float | None) -> list[str]:
     return lines
 
 
-def tuned_lines(suggestion: TunedSuggestion, output: str, nominal_drift: float) -> list[str]:
+def tuned_lines(suggestion: TunedSuggestion, output: str) -> list[str]:
     """The lines ``gjmctl design --tune`` prints on the suggestion and the file written."""
     from gjmctl.design.verify import drift_grew
 
     run, choice, period = suggestion.run, suggestion.choice, suggestion.period
+    nominal_drift = suggestion.nominal_drift
     gains = ", ".join(
         f"{key.split('.')[1]} {_gain(value)}"
         for key, value in suggestion.blocks.overrides(suggestion.factors).items()
@@ -279,14 +283,3 @@ def _gain(value: float | list) -> str:
     if isinstance(value, list):
         return "[" + ", ".join(_gain(item) for item in value) + "]"
     return f"{value:.4g}"
-
-
-def _blocks(text: str) -> tuple[str, ...]:
-    """``--keep``'s comma-separated block names, each checked (argparse type)."""
-    from gjmctl.design.gain_blocks import check_keep
-    from gjmctl.exceptions import UnknownNameError
-
-    try:
-        return check_keep(text.split(","))
-    except UnknownNameError as error:
-        raise argparse.ArgumentTypeError(str(error)) from error

@@ -30,9 +30,14 @@ two: the controllers see the measurements through its sensors (noise,
 quantization) and the plant holds their commands delayed and clipped; the
 record keeps the true state.
 
+On the Python step every controller is called through a
+:class:`~gjmctl.sim.controller_checks.ControllerGuard`, which checks what it returns every
+period; a controller that fails ends the run at that period, whose row is recorded.
+
 A run that diverges (:mod:`gjmctl.sim.divergence`: a non-finite state, or
-joint rates above ``DIVERGED_RATE``) stops with
-:class:`~gjmctl.exceptions.DivergenceError`, an interrupted one (Ctrl-C) with
+joint rates above ``DIVERGED_RATE``) or whose controller fails stops with
+:class:`~gjmctl.exceptions.DivergenceError`, an interrupted one (Ctrl-C, raised
+after the period it came in: :mod:`gjmctl.sim.interrupts`) with
 ``KeyboardInterrupt``; both carry or save the partial record
 (``complete: false``), saved first to the output path if one was given — or,
 if that write fails, to the temporary folder (``record.path``,
@@ -60,8 +65,10 @@ from gjmctl.plant import Plant, PlantState
 from gjmctl.record import Recorder, RunRecord, keep_record, peak
 from gjmctl.sim.compiled.route import choose_route
 from gjmctl.sim.compiled.stepper import kernel_stepper
+from gjmctl.sim.controller_checks import ControllerGuard, begin_controllers
 from gjmctl.sim.digital import IDEAL, DigitalRun, DigitalSettings
 from gjmctl.sim.divergence import divergence
+from gjmctl.sim.interrupts import PeriodInterrupts
 from gjmctl.sim.limits import note_joint_limits
 from gjmctl.sim.system import StepValues
 from gjmctl.trajectory import Trajectory
@@ -138,23 +145,26 @@ def run(
 
     Raises:
         OutputError: ``output`` cannot be written (checked before the run starts).
-        DivergenceError: The state exploded, or a law or the plant raised a
-            :class:`~gjmctl.GjmctlError` or a numerical ``ValueError`` (a singular
-            matrix, H* not positive definite) part-way; ``.record`` is the partial record.
+        DivergenceError: The state exploded, a controller failed (its ``__cause__`` is the
+            :class:`~gjmctl.exceptions.ControllerError`, :mod:`gjmctl.sim.controller_checks`),
+            or the plant raised a :class:`~gjmctl.GjmctlError` or a numerical ``ValueError``
+            (a singular matrix) part-way; ``.record`` is the partial record.
         RecordWriteError: The run is complete but ``output`` could not be
             written; ``.record.path`` is its copy in the temporary folder.
-        KeyboardInterrupt: Interrupted; the partial record is saved to ``output``
-            and is the exception's ``record`` attribute.
+        ControllerError: A controller's ``begin()`` raised (before the first period).
+        KeyboardInterrupt: Ctrl-C: raised after the period it came in (whose row is recorded)
+            or after the record is saved (:mod:`gjmctl.sim.interrupts`); the record — partial,
+            or complete when the run had finished — is saved to ``output`` and is the
+            exception's ``record`` attribute.
+        Exception: Anything else raised part-way (your ``progress``): the partial record is
+            kept as well, as the exception's ``record`` attribute, and a note says where.
     """
     if output is not None:  # refused before the run (OutputError), not after it
         check_output(output, "run record")
     system, plant, period = setup.system, setup.plant, setup.period
     steps = round(setup.duration / period)
     system.begin(plant)
-    for controller in setup.controllers:  # every run of a setup starts alike
-        begin = getattr(controller, "begin", None)  # a plain object with command() has none
-        if begin is not None:
-            begin()
+    begin_controllers(setup.controllers)  # every run of a setup starts alike
     plan = choose_route(setup)
     meta = {**system.meta(), **setup.meta, "digital": setup.digital.meta(), **plan.route.meta()}
     recorder = Recorder({**meta, "duration": setup.duration}, capacity=steps + 1)
@@ -165,8 +175,10 @@ def run(
         step_once = _stepper(setup, recorder, steps, plan.servos)
     started = time.perf_counter()
     name = setup.meta.get("scenario_name", "run")
+    interrupts = PeriodInterrupts()  # Ctrl-C: after the period it comes in, never in a save
 
     def finish(complete: bool, status: str) -> RunRecord:
+        interrupts.saving = True  # a Ctrl-C from here on waits: the record is written whole
         record = recorder.record(complete, status)
         record.meta["wall_time"] = time.perf_counter() - started
         note_joint_limits(record, system)
@@ -183,6 +195,7 @@ def run(
                 raise DivergenceError(f"{name}: {message}", finish(False, message))
             if progress is not None:
                 progress(step, steps)
+            interrupts.check()  # a Ctrl-C during the period: raised now, its row recorded
     except KeyboardInterrupt as interrupt:
         interrupt.record = finish(False, f"interrupted at t = {step * period:.3f} s")
         raise
@@ -192,7 +205,17 @@ def run(
         kind = "" if isinstance(exc, GjmctlError) else f"{type(exc).__name__}: "
         message = f"failed at t = {step * period:.3f} s: {kind}{exc}"
         raise DivergenceError(f"{name}: {message}", finish(False, message)) from exc
-    return finish(True, "complete")
+    except Exception as exc:  # anything else (your progress callback, a bug): the record kept
+        record = finish(False, f"failed at t = {step * period:.3f} s: {type(exc).__name__}: {exc}")
+        exc.add_note(f"{name}: {record.save_error or f'partial record kept in {record.path}'}")
+        exc.record = record  # type: ignore[attr-defined]
+        raise
+    else:
+        record = finish(True, "complete")
+        interrupts.check(record)  # a Ctrl-C during the final save: raised now, the record kept
+        return record
+    finally:
+        interrupts.close()
 
 
 def _stepper(
@@ -204,10 +227,11 @@ def _stepper(
     one compiled call where it applies). ``servos``: the compiled servo period where it
     applies (:class:`~gjmctl.sim.compiled.RoutePlan`), else ``None``.
     """
+    guard = ControllerGuard(setup.controllers)  # what the controllers return is checked
     system, plant, controllers, period = (
         setup.system,
         setup.plant,
-        setup.controllers,
+        guard.controllers,
         setup.period,
     )
     target_at = setup.trajectory.target
@@ -235,7 +259,7 @@ def _stepper(
             for h, out in enumerate(outputs)
         ]
         applied, rates, estimates, dense = none, none, None, None
-        if step < steps:
+        if step < steps and guard.failure is None:  # a failed controller's period is the last
             if samples:  # one held torque a period (a whole delay, checked)
                 held = digital.torques(torques, broken)[-1][1]
                 dense = advance_dense(plant, state, system.stack(held), period, samples)
@@ -276,6 +300,7 @@ def _stepper(
                 dense_theta_dot=inside[1],
             )
         recorder.append(**row)
+        guard.check(step)  # a controller that failed ends the run, its period's row kept
         margins_so_far.append(peak(margins))
         return divergence(state, np.asarray(margins_so_far))
 

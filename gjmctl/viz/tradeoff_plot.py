@@ -23,14 +23,19 @@ from gjmctl.viz.plots import save_figure
 
 
 def plot_tradeoff(
-    result: TradeOff, output: str | Path | None = None, settle: float | None = None
+    result: TradeOff,
+    written: int | None = None,
+    settle: float | None = None,
+    output: str | Path | None = None,
 ) -> Figure:
     """Draw settling time against T for the tuned gains and the uniform scaling.
 
     Args:
         result: The trade-off (:func:`gjmctl.design.tradeoff.tradeoff`).
+        written: The index of the period written (default the one
+            :func:`~gjmctl.design.tradeoff.chosen_period` chooses).
+        settle: The settling time asked [s], drawn as a line (and used to choose the period).
         output: Save the figure there (atomically; ``.png``, ``.pdf`` or ``.svg``).
-        settle: The settling time asked [s], drawn as a line and used for the period chosen.
 
     Returns:
         The figure.
@@ -86,7 +91,7 @@ def plot_tradeoff(
                 fontsize="small",
                 color="C0",
             )
-    chosen = chosen_period(result, settle)
+    chosen = chosen_period(result, settle) if written is None else written
     axes.plot(
         periods[chosen],
         result.tuned[chosen] if math.isfinite(result.tuned[chosen]) else ceiling,
@@ -94,7 +99,7 @@ def plot_tradeoff(
         markersize=16,
         color="C2",
         linestyle="none",
-        label=f"T chosen: {periods[chosen]:g} ms",
+        label=f"T written: {periods[chosen]:g} ms",
     )
     if settle is not None:
         axes.axhline(settle, color="C3", linestyle="--", label=f"settling time asked {settle:g} s")
