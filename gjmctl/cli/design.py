@@ -35,7 +35,12 @@ import math
 from typing import TYPE_CHECKING
 
 from gjmctl.cli.common import RUN_FAILED, Commands, keep, kept_elsewhere, say, watch
-from gjmctl.cli.design_flags import add_arguments, check_region_flags, check_run_flags
+from gjmctl.cli.design_flags import (
+    add_arguments,
+    check_region_flags,
+    check_run_flags,
+    tuning_asked,
+)
 from gjmctl.cli.design_output import design_lines
 from gjmctl.cli.design_output import newton_metres as _newton_metres
 from gjmctl.cli.design_output import progress_bar as _progress_bar
@@ -59,9 +64,9 @@ def run_design(arguments: argparse.Namespace) -> None:
             or output (checked before the runs).
         DivergenceError: Every run of the scenario diverged, even scaled down.
     """
-    from gjmctl.cli.design_tuned import run_tuned_design, tuning_asked
-
     if tuning_asked(arguments):
+        from gjmctl.cli.design_tuned import run_tuned_design
+
         run_tuned_design(arguments)
         return
     if arguments.delay_region:
@@ -272,8 +277,7 @@ def add_commands(commands: Commands) -> None:
         arguments=add_arguments,
         examples=(
             "gjmctl design sixdof_basic -o basic_designed.toml --figure design.png",
-            "gjmctl design sixdof_basic --set simulation.period=0.02 --change period",
-            "gjmctl design sixdof_dispersed --dispersion 8",
+            "gjmctl design sixdof_dispersed --dispersion 8 --set simulation.period=0.02",
             "gjmctl design sixdof_fast_wrist --tune --keep KL,kL",
         ),
     )

@@ -2,13 +2,13 @@
 
 A layer over :func:`~gjmctl.design.tuned.tuned_suggestion` and, with ``--tradeoff FIG``
 or ``--choose-period``, :func:`~gjmctl.design.tradeoff.tradeoff`. The flags
-(:func:`add_tuning_arguments`) are ``--tune`` and the user's constraints — ``--keep``
-gain blocks, ``--settle`` a settling time, ``--damping-ratio`` — each of which asks for
-the tuned design too; T is the scenario's (or ``--set simulation.period=...``) unless
-``--choose-period``. The outputs are checked before any run; the long work shows a tqdm
-bar on stderr (none with ``-q``); the lines (:func:`tuned_lines`) say the gains, what the
-frozen loops show, the settling times beside the uniform scaling's and the scenario's
-gains', which is written and what binds.
+(:func:`~gjmctl.cli.design_flags.add_tuning_arguments`) are ``--tune`` and the user's
+constraints — ``--keep`` gain blocks, ``--settle`` a settling time, ``--damping-ratio``
+— each of which asks for the tuned design too; T is the scenario's (or
+``--set simulation.period=...``) unless ``--choose-period``. The outputs are checked
+before any run; the long work shows a tqdm bar on stderr (none with ``-q``); the lines
+(:func:`tuned_lines`) say the gains, what the frozen loops show, the settling times
+beside the uniform scaling's and the scenario's gains', which is written and what binds.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import argparse
 import math
 from typing import TYPE_CHECKING
 
-from gjmctl.cli.common import Bounded, keep, watch
+from gjmctl.cli.common import keep, watch
 from gjmctl.cli.design_output import design_lines, newton_metres, progress_bar
 from gjmctl.cli.settings import load_with_settings
 
@@ -27,78 +27,6 @@ if TYPE_CHECKING:
     from gjmctl.design.trials import Trial
     from gjmctl.design.tuned import TunedSuggestion
     from gjmctl.sim.spec import Scenario
-
-#: ``--settle``: a settling time asked [s] (up to a run's longest, 10⁶ periods of 1 s).
-SETTLING_TIME = Bounded("a settling time in s", 0.0, 1e6, open_low=True)
-#: ``--damping-ratio``: the smallest damping ratio asked of every mode [-].
-DAMPING_RATIO = Bounded("a damping ratio", 0.0, 1.0, open_low=True)
-#: The flags that ask for the tuned design, and their ``argparse`` destinations.
-TUNING_FLAGS = {
-    "--tune": "tune",
-    "--keep": "keep",
-    "--settle": "settle",
-    "--damping-ratio": "damping_ratio",
-    "--choose-period": "choose_period",
-    "--tradeoff": "tradeoff",
-}
-
-
-def add_tuning_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--tune`` and the constraints of the tuned design (module doc)."""
-    from gjmctl.design.gain_blocks import BLOCKS
-    from gjmctl.design.tradeoff import NEAR_FASTEST
-
-    group = parser.add_argument_group(
-        "tuned design (each gain block chosen for settling)",
-        "each of these flags asks for the tuned design; T stays the scenario's unless "
-        "--choose-period",
-    )
-    group.add_argument(
-        "--tune",
-        action="store_true",
-        help="choose kL, kA, each axis of KL and KA (and a redundant arm's joint damping) "
-        "for the fastest settling within the margin, the radius and the torque limits, "
-        "instead of one scale of all gains",
-    )
-    group.add_argument(
-        "--keep",
-        metavar="BLOCKS",
-        default="",
-        help=f"keep these blocks as the scenario has them, e.g. KL,kL ({', '.join(BLOCKS)})",
-    )
-    group.add_argument(
-        "--settle",
-        metavar="S",
-        type=SETTLING_TIME,
-        help="the settling time asked [s]: the gains slowed down to settle just within it "
-        f"(with --choose-period: the largest T that settles within it); {SETTLING_TIME.range}",
-    )
-    group.add_argument(
-        "--damping-ratio",
-        metavar="Z",
-        type=DAMPING_RATIO,
-        help=f"the smallest damping ratio of every mode of the frozen loops; {DAMPING_RATIO.range}",
-    )
-    group.add_argument(
-        "--choose-period",
-        action="store_true",
-        help=f"also choose T on a grid of 1/4 to 4 times the scenario's: the "
-        f"largest whose tuned gains settle within --settle, or within "
-        f"{NEAR_FASTEST * 100:g} %% of the fastest (slow: five designs)",
-    )
-    group.add_argument(
-        "--tradeoff",
-        metavar="FIG",
-        help="figure of the settling time against T, tuned and uniformly "
-        "scaled gains (.png, .pdf or .svg; five designs)",
-    )
-
-
-def tuning_asked(arguments: argparse.Namespace) -> bool:
-    """Whether any flag of the tuned design is given."""
-    return any(
-        getattr(arguments, name, None) not in (None, False, "") for name in TUNING_FLAGS.values()
-    )
 
 
 def run_tuned_design(arguments: argparse.Namespace) -> None:
