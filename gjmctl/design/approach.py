@@ -12,9 +12,9 @@ errors decay as the slowest mode of the frozen loops, at σ:
   [G(φ(0)) − G(φ_s)] / (k_A e_Amax êᵀ K_A⁻¹ ê), G(φ) = 2 ln(sec(φ/2) + tan(φ/2)), down to
   φ_s = 2 asin(e_Amax/2); then ln(sin φ_s / (F ‖e_A‖_max)) / σ more.
 
-The prediction is the later of the two. Without saturation (or without an error: a
-target that starts at the frame) only the decay counts, ln(1/F)/σ. It ranks choices; the
-runs measure them (:mod:`gjmctl.design.trials`).
+The prediction is the later of the two. An error that is not saturated takes the decay
+alone, ln(1/F)/σ, and one that is zero (a target that starts at the frame) none. It ranks
+choices; the runs measure them (:mod:`gjmctl.design.trials`).
 """
 
 from __future__ import annotations
@@ -75,21 +75,20 @@ def predicted_settling(
     """
     if not rate > 0.0:
         return math.inf
-    decay = -math.log(SETTLING_FRACTION) / rate
-    times = [decay]
-    distance = float(np.linalg.norm(approach.linear))
+    decay = -math.log(SETTLING_FRACTION) / rate  # an error not saturated: the decay alone
+    distance, angle = float(np.linalg.norm(approach.linear)), approach.angle
+    times = [decay if distance > 0.0 else 0.0, decay if angle > 0.0 else 0.0]
     if distance > approach.position_limit:
         speed = stiffness[0] * approach.position_limit * _along(linear_damping, approach.linear)
         tail = math.log(approach.position_limit / (SETTLING_FRACTION * distance)) / rate
-        times.append((distance - approach.position_limit) / speed + tail)
-    angle = approach.angle
+        times[0] = (distance - approach.position_limit) / speed + tail
     if 2.0 * math.sin(angle / 2.0) > approach.orientation_limit:
         below = 2.0 * math.asin(approach.orientation_limit / 2.0)
         mobility = _along(angular_damping, approach.angular)
         speed = stiffness[1] * approach.orientation_limit * mobility
         largest = 1.0 if angle > math.pi / 2.0 else math.sin(angle)
         tail = math.log(max(math.sin(below) / (SETTLING_FRACTION * largest), 1.0)) / rate
-        times.append((_secant_integral(angle) - _secant_integral(below)) / speed + tail)
+        times[1] = (_secant_integral(angle) - _secant_integral(below)) / speed + tail
     return max(times)
 
 

@@ -10,7 +10,8 @@ every configuration.
 Every point tried is first brought inside the limits (:func:`~gjmctl.design.inside.inside`),
 so the search — Nelder–Mead from the starting gains and from the best isotropic ones
 (:func:`isotropic_starts`) — moves over feasible gains only; the damping ratio is a
-penalty. Among gains about as fast the search prefers the smaller ones: the cost is the
+penalty, and where the search ends below it the free stiffnesses are lowered until
+every mode has it. Among gains about as fast the search prefers the smaller ones: the cost is the
 logarithm of the predicted settling time plus :data:`SMALLER` times the mean logarithm of
 each free block's factors.
 """
@@ -32,7 +33,9 @@ from gjmctl.design.inside import (
     damping_margin,
     eigenvalues,
     inside,
+    largest_share,
     radius_inside,
+    softened,
     stable_with_margin,
     torque_ratio,
 )
@@ -106,10 +109,9 @@ def fastest(
         start: Factors to start from (default: the scenario's gains and the isotropic ones).
         seeds: More factors to start from without ``start`` (e.g. a neighbouring period's).
 
-    Raises:
-        GainError: The kept blocks alone break the margin or a torque limit.
+    Raises nothing for kept blocks that break a limit alone (:func:`check_kept` says so
+    first): the search then stays as near the limit as the free blocks allow.
     """
-    check_kept(loops, blocks, limits)
     search = _Search(loops, blocks, limits)
     if start is not None:
         search.descend(np.asarray(start, dtype=float))
@@ -123,7 +125,18 @@ def fastest(
     for _ in range(KICKS):
         spread = kicks.normal(0.0, KICK, len(blocks.free))
         search.descend(search.best_factors * np.exp(np.where(blocks.free, spread, 0.0)), 0.5)
-    return describe(loops, blocks, limits, search.best_factors, search.evaluations)
+    factors = search.best_factors
+    if (
+        limits.damping_ratio is not None
+        and _ratio(loops, blocks, limits, factors) < limits.damping_ratio
+    ):
+        share = largest_share(  # softer stiffnesses damp every mode more
+            lambda s: (
+                _ratio(loops, blocks, limits, softened(blocks, factors, s)) >= limits.damping_ratio
+            )
+        )
+        factors = softened(blocks, factors, share)
+    return describe(loops, blocks, limits, factors, search.evaluations)
 
 
 def isotropic_starts(loops: FrozenLoops, blocks: GainBlocks) -> list[np.ndarray]:
@@ -232,6 +245,11 @@ class _Search:
         return value
 
 
+def _ratio(loops: FrozenLoops, blocks: GainBlocks, limits: Limits, factors: np.ndarray) -> float:
+    """The smallest damping ratio over the modes and configurations [-]."""
+    return float(damping_ratios(eigenvalues(loops, blocks, limits, factors)).min())
+
+
 def describe(
     loops: FrozenLoops, blocks: GainBlocks, limits: Limits, factors: np.ndarray, evaluations: int
 ) -> Choice:
@@ -252,7 +270,10 @@ def describe(
 
 
 def check_kept(loops: FrozenLoops, blocks: GainBlocks, limits: Limits) -> None:
-    """Refuse kept blocks that alone break the margin or a torque limit.
+    """Refuse kept blocks that alone break the margin or a torque limit at the start.
+
+    The start torque is exact (no amplification): a kept stiffness that breaks a limit
+    there breaks it in every run.
 
     Raises:
         GainError: Naming the kept blocks, the margin or torque they give and the limit.
@@ -268,12 +289,14 @@ def check_kept(loops: FrozenLoops, blocks: GainBlocks, limits: Limits) -> None:
             f" over the design's {2.0 * limits.margin:g} (margin {limits.margin:g}); keep fewer "
             "blocks or set a shorter period"
         )
-    torque = torque_ratio(blocks, limits, alone)
+    torque = torque_ratio(blocks, limits._replace(amplification=1.0), alone)
     if torque.max() > 1.0:
         joint = int(torque.argmax())
+        name = limits.joints[joint] if limits.joints else f"joint {joint + 1}"
         raise GainError(
-            f"--keep {kept}: the kept stiffness alone asks {torque[joint]:.3g} times joint "
-            f"{joint + 1}'s torque limit at the start; keep fewer blocks"
+            f"--keep {kept}: the kept stiffness alone asks {torque[joint]:.3g} times the torque "
+            f"limit of {name} ({limits.torque_limits[joint]:.4g} N·m) at the start; keep fewer "
+            "blocks"
         )
 
 

@@ -128,7 +128,8 @@ def decay_rates(values: np.ndarray, period: float) -> np.ndarray:
     Returns:
         Shape (k,); negative for an unstable loop.
     """
-    return -np.log(np.nanmax(np.abs(values), axis=1)) / period
+    with np.errstate(divide="ignore"):  # a radius of 0 (every mode gone in one period): inf
+        return -np.log(np.nanmax(np.abs(values), axis=1)) / period
 
 
 def damping_ratios(values: np.ndarray) -> np.ndarray:
@@ -143,9 +144,12 @@ def damping_ratios(values: np.ndarray) -> np.ndarray:
     Returns:
         Shape (k,) [-].
     """
-    exponents = np.log(values.astype(complex))  # s T; NaN stays NaN
+    with np.errstate(divide="ignore"):  # z = 0 (a mode gone in one period): s T = −inf
+        exponents = np.log(values.astype(complex))  # s T; NaN stays NaN
     size = np.abs(exponents)
-    ratios = np.where(size > 0.0, -exponents.real / np.where(size > 0.0, size, 1.0), 1.0)
+    finite = np.isfinite(size) & (size > 0.0)
+    ratios = np.ones(values.shape)  # z = 0, z = 1: ζ = 1
+    ratios[finite] = -exponents.real[finite] / size[finite]
     return np.nanmin(np.where(np.isnan(values), np.inf, ratios), axis=1)
 
 

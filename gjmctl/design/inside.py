@@ -57,6 +57,8 @@ class Limits(NamedTuple):
     """The start errors the settling time is predicted from (``None``: the decay alone)."""
     damping_ratio: float | None = None
     """The smallest damping ratio ζ asked of every mode; ``None``: none asked [-]."""
+    joints: tuple[str, ...] = ()
+    """The joint names, in torque order (for messages)."""
 
 
 def inside(
@@ -78,29 +80,35 @@ def inside(
     if not blocks.keep:
         scale = min(1.0, limits.margin * 2.0 / damping_margin(loops, blocks, limits, factors))
     else:
-        scale = _largest_scale(
+        scale = largest_share(
             lambda s: (
                 damping_margin(loops, blocks, limits, blocks.scaled(factors, s))
                 <= 2.0 * limits.margin
             )
         )
     factors = blocks.scaled(factors, scale)
-    stiffer = blocks.free & (blocks.powers == 2.0)  # the free k_L, k_A
-
-    def softened(share: float) -> np.ndarray:
-        return np.where(stiffer, factors * share, factors)
-
     torque = torque_ratio(blocks, limits, factors).max()
     if torque > 1.0:
-        if stiffer.all() or not blocks.keep:
-            factors = softened(1.0 / torque)
+        if not blocks.keep:
+            factors = softened(blocks, factors, 1.0 / torque)
         else:
             factors = softened(
-                _largest_scale(lambda s: torque_ratio(blocks, limits, softened(s)).max() <= 1.0)
+                blocks,
+                factors,
+                largest_share(
+                    lambda s: (
+                        torque_ratio(blocks, limits, softened(blocks, factors, s)).max() <= 1.0
+                    )
+                ),
             )
     if radius and not stable_with_margin(loops, blocks, limits, factors):
         factors = radius_inside(loops, blocks, limits, factors)
     return factors
+
+
+def softened(blocks: GainBlocks, factors: np.ndarray, share: float) -> np.ndarray:
+    """``factors`` with the free stiffnesses (k_L, k_A) alone times ``share``."""
+    return np.where(blocks.free & (blocks.powers == 2.0), factors * share, factors)
 
 
 def radius_inside(
@@ -176,8 +184,8 @@ def _margin_period(limits: Limits) -> float:
     return period * (1.0 - STIFFNESS_MATTERS) if limits.delay == 0.0 else period
 
 
-def _largest_scale(keeps: Callable[[float], bool]) -> float:
-    """The largest κ in [:data:`SMALLEST_SCALE`, 1] for which ``keeps(κ)`` holds.
+def largest_share(keeps: Callable[[float], bool]) -> float:
+    """The largest κ (a scale or a share) in [:data:`SMALLEST_SCALE`, 1] that ``keeps(κ)``.
 
     Bisected in log κ; the smallest if none does.
     """

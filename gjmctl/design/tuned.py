@@ -45,7 +45,7 @@ from gjmctl.design.adjust import (
     within_limits,
 )
 from gjmctl.design.approach import start_approach
-from gjmctl.design.fastest import Choice, describe, fastest
+from gjmctl.design.fastest import Choice, check_kept, describe, fastest
 from gjmctl.design.frozen import frozen_loops
 from gjmctl.design.gain_blocks import GainBlocks, gain_blocks
 from gjmctl.design.inside import Limits
@@ -159,8 +159,10 @@ def tuned_suggestion(
         1.0,
         start_approach(setup.controller, start, target),
         damping_ratio,
+        joints,
     )
     counter = RunCounter(progress, 2 * ROUNDS + 3)  # searches and runs
+    check_kept(frozen_loops(setup.robot, _spaced(result.motion.q)), blocks, limits)
     candidate = _candidates(result, blocks, note, counter)
     configurations = _spaced(result.motion.q)
     factors = None
@@ -307,11 +309,15 @@ def _short(value: Any) -> str:
 
 
 def _amplification(tried: Trial, limits: Limits, factors: np.ndarray) -> float:
-    """The run's largest torque over its limit, over the start torque's largest (≥ 1)."""
+    """The run's largest torque over its limit, over the start torque's largest (≥ 1).
+
+    A run that diverged tells nothing of the torques of one that does not: the last
+    amplification is kept.
+    """
     start = np.abs(factors[0] * limits.start_torque[0] + factors[1] * limits.start_torque[1])
     modelled = float(np.max(start / limits.torque_limits))
     measured = float(np.max(tried.peak_torque / limits.torque_limits))
-    if not (modelled > 0.0 and math.isfinite(measured)):
+    if not (tried.complete and modelled > 0.0 and math.isfinite(measured)):
         return limits.amplification
     return max(1.0, measured / modelled)
 
