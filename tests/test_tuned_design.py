@@ -213,6 +213,10 @@ def test_the_predicted_settling_time_is_the_approach_and_the_decay():
     faster = predicted_settling(far, (200.0, 10.0), damping, damping, rate)
     assert faster == pytest.approx(0.5 * (0.3 - 0.1) / speed + math.log(0.1 / 0.003) / rate)
     assert predicted_settling(far, (100.0, 10.0), damping, damping, -1.0) == math.inf
+    at_the_frame = free._replace(linear=np.zeros(3))  # a moving target that starts there
+    assert predicted_settling(at_the_frame, (1.0, 1.0), damping, damping, rate) == pytest.approx(
+        decay
+    )
 
 
 def test_the_settling_time_is_when_both_errors_stay_within_one_percent_of_their_largest():
@@ -261,3 +265,22 @@ def test_the_tuned_design_refuses_what_it_does_not_combine_with_in_one_line(
     error = capsys.readouterr().err
     assert message in error and error.count("\n") == 1
     assert not output.exists()
+
+
+def test_a_moving_target_is_designed_and_the_first_of_the_runs_to_settle_is_written():
+    # planar_case1: a 10 s straight line, no error at the start (the prediction is the decay
+    # alone). Whichever candidate is written, it is the first to settle of those that keep
+    # μ ≤ 2m and the torques, and the written file runs as the design's run did (the same
+    # steps, the same settling time: the same scenario).
+    from gjmctl.design import design_scenario
+    from gjmctl.design.trials import trial
+    from gjmctl.design.tuned import tuned_suggestion
+
+    suggestion = tuned_suggestion(design_scenario("planar_case1"))
+    candidates = [suggestion.tuned, suggestion.uniform, suggestion.own]
+    fitting = [c for c in candidates if c is not None and c.keeps(0.8, suggestion.limits)]
+    assert any(candidate is suggestion.run for candidate in fitting)
+    assert suggestion.run.settling_time == min(c.settling_time for c in fitting)
+    again = trial(suggestion.scenario)
+    assert again.settling_time == suggestion.run.settling_time
+    assert again.peak_damping_margin <= 1.6 * (1 + 1e-9)

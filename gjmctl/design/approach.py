@@ -13,8 +13,9 @@ errors decay as the slowest mode of the frozen loops, at σ:
   φ_s = 2 asin(e_Amax/2); then ln(sin φ_s / (F ‖e_A‖_max)) / σ more.
 
 The prediction is the later of the two. An error that is not saturated takes the decay
-alone, ln(1/F)/σ, and one that is zero (a target that starts at the frame) none. It ranks
-choices; the runs measure them (:mod:`gjmctl.design.trials`).
+alone, ln(1/F)/σ, and one that is zero none; with no error at all at the start (a moving
+target that starts at the frame) the decay alone, of the error the motion makes. It
+ranks choices; the runs measure them (:mod:`gjmctl.design.trials`).
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ def predicted_settling(
         largest = 1.0 if angle > math.pi / 2.0 else math.sin(angle)
         tail = math.log(max(math.sin(below) / (SETTLING_FRACTION * largest), 1.0)) / rate
         times[1] = (_secant_integral(angle) - _secant_integral(below)) / speed + tail
-    return max(times)
+    return max(times) or decay  # no error at the start (a moving target): the one it makes
 
 
 def _along(damping: np.ndarray, error: np.ndarray) -> float:
