@@ -284,3 +284,80 @@ def test_a_moving_target_is_designed_and_the_first_of_the_runs_to_settle_is_writ
     again = trial(suggestion.scenario)
     assert again.settling_time == suggestion.run.settling_time
     assert again.peak_damping_margin <= 1.6 * (1 + 1e-9)
+
+
+def _trial(scenario=None, mu=1.0, torque=(1.0, 1.0), joints=(), complete=True, settle=1.0):
+    """A run's measures, made up (the corrections read no more of a run)."""
+    from gjmctl.design.trials import Trial
+
+    status = "complete" if complete else "diverged"
+    return Trial(scenario, np.zeros(1), np.zeros((1, 1)), mu, np.asarray(torque), 0.0, settle,
+                 (0.0, 0.0), tuple(joints), status, complete)  # fmt: skip
+
+
+def test_the_tuned_gains_move_toward_the_scaling_just_far_enough_to_keep_the_joint_limits():
+    # A made-up run leaves joint "j" for λ < 0.3 (λ = 0 the tuned factors, 1 the uniform
+    # scaling's): three bisection runs end at λ = 0.375, the nearest that keeps it; where no
+    # run keeps it, the tuned factors and run come back as they were.
+    from gjmctl.design.adjust import toward
+
+    setup, start = _setup()
+    blocks = gain_blocks(setup.controller, parse_scenario(SIXDOF).controller,
+                         start.reduced_inertia, 0.01)  # fmt: skip
+    limits = Limits(0.01, 0.0, 0.8, np.full(2, 10.0), np.zeros((2, 2)), 1.0)
+    tuned, scale = np.full(8, 4.0), 0.5
+    target = blocks.scaled(np.ones(8), scale)
+    tried = []
+
+    def candidate(factors):
+        share = float(np.log(factors[2] / tuned[2]) / np.log(target[2] / tuned[2]))  # λ
+        tried.append(share)
+        return _trial(joints=("j",) if share < 0.3 else ())
+
+    factors, run = toward(blocks, limits, (tuned, _trial(joints=("j",))), scale, (), candidate)
+    assert tried == pytest.approx([0.5, 0.25, 0.375])
+    assert np.allclose(factors, np.exp(0.625 * np.log(tuned) + 0.375 * np.log(target)))
+    assert run.joint_limits == ()
+    kept = _trial(joints=("j",))
+    assert (
+        toward(blocks, limits, (tuned, kept), scale, (), lambda f: _trial(joints=("j",)))[1] is kept
+    )
+
+
+def test_gains_over_the_margin_or_a_torque_limit_are_scaled_back_by_what_the_run_showed():
+    # μ is linear in a common scale along the same motion, the torques about quadratic: a run
+    # at μ 3.2 is scaled by 1.6(1 − 10⁻³)/3.2, one at 4 times a torque limit by (1 − 10⁻³)/2;
+    # a run that diverged halves the gains; a run inside both is kept.
+    from gjmctl.design.adjust import AIM, within_limits
+
+    setup, start = _setup()
+    blocks = gain_blocks(setup.controller, parse_scenario(SIXDOF).controller,
+                         start.reduced_inertia, 0.01)  # fmt: skip
+    limits = Limits(0.01, 0.0, 0.8, np.full(2, 10.0), np.zeros((2, 2)), 1.0)
+    runs = iter([_trial(complete=False), _trial(mu=3.2), _trial(torque=(40.0, 1.0)), _trial()])
+    scales = []
+
+    def candidate(factors):
+        scales.append(factors[2])
+        return next(runs)
+
+    factors, run = within_limits(blocks, limits, np.ones(8), next(runs), candidate)
+    assert scales == pytest.approx(
+        [0.5, 0.5 * 1.6 * (1 - AIM) / 3.2, 0.5 * 1.6 * (1 - AIM) / 3.2 * (1 - AIM) / 2.0]
+    )
+    assert run.keeps(0.8, limits.torque_limits) and factors[2] == pytest.approx(scales[-1])
+
+
+def test_the_simplex_finds_the_minimum_of_a_kinked_cost():
+    # max(|x − 1|, 2|y + 0.5|) + 0.1 (x + y): at (1 − a, −0.5 − b), a, b ≥ 0, the cost is
+    # max(a, 2b) − 0.1 (a + b) + 0.05 ≥ 0.05 (max(a, 2b) ≥ (a + b)/1.5), and moving up or
+    # right costs more: the minimum is 0.05 at (1, −0.5), a vertex of two kinks.
+    from gjmctl.design.simplex import nelder_mead
+
+    def cost(point):
+        x, y = point
+        return max(abs(x - 1.0), 2.0 * abs(y + 0.5)) + 0.1 * (x + y)
+
+    found = nelder_mead(cost, np.array([3.0, 2.0]), 1.0, 400, size=1e-7, spread=1e-10)
+    assert np.allclose(found, [1.0, -0.5], atol=1e-5)  # to the stopping size's order
+    assert cost(found) == pytest.approx(0.05, abs=1e-5)

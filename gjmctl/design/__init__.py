@@ -12,10 +12,20 @@
   and the suggested settings as a scenario that runs;
 * :mod:`~gjmctl.design.verify` — the suggestion checked by its run
   (:func:`checked_suggestion`): the gains lowered to the torque limits where they
-  bind, the momentum drift compared with the scenario's run's.
+  bind, the momentum drift compared with the scenario's run's;
+* :mod:`~gjmctl.design.tuned` — gains chosen for settling, not only scaled
+  (:func:`~gjmctl.design.tuned.tuned_suggestion`, §tuned-design), over
+  :mod:`~gjmctl.design.frozen` (the sampled loops of many configurations at once),
+  :mod:`~gjmctl.design.gain_blocks` (the blocks chosen), :mod:`~gjmctl.design.inside`
+  (the limits), :mod:`~gjmctl.design.approach` (the settling time predicted),
+  :mod:`~gjmctl.design.fastest` (the search), :mod:`~gjmctl.design.trials` (a
+  candidate's run) and :mod:`~gjmctl.design.adjust` (the corrections each verified by a
+  run), :mod:`~gjmctl.design.simplex` (Nelder–Mead); :mod:`~gjmctl.design.tradeoff` —
+  settling time against T. ``import gjmctl.design`` loads none of them.
 
-The figure is :func:`gjmctl.viz.design_plot.plot_design`; ``gjmctl design`` is
-:mod:`gjmctl.cli.design`. Nothing here imports either.
+The figures are :func:`gjmctl.viz.design_plot.plot_design` and
+:func:`gjmctl.viz.tradeoff_plot.plot_tradeoff`; ``gjmctl design`` is :mod:`gjmctl.cli.design`
+(``--tune``: :mod:`gjmctl.cli.design_tuned`). Nothing here imports them.
 """
 
 from gjmctl.design.bounds import DEFAULT_MARGIN, Boundary, Design, boundaries

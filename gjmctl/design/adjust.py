@@ -99,27 +99,28 @@ def within_limits(
 def toward(
     blocks: GainBlocks,
     limits: Limits,
-    factors: np.ndarray,
+    tuned: tuple[np.ndarray, Trial],
     scale: float,
-    uniform: Trial,
+    allowed: tuple[str, ...],
     candidate: Callable[[np.ndarray], Trial],
 ) -> tuple[np.ndarray, Trial]:
     """The tuned factors moved toward the uniform scaling's until the run keeps the joint limits.
 
-    The factors f_λ = f^(1−λ) f_u^λ (f_u: every block scaled by the uniform scaling's κ,
-    whose run keeps the joints the scenario's motion keeps) are bisected in λ over
-    :data:`TOWARD_RUNS` runs; the nearest to the tuned ones whose run keeps the limits,
-    the margin and the torques is kept, and the uniform scaling's where none does.
+    The factors f_λ = f^(1−λ) f_u^λ (f_u: the free blocks scaled by the uniform scaling's
+    κ, whose run keeps every joint but those ``allowed``) are bisected in λ over
+    :data:`TOWARD_RUNS` runs; the nearest to the tuned ones whose run keeps the joint
+    limits, the margin and the torques is kept, the tuned ones (``tuned``: factors and
+    run) where none does.
     """
+    factors = tuned[0]
     target = blocks.scaled(np.ones(len(factors)), scale)
-    allowed = set(uniform.joint_limits)
-    low, high, best = 0.0, 1.0, (target, uniform)
+    low, high, best = 0.0, 1.0, tuned
     for _ in range(TOWARD_RUNS):
         middle = 0.5 * (low + high)
         moved = np.exp((1.0 - middle) * np.log(factors) + middle * np.log(target))
         tried = candidate(moved)
         keeps = tried.keeps(limits.margin, limits.torque_limits)
-        if keeps and set(tried.joint_limits) <= allowed:
+        if keeps and set(tried.joint_limits) <= set(allowed):
             high, best = middle, (moved, tried)
         else:
             low = middle

@@ -11,9 +11,9 @@ Every point tried is first brought inside the limits (:func:`~gjmctl.design.insi
 so the search — Nelder–Mead from the starting gains and from the best isotropic ones
 (:func:`isotropic_starts`) — moves over feasible gains only; the damping ratio is a
 penalty, and where the search ends below it the free stiffnesses are lowered until
-every mode has it. Among gains about as fast the search prefers the smaller ones: the cost is the
-logarithm of the predicted settling time plus :data:`SMALLER` times the mean logarithm of
-each free block's factors.
+every mode has it (:mod:`gjmctl.design.simplex` is the search). Among gains about as fast
+the search prefers the smaller ones: the cost is the logarithm of the predicted settling
+time plus :data:`SMALLER` times the mean logarithm of each free block's factors.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from collections.abc import Iterable
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import minimize
 
 from gjmctl.design.approach import predicted_settling
 from gjmctl.design.frozen import FrozenLoops, damping_ratios
@@ -39,6 +38,7 @@ from gjmctl.design.inside import (
     stable_with_margin,
     torque_ratio,
 )
+from gjmctl.design.simplex import nelder_mead
 from gjmctl.exceptions import GainError
 
 #: Weight of the gains' size in the cost, per unit of log factor (a tie-break) [-].
@@ -205,18 +205,11 @@ class _Search:
         if size == 0:
             self.cost(origin)
             return
-        simplex = np.vstack((np.zeros(size), SIMPLEX_STEP * np.eye(size)))
-        minimize(
+        nelder_mead(
             lambda point: self.cost(_factors(self.blocks, origin, point)),
             np.zeros(size),
-            method="Nelder-Mead",
-            options={
-                "maxfev": int(share * EVALUATIONS * size),
-                "initial_simplex": simplex,
-                "adaptive": True,
-                "xatol": 1e-2,
-                "fatol": 1e-4,
-            },
+            SIMPLEX_STEP,
+            int(share * EVALUATIONS * size),
         )
 
     def _value(self, factors: np.ndarray) -> float:

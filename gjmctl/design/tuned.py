@@ -184,7 +184,9 @@ def tuned_suggestion(
     uniform = trial(checked.scenario)
     counter.step()
     if not set(tuned.joint_limits) <= set(uniform.joint_limits):
-        factors, tuned = toward(blocks, limits, factors, checked.scale, uniform, candidate)
+        factors, tuned = toward(
+            blocks, limits, (factors, tuned), checked.scale, uniform.joint_limits, candidate
+        )
     runs = {SOURCES[0]: tuned} if blocks.keep else {SOURCES[0]: tuned, SOURCES[1]: uniform}
     if result.motion.scale == 1.0:  # the scenario's own gains ran through
         runs[SOURCES[2]] = trial(_own(result, note))
