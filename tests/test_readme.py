@@ -40,8 +40,8 @@ PYTHON_EXAMPLES = [
 ]
 
 
-def test_the_manual_has_its_eight_python_examples():
-    assert len(PYTHON_EXAMPLES) == 8
+def test_the_manual_has_its_nine_python_examples():
+    assert len(PYTHON_EXAMPLES) == 9
     assert len(README.splitlines()) <= 250  # the README introduces; docs/guide.md has the rest
 
 
@@ -82,6 +82,11 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["record"].meta["route"] == "python"
         assert "dispersed plant" in namespace["record"].meta["route_reason"]
         assert namespace["reference"].meta["route"] == "python"
+    elif "tuned_suggestion" in PYTHON_EXAMPLES[index]:  # gains chosen, beside the scaling
+        suggestion = namespace["suggestion"]
+        assert suggestion.written == "tuned gains"
+        assert suggestion.run.settling_time < suggestion.uniform.settling_time
+        assert suggestion.run.keeps(0.8, suggestion.limits)
     elif "design_scenario" in PYTHON_EXAMPLES[index]:  # the design, its suggestion written, run
         assert namespace["design"].bound == "damping margin"
         assert namespace["design"].suggested.scale == pytest.approx(0.576, abs=1e-3)

@@ -198,13 +198,14 @@ def tuned_lines(suggestion: TunedSuggestion, output: str) -> list[str]:
 
 
 def _settling(run: Trial) -> str:
-    """``in 3.15 s``, or how far it got: ``not within 20 s (errors at the end 12 %, 0.7 %)``."""
+    """``in 3.15 s``, or how far it got: ``not within 20 s (errors at the end 12.7 %, 0.2 %)``."""
     if math.isfinite(run.settling_time):
         return f"in {run.settling_time:.3g} s"
     if not run.complete:
         return f"diverges at t = {run.time[-1]:.3g} s"
     position, orientation = run.final_errors
-    return f"not within {run.time[-1]:g} s (errors at the end {position:.2%}, {orientation:.2%})"
+    ends = f"{100.0 * position:.3g} %, {100.0 * orientation:.3g} %"
+    return f"not within {run.time[-1]:g} s (errors at the end {ends})"
 
 
 def _gain(value: float | list) -> str:

@@ -3,11 +3,11 @@
 :func:`tuned_suggestion` starts from a scenario's design
 (:func:`~gjmctl.design.suggest.design_scenario`) and
 
-1. chooses the gains whose frozen loops decay fastest within the limits
-   (:func:`~gjmctl.design.fastest.fastest`) at :data:`CONFIGURATIONS` configurations of
-   the motion read, runs them, adds that run's configurations and its torque
-   amplification, and chooses again — at most :data:`ROUNDS` times, until a run keeps the
-   margin and the torques;
+1. chooses the gains predicted to settle fastest within the limits from their frozen
+   loops (:func:`~gjmctl.design.fastest.fastest`) at :data:`CONFIGURATIONS`
+   configurations of the motion read, runs them, adds that run's configurations and its
+   torque amplification, and chooses again — at most :data:`ROUNDS` times, until a run
+   keeps the margin and the torques;
 2. brings the last run within them by a common scale of the free blocks, each scale
    verified by a run (:func:`within_limits`): μ is linear in it and the torques about
    quadratic along the same motion;
@@ -162,13 +162,15 @@ def tuned_suggestion(
         joints,
     )
     counter = RunCounter(progress, 2 * ROUNDS + 3)  # searches and runs
-    check_kept(frozen_loops(setup.robot, _spaced(result.motion.q)), blocks, limits)
-    candidate = _candidates(result, blocks, note, counter)
     configurations = _spaced(result.motion.q)
+    loops = frozen_loops(setup.robot, configurations)
+    check_kept(loops, blocks, limits)
+    candidate = _candidates(result, blocks, note, counter)
     factors = None
     for _ in range(ROUNDS):
         searched = configurations
-        loops = frozen_loops(setup.robot, searched)
+        if factors is not None:
+            loops = frozen_loops(setup.robot, searched)
         choice = fastest(loops, blocks, limits, factors, seeds if factors is None else ())
         counter.step()
         factors = choice.factors
