@@ -39,6 +39,7 @@ from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import PLANTS, PlantParts
 from gjmctl.sim.spec import Scenario
+from gjmctl.torque_servo import TorqueServoPlant, torque_servos
 from gjmctl.trajectory import Trajectory
 
 
@@ -140,13 +141,18 @@ def velocity_servo_plant(
     converters: list[Controller] = [
         CoopTwoRateConverter(law, period, fast, time_constant) for law in laws
     ]
-    plant = CoopVelocityServoPlant(
-        plant_tree,
-        max_step=simulation.max_step or fast,
-        object_wrench=spec.object_wrench,
-        tolerance=simulation.tolerance,
-        adaptive=simulation.integrator == "adaptive",
-    )
+    step, adaptive = simulation.max_step or fast, simulation.integrator == "adaptive"
+    plant: CoopVelocityServoPlant | TorqueServoPlant
+    if simulation.servo == "torque":  # drives on the tree's full dynamics (gjmctl.torque_servo)
+        held = CoopTorquePlant(plant_tree, step, simulation.tolerance, adaptive)
+        efforts = [np.asarray(r.model.effortLimit[6:], dtype=float) for r in plant_tree.robots]
+        plant = torque_servos(
+            held, plant_tree.model, simulation, efforts, plant_tree.stack, plant_tree.split
+        )
+    else:
+        plant = CoopVelocityServoPlant(
+            plant_tree, step, spec.object_wrench, simulation.tolerance, adaptive
+        )
     meta = {"observer_time_constant": time_constant, "object_wrench": plant.object_wrench.tolist()}
     return PlantParts(converters, plant, fast, meta)
 

@@ -34,6 +34,7 @@ from gjmctl.sim.registry import LAWS, PLANTS, SYSTEMS, PlantParts
 from gjmctl.sim.sections import TargetSpec
 from gjmctl.sim.spec import Scenario
 from gjmctl.sim.system import RobotSystem
+from gjmctl.torque_servo import TorqueServoPlant, one_robot, torque_servos
 from gjmctl.trajectory import StationaryTarget, StraightLine, Trajectory
 
 #: The satellite body an arm is mounted on when ``[robot]`` gives no base (robot A's).
@@ -184,13 +185,22 @@ def velocity_servo_plant(
     """Velocity servos fed at T1 by the two-rate conversion (40) of the law's torque."""
     simulation = scenario.simulation
     rate_period = simulation.rate_period
-    plant = VelocityServoPlant(
-        plant_robot,
-        time_constant=simulation.servo_time_constant,
-        max_step=simulation.max_step or rate_period,
-        tolerance=simulation.tolerance,
-        adaptive=simulation.integrator == "adaptive",
-    )
+    adaptive = simulation.integrator == "adaptive"
+    plant: VelocityServoPlant | TorqueServoPlant
+    if simulation.servo == "torque":  # drives on the full dynamics (gjmctl.torque_servo)
+        model = plant_robot.model
+        step = simulation.max_step or rate_period
+        held = TorquePlant(plant_robot, step, simulation.tolerance, adaptive)
+        efforts = [np.asarray(model.effortLimit[6:], dtype=float)]
+        plant = torque_servos(held, model, simulation, efforts, np.concatenate, one_robot)
+    else:
+        plant = VelocityServoPlant(
+            plant_robot,
+            time_constant=simulation.servo_time_constant,
+            max_step=simulation.max_step or rate_period,
+            tolerance=simulation.tolerance,
+            adaptive=adaptive,
+        )
     return PlantParts([TwoRateConverter(law, simulation.period, rate_period)], plant, rate_period)
 
 

@@ -288,7 +288,9 @@ def _stepper(
             elif servos is not None:
                 state, rates, estimates = servos(state, measured)
             elif setup.rate_period is not None:
-                state, rates, estimates = _servo_period(setup, state, measurements, digital)
+                state, rates, estimates = _servo_period(setup, state, measurements, digital, broken)
+                if hasattr(plant, "period_torques"):  # drives with a torque behind them
+                    applied = _applied(system, plant.period_torques(), none)
             elif plant.implicit:
                 target_next = target_at(t + period)
                 law = controllers[0]
@@ -329,12 +331,17 @@ def _stepper(
 
 
 def _servo_period(
-    setup: Setup, state: PlantState, measurements: list, digital: DigitalRun
+    setup: Setup,
+    state: PlantState,
+    measurements: list,
+    digital: DigitalRun,
+    broken: dict[int, str],
 ) -> tuple[PlantState, np.ndarray, np.ndarray | None]:
     """One period T on velocity servos: n = T/T1 rate commands (eq. (40)/(48)) and plant steps.
 
     The servos hold each rate command as :meth:`DigitalRun.rates` gives it (delayed,
-    clipped), and the converters see the measurements through its sensors.
+    clipped), and the converters see the measurements through its sensors. The drives of
+    the ``broken`` robots are switched off (torque servos, :mod:`gjmctl.torque_servo`).
 
     Returns:
         The state at (k+1)T, the first T1 rate commands of the period
@@ -347,6 +354,9 @@ def _servo_period(
         rates = [c.rate_command(m) for c, m in zip(controllers, measurements, strict=True)]
         if first is None:
             first, estimates = np.concatenate(rates), _estimates(controllers)
+            if broken and hasattr(plant, "switch_off"):  # a broken robot's drives give none
+                off = [np.full(len(r), float(h in broken)) for h, r in enumerate(rates)]
+                plant.switch_off(system.stack(off) > 0.0)
         for part, held in digital.rates(rates):
             state = plant.advance(state, system.stack(held), part * setup.rate_period)
         measurements = digital.sense(system.measurements(system.measure(state)))

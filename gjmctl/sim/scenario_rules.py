@@ -82,10 +82,23 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
             f"{where}: [simulation] plant = {simulation.plant!r} needs rate_period (T1 in s)"
         )
     _check_sizes(where, simulation)
+    _check_servo(where, simulation)
     _check_dense(where, simulation, "coop" in sections)
     check_digital(where, sections)
     if sections.get("dispersion") is not None:
         _check_dispersion(where, sections)
+
+
+def _check_servo(where: str, simulation: Any) -> None:
+    """The torque servos' keys belong to ``servo = 'torque'``, and it to velocity servos."""
+    if simulation.servo == "torque" and simulation.plant != "velocity_servo":
+        raise ScenarioError(
+            f"{where}: [simulation] servo = 'torque' needs plant = 'velocity_servo' "
+            f"(plant = {simulation.plant!r} takes torques, not rate commands)"
+        )
+    for key in ("servo_torque_limit", "servo_sample_period"):
+        if simulation.servo != "torque" and getattr(simulation, key) is not None:
+            raise ScenarioError(f"{where}: [simulation] {key} needs servo = 'torque'")
 
 
 def _check_dispersion(where: str, sections: dict[str, Any]) -> None:
@@ -222,15 +235,23 @@ def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
             f"{where}: [coop] reconfigure = {coop.reconfigure!r} reads joint-torque residuals: "
             "it needs [simulation] plant = 'torque'"
         )
+    if simulation.servo == "torque":
+        if coop.object_wrench is not None:
+            raise ScenarioError(
+                f"{where}: [coop] object_wrench needs servo = 'kinematic' (torque servos act "
+                "on the held-torque tree, which takes no external wrench)"
+            )
+        return
     if simulation.servo_time_constant != 0.0:
         raise ScenarioError(
-            f"{where}: [simulation] servo_time_constant: a [coop] velocity-servo run "
-            "has ideal servos only (servo_time_constant = 0)"
+            f"{where}: [simulation] servo_time_constant: a [coop] run on kinematic servos "
+            "has ideal servos only (servo_time_constant = 0); first-order drives are "
+            "servo = 'torque'"
         )
     if coop.faults:
         raise ScenarioError(
-            f"{where}: [coop] faults are not supported with plant = 'velocity_servo' "
-            "(a broken robot's joints have no rate servo); use the 'torque' plant"
+            f"{where}: [coop] faults with plant = 'velocity_servo' need servo = 'torque' "
+            "(a broken robot's joints have no rate to follow on kinematic servos)"
         )
 
 

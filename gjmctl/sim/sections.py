@@ -191,10 +191,28 @@ class SimulationSpec:
     """A run stops as failed when its momentum, or the energy identity of a held-torque plant,
     drifts by more than this times the run's own scale (docs/theory.md#conservation-monitor)
     [-]."""
+    servo: str = field(
+        default="kinematic",
+        metadata=key("the velocity servos' model", choices=("kinematic", "torque")),
+    )
+    """Velocity servos: ``"kinematic"`` (θ̇ follows the command, ideal or first order, no
+    torque behind it) or ``"torque"`` (digital drives on the full dynamics, their torque
+    limited and recorded; docs/theory.md#torque-servo-plant)."""
     servo_time_constant: float = field(
         default=0.0, metadata=key("a time constant in s (0 = ideal)", nonnegative=True)
     )
-    """First-order servo time constant [s]; 0 is an ideal servo."""
+    """Servo time constant [s]: first order; 0 is an ideal kinematic servo, and T1/3 for
+    ``servo = "torque"``."""
+    servo_torque_limit: float | tuple[float, ...] | None = field(
+        default=None,
+        metadata=key("a torque in N·m, or one per joint", positive=True),
+    )
+    """Torque servos: each drive's largest torque [N·m]; default the URDF's effort limits."""
+    servo_sample_period: float | None = field(
+        default=None, metadata=key("the drives' sample period in s", positive=True)
+    )
+    """Torque servos: the drives' sample period T_s [s]; default a quarter of their time
+    constant."""
     dense_samples: int = field(
         default=0,
         metadata=key("instants recorded inside each period (0 = none)", nonnegative=True),

@@ -1,0 +1,129 @@
+"""Velocity servos with a torque behind them (gjmctl/torque_servo.py).
+
+Checked against what holds independently of the drive model: on a joint whose reduced
+inertia is the same at every angle (tests/fixtures/urdf/pivot.urdf, H* = 10.578 kg·m²
+from the closed form, c* = 0) the sampled loop is linear and its rate at the samples is the
+first-order servo's, c + (θ̇₀ − c) e^(−t/T_s'); on any arm the drives' held torques do work
+equal to the kinetic energy gained (held over each sample: τᵀΔθ), momentum stays where it
+was, and no torque exceeds its limit.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import gjmctl
+from gjmctl.exceptions import ModelError, ScenarioError
+from gjmctl.plant import PlantState, TorquePlant
+from gjmctl.torque_servo import TorqueServoPlant, one_robot
+
+FIXTURES = Path(__file__).parent / "fixtures"
+#: The plant's local error bound per RK4 step (its tolerance) [rad/s]: the rates here are
+#: integrated over at most 100 steps of a motion whose joint rate is linear in time.
+RATE_TOLERANCE = 1e-10
+
+
+def drives(robot, time_constant: float, sample: float, limit: float) -> TorqueServoPlant:
+    held = TorquePlant(robot, max_step=sample, tolerance=1e-12)
+    limits = np.full(robot.n, limit)
+    return TorqueServoPlant(held, robot.model, time_constant, sample, limits, one_robot)
+
+
+def start(robot, theta, theta_dot=None) -> PlantState:
+    state = robot.state(np.asarray(theta, dtype=float), theta_dot)
+    return PlantState(state.q, state.v)
+
+
+def kinetic_energy(robot, state: PlantState) -> float:
+    return robot.state_from_qv(state.q, state.v).kinetic_energy
+
+
+def test_a_joint_of_constant_inertia_follows_the_first_order_servo_at_the_samples() -> None:
+    robot = gjmctl.load_robot(FIXTURES / "urdf" / "pivot.urdf")
+    plant = drives(robot, time_constant=0.002, sample=0.0005, limit=1e6)
+    state, command = start(robot, [0.4], [0.3]), np.array([1.2])
+    for sample in range(1, 41):  # 20 ms: ten time constants, one sample per call
+        state = plant.advance(state, command, 0.0005)
+        expected = 1.2 + (0.3 - 1.2) * math.exp(-sample * 0.0005 / 0.002)
+        assert state.v[6] == pytest.approx(expected, abs=RATE_TOLERANCE)
+    # its gain is g H*: g = (1 - e^(-T_s/T_s')) / T_s, H* from the closed form
+    mu = 100.0 * 10.0 / 110.0
+    arm = 2.0 + mu * 1.5**2
+    inertia = arm * 20.0 / (20.0 + arm)
+    assert plant.gains[0] == pytest.approx(-math.expm1(-0.25) / 0.0005 * inertia, rel=1e-12)
+
+
+def test_the_torque_limit_holds_and_is_reached() -> None:
+    robot = gjmctl.load_robot("planar3")
+    plant = drives(robot, time_constant=0.0005, sample=0.000125, limit=20.0)
+    state = start(robot, [-0.8, 1.5, 0.8])
+    peaks = []
+    for _ in range(20):
+        state = plant.advance(state, np.array([0.2, -0.3, 0.1]), 0.001)
+        peaks.append(plant.period_torques()[0])
+    peaks = np.abs(peaks)
+    assert peaks.max() == 20.0  # the drives saturate: their 0.2 rad/s steps ask for more
+    assert np.all(peaks <= 20.0)
+
+
+def test_the_drives_work_is_the_kinetic_energy_gained_and_momentum_stays() -> None:
+    robot = gjmctl.load_robot("planar3")
+    plant = drives(robot, time_constant=0.0005, sample=0.000125, limit=200.0)
+    state = first = start(robot, [-0.8, 1.5, 0.8])
+    rates = np.array([[0.2, -0.3, 0.1], [-0.1, 0.2, 0.4], [0.0, 0.0, 0.0]])
+    for command in rates.repeat(10, axis=0):  # 30 ms, the last 10 braking to rest
+        state = plant.advance(state, command, 0.001)
+    gained = kinetic_energy(robot, state) - kinetic_energy(robot, first)
+    # Held torques over each sample: the work is τᵀΔθ exactly, to the plant's error.
+    assert plant.work == pytest.approx(gained, abs=1e-9 * max(abs(plant.work), 1e-3))
+    assert abs(plant.work) > 1e-3  # the drives did work
+    momentum = robot.state_from_qv(state.q, state.v).momentum
+    assert np.abs(np.concatenate(momentum)).max() < 1e-10  # zero at the start, kept
+
+
+def test_switched_off_drives_give_no_torque() -> None:
+    robot = gjmctl.load_robot("planar3")
+    plant = drives(robot, time_constant=0.0005, sample=0.000125, limit=200.0)
+    plant.switch_off(np.array([False, True, False]))
+    plant.advance(start(robot, [-0.8, 1.5, 0.8]), np.array([0.2, -0.3, 0.1]), 0.001)
+    peak = plant.period_torques()[0]
+    assert peak[1] == 0.0 and peak[0] != 0.0 and peak[2] != 0.0
+
+
+def test_the_plant_pickles_as_its_arguments_and_refuses_a_continuous_joint() -> None:
+    robot = gjmctl.load_robot("planar3")
+    plant = pickle.loads(pickle.dumps(drives(robot, 0.0005, 0.000125, 200.0)))
+    assert plant.time_constant == 0.0005 and plant.servo_period == 0.000125
+    assert plant.robot.name == robot.name  # the held-torque plant's, through the drives
+    model = pin.Model()  # a base and a continuous joint: cos/sin for one angle
+    root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.addJoint(root, pin.JointModelRUBZ(), pin.SE3.Identity(), "wheel")
+    with pytest.raises(ModelError, match="one angle per joint"):
+        TorqueServoPlant(plant.plant, model, 0.0005, 0.000125, np.ones(1), one_robot)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"simulation.plant": "torque", "simulation.servo": "torque"}, "servo = 'torque' needs"),
+        ({"simulation.servo_torque_limit": 10.0}, "servo_torque_limit needs servo = 'torque'"),
+        (
+            {"simulation.servo": "torque", "simulation.servo_torque_limit": [1.0, 2.0]},
+            r"one number or one per joint \(3\), got 2",
+        ),
+        (
+            {"simulation.servo": "torque", "simulation.servo_sample_period": 0.002},
+            "longer than rate_period",
+        ),
+    ],
+)
+def test_torque_servo_keys_are_checked(overrides, message) -> None:
+    scenario = gjmctl.load_scenario("planar_tracking_velocity")
+    with pytest.raises(ScenarioError, match=message):  # at the boundary, or on building
+        gjmctl.build(scenario.with_overrides(overrides))
