@@ -1,24 +1,24 @@
-"""Velocity servos with a torque behind them: each joint's drive closes its own rate loop.
+"""Velocity servos with a torque behind them: drives of a set bandwidth and torque limit.
 
 :class:`TorqueServoPlant` — a velocity-servo plant on the full floating-base dynamics
-(docs/theory.md#torque-servo-plant). The rate command c held over each T1 is what a drive
-follows, and the drive is digital: every servo period T_s (several per T1) it reads its
-joint's rate and holds the torque
+(docs/theory.md#torque-servo-plant). The rate command c held over each T1 is what the drives
+follow, and they are digital: every sample period T_s (several per T1) they read the state
+and hold, until the next sample, the torque
 
-    τ_j = clip(K_j (c_j − θ̇_j), −τ_max,j, τ_max,j),     K_j = g / (M⁻¹)_jj(q₀),
-    g = (1 − e^(−T_s/T_s')) / T_s,
+    τ = clip(H_θ (g (c − θ̇) − θ̈₀), −τ_max, τ_max),     g = (1 − e^(−T_s/T_s')) / T_s,
 
 on the held-torque plant (:class:`~gjmctl.plant.TorquePlant`, or the cooperative tree's
-:class:`~gjmctl.coop.plant.CoopTorquePlant`) until the next sample. (M⁻¹)_jj is what a torque
-on joint j alone accelerates it by, everything else free (the base, the other joints, the
-object), at the start pose; T_s' is the servo time constant. A joint of that inertia alone
-then follows the command as the first-order servo of :class:`~gjmctl.servo_plant.
-VelocityServoPlant` does, exactly at the samples: θ̇(t_{i+1}) − c = e^(−T_s/T_s') (θ̇(t_i) − c).
-The drives know nothing of the coupling between joints, the base's motion or the Coriolis
-torques: those, and the torque limit, are what a servo with a torque behind it adds.
+:class:`~gjmctl.coop.plant.CoopTorquePlant`). Here θ̈ = H_θ⁻¹ τ + θ̈₀ is how the joints
+accelerate with everything else free (the base, the object, the other robots): H_θ⁻¹ is the
+joint block of M⁻¹ (for one robot H_θ = H*, eq. (3)) and θ̈₀ the joints' acceleration under
+no torque (−H*⁻¹ c*). Unclipped, the drives so give θ̈ = g (c − θ̇) at each sample: the
+first-order servo of time constant T_s' of :class:`~gjmctl.servo_plant.VelocityServoPlant`,
+exactly at the samples while H_θ and θ̈₀ stay as sampled, and closer to it as T_s shrinks.
+What the drives add is the torque that motion takes, its limit τ_max, and the sampling.
+(A locked robot's joints are counted free in the others' H_θ.)
 
-The plant keeps, for the loop, the servo torque of largest magnitude on each joint over the
-control period (``torque_applied``) and the work the servos did, Σ τ_iᵀ (θ(t_{i+1}) − θ(t_i)):
+The plant keeps, for the loop, the drive torque of largest magnitude on each joint over the
+control period (``torque_applied``) and the work the drives did, Σ τ_iᵀ (θ(t_{i+1}) − θ(t_i)):
 each τ_i is held, so that sum is the change of the kinetic energy (the energy identity).
 """
 
@@ -78,6 +78,9 @@ class TorqueServoPlant:
         self.time_constant, self.servo_period = time_constant, servo_period
         self.torque_limit = np.asarray(torque_limit, dtype=float)
         self.split = split
+        self.rate = -math.expm1(-servo_period / time_constant) / servo_period
+        """g [1/s] (module doc)."""
+        self._data = model.createData()
         self.begin()
 
     def __getattr__(self, name: str) -> Any:
@@ -92,22 +95,13 @@ class TorqueServoPlant:
         return type(self), (*arguments, self.torque_limit, self.split)
 
     def begin(self) -> None:
-        """Start a run: the held-torque plant's, and the drives' gains set at its first state."""
+        """Start a run: the held-torque plant's; the drives off for no joint, no work, no peak."""
         self.plant.begin()
-        self.gains: np.ndarray | None = None
-        """K_j [N·m·s/rad] (module doc), from the run's first state; ``None`` before it."""
         self.off = np.zeros(self.torque_limit.shape, dtype=bool)
         """Joints whose drive gives no torque (a broken robot's, :meth:`switch_off`)."""
         self.work = 0.0
-        """The servos' work since the run began [J]."""
+        """The drives' work since the run began [J]."""
         self._peak = np.zeros(self.torque_limit.shape)
-
-    def drive_gains(self, q: np.ndarray) -> np.ndarray:
-        """K_j = g / (M⁻¹)_jj at configuration ``q`` [N·m·s/rad] (module doc)."""
-        inverse = pin.computeMinverse(self.model, self.model.createData(), q)
-        step, constant = self.servo_period, self.time_constant
-        rate = -math.expm1(-step / constant) / step  # g [1/s]
-        return rate / np.diag(inverse)[6:]  # the diagonal: filled whichever half Pinocchio fills
 
     def switch_off(self, joints: np.ndarray) -> None:
         """From now on the drives of ``joints`` (a mask, v[6:] order) give no torque."""
@@ -115,10 +109,13 @@ class TorqueServoPlant:
 
     def torque(self, state: PlantState, command: np.ndarray) -> np.ndarray:
         """The drives' torque at ``state`` for the rate ``command`` [N·m] (module doc)."""
-        if self.gains is None:
-            self.gains = self.drive_gains(state.q)
-        wanted = self.gains * (command - state.v[6:])
-        torque = np.clip(wanted, -self.torque_limit, self.torque_limit)
+        model, data = self.model, self._data
+        inverse = pin.computeMinverse(model, data, state.q)
+        inverse = np.triu(inverse) + np.triu(inverse, 1).T  # Pinocchio fills the upper half
+        unforced = pin.aba(model, data, state.q, state.v, np.zeros(model.nv))[6:]  # θ̈₀
+        wanted = self.rate * (command - state.v[6:]) - unforced
+        torque = np.linalg.solve(inverse[6:, 6:], wanted)  # H_θ (g (c − θ̇) − θ̈₀)
+        torque = np.clip(torque, -self.torque_limit, self.torque_limit)
         torque[self.off] = 0.0
         return torque
 

@@ -21,6 +21,7 @@ import pytest
 import gjmctl
 from gjmctl.exceptions import ModelError, ScenarioError
 from gjmctl.plant import PlantState, TorquePlant
+from gjmctl.servo_plant import VelocityServoPlant
 from gjmctl.torque_servo import TorqueServoPlant, one_robot
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -52,11 +53,37 @@ def test_a_joint_of_constant_inertia_follows_the_first_order_servo_at_the_sample
         state = plant.advance(state, command, 0.0005)
         expected = 1.2 + (0.3 - 1.2) * math.exp(-sample * 0.0005 / 0.002)
         assert state.v[6] == pytest.approx(expected, abs=RATE_TOLERANCE)
-    # its gain is g H*: g = (1 - e^(-T_s/T_s')) / T_s, H* from the closed form
+    # its first torque was g H* (c - θ̇₀): H* from the closed form, c* = 0
     mu = 100.0 * 10.0 / 110.0
     arm = 2.0 + mu * 1.5**2
     inertia = arm * 20.0 / (20.0 + arm)
-    assert plant.gains[0] == pytest.approx(-math.expm1(-0.25) / 0.0005 * inertia, rel=1e-12)
+    rate = -math.expm1(-0.25) / 0.0005
+    first = plant.torque(start(robot, [0.4], [0.3]), command)
+    assert first[0] == pytest.approx(rate * inertia * (1.2 - 0.3), rel=1e-12)
+
+
+def test_on_a_coupled_arm_the_drives_converge_to_the_first_order_servo_at_order_one() -> None:
+    # planar3, 20 rate commands of 1 ms: the drives' rates at each T1 against those of the
+    # (independently integrated, compiled) first-order servo plant of the same time constant.
+    robot = gjmctl.load_robot("planar3")
+    phases = np.outer(np.arange(20), [0.3, 0.5, 0.7]) + np.array([0.0, 1.0, 2.0])
+    commands = 0.3 * np.sin(phases)
+    lag = VelocityServoPlant(robot, time_constant=0.0005, tolerance=1e-12)
+    state, reference = start(robot, [-0.8, 1.5, 0.8]), []
+    for command in commands:
+        state = lag.advance(state, command, 0.001)
+        reference.append(state.v[6:])
+    errors = []
+    for sample in (0.0005 / 4, 0.0005 / 8, 0.0005 / 16):
+        plant, state = drives(robot, 0.0005, sample, 1e9), start(robot, [-0.8, 1.5, 0.8])
+        rates = []
+        for command in commands:
+            state = plant.advance(state, command, 0.001)
+            rates.append(state.v[6:])
+        errors.append(np.abs(np.array(rates) - reference).max())
+    assert errors[0] < 2e-5 * np.abs(reference).max()  # close already at T_s = T_s'/4
+    ratios = np.array(errors[:-1]) / errors[1:]
+    assert np.all((ratios > 1.8) & (ratios < 2.2)), ratios  # first order in T_s
 
 
 def test_the_torque_limit_holds_and_is_reached() -> None:
@@ -68,16 +95,16 @@ def test_the_torque_limit_holds_and_is_reached() -> None:
         state = plant.advance(state, np.array([0.2, -0.3, 0.1]), 0.001)
         peaks.append(plant.period_torques()[0])
     peaks = np.abs(peaks)
-    assert peaks.max() == 20.0  # the drives saturate: their 0.2 rad/s steps ask for more
+    assert peaks.max() == 20.0  # the drives saturate: their 0.2 rad/s steps ask ~4e5 N·m
     assert np.all(peaks <= 20.0)
 
 
 def test_the_drives_work_is_the_kinetic_energy_gained_and_momentum_stays() -> None:
-    robot = gjmctl.load_robot("planar3")
-    plant = drives(robot, time_constant=0.0005, sample=0.000125, limit=200.0)
+    robot = gjmctl.load_robot("planar3")  # robot B: H* ≈ 1e3 kg·m², so 0.2 rad/s in 0.5 ms
+    plant = drives(robot, time_constant=0.0005, sample=0.000125, limit=1e9)  # takes ~4e5 N·m
     state = first = start(robot, [-0.8, 1.5, 0.8])
-    rates = np.array([[0.2, -0.3, 0.1], [-0.1, 0.2, 0.4], [0.0, 0.0, 0.0]])
-    for command in rates.repeat(10, axis=0):  # 30 ms, the last 10 braking to rest
+    rates = np.array([[0.2, -0.3, 0.1], [-0.1, 0.2, 0.4]])
+    for command in rates.repeat(10, axis=0):  # 20 ms
         state = plant.advance(state, command, 0.001)
     gained = kinetic_energy(robot, state) - kinetic_energy(robot, first)
     # Held torques over each sample: the work is τᵀΔθ exactly, to the plant's error.
