@@ -154,3 +154,27 @@ def test_torque_servo_keys_are_checked(overrides, message) -> None:
     scenario = gjmctl.load_scenario("planar_tracking_velocity")
     with pytest.raises(ScenarioError, match=message):  # at the boundary, or on building
         gjmctl.build(scenario.with_overrides(overrides))
+
+
+def test_the_drive_figure_draws_each_robots_largest_drive_torque(tmp_path) -> None:
+    from gjmctl.viz import drive_torques, plot_drive_torques
+
+    short = {"simulation__duration": 0.5, "simulation__servo": "torque"}
+    single = gjmctl.run_scenario("planar_tracking_velocity", **short)
+    team = gjmctl.run_scenario("coop_velocity", **short)
+    torque = np.abs(team["torque_applied"])  # (steps, 9): robots C's three arms of three joints
+    peaks = drive_torques(team)
+    assert peaks.shape == (len(team["time"]), 3)
+    np.testing.assert_array_equal(peaks[:-1], torque[:-1].reshape(-1, 3, 3).max(axis=2))
+    assert np.isnan(peaks[-1]).all()  # no period after the last instant
+    figure = plot_drive_torques([team, team], ["a", "b"])
+    assert len(figure.axes) == 4  # one panel a robot, then ‖e_L‖
+    line = figure.axes[1].lines[0]
+    np.testing.assert_array_equal(line.get_ydata(), peaks[:, 1])
+    figure.savefig(tmp_path / "drives.png")
+    with pytest.raises(gjmctl.GjmctlError, match="recorded no drive torque"):
+        drive_torques(gjmctl.run_scenario("planar_tracking_velocity", simulation__duration=0.1))
+    with pytest.raises(gjmctl.GjmctlError, match="robots differ"):
+        plot_drive_torques([single, team], ["one", "three"])
+    with pytest.raises(gjmctl.GjmctlError, match="one label a run"):
+        plot_drive_torques([single], [])

@@ -9,6 +9,8 @@
 * :func:`plot_sweep` — a metric against a swept field (:mod:`gjmctl.viz.sweep_plot`);
 * :func:`plot_observer_shares` — each robot's observer estimate against its share of the
   external wrench (:mod:`gjmctl.viz.observer_plot`);
+* :func:`plot_drive_torques` — each robot's largest drive torque per period and the tracking
+  error, for runs on torque servos (:mod:`gjmctl.viz.drive_plot`);
 * :func:`load_run` — read a record (:func:`gjmctl.record.load_run`).
 
 meshcat and matplotlib are imported on first use of the functions that need them.
@@ -23,6 +25,7 @@ from gjmctl.record import RunRecord, RunRecordError, load_run
 from gjmctl.viz.recorded_models import MissingMeshWarning, ModelChangedWarning, check_model
 
 if TYPE_CHECKING:
+    from gjmctl.viz.drive_plot import drive_torques, plot_drive_torques
     from gjmctl.viz.notebook import notebook_view
     from gjmctl.viz.observer_plot import observer_shares, plot_observer_shares
     from gjmctl.viz.playback import Playback, PlaybackError, export_html, play
@@ -30,6 +33,8 @@ if TYPE_CHECKING:
     from gjmctl.viz.sweep_plot import plot_sweep
 
 _LAZY = {
+    "drive_torques": "gjmctl.viz.drive_plot",
+    "plot_drive_torques": "gjmctl.viz.drive_plot",
     "Playback": "gjmctl.viz.playback",
     "PlaybackError": "gjmctl.viz.playback",
     "export_html": "gjmctl.viz.playback",
@@ -51,11 +56,13 @@ __all__ = [
     "RunRecord",
     "RunRecordError",
     "check_model",
+    "drive_torques",
     "export_html",
     "load_run",
     "notebook_view",
     "observer_shares",
     "play",
+    "plot_drive_torques",
     "plot_motion",
     "plot_observer_shares",
     "plot_run",
