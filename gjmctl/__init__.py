@@ -25,7 +25,7 @@ Layers, bottom to top: a module imports only from its own layer and the layers b
 2. spatial — integrator, pose, pose_error, urdf_structure, urdf_model
 3. model — descriptions, dynamics, dynamics_pass, robot, reference, dispersion
 4. control — control, trajectory
-5. plant — plant, servo_plant, dense, record_table, record, summary, stability
+5. plant — plant, servo_plant, torque_servo, dense, record_table, record, summary, stability
 6. sim — sim
 7. coop — coop
 8. studies — design, sweep, claims

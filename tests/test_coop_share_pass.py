@@ -153,7 +153,7 @@ def test_the_compiled_servo_period_is_the_python_rounds():
             measured.append(measurements)
         ours = fused(states[0])
         digital = IDEAL.start(setups[1].period, setups[1].rate_period)
-        theirs = _servo_period(setups[1], states[1], measured[1], digital)
+        theirs = _servo_period(setups[1], states[1], measured[1], digital, {})
         close(ours[0].q, theirs[0].q)
         close(ours[0].v, theirs[0].v)
         close(ours[1], theirs[1])  # the first T1 rate commands

@@ -172,7 +172,7 @@ def test_momentum_stays_zero_without_external_wrench():
         ),
         (
             ("observer_time_constant = 1.0", 'faults = [{ robot = 2, time = 2.5, mode = "limp" }]'),
-            "faults are not supported",
+            "faults with plant = .velocity_servo. need servo = .torque.",
         ),
         (
             ('plant = "velocity_servo"', 'plant = "velocity_servo"\nservo_time_constant = 0.01'),

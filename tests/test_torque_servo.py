@@ -178,3 +178,10 @@ def test_the_drive_figure_draws_each_robots_largest_drive_torque(tmp_path) -> No
         plot_drive_torques([single, team], ["one", "three"])
     with pytest.raises(gjmctl.GjmctlError, match="one label a run"):
         plot_drive_torques([single], [])
+
+
+def test_a_team_on_drives_takes_no_object_wrench() -> None:
+    scenario = gjmctl.load_scenario("coop_velocity")
+    drives = {"simulation.servo": "torque", "coop.object_wrench": [0.0, 0.0, 0.0, 0.0, 0.0, 5.0]}
+    with pytest.raises(ScenarioError, match="object_wrench needs servo = 'kinematic'"):
+        gjmctl.build(scenario.with_overrides(drives))

@@ -21,6 +21,7 @@ pytestmark = pytest.mark.slow
 #: The URDF effort limit of every joint of robots B and C [N·m].
 EFFORT = 1000.0
 
+
 def moving_error(record: gjmctl.RunRecord) -> float:
     """The largest ‖e_L‖ over 0–10 s, while the target moves [m]."""
     error = np.linalg.norm(record["position_error"], axis=1)

@@ -331,11 +331,7 @@ def _stepper(
 
 
 def _servo_period(
-    setup: Setup,
-    state: PlantState,
-    measurements: list,
-    digital: DigitalRun,
-    broken: dict[int, str],
+    setup: Setup, state: PlantState, measurements: list, digital: DigitalRun, broken: dict[int, str]
 ) -> tuple[PlantState, np.ndarray, np.ndarray | None]:
     """One period T on velocity servos: n = T/T1 rate commands (eq. (40)/(48)) and plant steps.
 

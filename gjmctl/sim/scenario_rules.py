@@ -236,17 +236,13 @@ def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
             "it needs [simulation] plant = 'torque'"
         )
     if simulation.servo == "torque":
-        if coop.object_wrench is not None:
-            raise ScenarioError(
-                f"{where}: [coop] object_wrench needs servo = 'kinematic' (torque servos act "
-                "on the held-torque tree, which takes no external wrench)"
-            )
+        if coop.object_wrench is not None:  # the drives' held-torque tree takes no wrench
+            raise ScenarioError(f"{where}: [coop] object_wrench needs servo = 'kinematic'")
         return
     if simulation.servo_time_constant != 0.0:
         raise ScenarioError(
-            f"{where}: [simulation] servo_time_constant: a [coop] run on kinematic servos "
-            "has ideal servos only (servo_time_constant = 0); first-order drives are "
-            "servo = 'torque'"
+            f"{where}: [simulation] servo_time_constant: a [coop] run on kinematic servos has "
+            "ideal servos only (servo_time_constant = 0); first-order drives are servo = 'torque'"
         )
     if coop.faults:
         raise ScenarioError(
