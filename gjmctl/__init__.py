@@ -27,7 +27,7 @@ Layers, bottom to top: a module imports only from its own layer and the layers b
 4. control — control, trajectory
 5. plant — plant, servo_plant, torque_servo, dense, record_table, record, summary, stability
 6. sim — sim
-7. coop — coop
+7. coop — coop, capture
 8. studies — design, sweep, claims
 9. viz — viz
 10. cli — cli, __main__, gjmctl
