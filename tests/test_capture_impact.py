@@ -1,0 +1,154 @@
+"""Robot A's hand strikes the 300 kg box: the scene and the impulsive impact map.
+
+Checked against what does not share its code: Pinocchio's own ``impulseDynamics`` (a KKT
+solve, not our Delassus one) for sticking and for frictionless contact, to 1e-12 of the
+velocities; the scene's momentum, which an internal impulse cannot change, to 1e-12
+relative; and the energy identities of a frictionless impact (none lost at e = 1,
+½(1 − e²)(n·u⁻)²/(nᵀGn) lost otherwise), to 1e-12 relative. Over random contacts
+(hypothesis): Newton's restitution holds along n, the impulse pushes (Λ_n ≥ 0) and stays in
+the friction cone, and no impact makes energy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gjmctl
+from gjmctl.capture import FreeTarget
+from gjmctl.capture.impact import impulsive_impact
+from gjmctl.capture.scene import CaptureScene
+from gjmctl.exceptions import StateError
+from gjmctl.plant import PlantState
+from gjmctl.pose import Pose
+
+ROBOT = gjmctl.load_robot("sixdof")
+SCENE = CaptureScene(ROBOT, FreeTarget("box", (1.0, 1.0, 1.5), 300.0))
+
+
+def struck(normal=(0.0, 0.0, 1.0), rates=(0.05, 0.1, -0.05, 0.02, 0.03, 0.01)):
+    """The scene as the hand touches the box's face whose outward normal is ``normal``."""
+    robot = ROBOT.state(theta=[0.1, 0.5, -0.3, 0.2, 0.4, 0.1], theta_dot=list(rates))
+    pin.forwardKinematics(ROBOT.model, ROBOT.data, robot.q)
+    hand = pin.updateFramePlacement(ROBOT.model, ROBOT.data, ROBOT.frame_id).translation.copy()
+    normal = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    spin = np.deg2rad(10.0) * np.array([1.0, 1.0, 1.0]) / np.sqrt(3.0)  # 10°/s, oblique
+    box = SCENE.target.state(Pose(p=hand - 0.75 * normal), velocity=0.05 * normal, spin=spin)
+    return SCENE.state(PlantState(np.asarray(robot.q), np.asarray(robot.v)), box), hand, normal
+
+
+def momentum_change(before, after) -> float:
+    """The largest change of the scene's momentum, relative to its size."""
+    first, second = SCENE.momentum(before), SCENE.momentum(after)
+    change = max(
+        np.abs(second.linear - first.linear).max(), np.abs(second.angular - first.angular).max()
+    )
+    return change / max(np.abs(first.linear).max(), np.abs(first.angular).max())
+
+
+def test_a_sticking_impact_is_pinocchios_and_keeps_the_momentum() -> None:
+    state, hand, normal = struck()
+    impact = impulsive_impact(SCENE, state, hand, normal, restitution=0.0, friction=10.0)
+    assert not impact.sliding and impact.approach < 0.0
+    theirs = pin.impulseDynamics(
+        SCENE.model,
+        SCENE.model.createData(),
+        state.q,
+        state.v,
+        SCENE.point_jacobian(state.q, hand),
+        0.0,
+    )
+    np.testing.assert_allclose(impact.after.v, theirs, rtol=0.0, atol=1e-12 * np.abs(state.v).max())
+    relative = SCENE.point_jacobian(state.q, hand) @ impact.after.v
+    assert np.abs(relative).max() < 1e-12  # the points move together
+    assert momentum_change(state, impact.after) < 1e-12
+
+
+@pytest.mark.parametrize("restitution", [0.0, 0.5, 1.0])
+def test_a_frictionless_impact_is_pinocchios_and_loses_the_energy_theory_says(restitution) -> None:
+    state, hand, normal = struck()
+    impact = impulsive_impact(SCENE, state, hand, normal, restitution, friction=0.0)
+    jacobian = SCENE.point_jacobian(state.q, hand)
+    along = (normal @ jacobian)[None, :]
+    theirs = pin.impulseDynamics(
+        SCENE.model, SCENE.model.createData(), state.q, state.v, along, restitution
+    )
+    np.testing.assert_allclose(impact.after.v, theirs, rtol=0.0, atol=1e-12 * np.abs(state.v).max())
+    inverse = pin.computeMinverse(SCENE.model, SCENE.model.createData(), state.q)
+    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    normal_inverse_mass = (along @ inverse @ along.T).item()  # nᵀ G n
+    lost = 0.5 * (1.0 - restitution**2) * impact.approach**2 / normal_inverse_mass
+    energy = SCENE.kinetic_energy(state)
+    assert energy - SCENE.kinetic_energy(impact.after) == pytest.approx(lost, abs=1e-12 * energy)
+    assert momentum_change(state, impact.after) < 1e-12
+
+
+def test_newtons_restitution_with_friction_can_gain_energy() -> None:
+    """Kane's paradox, as the impact module says: e = 1 and μ = 1 on a slanted contact."""
+    state, hand, normal = struck(normal=(1.0, 1.0, 0.0), rates=(0.0,) * 6)
+    impact = impulsive_impact(SCENE, state, hand, normal, restitution=1.0, friction=1.0)
+    gain = SCENE.kinetic_energy(impact.after) / SCENE.kinetic_energy(state) - 1.0
+    assert gain > 0.01  # 2.1 %, while the momentum stays
+    assert momentum_change(state, impact.after) < 1e-12
+    plastic = impulsive_impact(SCENE, state, hand, normal, restitution=0.0, friction=1.0)
+    assert SCENE.kinetic_energy(plastic.after) < SCENE.kinetic_energy(state)
+
+
+def test_points_that_do_not_approach_exchange_nothing() -> None:
+    state, hand, normal = struck(normal=(0.0, 0.0, -1.0))  # the box recedes from the hand
+    impact = impulsive_impact(SCENE, state, hand, normal)
+    assert impact.approach >= 0.0
+    assert np.all(impact.impulse == 0.0) and impact.after is state
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    normal=st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda n: np.linalg.norm(n) > 0.1),
+    rates=st.tuples(*[st.floats(-0.3, 0.3)] * 6),
+    restitution=st.one_of(st.just(0.0), st.floats(0.0, 1.0)),
+    friction=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
+)
+def test_any_impact_restitutes_pushes_keeps_to_the_cone_and_makes_no_energy(
+    normal, rates, restitution, friction
+) -> None:
+    state, hand, normal = struck(normal, rates)
+    impact = impulsive_impact(SCENE, state, hand, normal, restitution, friction)
+    jacobian = SCENE.point_jacobian(state.q, hand)
+    if impact.approach >= 0.0:
+        assert impact.after is state
+        return
+    after = float(normal @ jacobian @ impact.after.v)
+    assert after == pytest.approx(-restitution * impact.approach, abs=1e-12)
+    pushing = float(normal @ impact.impulse)
+    assert pushing > 0.0
+    tangential = np.linalg.norm(impact.impulse - pushing * normal)
+    assert tangential <= friction * pushing + 1e-12 * np.linalg.norm(impact.impulse)
+    if restitution == 0.0 or friction == 0.0:  # Newton's restitution with friction can gain
+        energy = SCENE.kinetic_energy(state)  # energy (Kane's paradox, module doc)
+        assert SCENE.kinetic_energy(impact.after) <= energy * (1.0 + 1e-12)
+    assert momentum_change(state, impact.after) < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        ({"normal": [0.0, 0.0, 0.0]}, "finite nonzero 3-vector"),
+        ({"restitution": 1.5}, r"restitution e lies in \[0, 1\]"),
+        ({"friction": -0.1}, "friction mu is nonnegative"),
+    ],
+)
+def test_a_bad_contact_is_refused(arguments, message) -> None:
+    state, hand, normal = struck()
+    with pytest.raises(StateError, match=message):
+        impulsive_impact(SCENE, state, hand, **{"normal": normal, **arguments})
+
+
+def test_a_part_of_the_wrong_size_is_refused() -> None:
+    state, _, _ = struck()
+    robot, target = SCENE.split(state)
+    with pytest.raises(StateError, match="the target's state needs q of 7 and v of 6 numbers"):
+        SCENE.state(robot, PlantState(target.q[:6], target.v))
+    np.testing.assert_array_equal(SCENE.state(robot, target).q, state.q)
