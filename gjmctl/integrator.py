@@ -57,8 +57,10 @@ import pinocchio as pin
 Field = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
-def algebra_rate(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-    """Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on the root free flyer, ξ on the joints.
+def algebra_rate(
+    theta: np.ndarray, velocity: np.ndarray, free_flyers: tuple[int, ...] = (0,)
+) -> np.ndarray:
+    """Θ̇ = ξ + ½[Θ, ξ] + (1/12)[Θ, [Θ, ξ]] on each free flyer, ξ on the joints.
 
     The bracket of se(3) for twists [v; ω] is [a, b] = (ω_a × v_b + v_a × ω_b,
     ω_a × ω_b), the commutator of their 4×4 forms: Pinocchio's motion cross
@@ -67,12 +69,25 @@ def algebra_rate(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     Args:
         theta: Θ, the stage's Lie-algebra coordinates from q, shape (nv,).
         velocity: ξ at the stage, shape (nv,).
+        free_flyers: Where each free flyer's six coordinates start in v: for a robot the
+            root's alone, at 0; a capture scene adds its target's (:func:`free_flyers`).
     """
-    base = pin.Motion(theta[:6])
-    once = base.cross(pin.Motion(velocity[:6]))
     rate = np.array(velocity, dtype=float)
-    rate[:6] += 0.5 * once.vector + base.cross(once).vector / 12.0
+    for start in free_flyers:
+        block = slice(start, start + 6)
+        base = pin.Motion(theta[block])
+        once = base.cross(pin.Motion(velocity[block]))
+        rate[block] += 0.5 * once.vector + base.cross(once).vector / 12.0
     return rate
+
+
+def free_flyers(model: pin.Model) -> tuple[int, ...]:
+    """Where each free-flyer joint's velocity starts in v, in joint order."""
+    return tuple(
+        model.idx_vs[j]
+        for j in range(1, model.njoints)
+        if model.joints[j].shortname() == "JointModelFreeFlyer"
+    )
 
 
 #: The default tolerance on each coordinate's local error estimate per step [m, rad, m/s, rad/s]
@@ -125,7 +140,12 @@ def next_step(step: float, ratio: float) -> float:
 
 
 def lie_rk4_step(
-    model: pin.Model, q: np.ndarray, x: np.ndarray, step: float, field: Field
+    model: pin.Model,
+    q: np.ndarray,
+    x: np.ndarray,
+    step: float,
+    field: Field,
+    flyers: tuple[int, ...] = (0,),
 ) -> tuple[np.ndarray, np.ndarray]:
     """One RKMK4 step of q̇ = q·ξ(q, x), ẋ = f(q, x) (module doc).
 
@@ -134,16 +154,18 @@ def lie_rk4_step(
     ``pin.integrate`` and adds h(F₁ + 2F₂ + 2F₃ + F₄)/6 to x.
 
     Args:
-        model: The Pinocchio model (its root joint a free flyer; no other).
+        model: The Pinocchio model (its root joint a free flyer).
         q: Configuration, shape (nq,).
         x: The vector carried beside q (any shape; may be empty).
         step: Step h [s].
         field: ``field(q, x) -> (ξ, ẋ)``.
+        flyers: Where each free flyer's six coordinates start in v (:func:`free_flyers`);
+            the root's alone by default.
 
     Returns:
         q and x after the step.
     """
-    q_next, x_next, _, _, _ = _rk4_stages(model, q, x, step, field, field(q, x))
+    q_next, x_next, _, _, _ = _rk4_stages(model, q, x, step, field, field(q, x), flyers)
     return q_next, x_next
 
 
@@ -154,6 +176,7 @@ def _rk4_stages(
     step: float,
     field: Field,
     first: tuple[np.ndarray, np.ndarray],
+    flyers: tuple[int, ...],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The four RKMK4 stages from ``first`` = field(q, x) (:func:`lie_rk4_step`).
 
@@ -165,13 +188,13 @@ def _rk4_stages(
     k1 = step * velocity  # the rate of Θ at Θ = 0 is ξ itself
     theta = 0.5 * k1
     velocity, rate2 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate)
-    k2 = step * algebra_rate(theta, velocity)
+    k2 = step * algebra_rate(theta, velocity, flyers)
     theta = 0.5 * k2
     velocity, rate3 = field(pin.integrate(model, q, theta), x + 0.5 * step * rate2)
-    k3 = step * algebra_rate(theta, velocity)
+    k3 = step * algebra_rate(theta, velocity, flyers)
     theta = k3
     velocity, rate4 = field(pin.integrate(model, q, theta), x + step * rate3)
-    k4 = step * algebra_rate(theta, velocity)
+    k4 = step * algebra_rate(theta, velocity, flyers)
     theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
     q_next = pin.integrate(model, q, theta)
     x_next = x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
@@ -185,6 +208,7 @@ def lie_rk4_pair(
     step: float,
     field: Field,
     first: tuple[np.ndarray, np.ndarray],
+    flyers: tuple[int, ...] = (0,),
 ) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray]]:
     """One RKMK4 step (:func:`lie_rk4_step`, the same arithmetic) and its error estimate.
 
@@ -195,15 +219,17 @@ def lie_rk4_pair(
         step: Step h [s].
         field: ``field(q, x) -> (ξ, ẋ)``.
         first: ``field(q, x)``, already evaluated (the previous step's last).
+        flyers: Where each free flyer's six coordinates start in v (:func:`free_flyers`);
+            the root's alone by default.
 
     Returns:
         q and x after the step; the largest entry of the local error estimate
         (K₄ − K₅)/6, h(F₄ − F₅)/6 [the units of q's algebra and of x]; and
         ``field`` at the step's end (the next step's first stage).
     """
-    q_next, x_next, theta, k4, rate4 = _rk4_stages(model, q, x, step, field, first)
+    q_next, x_next, theta, k4, rate4 = _rk4_stages(model, q, x, step, field, first, flyers)
     last = field(q_next, x_next)
-    k5 = step * algebra_rate(theta, last[0])
+    k5 = step * algebra_rate(theta, last[0], flyers)
     error = float(np.abs(k4 - k5).max(initial=0.0)) / 6.0
     if x.size:
         error = max(error, step * float(np.abs(rate4 - last[1]).max()) / 6.0)
@@ -219,6 +245,7 @@ def integrate_interval(
     control: StepControl,
     proposal: float,
     ends: list[tuple[float, np.ndarray, np.ndarray]] | None = None,
+    flyers: tuple[int, ...] = (0,),
 ) -> tuple[np.ndarray, np.ndarray, StepCount]:
     """Error-controlled RKMK4 steps of q̇ = q·ξ(q, x), ẋ = f(q, x) over one hold interval.
 
@@ -239,6 +266,8 @@ def integrate_interval(
             start).
         ends: If given, each accepted step's (time from the interval's start [s], q, x) is
             appended to it.
+        flyers: Where each free flyer's six coordinates start in v (:func:`free_flyers`);
+            the root's alone by default.
 
     Returns:
         q and x at the interval's end, and the proposal and step counts.
@@ -256,12 +285,12 @@ def integrate_interval(
             rest = equal_steps(remaining, control.max_step)
             fixed = remaining / rest
             for _ in range(rest):
-                q, x, _, first = lie_rk4_pair(model, q, x, fixed, field, first)
+                q, x, _, first = lie_rk4_pair(model, q, x, fixed, field, first, flyers)
                 remaining = remaining - fixed
                 if ends is not None:
                     ends.append((duration - remaining, q, x))
             return q, x, StepCount(control.max_step, accepted + rest, rejected, 1)
-        q_next, x_next, error, last = lie_rk4_pair(model, q, x, step, field, first)
+        q_next, x_next, error, last = lie_rk4_pair(model, q, x, step, field, first, flyers)
         ratio = error / control.tolerance
         if ratio <= 1.0 or not math.isfinite(ratio):
             accepted += 1

@@ -1,12 +1,13 @@
 """Robot A's hand strikes the 300 kg box: the scene and the impulsive impact map.
 
 Checked against what does not share its code: Pinocchio's own ``impulseDynamics`` (a KKT
-solve, not our Delassus one) for sticking and for frictionless contact, to 1e-12 of the
-velocities; the scene's momentum, which an internal impulse cannot change, to 1e-12
-relative; and the energy identities of a frictionless impact (none lost at e = 1,
-½(1 − e²)(n·u⁻)²/(nᵀGn) lost otherwise), to 1e-12 relative. Over random contacts
-(hypothesis): Newton's restitution holds along n, the impulse pushes (Λ_n ≥ 0) and stays in
-the friction cone, and no impact makes energy.
+solve, not our Delassus one) for plastic sticking and for frictionless contact, to 1e-12 of
+the velocities (1e-6 for sticking: Routh's integration is followed in 500 increments); the
+scene's momentum, which an internal impulse cannot change, to 1e-12 relative; the energy
+identities of a frictionless impact (none lost at e = 1, ½(1 − e²)(n·u⁻)²/(nᵀGn) lost
+otherwise), to 1e-12 relative. Over random contacts (hypothesis): the impulse pushes
+(Λ_n > 0) and stays in the friction cone, the points separate, and no impact makes energy.
+The stiff limit of the compliant contact is tests/test_capture_contact.py's.
 """
 
 from __future__ import annotations
@@ -61,9 +62,9 @@ def test_a_sticking_impact_is_pinocchios_and_keeps_the_momentum() -> None:
         SCENE.point_jacobian(state.q, hand),
         0.0,
     )
-    np.testing.assert_allclose(impact.after.v, theirs, rtol=0.0, atol=1e-12 * np.abs(state.v).max())
+    np.testing.assert_allclose(impact.after.v, theirs, rtol=0.0, atol=1e-6 * np.abs(state.v).max())
     relative = SCENE.point_jacobian(state.q, hand) @ impact.after.v
-    assert np.abs(relative).max() < 1e-12  # the points move together
+    assert np.abs(relative).max() < 1e-6 * -impact.approach  # the points move together
     assert momentum_change(state, impact.after) < 1e-12
 
 
@@ -86,15 +87,22 @@ def test_a_frictionless_impact_is_pinocchios_and_loses_the_energy_theory_says(re
     assert momentum_change(state, impact.after) < 1e-12
 
 
-def test_newtons_restitution_with_friction_can_gain_energy() -> None:
-    """Kane's paradox, as the impact module says: e = 1 and μ = 1 on a slanted contact."""
+def test_where_newtons_restitution_would_make_energy_the_energetic_one_does_not() -> None:
+    """Kane's paradox: e = 1 and μ = 1 on a slanted contact (the impact module's doc)."""
     state, hand, normal = struck(normal=(1.0, 1.0, 0.0), rates=(0.0,) * 6)
-    impact = impulsive_impact(SCENE, state, hand, normal, restitution=1.0, friction=1.0)
-    gain = SCENE.kinetic_energy(impact.after) / SCENE.kinetic_energy(state) - 1.0
-    assert gain > 0.01  # 2.1 %, while the momentum stays
-    assert momentum_change(state, impact.after) < 1e-12
-    plastic = impulsive_impact(SCENE, state, hand, normal, restitution=0.0, friction=1.0)
-    assert SCENE.kinetic_energy(plastic.after) < SCENE.kinetic_energy(state)
+    jacobian = SCENE.point_jacobian(state.q, hand)
+    inverse = pin.computeMinverse(SCENE.model, SCENE.model.createData(), state.q)
+    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    delassus, before = jacobian @ inverse @ jacobian.T, jacobian @ state.v
+    newton = np.linalg.solve(delassus, -2.0 * float(normal @ before) * normal)  # u⁺ = u⁻ − 2u_n n
+    tangential = newton - float(normal @ newton) * normal
+    assert np.linalg.norm(tangential) <= float(normal @ newton)  # inside the cone: it sticks
+    newton_after = state.v + inverse @ (jacobian.T @ newton)
+    energy = SCENE.kinetic_energy(state)
+    assert SCENE.kinetic_energy(PlantState(state.q, newton_after)) > 1.01 * energy  # +2.1 %
+    ours = impulsive_impact(SCENE, state, hand, normal, restitution=1.0, friction=1.0)
+    assert SCENE.kinetic_energy(ours.after) <= energy
+    assert momentum_change(state, ours.after) < 1e-12
 
 
 def test_points_that_do_not_approach_exchange_nothing() -> None:
@@ -104,14 +112,14 @@ def test_points_that_do_not_approach_exchange_nothing() -> None:
     assert np.all(impact.impulse == 0.0) and impact.after is state
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(
     normal=st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda n: np.linalg.norm(n) > 0.1),
     rates=st.tuples(*[st.floats(-0.3, 0.3)] * 6),
-    restitution=st.one_of(st.just(0.0), st.floats(0.0, 1.0)),
+    restitution=st.one_of(st.just(0.0), st.just(1.0), st.floats(0.0, 1.0)),
     friction=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
 )
-def test_any_impact_restitutes_pushes_keeps_to_the_cone_and_makes_no_energy(
+def test_any_impact_pushes_keeps_to_the_cone_separates_and_makes_no_energy(
     normal, rates, restitution, friction
 ) -> None:
     state, hand, normal = struck(normal, rates)
@@ -121,14 +129,15 @@ def test_any_impact_restitutes_pushes_keeps_to_the_cone_and_makes_no_energy(
         assert impact.after is state
         return
     after = float(normal @ jacobian @ impact.after.v)
-    assert after == pytest.approx(-restitution * impact.approach, abs=1e-12)
+    assert after >= -1e-6 * -impact.approach  # they separate, or (e = 0) move on together
+    if friction == 0.0:  # then e is also Newton's
+        assert after == pytest.approx(-restitution * impact.approach, abs=1e-12)
     pushing = float(normal @ impact.impulse)
     assert pushing > 0.0
     tangential = np.linalg.norm(impact.impulse - pushing * normal)
     assert tangential <= friction * pushing + 1e-12 * np.linalg.norm(impact.impulse)
-    if restitution == 0.0 or friction == 0.0:  # Newton's restitution with friction can gain
-        energy = SCENE.kinetic_energy(state)  # energy (Kane's paradox, module doc)
-        assert SCENE.kinetic_energy(impact.after) <= energy * (1.0 + 1e-12)
+    energy = SCENE.kinetic_energy(state)
+    assert SCENE.kinetic_energy(impact.after) <= energy * (1.0 + 1e-12)
     assert momentum_change(state, impact.after) < 1e-12
 
 

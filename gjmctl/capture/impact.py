@@ -3,27 +3,24 @@
 At the instant of contact the configuration q stays and the velocity jumps by
 ``Δv = M⁻¹ Jᵀ Λ``, ``Λ`` the impulse on the hand at the contact point (the target takes
 ``−Λ``), ``J`` the relative point Jacobian of :meth:`CaptureScene.point_jacobian`. Seen at
-the contact, the relative velocity jumps by ``G Λ`` with ``G = J M⁻¹ Jᵀ`` (the Delassus
-matrix: the inverse of the inertia the two bodies present to each other there). With the
-contact normal n (from the target towards the hand), Newton's restitution e and Coulomb's
-friction μ (docs/theory.md#impact):
+the contact, the relative velocity u moves with the impulse as ``du = G dΛ``,
+``G = J M⁻¹ Jᵀ`` (the Delassus matrix: the inverse of the inertia the two bodies present to
+each other there). With the contact normal n (from the target towards the hand), Coulomb's
+friction μ and Stronge's energetic restitution e (docs/theory.md#impact):
 
-* the sticking impulse ``Λ₀ = G⁻¹ (u⁺ − u⁻)`` with ``u⁺ = −e (n·u⁻) n``: the points leave
-  each other at e times the speed they met, and do not slide;
-* if ``Λ₀`` lies outside the friction cone ``|Λ_t| ≤ μ Λ_n``, the points slide: the impulse
-  is ``λ (n + μ d)`` on the cone's edge, d the unit direction of Λ₀'s tangential part (the
-  friction opposes the sliding as the sticking impulse does, but no more than μ Λ_n), λ
-  from the same normal restitution. (Λ stays in the plane of n and Λ₀: the sliding
-  direction is taken as fixed through the impact, not integrated as Routh's method does.)
+* the impact is followed along the normal impulse p (Routh's method): while the points
+  slide, ``dΛ/dp = n − μ u_t/|u_t|`` (the friction opposes the sliding, at its limit); where
+  they stick and the cone can keep them so, ``dΛ/dp = n + s`` with s the tangential rate that
+  keeps u_t = 0; where it cannot, they slide on along s;
+* it compresses until ``n·u = 0``, the normal force having done the work ``−W_c``; it
+  restores until the normal force has given back ``e² W_c``.
 
-An impulse is internal: the scene's momentum does not change (tested to 1e-12). Without
-friction and with e = 1 the kinetic energy does not change either; with e < 1 it loses
-``½ (1 − e²) (n·u⁻)² / (nᵀ G n)``. A plastic impact (e = 0) never makes energy, sliding or
-not. Newton's restitution with friction can (Kane's paradox: where G couples the normal and
-tangential directions, restoring the normal velocity also drives the tangential one): of
-2500 random strikes of robot A on the box with e in (0, 1), μ in (0, 1.5), 127 gained
-energy (``tests/test_capture_impact.py`` shows one). A grasp is
-plastic; give e > 0 with friction only where that is understood.
+Without friction this is ``Λ = −(1 + e)(n·u⁻)/(nᵀGn) n`` and e is also Newton's and
+Poisson's coefficient. An impulse is internal: the scene's momentum does not change (tested to
+1e-12); the energetic coefficient never makes energy (a frictionless strike loses
+``½ (1 − e²)(n·u⁻)²/(nᵀGn)``), which Newton's restitution with friction can (Kane's
+paradox). It is the rigid limit of a compliant contact with a normal spring and Coulomb
+friction: a stiff run of :mod:`gjmctl.capture.contact` meets it (docs/experiments.md#impact).
 """
 
 from __future__ import annotations
@@ -37,6 +34,10 @@ from gjmctl.capture.scene import CaptureScene
 from gjmctl.exceptions import StateError
 from gjmctl.plant import PlantState
 
+#: Normal-impulse increments of Routh's integration (midpoint rule), per plastic frictionless
+#: impulse: robot A's strike on the box moves by 2e-7 relative from 250 to 4000, 1.6e-8 at 1000.
+STEPS = 500
+
 
 class Impact(NamedTuple):
     """What an impact did."""
@@ -48,7 +49,7 @@ class Impact(NamedTuple):
     approach: float
     """n·u⁻, the normal relative velocity before [m/s] (negative: the points approach)."""
     sliding: bool
-    """The sticking impulse left the friction cone, so the points slide."""
+    """The points still slide as they separate (|u_t⁺| above 1e-6 of |n·u⁻|)."""
 
 
 def impulsive_impact(
@@ -67,7 +68,7 @@ def impulsive_impact(
         point: The contact point in the inertial frame, shape (3,) [m].
         normal: The contact normal from the target towards the hand, shape (3,) (normalized
             here).
-        restitution: Newton's coefficient e in [0, 1].
+        restitution: Stronge's energetic coefficient e in [0, 1].
         friction: Coulomb's coefficient μ ≥ 0.
 
     Returns:
@@ -95,12 +96,73 @@ def impulsive_impact(
     if approach >= 0.0:
         return Impact(state, np.zeros(3), approach, False)
     delassus = jacobian @ inverse @ jacobian.T
-    impulse = np.linalg.solve(delassus, -restitution * approach * normal - before)
-    normal_part = float(normal @ impulse)
-    tangential = impulse - normal_part * normal
-    sliding = float(np.linalg.norm(tangential)) > friction * normal_part
-    if sliding:
-        edge = normal + friction * tangential / np.linalg.norm(tangential)
-        impulse = edge * (-(1.0 + restitution) * approach / float(normal @ delassus @ edge))
+    if friction == 0.0:
+        impulse = normal * (-(1.0 + restitution) * approach / float(normal @ delassus @ normal))
+    else:
+        impulse = ImpulseProcess(delassus, normal, friction).run(before, restitution)
+    final = before + delassus @ impulse
+    tangential = final - float(normal @ final) * normal
+    sliding = friction > 0.0 and float(np.linalg.norm(tangential)) > 1e-6 * -approach
     after = PlantState(state.q, state.v + inverse @ (jacobian.T @ impulse))
     return Impact(after, impulse, approach, sliding)
+
+
+class ImpulseProcess:
+    """Routh's integration of an impact along its normal impulse (module doc).
+
+    Args:
+        delassus: G, shape (3, 3) [m/s per N·s].
+        normal: n, unit.
+        friction: μ > 0.
+    """
+
+    def __init__(self, delassus: np.ndarray, normal: np.ndarray, friction: float) -> None:
+        self.delassus, self.normal, self.friction = delassus, normal, friction
+        _, _, rows = np.linalg.svd(normal[None, :])
+        self.tangent = rows[1:].T  # (3, 2): an orthonormal basis of the tangent plane
+        self._tangent_inverse = np.linalg.inv(self.tangent.T @ delassus @ self.tangent)
+        self._normal_drive = self.tangent.T @ delassus @ normal  # how n pushes u_t
+
+    def rate(self, relative: np.ndarray, horizon: float) -> np.ndarray:
+        """dΛ/dp at the relative velocity u, held over the next ``horizon`` of p [N·s]."""
+        normal, friction = self.normal, self.friction
+        sliding = relative - float(normal @ relative) * normal
+        speed = float(np.linalg.norm(sliding))
+        if speed > 0.0:
+            slide = normal - friction * sliding / speed
+            ahead = sliding + horizon * (self.delassus @ slide)
+            ahead -= float(normal @ ahead) * normal
+            if float(ahead @ sliding) > 0.0:  # still sliding the same way after the horizon
+                return slide
+        # the tangential rate that brings u_t to zero at the horizon and keeps it there
+        wanted = -self._normal_drive - (self.tangent.T @ relative) / horizon
+        stick = self.tangent @ (self._tangent_inverse @ wanted)
+        magnitude = float(np.linalg.norm(stick))
+        if magnitude <= friction:
+            return normal + stick
+        return normal + friction * stick / magnitude
+
+    def run(self, before: np.ndarray, restitution: float) -> np.ndarray:
+        """Λ for the relative velocity ``before`` and the energetic coefficient e [N·s]."""
+        normal, delassus = self.normal, self.delassus
+        scale = -float(normal @ before) / float(normal @ delassus @ normal)  # plastic, no μ
+        step = scale / STEPS
+        relative, impulse = before.astype(float).copy(), np.zeros(3)
+        work, compression = 0.0, None  # ∫ (n·u) dp, and −W_c once compression ends
+        for _ in range(100 * STEPS):
+            half = relative + 0.5 * step * (delassus @ self.rate(relative, step))
+            rate = self.rate(half, 0.5 * step)  # the midpoint rule
+            after = relative + step * (delassus @ rate)
+            closing, opening = float(normal @ relative), float(normal @ after)
+            gained = 0.5 * step * (closing + opening)
+            if compression is None and opening >= 0.0:  # n·u crosses zero inside this step
+                crossing = closing / (closing - opening)
+                if restitution == 0.0:
+                    return impulse + crossing * step * rate
+                compression = work + 0.5 * crossing * step * closing  # −W_c
+            goal = None if compression is None else (1.0 - restitution**2) * compression
+            if goal is not None and work + gained >= goal:
+                fraction = 1.0 if gained <= 0.0 else min(1.0, max(0.0, (goal - work) / gained))
+                return impulse + fraction * step * rate
+            work, relative, impulse = work + gained, after, impulse + step * rate
+        raise StateError("the impact did not end within 100 frictionless impulses")

@@ -36,6 +36,7 @@ class CaptureScene:
         self.robot, self.target = robot, target
         self.model = pin.appendModel(robot.model, target.model(), 0, pin.SE3.Identity())
         self.model.name = f"{robot.name} and a {target.shape} target"
+        self.model.gravity = pin.Motion.Zero()  # appendModel takes Pinocchio's default, −9.81 z
         self.data = self.model.createData()
         self.hand = self.model.getFrameId(robot.frame_name)
         self.target_frame = self.model.getFrameId("target")

@@ -1,0 +1,127 @@
+"""Compliant contact between the hand and the target: a spring–damper with Coulomb friction.
+
+The hand's collision shape is a sphere about its controlled frame (a fingertip); the
+target's is its own box or cylinder. coal (Pinocchio's collision library) gives their
+signed distance d and nearest points; while they overlap (d < 0) the hand takes, at the
+midpoint of the nearest points, the force (docs/theory.md#compliant-contact)
+
+    f_n = max(0, k δ − c n·u),   δ = −d,
+    f_t = −μ f_n u_t / √(|u_t|² + ε²),   F = f_n n + f_t,
+
+with n the normal from the target to the hand, u the hand point's velocity relative to the
+target's (:meth:`CaptureScene.point_jacobian`), u_t its tangential part, and the target
+takes −F. The normal force never pulls; below the slip speed ε the friction grows linearly
+with the sliding speed (Coulomb's law smoothed so the steps can resolve it). The joint force
+the pair exerts is ``Jᵀ F``: internal to the scene, it leaves the momentum unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from gjmctl.capture.scene import CaptureScene
+from gjmctl.exceptions import ModelError
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """The spring–damper and friction of the contact (module doc).
+
+    Attributes:
+        stiffness: k [N/m].
+        damping: c [N·s/m].
+        friction: Coulomb's μ.
+        slip: ε [m/s], the sliding speed below which friction is not yet at μ f_n.
+    """
+
+    stiffness: float
+    damping: float
+    friction: float
+    slip: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("stiffness", "damping", "friction", "slip"):
+            value = getattr(self, name)
+            positive = name in ("stiffness", "slip")
+            if not (np.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
+                sign = "positive" if positive else "nonnegative"
+                raise ModelError(f"contact {name} must be finite and {sign}, got {value!r}")
+
+
+#: The Tohoku debris-capture contact (Uchida, Uno, Yoshida, arXiv 2405.00943):
+#: k = 1000 N/m, c = 20 N·s/m, μ = 0.3.
+TOHOKU = ContactLaw(stiffness=1000.0, damping=20.0, friction=0.3)
+
+
+class ContactForce(NamedTuple):
+    """The contact at one state."""
+
+    point: np.ndarray
+    """Where the force acts: the midpoint of the nearest points, inertial frame [m]."""
+    normal: np.ndarray
+    """n, from the target towards the hand (unit)."""
+    depth: float
+    """δ = −d, how far the shapes overlap [m] (negative: apart)."""
+    force: np.ndarray
+    """F on the hand, inertial frame, shape (3,) [N]; zero while apart."""
+
+
+class CompliantContact:
+    """The hand's sphere against the target's shape, by a :class:`ContactLaw` (module doc).
+
+    Args:
+        scene: The robot and the target.
+        hand_radius: The sphere about the hand's controlled frame [m].
+        law: The contact's spring, damper and friction.
+    """
+
+    def __init__(self, scene: CaptureScene, hand_radius: float, law: ContactLaw) -> None:
+        if not (np.isfinite(hand_radius) and hand_radius > 0.0):
+            raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
+        self.scene, self.law = scene, law
+        self.hand_shape = coal.Sphere(float(hand_radius))
+        target = scene.target
+        if target.shape == "box":
+            self.target_shape = coal.Box(*target.size)
+        else:
+            self.target_shape = coal.Cylinder(*target.size)
+
+    def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
+        """The contact at the state (q, v) (module doc)."""
+        scene, law = self.scene, self.law
+        pin.framesForwardKinematics(scene.model, scene.data, q)
+        hand = scene.data.oMf[scene.hand]
+        target = scene.data.oMf[scene.target_frame]
+        result = coal.DistanceResult()
+        distance = coal.distance(
+            self.hand_shape,
+            coal.Transform3s(hand.rotation, hand.translation),
+            self.target_shape,
+            coal.Transform3s(target.rotation, target.translation),
+            coal.DistanceRequest(),
+            result,
+        )
+        point = 0.5 * (result.getNearestPoint1() + result.getNearestPoint2())
+        normal = -np.asarray(result.normal)  # coal's runs from the hand into the target
+        if distance >= 0.0:
+            return ContactForce(point, normal, -distance, np.zeros(3))
+        relative = self.scene.point_jacobian(q, point) @ v
+        approach = float(normal @ relative)
+        pushing = max(0.0, law.stiffness * -distance - law.damping * approach)
+        sliding = relative - approach * normal
+        speed = np.sqrt(sliding @ sliding + law.slip**2)
+        force = pushing * normal - law.friction * pushing * sliding / speed
+        return ContactForce(point, normal, -distance, force)
+
+    def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ContactForce]:
+        """Jᵀ F, the generalized force of the contact, shape (nv,), and the contact."""
+        contact = self.at(q, v)
+        if not contact.force.any():
+            return np.zeros(self.scene.model.nv), contact
+        jacobian = self.scene.point_jacobian(q, contact.point)
+        return jacobian.T @ contact.force, contact

@@ -1,0 +1,97 @@
+"""Robot and target through compliant contact: the plant a capture's strike runs on.
+
+The scene's full dynamics (Pinocchio's ABA on robot and target together), the robot's joint
+torques held over each interval, the contact's joint force ``Jᵀ F``
+(:class:`~gjmctl.capture.contact.CompliantContact`) evaluated at every stage, integrated by
+the error-controlled Lie-group RK4 with both free flyers' brackets
+(:func:`gjmctl.integrator.algebra_rate`). Beside v the integrator carries the impulse
+``∫ F dt`` the hand has taken, so the impulse is integrated to the same order as the motion.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from gjmctl.capture.contact import CompliantContact
+from gjmctl.integrator import DEFAULT_TOLERANCE, StepControl, free_flyers, integrate_interval
+from gjmctl.plant import PlantState
+
+
+class Strike(NamedTuple):
+    """One interval on the compliant plant."""
+
+    state: PlantState
+    """The scene's state at the interval's end."""
+    impulse: np.ndarray
+    """∫ F dt over the interval, the impulse on the hand, inertial frame [N·s]."""
+    peak_force: float
+    """The largest |F| at the interval's accepted step ends [N]."""
+    steps: int
+    """Steps accepted (rejected ones not counted)."""
+
+
+class CompliantScenePlant:
+    """The scene through compliant contact (module doc).
+
+    Args:
+        contact: The hand's and the target's shapes and the contact law.
+        max_step: The longest RK4 step [s].
+        tolerance: Bound on each coordinate's local error estimate per step
+            (:class:`~gjmctl.integrator.StepControl`).
+    """
+
+    implicit = False
+
+    def __init__(
+        self,
+        contact: CompliantContact,
+        max_step: float = 1e-3,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> None:
+        self.contact = contact
+        self.model = contact.scene.model
+        self._data = self.model.createData()
+        self._flyers = free_flyers(self.model)
+        self._joints = slice(6, contact.scene.robot.model.nv)
+        self.control = StepControl(max_step, tolerance, True)
+
+    def advance(self, state: PlantState, torque: np.ndarray, duration: float) -> PlantState:
+        """The state after ``duration`` [s] with the joint ``torque`` [N·m] held."""
+        return self.strike(state, torque, duration).state
+
+    def strike(self, state: PlantState, torque: np.ndarray, duration: float) -> Strike:
+        """:meth:`advance`, with the impulse and the peak force of the interval."""
+        nv = self.model.nv
+        force = np.zeros(nv)
+        force[self._joints] = torque
+
+        def field(q: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            v = x[:nv]
+            pushed, contact = self.contact.joint_force(q, v)
+            acceleration = pin.aba(self.model, self._data, q, v, force + pushed)
+            return v, np.concatenate([acceleration, contact.force])
+
+        ends: list[tuple[float, np.ndarray, np.ndarray]] = []
+        start = np.concatenate([state.v, np.zeros(3)])
+        q, x, count = integrate_interval(
+            self.model,
+            state.q,
+            start,
+            duration,
+            field,
+            self.control,
+            self.control.max_step,
+            ends,
+            self._flyers,
+        )
+        peak = max(
+            (
+                float(np.linalg.norm(self.contact.at(q_end, x_end[:nv]).force))
+                for _, q_end, x_end in ends
+            ),
+            default=0.0,
+        )
+        return Strike(PlantState(q, x[:nv]), x[nv:], peak, count.accepted)

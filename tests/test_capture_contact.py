@@ -1,0 +1,144 @@
+"""Compliant contact between robot A's hand and the 300 kg box, on the scene's plant.
+
+* The geometry: coal's depth, normal and point against the sphere-on-a-face closed form.
+* The plant's second free flyer: the box, out of reach, tumbles as the closed form says
+  inside the scene (the brackets of both free flyers, gjmctl.integrator.algebra_rate).
+* The stiff limit: a strike at k = 1e6 N/m meets the impulsive map (Routh's method,
+  Stronge's e) within 5 % in impulse, in the base's twist jump and in the joint-rate jump
+  (measured 0.05–1.5 %, 0.2–2.2 %, 0.2–0.7 %); damped, with e = exp(−πζ/√(1 − ζ²)) of the
+  spring–damper's damping ratio ζ = c / (2√(k m)), m = 1/(nᵀGn).
+* Conservation: momentum through every strike to 1e-12 relative; without damping and
+  friction the kinetic energy after separation is the energy before to 1e-8.
+* The Tohoku preset: the normal force never pulls, the friction stays within μ f_n.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from gjmctl.capture import axisymmetric_attitude, impulsive_impact
+from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
+from gjmctl.capture.plant import CompliantScenePlant
+from gjmctl.exceptions import ModelError
+from gjmctl.plant import PlantState
+from gjmctl.pose import Pose
+from tests.test_capture_impact import ROBOT, SCENE, momentum_change
+
+#: The hand's sphere [m].
+RADIUS = 0.05
+#: Robot A's start: zero momentum, the joints turning.
+ROBOT_STATE = ROBOT.state(
+    theta=[0.1, 0.5, -0.3, 0.2, 0.4, 0.1], theta_dot=[0.05, 0.1, -0.05, 0.02, 0.03, 0.01]
+)
+SPIN = np.deg2rad(10.0) * np.ones(3) / np.sqrt(3.0)
+
+
+def hand_centre() -> np.ndarray:
+    pin.forwardKinematics(ROBOT.model, ROBOT.data, ROBOT_STATE.q)
+    return pin.updateFramePlacement(ROBOT.model, ROBOT.data, ROBOT.frame_id).translation.copy()
+
+
+def touching(gap: float = 0.0) -> PlantState:
+    """The box's top face ``gap`` [m] below the hand's sphere, rising at 5 cm/s."""
+    up = np.array([0.0, 0.0, 1.0])
+    box = SCENE.target.state(Pose(p=hand_centre() - (0.75 + RADIUS + gap) * up), 0.05 * up, SPIN)
+    return SCENE.state(PlantState(np.asarray(ROBOT_STATE.q), np.asarray(ROBOT_STATE.v)), box)
+
+
+def strike(law: ContactLaw, state: PlantState, limit: int = 400, timed: bool = False):
+    """Run 1 ms intervals, joint torques zero, until the contact has ended: the state after,
+    the impulse on the hand, the peak force (and with ``timed`` how long it touched [s])."""
+    plant = CompliantScenePlant(CompliantContact(SCENE, RADIUS, law))
+    impulse, peak, touched = np.zeros(3), 0.0, 0
+    for k in range(limit):
+        out = plant.strike(state, np.zeros(6), 1e-3)
+        state, impulse, peak = out.state, impulse + out.impulse, max(peak, out.peak_force)
+        touched += bool(out.impulse.any())
+        if k > 0 and not out.impulse.any():
+            return (state, impulse, peak, touched * 1e-3) if timed else (state, impulse, peak)
+    raise AssertionError("the contact did not end")
+
+
+def test_the_contact_geometry_is_the_sphere_on_a_face() -> None:
+    state = touching(gap=-0.004)  # 4 mm into the top face
+    contact = CompliantContact(SCENE, RADIUS, TOHOKU).at(state.q, state.v)
+    assert contact.depth == pytest.approx(0.004, abs=1e-12)
+    np.testing.assert_allclose(contact.normal, [0.0, 0.0, 1.0], atol=1e-12)
+    # the midpoint of the sphere's deepest point and the face's nearest point
+    expected = hand_centre() - np.array([0.0, 0.0, RADIUS - 0.002])
+    np.testing.assert_allclose(contact.point, expected, atol=1e-12)
+    apart = touching(gap=0.01)
+    assert not CompliantContact(SCENE, RADIUS, TOHOKU).at(apart.q, apart.v).force.any()
+
+
+def test_the_box_out_of_reach_tumbles_as_the_closed_form_inside_the_scene() -> None:
+    state = touching(gap=1.0)
+    plant = CompliantScenePlant(CompliantContact(SCENE, RADIUS, TOHOKU), max_step=0.01)
+    for _ in range(50):  # 5 s
+        state = plant.advance(state, np.zeros(6), 0.1)
+    _, box = SCENE.split(state)
+    exact, _ = axisymmetric_attitude(SCENE.target.inertia, np.eye(3), SPIN, 5.0)
+    ours = pin.Quaternion(box.q[6], *box.q[3:6]).toRotationMatrix()
+    assert np.linalg.norm(pin.log3(exact.T @ ours)) < 1e-11
+    assert momentum_change(touching(gap=1.0), state) < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("damping", "friction"), [(0.0, 0.0), (0.0, 0.3), (0.0, 1.0), (200.0, 0.0)]
+)
+def test_a_stiff_strike_meets_the_impulsive_map(damping, friction) -> None:
+    stiffness = 1e6
+    before = touching()
+    after, impulse, _ = strike(ContactLaw(stiffness, damping, friction), before)
+    hand = hand_centre() - np.array([0.0, 0.0, RADIUS])
+    normal = np.array([0.0, 0.0, 1.0])
+    jacobian = SCENE.point_jacobian(before.q, hand)
+    inverse = pin.computeMinverse(SCENE.model, SCENE.model.createData(), before.q)
+    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    mass = 1.0 / float(normal @ jacobian @ inverse @ jacobian.T @ normal)  # what the hand meets
+    ratio = damping / (2.0 * np.sqrt(stiffness * mass))
+    restitution = float(np.exp(-np.pi * ratio / np.sqrt(1.0 - ratio**2)))
+    rigid = impulsive_impact(SCENE, before, hand, normal, restitution, friction)
+    assert np.linalg.norm(impulse - rigid.impulse) < 0.05 * np.linalg.norm(rigid.impulse)
+    ours, theirs = after.v - before.v, rigid.after.v - before.v
+    for block in (slice(0, 6), slice(6, 12)):  # the base's twist, the joint rates
+        assert np.linalg.norm(ours[block] - theirs[block]) < 0.05 * np.linalg.norm(theirs[block])
+    assert momentum_change(before, after) < 1e-12
+    if damping == 0.0 and friction == 0.0:
+        energy = SCENE.kinetic_energy(before)
+        assert SCENE.kinetic_energy(after) == pytest.approx(energy, rel=1e-8)
+
+
+def test_the_tohoku_contact_pushes_never_pulls_and_keeps_to_the_cone() -> None:
+    contact = CompliantContact(SCENE, RADIUS, TOHOKU)
+    plant = CompliantScenePlant(contact)
+    state, forces = touching(), []
+    for _ in range(300):
+        state = plant.advance(state, np.zeros(6), 1e-3)
+        forces.append(contact.at(state.q, state.v))
+    touched = [f for f in forces if f.depth > 0.0]
+    assert touched and touched[-1] is not forces[-1]  # it touched, and let go
+    for f in touched:
+        pushing = float(f.normal @ f.force)
+        assert pushing >= 0.0
+        assert np.linalg.norm(f.force - pushing * f.normal) <= TOHOKU.friction * pushing * (
+            1 + 1e-12
+        )
+    assert momentum_change(touching(), state) < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        ((0.0, 20.0, 0.3), "contact stiffness must be finite and positive"),
+        ((1e3, -1.0, 0.3), "contact damping must be finite and nonnegative"),
+        ((1e3, 20.0, float("nan")), "contact friction must be finite and nonnegative"),
+    ],
+)
+def test_a_bad_contact_law_is_refused(arguments, message) -> None:
+    with pytest.raises(ModelError, match=message):
+        ContactLaw(*arguments)
+    with pytest.raises(ModelError, match="the hand's radius must be positive"):
+        CompliantContact(SCENE, 0.0, TOHOKU)
