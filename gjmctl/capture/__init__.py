@@ -6,19 +6,38 @@
   check of that motion;
 * :class:`CaptureScene` — a robot and a target in one model (:mod:`gjmctl.capture.scene`);
 * :func:`impulsive_impact` — the velocity jump of the hand striking the target, with
-  restitution and friction (:mod:`gjmctl.capture.impact`).
+  restitution and friction (:mod:`gjmctl.capture.impact`);
+* :class:`~gjmctl.capture.contact.CompliantContact` and
+  :class:`~gjmctl.capture.plant.CompliantScenePlant` — the strike through compliant contact;
+* :func:`close_grasp`, :func:`grasped_robot` — the plastic closure and the robot holding the
+  target (:mod:`gjmctl.capture.grasp`);
+* :func:`detumble` — law (18) holding the grasped target's attitude
+  (:mod:`gjmctl.capture.detumble`).
 """
 
+from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
+from gjmctl.capture.detumble import Detumbling, detumble
+from gjmctl.capture.grasp import Grasp, close_grasp, grasped_robot
 from gjmctl.capture.impact import Impact, impulsive_impact
+from gjmctl.capture.plant import CompliantScenePlant
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import SHAPES, FreeTarget, Momentum, axisymmetric_attitude
 
 __all__ = [
     "SHAPES",
+    "TOHOKU",
     "CaptureScene",
+    "CompliantContact",
+    "CompliantScenePlant",
+    "ContactLaw",
+    "Detumbling",
     "FreeTarget",
+    "Grasp",
     "Impact",
     "Momentum",
     "axisymmetric_attitude",
+    "close_grasp",
+    "detumble",
+    "grasped_robot",
     "impulsive_impact",
 ]
