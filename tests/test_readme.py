@@ -40,8 +40,8 @@ PYTHON_EXAMPLES = [
 ]
 
 
-def test_the_manual_has_its_nine_python_examples():
-    assert len(PYTHON_EXAMPLES) == 9
+def test_the_manual_has_its_ten_python_examples():
+    assert len(PYTHON_EXAMPLES) == 10
     assert len(README.splitlines()) <= 250  # the README introduces; docs/guide.md has the rest
 
 
@@ -97,6 +97,11 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
     elif "plot_rates_inside_periods" in PYTHON_EXAMPLES[index]:  # Fig. 8(b) from records
         assert namespace["held"]["dense_theta_dot"].shape[1:] == (20, 3)  # 20 samples a period
         assert (tmp_path / "docs" / "img" / "rates_inside_periods.png").is_file()
+    elif "close_grasp" in PYTHON_EXAMPLES[index]:  # the capture: grasp, then law (18) holds it
+        run = namespace["run"]
+        assert namespace["grasp"].energy_lost == pytest.approx(0.544, abs=5e-4)  # as printed
+        assert run.detumbled_at(np.deg2rad(0.1)) == pytest.approx(4.42, abs=0.005)
+        assert np.rad2deg(run.base_rotation[-1]) == pytest.approx(6.3, abs=0.05)
     else:  # the sweep: 3 gains × 20 random starts, and its figure
         table = namespace["table"]
         assert len(table) == 60 and all(row["status"] == "done" for row in table)
