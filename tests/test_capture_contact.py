@@ -1,5 +1,7 @@
 """Compliant contact between robot A's hand and the 300 kg box, on the scene's plant.
 
+The hand is ``sixdof_hand``: robot A with a 5 cm collision sphere on its end effector.
+
 * The geometry: coal's depth, normal and point against the sphere-on-a-face closed form.
 * The plant's second free flyer: the box, out of reach, tumbles as the closed form says
   inside the scene (the brackets of both free flyers, gjmctl.integrator.algebra_rate).
@@ -18,7 +20,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gjmctl.capture import axisymmetric_attitude, impulsive_impact
+import gjmctl
+from gjmctl.capture import CaptureScene, axisymmetric_attitude, impulsive_impact
 from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.plant import CompliantScenePlant
 from gjmctl.exceptions import ModelError
@@ -26,7 +29,9 @@ from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 from tests.test_capture_impact import ROBOT, SCENE, momentum_change
 
-#: The hand's sphere [m].
+#: Robot A with a hand: the same robot, and a 5 cm collision sphere on its end effector.
+HAND = CaptureScene(gjmctl.load_robot("sixdof_hand"), SCENE.target)
+#: The hand's sphere [m], as sixdof_hand.urdf has it.
 RADIUS = 0.05
 #: Robot A's start: zero momentum, the joints turning.
 ROBOT_STATE = ROBOT.state(
@@ -44,13 +49,13 @@ def touching(gap: float = 0.0) -> PlantState:
     """The box's top face ``gap`` [m] below the hand's sphere, rising at 5 cm/s."""
     up = np.array([0.0, 0.0, 1.0])
     box = SCENE.target.state(Pose(p=hand_centre() - (0.75 + RADIUS + gap) * up), 0.05 * up, SPIN)
-    return SCENE.state(PlantState(np.asarray(ROBOT_STATE.q), np.asarray(ROBOT_STATE.v)), box)
+    return HAND.state(PlantState(np.asarray(ROBOT_STATE.q), np.asarray(ROBOT_STATE.v)), box)
 
 
 def strike(law: ContactLaw, state: PlantState, limit: int = 400, timed: bool = False):
     """Run 1 ms intervals, joint torques zero, until the contact has ended: the state after,
     the impulse on the hand, the peak force (and with ``timed`` how long it touched [s])."""
-    plant = CompliantScenePlant(CompliantContact(SCENE, RADIUS, law))
+    plant = CompliantScenePlant(CompliantContact(HAND, law))
     impulse, peak, touched = np.zeros(3), 0.0, 0
     for k in range(limit):
         out = plant.strike(state, np.zeros(6), 1e-3)
@@ -63,26 +68,26 @@ def strike(law: ContactLaw, state: PlantState, limit: int = 400, timed: bool = F
 
 def test_the_contact_geometry_is_the_sphere_on_a_face() -> None:
     state = touching(gap=-0.004)  # 4 mm into the top face
-    contact = CompliantContact(SCENE, RADIUS, TOHOKU).at(state.q, state.v)
+    contact = CompliantContact(HAND, TOHOKU).at(state.q, state.v)
     assert contact.depth == pytest.approx(0.004, abs=1e-12)
     np.testing.assert_allclose(contact.normal, [0.0, 0.0, 1.0], atol=1e-12)
     # the midpoint of the sphere's deepest point and the face's nearest point
     expected = hand_centre() - np.array([0.0, 0.0, RADIUS - 0.002])
     np.testing.assert_allclose(contact.point, expected, atol=1e-12)
     apart = touching(gap=0.01)
-    assert not CompliantContact(SCENE, RADIUS, TOHOKU).at(apart.q, apart.v).force.any()
+    assert not CompliantContact(HAND, TOHOKU).at(apart.q, apart.v).force.any()
 
 
 def test_the_box_out_of_reach_tumbles_as_the_closed_form_inside_the_scene() -> None:
     state = touching(gap=1.0)
-    plant = CompliantScenePlant(CompliantContact(SCENE, RADIUS, TOHOKU), max_step=0.01)
+    plant = CompliantScenePlant(CompliantContact(HAND, TOHOKU), max_step=0.01)
     for _ in range(50):  # 5 s
         state = plant.advance(state, np.zeros(6), 0.1)
-    _, box = SCENE.split(state)
+    _, box = HAND.split(state)
     exact, _ = axisymmetric_attitude(SCENE.target.inertia, np.eye(3), SPIN, 5.0)
     ours = pin.Quaternion(box.q[6], *box.q[3:6]).toRotationMatrix()
     assert np.linalg.norm(pin.log3(exact.T @ ours)) < 1e-11
-    assert momentum_change(touching(gap=1.0), state) < 1e-12
+    assert momentum_change(touching(gap=1.0), state, HAND) < 1e-12
 
 
 @pytest.mark.parametrize(
@@ -94,25 +99,25 @@ def test_a_stiff_strike_meets_the_impulsive_map(damping, friction) -> None:
     after, impulse, _ = strike(ContactLaw(stiffness, damping, friction), before)
     hand = hand_centre() - np.array([0.0, 0.0, RADIUS])
     normal = np.array([0.0, 0.0, 1.0])
-    jacobian = SCENE.point_jacobian(before.q, hand)
-    inverse = pin.computeMinverse(SCENE.model, SCENE.model.createData(), before.q)
+    jacobian = HAND.point_jacobian(before.q, hand)
+    inverse = pin.computeMinverse(HAND.model, HAND.model.createData(), before.q)
     inverse = np.triu(inverse) + np.triu(inverse, 1).T
     mass = 1.0 / float(normal @ jacobian @ inverse @ jacobian.T @ normal)  # what the hand meets
     ratio = damping / (2.0 * np.sqrt(stiffness * mass))
     restitution = float(np.exp(-np.pi * ratio / np.sqrt(1.0 - ratio**2)))
-    rigid = impulsive_impact(SCENE, before, hand, normal, restitution, friction)
+    rigid = impulsive_impact(HAND, before, hand, normal, restitution, friction)
     assert np.linalg.norm(impulse - rigid.impulse) < 0.05 * np.linalg.norm(rigid.impulse)
     ours, theirs = after.v - before.v, rigid.after.v - before.v
     for block in (slice(0, 6), slice(6, 12)):  # the base's twist, the joint rates
         assert np.linalg.norm(ours[block] - theirs[block]) < 0.05 * np.linalg.norm(theirs[block])
-    assert momentum_change(before, after) < 1e-12
+    assert momentum_change(before, after, HAND) < 1e-12
     if damping == 0.0 and friction == 0.0:
-        energy = SCENE.kinetic_energy(before)
-        assert SCENE.kinetic_energy(after) == pytest.approx(energy, rel=1e-8)
+        energy = HAND.kinetic_energy(before)
+        assert HAND.kinetic_energy(after) == pytest.approx(energy, rel=1e-8)
 
 
 def test_the_tohoku_contact_pushes_never_pulls_and_keeps_to_the_cone() -> None:
-    contact = CompliantContact(SCENE, RADIUS, TOHOKU)
+    contact = CompliantContact(HAND, TOHOKU)
     plant = CompliantScenePlant(contact)
     state, forces = touching(), []
     for _ in range(300):
@@ -126,7 +131,7 @@ def test_the_tohoku_contact_pushes_never_pulls_and_keeps_to_the_cone() -> None:
         assert np.linalg.norm(f.force - pushing * f.normal) <= TOHOKU.friction * pushing * (
             1 + 1e-12
         )
-    assert momentum_change(touching(), state) < 1e-12
+    assert momentum_change(touching(), state, HAND) < 1e-12
 
 
 @pytest.mark.parametrize(
@@ -141,4 +146,14 @@ def test_a_bad_contact_law_is_refused(arguments, message) -> None:
     with pytest.raises(ModelError, match=message):
         ContactLaw(*arguments)
     with pytest.raises(ModelError, match="the hand's radius must be positive"):
-        CompliantContact(SCENE, 0.0, TOHOKU)
+        CompliantContact(SCENE, TOHOKU, hand_radius=0.0)
+    with pytest.raises(ModelError, match="has 0 collision shapes on its hand 'end_effector'"):
+        CompliantContact(SCENE, TOHOKU)  # robot A's own URDF has none
+
+
+def test_the_urdf_hand_is_the_sphere_of_its_radius() -> None:
+    state = touching(gap=-0.003)
+    from_urdf = CompliantContact(HAND, TOHOKU).at(state.q, state.v)
+    given = CompliantContact(SCENE, TOHOKU, hand_radius=RADIUS).at(state.q, state.v)
+    for ours, theirs in zip(from_urdf, given, strict=True):
+        np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-12)

@@ -41,9 +41,9 @@ def struck(normal=(0.0, 0.0, 1.0), rates=(0.05, 0.1, -0.05, 0.02, 0.03, 0.01)):
     return SCENE.state(PlantState(np.asarray(robot.q), np.asarray(robot.v)), box), hand, normal
 
 
-def momentum_change(before, after) -> float:
+def momentum_change(before, after, scene: CaptureScene = SCENE) -> float:
     """The largest change of the scene's momentum, relative to its size."""
-    first, second = SCENE.momentum(before), SCENE.momentum(after)
+    first, second = scene.momentum(before), scene.momentum(after)
     change = max(
         np.abs(second.linear - first.linear).max(), np.abs(second.angular - first.angular).max()
     )

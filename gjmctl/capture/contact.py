@@ -1,9 +1,10 @@
 """Compliant contact between the hand and the target: a spring–damper with Coulomb friction.
 
-The hand's collision shape is a sphere about its controlled frame (a fingertip); the
-target's is its own box or cylinder. coal (Pinocchio's collision library) gives their
-signed distance d and nearest points; while they overlap (d < 0) the hand takes, at the
-midpoint of the nearest points, the force (docs/theory.md#compliant-contact)
+The hand's collision shape is the one its URDF puts on the controlled frame's link (the
+bundled ``sixdof_hand``: a 5 cm fingertip sphere), or a sphere of a given radius about the
+controlled frame; the target's is its own box or cylinder. coal (Pinocchio's collision
+library) gives their signed distance d and nearest points; while they overlap (d < 0) the
+hand takes, at the midpoint of the nearest points, the force (docs/theory.md#compliant-contact)
 
     f_n = max(0, k δ − c n·u),   δ = −d,
     f_t = −μ f_n u_t / √(|u_t|² + ε²),   F = f_n n + f_t,
@@ -26,6 +27,7 @@ import pinocchio as pin
 
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.exceptions import ModelError
+from gjmctl.robot import Robot
 
 
 @dataclass(frozen=True)
@@ -72,19 +74,33 @@ class ContactForce(NamedTuple):
 
 
 class CompliantContact:
-    """The hand's sphere against the target's shape, by a :class:`ContactLaw` (module doc).
+    """The hand's collision shape against the target's, by a :class:`ContactLaw` (module doc).
 
     Args:
         scene: The robot and the target.
-        hand_radius: The sphere about the hand's controlled frame [m].
         law: The contact's spring, damper and friction.
+        hand_radius: A sphere of this radius about the hand's controlled frame [m]; by
+            default the collision shape the robot's URDF puts on the controlled frame's link
+            (the bundled ``sixdof_hand`` has a 5 cm sphere there).
+
+    Raises:
+        ModelError: ``hand_radius`` is not positive, or it is not given and the URDF has
+            not exactly one collision shape on the controlled frame's link.
     """
 
-    def __init__(self, scene: CaptureScene, hand_radius: float, law: ContactLaw) -> None:
-        if not (np.isfinite(hand_radius) and hand_radius > 0.0):
-            raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
+    def __init__(
+        self, scene: CaptureScene, law: ContactLaw, hand_radius: float | None = None
+    ) -> None:
         self.scene, self.law = scene, law
-        self.hand_shape = coal.Sphere(float(hand_radius))
+        robot = scene.robot
+        frame = robot.model.frames[robot.frame_id]
+        if hand_radius is None:
+            self.hand_shape, self.hand_joint, self.hand_in_joint = _urdf_hand(robot)
+        elif np.isfinite(hand_radius) and hand_radius > 0.0:
+            self.hand_shape = coal.Sphere(float(hand_radius))
+            self.hand_joint, self.hand_in_joint = frame.parentJoint, frame.placement
+        else:
+            raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
         target = scene.target
         if target.shape == "box":
             self.target_shape = coal.Box(*target.size)
@@ -95,7 +111,7 @@ class CompliantContact:
         """The contact at the state (q, v) (module doc)."""
         scene, law = self.scene, self.law
         pin.framesForwardKinematics(scene.model, scene.data, q)
-        hand = scene.data.oMf[scene.hand]
+        hand = scene.data.oMi[self.hand_joint] * self.hand_in_joint
         target = scene.data.oMf[scene.target_frame]
         result = coal.DistanceResult()
         distance = coal.distance(
@@ -125,3 +141,24 @@ class CompliantContact:
             return np.zeros(self.scene.model.nv), contact
         jacobian = self.scene.point_jacobian(q, contact.point)
         return jacobian.T @ contact.force, contact
+
+
+def _urdf_hand(robot: Robot) -> tuple[coal.CollisionGeometry, int, pin.SE3]:
+    """The URDF's one collision shape on the controlled frame's link.
+
+    Returns:
+        The shape, its parent joint and its placement in that joint.
+    """
+    geometry = pin.buildGeomFromUrdfString(robot.model, robot.urdf_xml, pin.GeometryType.COLLISION)
+    on_hand = [
+        shape
+        for shape in geometry.geometryObjects
+        if robot.model.frames[shape.parentFrame].name == robot.frame_name
+    ]
+    if len(on_hand) != 1:
+        raise ModelError(
+            f"robot {robot.name!r} has {len(on_hand)} collision shapes on its hand "
+            f"{robot.frame_name!r}, not one: give hand_radius, or a model whose hand link has "
+            "one <collision> (the bundled 'sixdof_hand')"
+        )
+    return on_hand[0].geometry, on_hand[0].parentJoint, on_hand[0].placement
