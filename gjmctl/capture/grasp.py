@@ -10,8 +10,9 @@ is brought to zero by an impulsive wrench (docs/theory.md#grasp):
 the velocity closest to v⁻ in the kinetic-energy metric among those that move the two as
 one. It is internal, so the momentum stays, and it loses
 ``½ (J_g v⁻)ᵀ (J_g M⁻¹ J_gᵀ)⁻¹ (J_g v⁻)`` of kinetic energy. After it the target is a
-part of the hand: :func:`grasped_robot` is the robot whose hand body carries the target's
-inertia at the grasp, so that every part of gjmctl that runs a robot runs the grasped one.
+part of the hand: :func:`grasped_robot` is the robot whose URDF has the target fixed to the
+hand's link at the grasp, so that every part of gjmctl that runs or draws a robot runs and
+draws the grasped one.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.capture.scene import CaptureScene
+from gjmctl.capture.target import FreeTarget
+from gjmctl.exceptions import ModelError
 from gjmctl.plant import PlantState
 from gjmctl.robot import Robot
 
@@ -64,19 +67,65 @@ def close_grasp(scene: CaptureScene, state: PlantState) -> Grasp:
 def grasped_robot(scene: CaptureScene, state: PlantState) -> tuple[Robot, PlantState]:
     """The robot with the target welded to its hand, and its state (q, v) after the grasp.
 
-    The hand's body takes the target's inertia at the placement it has in ``state``; the
-    joints, frames and controlled frame stay the robot's (the controlled frame now moves
-    with the target). ``state`` must be after :func:`close_grasp` (the target moving with
-    the hand): its robot part is the grasped robot's state.
+    The grasped robot is built from the robot's URDF with one more link, the target (its
+    inertia, and its box or cylinder as the visual), fixed to the hand's link at the
+    placement it has in ``state``: Pinocchio merges it into the hand's body, and a
+    playback draws it. Joints, frames and the controlled frame stay the robot's (the
+    controlled frame now moves with the target); a frame ``target`` sits at the target's
+    centre. ``state`` must be after :func:`close_grasp` (the target moving with the hand):
+    its robot part is the grasped robot's state.
+
+    Raises:
+        ModelError: The controlled frame is not a link's own frame (the target needs a link
+            to be fixed to).
     """
-    robot = scene.robot
-    model = robot.model.copy()
+    robot, target = scene.robot, scene.target
     frame = scene.model.frames[scene.hand]
+    if frame.type != pin.FrameType.BODY:
+        raise ModelError(
+            f"the hand frame {robot.frame_name!r} of {robot.name!r} is not a link's own frame: "
+            "a grasped target is fixed to a link (control a link frame)"
+        )
     pin.framesForwardKinematics(scene.model, scene.data, state.q)
-    joint = scene.data.oMi[frame.parentJoint]
-    target_in_joint = joint.actInv(scene.data.oMf[scene.target_frame])
-    target = pin.Inertia(scene.target.mass, np.zeros(3), scene.target.inertia)
-    model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + target_in_joint.act(
-        target
+    placement = scene.data.oMf[scene.hand].actInv(scene.data.oMf[scene.target_frame])
+    urdf = _with_target(robot.urdf_xml, robot.frame_name, target, placement)
+    grasped = Robot(
+        urdf,
+        robot.frame_name,
+        robot.task,
+        f"{robot.name} holding a {target.shape}",
+        robot.source,
+        robot.package_dirs,
     )
-    return robot.with_model(model), PlantState(state.q[scene.robot_q], state.v[scene.robot_v])
+    return grasped, PlantState(state.q[scene.robot_q], state.v[scene.robot_v])
+
+
+def _with_target(urdf: str, hand: str, target: FreeTarget, placement: pin.SE3) -> str:
+    """The URDF text with the target as a link fixed to ``hand`` at ``placement``."""
+    xyz = " ".join(repr(float(x)) for x in placement.translation)
+    rpy = " ".join(repr(float(x)) for x in pin.rpy.matrixToRpy(placement.rotation))
+    if target.shape == "box":
+        shape = f'<box size="{" ".join(repr(s) for s in target.size)}"/>'
+    else:
+        shape = f'<cylinder radius="{target.size[0]!r}" length="{target.size[1]!r}"/>'
+    ixx, iyy, izz = (repr(float(m)) for m in np.diag(target.inertia))
+    link = f"""
+  <link name="target">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="{target.mass!r}"/>
+      <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry>{shape}</geometry>
+    </visual>
+  </link>
+  <joint name="grasp" type="fixed">
+    <parent link="{hand}"/>
+    <child link="target"/>
+    <origin xyz="{xyz}" rpy="{rpy}"/>
+  </joint>
+"""
+    end = urdf.rindex("</robot>")
+    return urdf[:end] + link + urdf[end:]
