@@ -28,7 +28,8 @@ class RunSummary(NamedTuple):
     """max_k |τ_i(k)| of the torque the plant received (after a delay or limits), per
     joint, shape (n,); NaN for a joint that received none (velocity servos, locked) [N·m]."""
     momentum_drift: float
-    """max_k of the largest |P| or |L| component [kg·m/s, kg·m²/s]."""
+    """max_k of the largest change of a P or L component from its start [kg·m/s, kg·m²/s]
+    (a robot starts with zero momentum; a capture run with the target's)."""
     com_drift: float
     """max_k ‖c(k) − c(0)‖ of the system CoM [m]."""
     peak_damping_margin: float
@@ -95,7 +96,7 @@ def summarize(record: RunRecord | str | Path) -> RunSummary:
         final_orientation_error=float(np.linalg.norm(record["orientation_error"][-1])),
         peak_torque=_column_peaks(record["torque_command"]),
         peak_applied_torque=_column_peaks(record["torque_applied"]),
-        momentum_drift=float(np.abs(momentum).max()),
+        momentum_drift=float(np.abs(momentum - momentum[0]).max()),
         com_drift=float(np.linalg.norm(com - com[0], axis=1).max()),
         peak_damping_margin=peak(record["damping_margin"]),
         simulated_time=float(record["time"][-1]),

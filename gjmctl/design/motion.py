@@ -48,7 +48,7 @@ class Motion(NamedTuple):
     peak_torque: np.ndarray = np.zeros(0)
     """max_k |τ_i(k)| of the run's commanded torque per joint, shape (n,) [N·m]."""
     momentum_drift: float = float("nan")
-    """max_k of the run's largest |P| or |L| component (the plant's accuracy)
+    """max_k of the run's largest change of a P or L component (the plant's accuracy)
     [kg·m/s, kg·m²/s]."""
 
 

@@ -63,7 +63,7 @@ class DesignedRun(NamedTuple):
     peak_torque: np.ndarray
     """max_k |τ_i(k)| of the commanded torque per joint, shape (n,) [N·m]."""
     momentum_drift: float
-    """max_k of the largest |P| or |L| component [kg·m/s, kg·m²/s]."""
+    """max_k of the largest change of a P or L component [kg·m/s, kg·m²/s]."""
     peak_damping_margin: float
     """max_k μ(k) of the controller's model [-]."""
     status: str

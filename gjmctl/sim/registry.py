@@ -183,5 +183,6 @@ class SystemEntry:
 #: System kind -> entry; the first whose section the scenario has, else the one without.
 SYSTEMS: dict[str, SystemEntry] = {
     "coop": SystemEntry("coop", "gjmctl.coop.build:build_cooperative"),
+    "capture": SystemEntry("capture", "gjmctl.capture.build:build_capture"),
     "robot": SystemEntry(None, "gjmctl.sim.build:build_single"),
 }

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gjmctl.integrator import DEFAULT_TOLERANCE
+from gjmctl.sim.capture_section import CaptureSpec
 from gjmctl.sim.conservation import DEFAULT_DRIFT
 from gjmctl.sim.effect_sections import DigitalSpec, DispersionSpec
 from gjmctl.sim.registry import LAWS, PLANTS, ROUTES
@@ -306,6 +307,7 @@ SECTIONS: dict[str, type] = {
     "controller": ControllerSpec,
     "simulation": SimulationSpec,
     "coop": CoopSpec,
+    "capture": CaptureSpec,
     "digital": DigitalSpec,
     "dispersion": DispersionSpec,
 }

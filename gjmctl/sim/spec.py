@@ -29,11 +29,13 @@ import tomli_w
 from gjmctl.descriptions import bundled_dir
 from gjmctl.exceptions import ScenarioError, UnknownNameError
 from gjmctl.file_io import read_text
+from gjmctl.sim.capture_section import check_capture
 from gjmctl.sim.scenario_rules import check_combinations, check_value, declared, suggested
 from gjmctl.sim.scenario_rules import section as check_section
 from gjmctl.sim.sections import (
     SECTIONS,
     TOP_LEVEL,
+    CaptureSpec,
     ControllerSpec,
     CoopSpec,
     DigitalSpec,
@@ -55,6 +57,7 @@ class Scenario:
         path: The file, or ``None`` when built from text.
         robot, initial, target, controller, simulation: The sections.
         coop: The ``[coop]`` section of a cooperative scenario, else ``None``.
+        capture: The ``[capture]`` section of a capture run, else ``None``.
         digital: The ``[digital]`` section (delay, noise, limits), else ``None``.
         dispersion: The ``[dispersion]`` section (the plant's inertias), else ``None``.
         description: Free text.
@@ -71,6 +74,7 @@ class Scenario:
     controller: ControllerSpec
     simulation: SimulationSpec
     coop: CoopSpec | None = None
+    capture: CaptureSpec | None = None
     digital: DigitalSpec | None = None
     dispersion: DispersionSpec | None = None
     description: str | None = None
@@ -269,6 +273,7 @@ def from_dict(
         if name not in sections:
             raise ScenarioError(f"{where}: missing section [{name}]")
     check_combinations(where, sections)
+    check_capture(where, sections)
     name = data.get("name", path.stem if path is not None else "scenario")
     spec = Scenario(name, text or "", path, description=data.get("description"), **sections)
     return spec if text is not None else dataclasses.replace(spec, text=spec.to_toml())

@@ -1,0 +1,68 @@
+"""A capture run from a scenario's ``[capture]`` section: grasp at t = 0, then the law.
+
+The registered system builder of ``[capture]`` (:data:`gjmctl.sim.registry.SYSTEMS`): the
+robot of ``[robot]`` at its ``[initial]`` state, the target of ``[capture]`` beside its hand,
+tumbling; the plastic closure of the grasp (:func:`~gjmctl.capture.grasp.close_grasp`); then
+one robot's run of the simulation loop on the robot holding the target
+(:func:`~gjmctl.capture.grasp.grasped_robot`) — its law, its ``[target]`` (``theta`` equal to
+``[initial] theta``: hold the target where it was grasped), the held-torque plant. The
+record is a single robot's, drawn and played back with the target on the hand; its
+``meta["capture"]`` holds the target and what the grasp did.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from gjmctl.capture.grasp import close_grasp, grasped_robot
+from gjmctl.capture.scene import CaptureScene
+from gjmctl.capture.target import FreeTarget
+from gjmctl.plant import PlantState
+from gjmctl.pose import Pose
+from gjmctl.sim.build import (
+    scenario_law,
+    scenario_meta,
+    scenario_robot,
+    scenario_setup,
+    scenario_trajectory,
+)
+from gjmctl.sim.digital import digital_settings
+from gjmctl.sim.loop import Setup
+from gjmctl.sim.registry import PLANTS
+from gjmctl.sim.spec import Scenario
+from gjmctl.sim.system import RobotSystem
+
+
+def build_capture(scenario: Scenario) -> Setup:
+    """The setup of a capture run (module doc)."""
+    spec, initial = scenario.capture, scenario.initial
+    robot = scenario_robot(scenario)
+    base_pose = Pose.from_rpy(initial.base_rpy or (0, 0, 0), initial.base_position or (0, 0, 0))
+    start = robot.state(initial.theta, initial.theta_dot, base_pose=base_pose)
+    target = FreeTarget(spec.shape, spec.size, spec.mass)
+    scene = CaptureScene(robot, target)
+    placement = Pose.from_rpy(spec.rpy, start.frame_pose.position + np.asarray(spec.offset))
+    flying = target.state(placement, spec.velocity, spec.spin)
+    before = scene.state(PlantState(np.asarray(start.q), np.asarray(start.v)), flying)
+    grasp = close_grasp(scene, before)
+    held, state = grasped_robot(scene, grasp.after)
+    grasped = held.state_from_qv(state.q, state.v)
+    trajectory = scenario_trajectory(held, scenario.target, grasped.frame_pose, base_pose)
+    law = scenario_law(scenario, held, trajectory)
+    parts = PLANTS[scenario.simulation.plant].builder(cooperative=False)(scenario, held, held, law)
+    digital = digital_settings(scenario.digital, scenario.where, [held.n], held.dynamics.state)
+    meta = {**scenario_meta(scenario), "capture": capture_meta(spec, grasp)}
+    return scenario_setup(scenario, RobotSystem(held), parts, trajectory, grasped, meta, digital)
+
+
+def capture_meta(spec: Any, grasp: Any) -> dict[str, Any]:
+    """The record's ``meta["capture"]``: the target, and the grasp's impulse and energy."""
+    return {
+        "target": {"shape": spec.shape, "size": list(spec.size), "mass": spec.mass},
+        "spin": list(spec.spin),
+        "grasp_impulse": grasp.impulse.tolist(),
+        "grasp_energy_lost": grasp.energy_lost,
+        "relative_twist": grasp.relative_twist.tolist(),
+    }

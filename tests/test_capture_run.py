@@ -1,0 +1,82 @@
+"""The bundled capture run, ``sixdof_capture``: a registered system of the simulation loop.
+
+Its record against the capture package's own detumbling loop (``detumble``: law (18) on the
+Python route, the plant stepped period by period) — the same grasp, the same robot holding
+the box, the same law: the run takes the compiled route, so the two agree to the routes'
+1e-9 (measured below 1e-12 rad/s in the box's rate). Its meta says what the grasp did, its
+summary measures momentum from its non-zero start, its playback draws the box on the hand,
+and a scenario that breaks a capture rule is refused with the rule named.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import gjmctl
+from gjmctl.capture import CaptureScene, FreeTarget, close_grasp, detumble, grasped_robot
+from gjmctl.control.transpose import TransposeLaw
+from gjmctl.exceptions import ScenarioError
+from gjmctl.plant import PlantState
+from gjmctl.pose import Pose
+
+
+@pytest.fixture(scope="module")
+def record() -> gjmctl.RunRecord:
+    return gjmctl.run_scenario("sixdof_capture")
+
+
+def test_the_run_is_the_capture_packages_grasp_and_detumbling(record) -> None:
+    assert record.complete and record.meta["route"] == "compiled"
+    robot = gjmctl.load_robot("sixdof_hand")
+    start = robot.state(theta=[0.1, 0.5, -0.3, 0.2, 0.4, 0.1])
+    scene = CaptureScene(robot, FreeTarget("box", (1.0, 1.0, 1.5), 300.0))
+    spin = np.deg2rad(10.0) * np.ones(3) / np.sqrt(3.0)
+    box = scene.target.state(Pose(p=start.frame_pose.position - [0, 0, 0.75]), spin=spin)
+    grasp = close_grasp(scene, scene.state(PlantState(start.q, start.v), box))
+    assert record.meta["capture"]["grasp_energy_lost"] == pytest.approx(
+        grasp.energy_lost, rel=1e-12
+    )
+    held, state = grasped_robot(scene, grasp.after)
+    law = TransposeLaw(held, kL=1500.0, kA=1500.0, KL=3000.0, KA=300.0)
+    theirs = detumble(held, state, law, period=0.01, duration=20.0)
+    ours = np.linalg.norm(record["frame_twist"][:, 3:], axis=1)  # the hand's, so the box's
+    np.testing.assert_allclose(ours, theirs.object_rate, rtol=0.0, atol=1e-9)
+    assert np.rad2deg(ours[-1]) < 1e-3 and np.rad2deg(ours[0]) == pytest.approx(5.41, abs=0.01)
+    assert gjmctl.summarize(record).momentum_drift < 1e-9  # from its start, not from zero
+    assert np.abs(record["momentum_angular"][0]).max() > 1.0  # the box's spin, carried
+
+
+def test_the_playback_draws_the_box_on_the_hand(record, tmp_path) -> None:
+    from gjmctl.viz import export_html
+
+    assert '<link name="target">' in record.meta["model_urdf"]
+    page = export_html(record, tmp_path / "capture.html").read_text(encoding="utf-8")
+    assert "target" in page  # the box's node, beside the robot's links
+
+
+def test_the_command_line_runs_it(tmp_path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "gjmctl", "run", "sixdof_capture", "-q", "-o", "c.npz"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "sixdof_capture: complete" in done.stdout and (tmp_path / "c.npz").is_file()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"simulation.plant": "velocity_servo", "simulation.rate_period": 0.001},
+         "needs \\[simulation\\] plant = 'torque', not 'velocity_servo'"),
+        ({"capture.size": [1.0, 1.0]}, r"size of a box is 3 lengths \[x, y, z\] in m, got 2"),
+        ({"capture.shape": "sphere"}, "shape"),
+        ({"capture.mass": -1.0}, "mass"),
+    ],
+)  # fmt: skip
+def test_a_bad_capture_is_refused_with_the_rule_named(overrides, message) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        gjmctl.load_scenario("sixdof_capture").with_overrides(overrides)
