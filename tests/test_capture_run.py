@@ -17,9 +17,16 @@ import numpy as np
 import pytest
 
 import gjmctl
-from gjmctl.capture import CaptureScene, FreeTarget, close_grasp, detumble, grasped_robot
+from gjmctl.capture import (
+    CaptureScene,
+    FreeTarget,
+    capture_metrics,
+    close_grasp,
+    detumble,
+    grasped_robot,
+)
 from gjmctl.control.transpose import TransposeLaw
-from gjmctl.exceptions import ScenarioError
+from gjmctl.exceptions import RunRecordError, ScenarioError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 
@@ -48,6 +55,29 @@ def test_the_run_is_the_capture_packages_grasp_and_detumbling(record) -> None:
     assert np.rad2deg(ours[-1]) < 1e-3 and np.rad2deg(ours[0]) == pytest.approx(5.41, abs=0.01)
     assert gjmctl.summarize(record).momentum_drift < 1e-9  # from its start, not from zero
     assert np.abs(record["momentum_angular"][0]).max() > 1.0  # the box's spin, carried
+    metrics = capture_metrics(record)  # the same numbers, read from the record
+    assert metrics.success and metrics.grasp_time == 0.0
+    assert metrics.detumble_time == theirs.detumbled_at(np.deg2rad(0.1)) == pytest.approx(4.42)
+    turned = np.rad2deg(theirs.base_rotation.max())
+    assert metrics.base_attitude_change == pytest.approx(turned, abs=1e-7)
+    assert metrics.peak_base_rate == pytest.approx(np.rad2deg(theirs.base_rate.max()), abs=1e-7)
+    assert metrics.peak_torque_ratio == pytest.approx(np.abs(theirs.torque).max() / 1000.0)
+    assert metrics.grasp_energy_lost == record.meta["capture"]["grasp_energy_lost"]
+
+
+def test_too_weak_a_law_is_a_failed_capture_not_an_error() -> None:
+    weak = {
+        "controller.kL": 150.0,
+        "controller.kA": 150.0,
+        "controller.KL": 300.0,
+        "controller.KA": 10.0,
+    }
+    record = gjmctl.run(gjmctl.build(gjmctl.load_scenario("sixdof_capture").with_overrides(weak)))
+    metrics = capture_metrics(record)
+    assert record.complete and not metrics.success  # still only from 29.6 s, past the 20 s
+    assert np.isnan(metrics.detumble_time) and metrics.final_target_rate > 0.1
+    with pytest.raises(RunRecordError, match="not a capture run's"):
+        capture_metrics(gjmctl.run_scenario("sixdof_basic", simulation__duration=0.1))
 
 
 def test_the_playback_draws_the_box_on_the_hand(record, tmp_path) -> None:
@@ -65,6 +95,10 @@ def test_the_command_line_runs_it(tmp_path) -> None:
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert "sixdof_capture: complete" in done.stdout and (tmp_path / "c.npz").is_file()
+    assert (
+        "capture: success" in done.stdout
+        and "target still (below 0.1°/s) from 4.42 s" in done.stdout
+    )
 
 
 @pytest.mark.parametrize(

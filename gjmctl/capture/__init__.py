@@ -12,13 +12,17 @@
 * :func:`close_grasp`, :func:`grasped_robot` — the plastic closure and the robot holding the
   target (:mod:`gjmctl.capture.grasp`);
 * :func:`detumble` — law (18) holding the grasped target's attitude
-  (:mod:`gjmctl.capture.detumble`).
+  (:mod:`gjmctl.capture.detumble`);
+* :func:`capture_metrics` — a ``[capture]`` run's outcome from its record
+  (:mod:`gjmctl.capture.metrics`); ``gjmctl.capture.build`` is the ``[capture]`` system's
+  builder.
 """
 
 from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.detumble import Detumbling, detumble
 from gjmctl.capture.grasp import Grasp, close_grasp, grasped_robot
 from gjmctl.capture.impact import Impact, impulsive_impact
+from gjmctl.capture.metrics import CaptureMetrics, capture_metrics
 from gjmctl.capture.plant import CompliantScenePlant
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import SHAPES, FreeTarget, Momentum, axisymmetric_attitude
@@ -26,6 +30,7 @@ from gjmctl.capture.target import SHAPES, FreeTarget, Momentum, axisymmetric_att
 __all__ = [
     "SHAPES",
     "TOHOKU",
+    "CaptureMetrics",
     "CaptureScene",
     "CompliantContact",
     "CompliantScenePlant",
@@ -36,6 +41,7 @@ __all__ = [
     "Impact",
     "Momentum",
     "axisymmetric_attitude",
+    "capture_metrics",
     "close_grasp",
     "detumble",
     "grasped_robot",

@@ -71,6 +71,10 @@ def _run(arguments: argparse.Namespace) -> int:
         if record.meta.get("route") == "python":  # the compiled period did not apply: say why
             print(f"route: the loop's Python step ({record.meta['route_reason']})")
         print("\n".join(summary.lines()))
+        if "capture" in record.meta:  # a capture run: what it achieved
+            from gjmctl.capture.metrics import capture_metrics
+
+            print("\n".join(capture_metrics(record).lines()))
     except KeyboardInterrupt:  # the record is saved: say where
         say(f"gjmctl: {_interrupted(record)}")
         return INTERRUPTED

@@ -1,0 +1,103 @@
+"""What a capture run achieved, read from its record (docs/experiments.md#grasp).
+
+Success is defined here, once: the run completed, the target ends held still — its rate (the
+hand's, which holds it) below ``still`` from some instant on to the end — and every commanded
+joint torque stayed within the URDF's effort limits. The rest are the issue's capture
+metrics: when the grasp closed (at t = 0 in a ``[capture]`` run) and what it cost, what the
+base felt, how long the target took to come to rest, and the plant's momentum drift.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from gjmctl.exceptions import RunRecordError
+from gjmctl.record import RunRecord, require_channels
+from gjmctl.summary import summarize
+
+#: The rate below which the target counts as still, as the targets state it [rad/s].
+STILL = float(np.deg2rad(0.1))
+
+
+class CaptureMetrics(NamedTuple):
+    """A capture run's outcome (module doc)."""
+
+    success: bool
+    """Completed, the target still from ``detumble_time`` on, every torque within its limit."""
+    grasp_time: float
+    """When the grasp closed [s]."""
+    grasp_impulse: float
+    """|linear part| of the grasp's impulsive wrench on the hand [N·s]."""
+    grasp_energy_lost: float
+    """Kinetic energy the grasp took [J]."""
+    base_attitude_change: float
+    """The base's largest rotation from its attitude at the grasp [deg]."""
+    peak_base_rate: float
+    """max |ω_B| [deg/s]."""
+    final_target_rate: float
+    """The target's rate at the end [deg/s]."""
+    detumble_time: float
+    """The first instant from which the target's rate stays below ``still``; NaN if never [s]."""
+    peak_torque_ratio: float
+    """max over joints and steps of |τ_i| over joint i's effort limit [-]."""
+    momentum_drift: float
+    """:attr:`~gjmctl.summary.RunSummary.momentum_drift` [kg·m/s, kg·m²/s]."""
+
+    def lines(self) -> list[str]:
+        """The metrics as the command line prints them."""
+        at = "never" if np.isnan(self.detumble_time) else f"from {self.detumble_time:.2f} s"
+        return [
+            f"  capture: {'success' if self.success else 'failure'}; grasp at "
+            f"{self.grasp_time:.2f} s, impulse {self.grasp_impulse:.3g} N·s, "
+            f"{self.grasp_energy_lost:.3g} J lost",
+            f"  target still (below {np.rad2deg(STILL):.2g}°/s) {at}, "
+            f"{self.final_target_rate:.2g}°/s at the end; base turned "
+            f"{self.base_attitude_change:.3g}°, peak {self.peak_base_rate:.3g}°/s; "
+            f"torques at most {self.peak_torque_ratio:.2f} of their limits",
+        ]
+
+
+def capture_metrics(record: RunRecord, still: float = STILL) -> CaptureMetrics:
+    """The capture metrics of a ``[capture]`` run's record.
+
+    Args:
+        record: The run's record.
+        still: The target's rate below which it is still [rad/s].
+
+    Raises:
+        RunRecordError: The record is not a capture run's, or lacks a channel.
+    """
+    capture = record.meta.get("capture")
+    if capture is None:
+        raise RunRecordError("the record is not a capture run's (no meta['capture'])")
+    require_channels(record, ("time", "frame_twist", "base_rotation", "v", "torque_command"))
+    time = np.asarray(record["time"], dtype=float)
+    twist = np.asarray(record["frame_twist"], dtype=float)
+    spin = twist[:, 3:] if record.meta.get("task", "spatial") == "spatial" else twist[:, -1:]
+    rate = np.linalg.norm(spin, axis=1)
+    above = np.flatnonzero(~(rate < still))
+    if above.size == 0:
+        detumbled = float(time[0])
+    else:
+        detumbled = float(time[above[-1] + 1]) if above[-1] + 1 < time.size else float("nan")
+    base = np.asarray(record["base_rotation"], dtype=float)
+    turned = [np.linalg.norm(pin.log3(base[0].T @ rotation)) for rotation in base]
+    efforts = pin.buildModelFromXML(record.meta["model_urdf"]).effortLimit
+    torque = np.abs(np.asarray(record["torque_command"], dtype=float))
+    ratio = float(np.nanmax(torque / efforts[: torque.shape[1]])) if torque.size else 0.0
+    summary = summarize(record)
+    return CaptureMetrics(
+        success=bool(record.complete and not np.isnan(detumbled) and ratio <= 1.0),
+        grasp_time=0.0,
+        grasp_impulse=float(np.linalg.norm(capture["grasp_impulse"][:3])),
+        grasp_energy_lost=float(capture["grasp_energy_lost"]),
+        base_attitude_change=float(np.rad2deg(max(turned))),
+        peak_base_rate=float(np.rad2deg(np.linalg.norm(record["v"][:, 3:6], axis=1).max())),
+        final_target_rate=float(np.rad2deg(rate[-1])),
+        detumble_time=detumbled,
+        peak_torque_ratio=ratio,
+        momentum_drift=summary.momentum_drift,
+    )
