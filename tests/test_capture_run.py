@@ -114,3 +114,12 @@ def test_the_command_line_runs_it(tmp_path) -> None:
 def test_a_bad_capture_is_refused_with_the_rule_named(overrides, message) -> None:
     with pytest.raises(ScenarioError, match=message):
         gjmctl.load_scenario("sixdof_capture").with_overrides(overrides)
+
+
+def test_robot_b_holds_its_spinning_disc_still_within_a_second() -> None:
+    record = gjmctl.run_scenario("planar_capture")
+    metrics = capture_metrics(record)
+    assert record.complete and record.meta["route"] == "compiled" and metrics.success
+    assert metrics.detumble_time == pytest.approx(0.91)  # from 5°/s (2.6°/s once grasped)
+    assert metrics.peak_torque_ratio == pytest.approx(417.18 / 1000.0, abs=1e-4)
+    assert metrics.momentum_drift < 1e-9

@@ -37,6 +37,7 @@ COMPILED = {
     "coop_tracking",
     "coop_velocity",
     "coop_velocity_basic",
+    "planar_capture",
     "planar_case1",
     "planar_case2",
     "planar_case3",
@@ -46,6 +47,7 @@ COMPILED = {
     "singularity_crossing",
     "singularity_transpose",
     "sixdof_basic",
+    "sixdof_capture",
     "sixdof_fast_wrist",
     "ur5_satellite",
 }
