@@ -123,3 +123,21 @@ def test_robot_b_holds_its_spinning_disc_still_within_a_second() -> None:
     assert metrics.detumble_time == pytest.approx(0.91)  # from 5°/s (2.6°/s once grasped)
     assert metrics.peak_torque_ratio == pytest.approx(417.18 / 1000.0, abs=1e-4)
     assert metrics.momentum_drift < 1e-9
+
+
+@pytest.mark.slow
+def test_the_monte_carlo_runs_on_real_workers_and_reads_each_points_capture(tmp_path) -> None:
+    from tests.fixtures.capture_monte_carlo import HAND_AXIS, grid
+
+    fields = grid(spins=3, rims=2)  # spin 0, 12, 24°/s; the grasp at ±75° around the rim
+    table = gjmctl.sweep("planar_capture", fields, tmp_path / "mc", workers=2, progress=False)
+    assert len(table) == 6 and all(row["status"] == "done" for row in table)
+    outcome = {}
+    for row in table:
+        metrics = capture_metrics(gjmctl.load_run(tmp_path / "mc" / row["record"]))
+        offset = row["capture.offset"]
+        rim = round(np.rad2deg(np.arctan2(offset[1], offset[0]) - HAND_AXIS))
+        outcome[round(np.rad2deg(row["capture.spin"][2])), rim] = metrics
+    assert outcome[0, -75].success and outcome[0, 75].success  # at rest: nothing to stop
+    assert not outcome[24, -75].success and outcome[24, -75].peak_torque_ratio > 1.0
+    assert all(m.momentum_drift < 1e-9 for m in outcome.values())
