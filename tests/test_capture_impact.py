@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import gjmctl
@@ -113,6 +113,12 @@ def test_points_that_do_not_approach_exchange_nothing() -> None:
 
 
 @settings(max_examples=40, deadline=None)
+@example(  # a slide 90 times faster than the approach, which it first speeds up (found here)
+    normal=(-0.6875, 0.0, 0.25),
+    rates=(0.0, 0.0625, 0.0, 0.125, 0.0, 0.0),
+    restitution=0.0,
+    friction=1.0,
+)
 @given(
     normal=st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda n: np.linalg.norm(n) > 0.1),
     rates=st.tuples(*[st.floats(-0.3, 0.3)] * 6),

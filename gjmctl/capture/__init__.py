@@ -13,11 +13,14 @@
   target (:mod:`gjmctl.capture.grasp`);
 * :func:`detumble` — law (18) holding the grasped target's attitude
   (:mod:`gjmctl.capture.detumble`);
+* :func:`least_disturbing` — the arm's configuration before a strike that turns the base
+  least (:mod:`gjmctl.capture.choice`);
 * :func:`capture_metrics` — a ``[capture]`` run's outcome from its record
   (:mod:`gjmctl.capture.metrics`); ``gjmctl.capture.build`` is the ``[capture]`` system's
   builder.
 """
 
+from gjmctl.capture.choice import Choice, least_disturbing
 from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.detumble import Detumbling, detumble
 from gjmctl.capture.grasp import Grasp, close_grasp, grasped_robot
@@ -32,6 +35,7 @@ __all__ = [
     "TOHOKU",
     "CaptureMetrics",
     "CaptureScene",
+    "Choice",
     "CompliantContact",
     "CompliantScenePlant",
     "ContactLaw",
@@ -46,4 +50,5 @@ __all__ = [
     "detumble",
     "grasped_robot",
     "impulsive_impact",
+    "least_disturbing",
 ]

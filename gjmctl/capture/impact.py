@@ -35,7 +35,8 @@ from gjmctl.exceptions import StateError
 from gjmctl.plant import PlantState
 
 #: Normal-impulse increments of Routh's integration (midpoint rule), per plastic frictionless
-#: impulse: robot A's strike on the box moves by 2e-7 relative from 250 to 4000, 1.6e-8 at 1000.
+#: impulse (or per impulse that stops the sliding, if larger): robot A's strike on the box
+#: moves by 2e-7 relative from 250 to 4000, 1.6e-8 at 1000.
 STEPS = 500
 
 
@@ -145,8 +146,12 @@ class ImpulseProcess:
     def run(self, before: np.ndarray, restitution: float) -> np.ndarray:
         """Λ for the relative velocity ``before`` and the energetic coefficient e [N·s]."""
         normal, delassus = self.normal, self.delassus
-        scale = -float(normal @ before) / float(normal @ delassus @ normal)  # plastic, no μ
-        step = scale / STEPS
+        # the impulse that stops the approach without friction, or the sliding, if larger:
+        # a fast slide into a slow approach must be followed until it stops (it may first
+        # drive the points together: the friction's share of G pushes along n)
+        plastic = -float(normal @ before) / float(normal @ delassus @ normal)
+        sliding = float(np.linalg.norm(before - float(normal @ before) * normal))
+        step = max(plastic, sliding / float(np.linalg.eigvalsh(delassus)[-1])) / STEPS
         relative, impulse = before.astype(float).copy(), np.zeros(3)
         work, compression = 0.0, None  # ∫ (n·u) dp, and −W_c once compression ends
         for _ in range(100 * STEPS):
@@ -165,4 +170,4 @@ class ImpulseProcess:
                 fraction = 1.0 if gained <= 0.0 else min(1.0, max(0.0, (goal - work) / gained))
                 return impulse + fraction * step * rate
             work, relative, impulse = work + gained, after, impulse + step * rate
-        raise StateError("the impact did not end within 100 frictionless impulses")
+        raise StateError(f"the impact did not end within {100 * STEPS} steps of Routh's method")
