@@ -268,7 +268,10 @@ def _panda_moderate() -> Scenario:
             "damping margin",
             id="sixdof",
         ),
-        pytest.param(_planar_near, "period", "damping margin", id="planar3"),
+        # the three longest cases (12, 7 and 6 s) run with the slow tests, which CI runs too
+        pytest.param(
+            _planar_near, "period", "damping margin", id="planar3", marks=pytest.mark.slow
+        ),
         # k = 1e6 against K = 5e3: the stiffness bound T < 2K/k (0.01 s) comes long before
         # μ = 2 (0.049 s), and only the radius sees it.
         pytest.param(lambda: _planar_near(1e6), "period", "spectral radius", id="planar3-stiff"),
@@ -281,9 +284,14 @@ def _panda_moderate() -> Scenario:
             "period",
             "spectral radius",
             id="sixdof-delay1",
+            marks=pytest.mark.slow,
         ),
         pytest.param(
-            lambda: _planar_near(delay=0.5), "period", "spectral radius", id="planar3-delay0.5"
+            lambda: _planar_near(delay=0.5),
+            "period",
+            "spectral radius",
+            id="planar3-delay0.5",
+            marks=pytest.mark.slow,
         ),
     ],
 )
