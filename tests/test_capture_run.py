@@ -15,6 +15,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import gjmctl
 from gjmctl.capture import (
@@ -109,11 +111,14 @@ def test_the_command_line_runs_it(tmp_path) -> None:
         ({"capture.size": [1.0, 1.0]}, r"size of a box is 3 lengths \[x, y, z\] in m, got 2"),
         ({"capture.shape": "sphere"}, "shape"),
         ({"capture.mass": -1.0}, "mass"),
+        ({"capture.offset": [0.0, 0.0, -0.9]},
+         r"puts the hand 0.15 m outside the target's surface; the grasp closes where the hand "
+         r"touches it \(within 0.01 m\)"),
     ],
 )  # fmt: skip
 def test_a_bad_capture_is_refused_with_the_rule_named(overrides, message) -> None:
-    with pytest.raises(ScenarioError, match=message):
-        gjmctl.load_scenario("sixdof_capture").with_overrides(overrides)
+    with pytest.raises(ScenarioError, match=message):  # when read, or else when built
+        gjmctl.build(gjmctl.load_scenario("sixdof_capture").with_overrides(overrides))
 
 
 def test_robot_b_holds_its_spinning_disc_still_within_a_second() -> None:
@@ -141,3 +146,29 @@ def test_the_monte_carlo_runs_on_real_workers_and_reads_each_points_capture(tmp_
     assert outcome[0, -75].success and outcome[0, 75].success  # at rest: nothing to stop
     assert not outcome[24, -75].success and outcome[24, -75].peak_torque_ratio > 1.0
     assert all(m.momentum_drift < 1e-9 for m in outcome.values())
+
+
+_VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-10, 10),
+    st.text(max_size=5),
+    st.lists(st.floats(-1e3, 1e3), max_size=4),
+    st.just([1.0, 1.0, 1.0]),
+)
+
+
+@settings(max_examples=40, deadline=None)
+@given(key=st.sampled_from(["shape", "size", "mass", "offset", "rpy", "spin", "velocity"]),
+       value=_VALUES)  # fmt: skip
+def test_any_capture_value_runs_or_is_refused_with_a_named_error(key, value) -> None:
+    """Whatever a [capture] key holds, the run completes, or stops, or a GjmctlError says why."""
+    scenario = gjmctl.load_scenario("sixdof_capture")
+    try:
+        setup = gjmctl.build(
+            scenario.with_overrides({f"capture.{key}": value, "simulation.duration": 0.2})
+        )
+        record = gjmctl.run(setup)
+    except gjmctl.GjmctlError as error:
+        assert str(error) and "\n" not in str(error)
+        return
+    assert record.complete and record.meta["capture"]["grasp_energy_lost"] >= 0.0

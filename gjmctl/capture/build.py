@@ -14,11 +14,13 @@ from __future__ import annotations
 
 from typing import Any
 
+import coal
 import numpy as np
 
 from gjmctl.capture.grasp import close_grasp, grasped_robot
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import FreeTarget
+from gjmctl.exceptions import ScenarioError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 from gjmctl.sim.build import (
@@ -34,6 +36,9 @@ from gjmctl.sim.registry import PLANTS
 from gjmctl.sim.spec import Scenario
 from gjmctl.sim.system import RobotSystem
 
+#: How near the target's surface the hand must be for the grasp to close [m].
+TOUCH = 0.01
+
 
 def build_capture(scenario: Scenario) -> Setup:
     """The setup of a capture run (module doc)."""
@@ -44,6 +49,7 @@ def build_capture(scenario: Scenario) -> Setup:
     target = FreeTarget(spec.shape, spec.size, spec.mass)
     scene = CaptureScene(robot, target)
     placement = Pose.from_rpy(spec.rpy, start.frame_pose.position + np.asarray(spec.offset))
+    _check_touching(scenario, target, placement, start.frame_pose.position)
     flying = target.state(placement, spec.velocity, spec.spin)
     before = scene.state(PlantState(np.asarray(start.q), np.asarray(start.v)), flying)
     grasp = close_grasp(scene, before)
@@ -55,6 +61,28 @@ def build_capture(scenario: Scenario) -> Setup:
     digital = digital_settings(scenario.digital, scenario.where, [held.n], held.dynamics.state)
     meta = {**scenario_meta(scenario), "capture": capture_meta(spec, grasp)}
     return scenario_setup(scenario, RobotSystem(held), parts, trajectory, grasped, meta, digital)
+
+
+def _check_touching(
+    scenario: Scenario, target: FreeTarget, placement: Pose, hand: np.ndarray
+) -> None:
+    """The grasp closes where the hand touches the target: within :data:`TOUCH` of its surface.
+
+    Raises:
+        ScenarioError: The hand is farther from the target's surface (inside or out).
+    """
+    shape = coal.Box(*target.size) if target.shape == "box" else coal.Cylinder(*target.size)
+    result = coal.DistanceResult()
+    gap = coal.distance(
+        coal.Sphere(1e-9), coal.Transform3s(np.eye(3), hand),
+        shape, coal.Transform3s(placement.R, placement.p), coal.DistanceRequest(), result,
+    )  # fmt: skip
+    if abs(gap) > TOUCH:
+        where = "outside" if gap > 0 else "inside"
+        raise ScenarioError(
+            f"{scenario.where}: [capture] offset puts the hand {abs(gap):.3g} m {where} the "
+            f"target's surface; the grasp closes where the hand touches it (within {TOUCH} m)"
+        )
 
 
 def capture_meta(spec: Any, grasp: Any) -> dict[str, Any]:

@@ -30,7 +30,8 @@ class CaptureSpec:
     offset: tuple[float, ...] = field(
         metadata=key("the target's centre from the hand, [x, y, z] in m, inertial axes", size=3)
     )
-    """Where the target's centre is from the hand frame's origin at t = 0 [m]."""
+    """Where the target's centre is from the hand frame's origin at t = 0 [m]; the hand must
+    be on the target's surface (within 1 cm), where the grasp closes."""
     rpy: tuple[float, ...] = field(
         default=(0.0, 0.0, 0.0), metadata=key("the target's roll, pitch, yaw in rad", size=3)
     )
