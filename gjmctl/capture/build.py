@@ -71,11 +71,11 @@ def _check_touching(
     Raises:
         ScenarioError: The hand is farther from the target's surface (inside or out).
     """
-    shape = coal.Box(*target.size) if target.shape == "box" else coal.Cylinder(*target.size)
     result = coal.DistanceResult()
     gap = coal.distance(
         coal.Sphere(1e-9), coal.Transform3s(np.eye(3), hand),
-        shape, coal.Transform3s(placement.R, placement.p), coal.DistanceRequest(), result,
+        target.collision_shape(), coal.Transform3s(placement.R, placement.p),
+        coal.DistanceRequest(), result,
     )  # fmt: skip
     if abs(gap) > TOUCH:
         where = "outside" if gap > 0 else "inside"

@@ -101,11 +101,7 @@ class CompliantContact:
             self.hand_joint, self.hand_in_joint = frame.parentJoint, frame.placement
         else:
             raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
-        target = scene.target
-        if target.shape == "box":
-            self.target_shape = coal.Box(*target.size)
-        else:
-            self.target_shape = coal.Cylinder(*target.size)
+        self.target_shape = scene.target.collision_shape()
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc)."""

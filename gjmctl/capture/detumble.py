@@ -39,11 +39,20 @@ class Detumbling(NamedTuple):
 
     def detumbled_at(self, rate: float) -> float:
         """The first instant from which the object's rate stays below ``rate`` [s]; NaN if never."""
-        above = np.nonzero(self.object_rate >= rate)[0]
-        if above.size == 0:
-            return float(self.time[0])
-        last = int(above[-1])
-        return float(self.time[last + 1]) if last + 1 < self.time.size else float("nan")
+        return still_from(self.time, self.object_rate, rate)
+
+
+def still_from(time: np.ndarray, rate: np.ndarray, still: float) -> float:
+    """The first of the instants ``time`` from which ``rate`` stays below ``still``.
+
+    Returns:
+        That instant [s]; NaN if the last sample is not below (a NaN rate counts as not).
+    """
+    above = np.flatnonzero(~(np.asarray(rate) < still))
+    if above.size == 0:
+        return float(time[0])
+    last = int(above[-1])
+    return float(time[last + 1]) if last + 1 < len(time) else float("nan")
 
 
 def carried_target(robot: Robot, state: PlantState) -> tuple[pin.SE3, np.ndarray]:

@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.capture.detumble import still_from
 from gjmctl.exceptions import RunRecordError
 from gjmctl.record import RunRecord, require_channels
 from gjmctl.summary import summarize
@@ -78,11 +79,7 @@ def capture_metrics(record: RunRecord, still: float = STILL) -> CaptureMetrics:
     twist = np.asarray(record["frame_twist"], dtype=float)
     spin = twist[:, 3:] if record.meta.get("task", "spatial") == "spatial" else twist[:, -1:]
     rate = np.linalg.norm(spin, axis=1)
-    above = np.flatnonzero(~(rate < still))
-    if above.size == 0:
-        detumbled = float(time[0])
-    else:
-        detumbled = float(time[above[-1] + 1]) if above[-1] + 1 < time.size else float("nan")
+    detumbled = still_from(time, rate, still)
     base = np.asarray(record["base_rotation"], dtype=float)
     turned = [np.linalg.norm(pin.log3(base[0].T @ rotation)) for rotation in base]
     efforts = pin.buildModelFromXML(record.meta["model_urdf"]).effortLimit

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -82,6 +83,10 @@ class FreeTarget:
         r, length = self.size
         side = m * (3.0 * r * r + length * length) / 12.0
         return np.diag([side, side, 0.5 * m * r * r])
+
+    def collision_shape(self) -> coal.CollisionGeometry:
+        """Its shape for coal (Pinocchio's collision library), centred on its centre of mass."""
+        return coal.Box(*self.size) if self.shape == "box" else coal.Cylinder(*self.size)
 
     def model(self) -> pin.Model:
         """The target alone: a free flyer carrying the body, its frame at the centre of mass."""
