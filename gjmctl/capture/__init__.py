@@ -13,6 +13,8 @@
   target (:mod:`gjmctl.capture.grasp`);
 * :func:`detumble` — law (18) holding the grasped target's attitude
   (:mod:`gjmctl.capture.detumble`);
+* :func:`strike_and_grasp` — the target drifts in, the contact, then the grasp, or a bounce
+  or a miss (:mod:`gjmctl.capture.sequence`);
 * :func:`least_disturbing` — the arm's configuration before a strike that turns the base
   least (:mod:`gjmctl.capture.choice`);
 * :func:`capture_metrics` — a ``[capture]`` run's outcome from its record
@@ -28,6 +30,7 @@ from gjmctl.capture.impact import Impact, impulsive_impact
 from gjmctl.capture.metrics import CaptureMetrics, capture_metrics
 from gjmctl.capture.plant import CompliantScenePlant
 from gjmctl.capture.scene import CaptureScene
+from gjmctl.capture.sequence import Sequence, strike_and_grasp
 from gjmctl.capture.target import SHAPES, FreeTarget, Momentum, axisymmetric_attitude
 
 __all__ = [
@@ -44,6 +47,7 @@ __all__ = [
     "Grasp",
     "Impact",
     "Momentum",
+    "Sequence",
     "axisymmetric_attitude",
     "capture_metrics",
     "close_grasp",
@@ -51,4 +55,5 @@ __all__ = [
     "grasped_robot",
     "impulsive_impact",
     "least_disturbing",
+    "strike_and_grasp",
 ]

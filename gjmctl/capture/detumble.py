@@ -81,7 +81,7 @@ def detumble(
     data = robot.model.createData()
     base_start = pin.Quaternion(state.q[6], *state.q[3:6]).toRotationMatrix()
     rates, rotations, base_rates, torques = [], [], [], []
-    start = _momentum(robot, data, state)
+    start = robot_momentum(robot, state, data)
     drift_seen = 0.0
     for k in range(steps + 1):
         pin.forwardKinematics(robot.model, data, state.q, state.v)
@@ -90,7 +90,9 @@ def detumble(
         base = pin.Quaternion(state.q[6], *state.q[3:6]).toRotationMatrix()
         rotations.append(float(np.linalg.norm(pin.log3(base_start.T @ base))))
         base_rates.append(float(np.linalg.norm(state.v[3:6])))
-        drift_seen = max(drift_seen, float(np.abs(_momentum(robot, data, state) - start).max()))
+        drift_seen = max(
+            drift_seen, float(np.abs(robot_momentum(robot, state, data) - start).max())
+        )
         if k == steps:
             break
         target = Target(hold.rotation, hold.translation + drift * (k * period), drift, np.zeros(3))
@@ -108,8 +110,9 @@ def detumble(
     )
 
 
-def _momentum(robot: Robot, data: pin.Data, state: PlantState) -> np.ndarray:
-    """Linear momentum and angular momentum about the inertial origin, shape (6,)."""
+def robot_momentum(robot: Robot, state: PlantState, data: pin.Data | None = None) -> np.ndarray:
+    """[P; L about the inertial origin] of a robot's state, shape (6,) [kg·m/s, kg·m²/s]."""
+    data = robot.model.createData() if data is None else data
     centroidal = pin.computeCentroidalMomentum(robot.model, data, state.q, state.v)
     return np.concatenate(
         [centroidal.linear, centroidal.angular + np.cross(data.com[0], centroidal.linear)]
