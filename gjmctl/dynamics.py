@@ -263,3 +263,12 @@ def _measures(singular_values: np.ndarray, determinant: float) -> SingularityMea
         smallest_singular_value=values[-1],
         manipulability=math.prod(values),
     )
+
+
+def inverse_mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """M(q)⁻¹, whole and symmetric, shape (nv, nv).
+
+    ``pin.computeMinverse`` fills the upper triangle only; the lower is its mirror.
+    """
+    inverse = pin.computeMinverse(model, data, q)
+    return np.triu(inverse) + np.triu(inverse, 1).T

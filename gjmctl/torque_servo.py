@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import ModelError, ScenarioError
 from gjmctl.plant import PlantState
 
@@ -110,8 +111,7 @@ class TorqueServoPlant:
     def torque(self, state: PlantState, command: np.ndarray) -> np.ndarray:
         """The drives' torque at ``state`` for the rate ``command`` [N·m] (module doc)."""
         model, data = self.model, self._data
-        inverse = pin.computeMinverse(model, data, state.q)
-        inverse = np.triu(inverse) + np.triu(inverse, 1).T  # Pinocchio fills the upper half
+        inverse = inverse_mass_matrix(model, data, state.q)
         unforced = pin.aba(model, data, state.q, state.v, np.zeros(model.nv))[6:]  # θ̈₀
         wanted = self.rate * (command - state.v[6:]) - unforced
         torque = np.linalg.solve(inverse[6:, 6:], wanted)  # H_θ (g (c − θ̇) − θ̈₀)

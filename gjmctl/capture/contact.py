@@ -71,6 +71,8 @@ class ContactForce(NamedTuple):
     """δ = −d, how far the shapes overlap [m] (negative: apart)."""
     force: np.ndarray
     """F on the hand, inertial frame, shape (3,) [N]; zero while apart."""
+    relative: np.ndarray
+    """u, the hand point's velocity relative to the target's there [m/s]; NaN while apart."""
 
 
 class CompliantContact:
@@ -105,6 +107,17 @@ class CompliantContact:
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc)."""
+        return self._touch(q, v)[0]
+
+    def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ContactForce]:
+        """Jᵀ F, the generalized force of the contact, shape (nv,), and the contact."""
+        contact, jacobian = self._touch(q, v)
+        if jacobian is None or not contact.force.any():
+            return np.zeros(self.scene.model.nv), contact
+        return jacobian.T @ contact.force, contact
+
+    def _touch(self, q: np.ndarray, v: np.ndarray) -> tuple[ContactForce, np.ndarray | None]:
+        """The contact and, while the shapes overlap, J at its point (None while apart)."""
         scene, law = self.scene, self.law
         pin.framesForwardKinematics(scene.model, scene.data, q)
         hand = scene.data.oMi[self.hand_joint] * self.hand_in_joint
@@ -121,22 +134,15 @@ class CompliantContact:
         point = 0.5 * (result.getNearestPoint1() + result.getNearestPoint2())
         normal = -np.asarray(result.normal)  # coal's runs from the hand into the target
         if distance >= 0.0:
-            return ContactForce(point, normal, -distance, np.zeros(3))
-        relative = self.scene.point_jacobian(q, point) @ v
+            return ContactForce(point, normal, -distance, np.zeros(3), np.full(3, np.nan)), None
+        jacobian = self.scene.point_jacobian(q, point)
+        relative = jacobian @ v
         approach = float(normal @ relative)
         pushing = max(0.0, law.stiffness * -distance - law.damping * approach)
         sliding = relative - approach * normal
         speed = np.sqrt(sliding @ sliding + law.slip**2)
         force = pushing * normal - law.friction * pushing * sliding / speed
-        return ContactForce(point, normal, -distance, force)
-
-    def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ContactForce]:
-        """Jᵀ F, the generalized force of the contact, shape (nv,), and the contact."""
-        contact = self.at(q, v)
-        if not contact.force.any():
-            return np.zeros(self.scene.model.nv), contact
-        jacobian = self.scene.point_jacobian(q, contact.point)
-        return jacobian.T @ contact.force, contact
+        return ContactForce(point, normal, -distance, force, relative), jacobian
 
 
 def _urdf_hand(robot: Robot) -> tuple[coal.CollisionGeometry, int, pin.SE3]:

@@ -24,6 +24,7 @@ import pinocchio as pin
 
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import FreeTarget
+from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import ModelError
 from gjmctl.plant import PlantState
 from gjmctl.robot import Robot
@@ -56,8 +57,7 @@ def grasp_jacobian(scene: CaptureScene, q: np.ndarray) -> np.ndarray:
 def close_grasp(scene: CaptureScene, state: PlantState) -> Grasp:
     """The plastic closure at the scene's present placement (module doc)."""
     jacobian = grasp_jacobian(scene, state.q)
-    inverse = pin.computeMinverse(scene.model, scene.data, state.q)
-    inverse = np.triu(inverse) + np.triu(inverse, 1).T  # Pinocchio fills the upper triangle
+    inverse = inverse_mass_matrix(scene.model, scene.data, state.q)
     relative = jacobian @ state.v
     impulse = -np.linalg.solve(jacobian @ inverse @ jacobian.T, relative)
     after = PlantState(state.q, state.v + inverse @ (jacobian.T @ impulse))

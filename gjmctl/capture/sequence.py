@@ -89,8 +89,7 @@ def strike_and_grasp(
         now = contact.at(state.q, state.v)
         times.append(k * period)
         if now.depth > 0.0:
-            relative = scene.point_jacobian(state.q, now.point) @ state.v
-            speeds.append(float(np.linalg.norm(relative)))
+            speeds.append(float(np.linalg.norm(now.relative)))
             if not touched:
                 first, touched = k * period, True
             if speeds[-1] < grasp_speed:
