@@ -119,6 +119,15 @@ def test_points_that_do_not_approach_exchange_nothing() -> None:
     restitution=0.0,
     friction=1.0,
 )
+@example(  # a stick whose rounding left a 1e-17 m/s "slide" off the plane (it made 0.5 % energy)
+    normal=(-0.4554, -0.0645, -0.0102),
+    rates=(-0.0497, -0.187, 0.2621, 0.2496, -0.0412, -0.0898),
+    restitution=1.0,
+    friction=1.2511,
+)
+@example(  # e so small that the restitution ends inside the step that crosses n·u = 0
+    normal=(0.0, 1.0, 0.0), rates=(0.0,) * 6, restitution=0.001953125, friction=1.0
+)
 @given(
     normal=st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda n: np.linalg.norm(n) > 0.1),
     rates=st.tuples(*[st.floats(-0.3, 0.3)] * 6),

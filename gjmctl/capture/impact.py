@@ -11,7 +11,8 @@ friction μ and Stronge's energetic restitution e (docs/theory.md#impact):
 * the impact is followed along the normal impulse p (Routh's method): while the points
   slide, ``dΛ/dp = n − μ u_t/|u_t|`` (the friction opposes the sliding, at its limit); where
   they stick and the cone can keep them so, ``dΛ/dp = n + s`` with s the tangential rate that
-  keeps u_t = 0; where it cannot, they slide on along s;
+  keeps u_t = 0; where it cannot, they start to slide in the direction d that the friction
+  −μ d itself drives (Tᵀ G (n − μ d) parallel to d);
 * it compresses until ``n·u = 0``, the normal force having done the work ``−W_c``; it
   restores until the normal force has given back ``e² W_c``.
 
@@ -25,12 +26,13 @@ friction: a stiff run of :mod:`gjmctl.capture.contact` meets it (docs/experiment
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from gjmctl.capture.scene import CaptureScene
+from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import StateError
 from gjmctl.plant import PlantState
 
@@ -38,6 +40,10 @@ from gjmctl.plant import PlantState
 #: impulse (or per impulse that stops the sliding, if larger): robot A's strike on the box
 #: moves by 2e-7 relative from 250 to 4000, 1.6e-8 at 1000.
 STEPS = 500
+
+
+#: A tangential speed below this fraction of |u| is the rounding a stick leaves, not a slide.
+SLIDING = 1e-12
 
 
 class Impact(NamedTuple):
@@ -90,8 +96,7 @@ def impulsive_impact(
         raise StateError(f"friction mu is nonnegative, got {friction!r}")
     normal = normal / length
     jacobian = scene.point_jacobian(state.q, np.asarray(point, dtype=float))
-    inverse = pin.computeMinverse(scene.model, scene.data, state.q)
-    inverse = np.triu(inverse) + np.triu(inverse, 1).T  # Pinocchio fills the upper triangle
+    inverse = inverse_mass_matrix(scene.model, scene.data, state.q)
     before = jacobian @ state.v
     approach = float(normal @ before)
     if approach >= 0.0:
@@ -126,10 +131,10 @@ class ImpulseProcess:
 
     def rate(self, relative: np.ndarray, horizon: float) -> np.ndarray:
         """dΛ/dp at the relative velocity u, held over the next ``horizon`` of p [N·s]."""
-        normal, friction = self.normal, self.friction
-        sliding = relative - float(normal @ relative) * normal
+        normal, friction, tangent = self.normal, self.friction, self.tangent
+        sliding = tangent @ (tangent.T @ relative)  # u_t, in the plane to the last bit
         speed = float(np.linalg.norm(sliding))
-        if speed > 0.0:
+        if speed > SLIDING * float(np.linalg.norm(relative)):  # not rounding left by a stick
             slide = normal - friction * sliding / speed
             ahead = sliding + horizon * (self.delassus @ slide)
             ahead -= float(normal @ ahead) * normal
@@ -138,10 +143,42 @@ class ImpulseProcess:
         # the tangential rate that brings u_t to zero at the horizon and keeps it there
         wanted = -self._normal_drive - (self.tangent.T @ relative) / horizon
         stick = self.tangent @ (self._tangent_inverse @ wanted)
-        magnitude = float(np.linalg.norm(stick))
-        if magnitude <= friction:
+        if float(np.linalg.norm(stick)) <= friction:
             return normal + stick
-        return normal + friction * stick / magnitude
+        return normal - friction * self.onset  # the cone cannot hold them: they start to slide
+
+    @functools.cached_property
+    def onset(self) -> np.ndarray:
+        """Where sticking points start to slide when the cone cannot hold them.
+
+        The direction d whose friction −μ d drives u_t along d itself,
+        ``Tᵀ G (n − μ d) = λ Tᵀ d`` with λ > 0 (found on a circle of 3600 directions, then by
+        bisection).
+        """
+        tangent, delassus = self.tangent, self.delassus
+
+        def drive(angle: float) -> tuple[float, float]:
+            """(d × g, d · g) in the tangent plane, g = Tᵀ G (n − μ d)."""
+            plane = np.array([np.cos(angle), np.sin(angle)])
+            g = tangent.T @ delassus @ (self.normal - self.friction * (tangent @ plane))
+            return plane[0] * g[1] - plane[1] * g[0], float(plane @ g)
+
+        angles = np.linspace(0.0, 2.0 * np.pi, 3601)
+        values = [drive(a) for a in angles]
+        for k in range(3600):
+            (cross, along), (after, _) = values[k], values[k + 1]
+            if along > 0.0 and cross * after <= 0.0:
+                low, high = angles[k], angles[k + 1]
+                for _ in range(50):
+                    middle = 0.5 * (low + high)
+                    if drive(low)[0] * drive(middle)[0] <= 0.0:
+                        high = middle
+                    else:
+                        low = middle
+                return tangent @ np.array([np.cos(low), np.sin(low)])
+        # no such direction (not met in the tests): slide against the rate that would stick
+        stick = tangent @ (self._tangent_inverse @ -self._normal_drive)
+        return -stick / np.linalg.norm(stick)
 
     def run(self, before: np.ndarray, restitution: float) -> np.ndarray:
         """Λ for the relative velocity ``before`` and the energetic coefficient e [N·s]."""
@@ -162,9 +199,15 @@ class ImpulseProcess:
             gained = 0.5 * step * (closing + opening)
             if compression is None and opening >= 0.0:  # n·u crosses zero inside this step
                 crossing = closing / (closing - opening)
-                if restitution == 0.0:
-                    return impulse + crossing * step * rate
                 compression = work + 0.5 * crossing * step * closing  # −W_c
+                # the rest of the step restores, n·u rising from 0 to `opening`: its work to
+                # a fraction f of the step is ½ opening (f − crossing)² step / (1 − crossing)
+                owed = -(restitution**2) * compression  # e² W_c
+                if opening == 0.0:
+                    return impulse + crossing * step * rate
+                reach = crossing + np.sqrt(2.0 * owed * (1.0 - crossing) / (opening * step))
+                if reach <= 1.0:
+                    return impulse + reach * step * rate
             goal = None if compression is None else (1.0 - restitution**2) * compression
             if goal is not None and work + gained >= goal:
                 fraction = 1.0 if gained <= 0.0 else min(1.0, max(0.0, (goal - work) / gained))
