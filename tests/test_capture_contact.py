@@ -24,6 +24,7 @@ import gjmctl
 from gjmctl.capture import CaptureScene, axisymmetric_attitude, impulsive_impact
 from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.plant import CompliantScenePlant
+from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import ModelError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
@@ -100,8 +101,7 @@ def test_a_stiff_strike_meets_the_impulsive_map(damping, friction) -> None:
     hand = hand_centre() - np.array([0.0, 0.0, RADIUS])
     normal = np.array([0.0, 0.0, 1.0])
     jacobian = HAND.point_jacobian(before.q, hand)
-    inverse = pin.computeMinverse(HAND.model, HAND.model.createData(), before.q)
-    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    inverse = inverse_mass_matrix(HAND.model, HAND.model.createData(), before.q)
     mass = 1.0 / float(normal @ jacobian @ inverse @ jacobian.T @ normal)  # what the hand meets
     ratio = damping / (2.0 * np.sqrt(stiffness * mass))
     restitution = float(np.exp(-np.pi * ratio / np.sqrt(1.0 - ratio**2)))

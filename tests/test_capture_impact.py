@@ -22,6 +22,7 @@ import gjmctl
 from gjmctl.capture import FreeTarget
 from gjmctl.capture.impact import impulsive_impact
 from gjmctl.capture.scene import CaptureScene
+from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import StateError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
@@ -78,8 +79,7 @@ def test_a_frictionless_impact_is_pinocchios_and_loses_the_energy_theory_says(re
         SCENE.model, SCENE.model.createData(), state.q, state.v, along, restitution
     )
     np.testing.assert_allclose(impact.after.v, theirs, rtol=0.0, atol=1e-12 * np.abs(state.v).max())
-    inverse = pin.computeMinverse(SCENE.model, SCENE.model.createData(), state.q)
-    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    inverse = inverse_mass_matrix(SCENE.model, SCENE.model.createData(), state.q)
     normal_inverse_mass = (along @ inverse @ along.T).item()  # nᵀ G n
     lost = 0.5 * (1.0 - restitution**2) * impact.approach**2 / normal_inverse_mass
     energy = SCENE.kinetic_energy(state)
@@ -91,8 +91,7 @@ def test_where_newtons_restitution_would_make_energy_the_energetic_one_does_not(
     """Kane's paradox: e = 1 and μ = 1 on a slanted contact (the impact module's doc)."""
     state, hand, normal = struck(normal=(1.0, 1.0, 0.0), rates=(0.0,) * 6)
     jacobian = SCENE.point_jacobian(state.q, hand)
-    inverse = pin.computeMinverse(SCENE.model, SCENE.model.createData(), state.q)
-    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    inverse = inverse_mass_matrix(SCENE.model, SCENE.model.createData(), state.q)
     delassus, before = jacobian @ inverse @ jacobian.T, jacobian @ state.v
     newton = np.linalg.solve(delassus, -2.0 * float(normal @ before) * normal)  # u⁺ = u⁻ − 2u_n n
     tangential = newton - float(normal @ newton) * normal

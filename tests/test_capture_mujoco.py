@@ -25,6 +25,7 @@ import gjmctl
 from gjmctl.capture import CaptureScene, FreeTarget
 from gjmctl.capture.contact import CompliantContact, ContactLaw
 from gjmctl.capture.plant import CompliantScenePlant
+from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 
@@ -75,8 +76,7 @@ def test_a_compliant_impact_meets_mujocos(damping) -> None:
     # the mass the two bodies present at the contact point, from our own Delassus matrix
     point, normal = np.array([1.05, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0])
     jacobian = scene.point_jacobian(before.q, point)
-    inverse = pin.computeMinverse(scene.model, scene.model.createData(), before.q)
-    inverse = np.triu(inverse) + np.triu(inverse, 1).T
+    inverse = inverse_mass_matrix(scene.model, scene.model.createData(), before.q)
     mass = 1.0 / float(normal @ jacobian @ inverse @ jacobian.T @ normal)
     plant = CompliantScenePlant(CompliantContact(scene, ContactLaw(STIFFNESS, damping, 0.0)))
     state, impulse = before, np.zeros(3)
