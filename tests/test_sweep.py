@@ -29,7 +29,7 @@ import gjmctl
 from gjmctl.cli import main
 from gjmctl.sweep import SweepError, expand, metrics, run_point, sweep
 from gjmctl.sweep import cluster as sweep_cluster
-from gjmctl.sweep.cluster import CLUSTER_CONFIG, local_cluster
+from gjmctl.sweep.cluster import CLUSTER_CONFIG, LOOP_TRIES, connect, local_cluster
 from gjmctl.sweep.runner import finished_row
 
 SHORT = short_planar_scenario(2.0, plant="torque")
@@ -338,6 +338,29 @@ def test_cli_mistakes(scenario_files, tmp_path: Path, capsys, arguments, message
     status = main(["sweep", str(scenario_files["short"]), *arguments, "-o", str(tmp_path)])
     assert status == 2
     assert message in capsys.readouterr().err
+
+
+class _LateLoops:
+    """A client type whose event-loop thread misses Dask's 10 s ``late`` times, then connects."""
+
+    def __init__(self, late: int) -> None:
+        self.late, self.calls = late, []
+
+    def __call__(self, scheduler: str, timeout: str) -> str:
+        self.calls.append((scheduler, timeout))
+        if len(self.calls) <= self.late:
+            raise AssertionError  # as distributed.utils.LoopRunner._start_unlocked
+        return "connected"
+
+
+def test_a_client_whose_loop_thread_starts_late_is_tried_again() -> None:
+    late = _LateLoops(LOOP_TRIES - 1)
+    assert connect(late, "tcp://127.0.0.1:1") == "connected"
+    assert late.calls == [("tcp://127.0.0.1:1", "10s")] * LOOP_TRIES
+    never = _LateLoops(LOOP_TRIES)
+    with pytest.raises(SweepError, match=f"did not start within 10 s, {LOOP_TRIES} times"):
+        connect(never, "tcp://127.0.0.1:1")
+    assert len(never.calls) == LOOP_TRIES
 
 
 def test_plot_needs_numeric_columns(scenario_files, cluster, tmp_path: Path) -> None:

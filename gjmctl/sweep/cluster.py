@@ -148,11 +148,7 @@ def client(workers: int, scheduler: str | None) -> Iterator[Any]:
     from dask.distributed import Client
 
     if scheduler is not None:
-        try:
-            connected = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from exc
-        with connected:
+        with connect(Client, scheduler) as connected:
             yield connected
         return
     with local_cluster(workers) as cluster, Client(cluster) as connected:
@@ -160,6 +156,34 @@ def client(workers: int, scheduler: str | None) -> Iterator[Any]:
             yield connected
         finally:
             stop_heartbeats(connected)
+
+
+#: Tries of a client to start its event-loop thread (:func:`connect`).
+LOOP_TRIES = 3
+
+
+def connect(client_type: Any, scheduler: str) -> Any:
+    """A client of the scheduler at ``scheduler``, whose event loop gets :data:`LOOP_TRIES` tries.
+
+    A Dask client runs its event loop in a thread of its own and waits a fixed 10 s for
+    that thread to run; on a machine busy enough to keep it waiting longer, Dask fails an
+    internal ``assert`` (``distributed.utils.LoopRunner``) and no connection was tried.
+    That is tried again; a scheduler that cannot be reached is not.
+
+    Raises:
+        SweepError: The scheduler cannot be reached, or the loop thread never ran.
+    """
+    for _ in range(LOOP_TRIES):
+        try:
+            return client_type(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from exc
+        except AssertionError:  # the loop thread did not run within Dask's 10 s
+            continue
+    raise SweepError(
+        f"cannot connect to the Dask scheduler at {scheduler}: the Dask client's event-loop "
+        f"thread did not start within 10 s, {LOOP_TRIES} times (is the machine overloaded?)"
+    )
 
 
 def stop_heartbeats(connected: Any) -> None:
