@@ -1,13 +1,15 @@
 """A capture in sequence: the target drifts into the hand, the contact, then the grasp or not.
 
-The robot holds its hand where it is (a law of the caller's, or no joint torque at all) while
-the target comes in on the compliant plant (:mod:`gjmctl.capture.plant`). Each control period the
-grasp condition is read: the shapes touch and the hand's contact point moves relative to the
-target's by less than ``grasp_speed`` — the hand is on the target and no longer sliding over
-or bouncing off it. Then the grasp closes (:func:`~gjmctl.capture.grasp.close_grasp`) and the
-given law detumbles the grasped robot (:func:`~gjmctl.capture.detumble.detumble`). If the
-contact ends first, the target bounced off; if it never came, it was missed. Either is an
-outcome, recorded, not an error (docs/experiments.md#sequence).
+The robot holds its hand where it is, or follows a guide such as the approach's grasp frame
+(:class:`~gjmctl.capture.approach.GraspApproach`), by a law of the caller's (or no joint torque
+at all) while the target comes in on the compliant plant (:mod:`gjmctl.capture.plant`). Each
+control period the grasp condition is read: the shapes touch and the hand's contact point moves
+relative to the target's by less than ``grasp_speed`` — the hand is on the target and no longer
+sliding over or bouncing off it. Then the grasp closes
+(:func:`~gjmctl.capture.grasp.close_grasp`) and the given law detumbles the grasped robot
+(:func:`~gjmctl.capture.detumble.detumble`). If the contact ends first, the target bounced off;
+if it never came, it was missed. Either is an outcome, recorded, not an error
+(docs/experiments.md#sequence).
 """
 
 from __future__ import annotations
@@ -48,6 +50,9 @@ class Sequence(NamedTuple):
     contact_speed: np.ndarray
     """|u|, the hand point's speed relative to the target's at the contact, at each instant
     (NaN while apart) [m/s]."""
+    gap: np.ndarray
+    """The distance between the hand's and the target's shapes at each instant (negative:
+    overlapping) [m]."""
     detumbling: Detumbling | None
     """The run after the grasp (its time from the grasp); ``None`` without one."""
     momentum_drift: float
@@ -63,6 +68,7 @@ def strike_and_grasp(
     duration: float,
     grasp_speed: float = 0.01,
     holding: Controller | None = None,
+    guide: Callable[[int], Target] | None = None,
 ) -> Sequence:
     """Run a capture in sequence (module doc).
 
@@ -73,21 +79,24 @@ def strike_and_grasp(
         period: T [s], at which the grasp condition is read and the law runs.
         duration: The whole run [s].
         grasp_speed: The relative speed at the contact below which the grasp closes [m/s].
-        holding: A law on the robot (not yet holding the target) that keeps its hand where
-            it starts until the grasp; by default no torque.
+        holding: A law on the robot (not yet holding the target) that moves its hand until
+            the grasp; by default no torque.
+        guide: The target of ``holding`` at the control instant k; by default the hand's
+            pose at the start, held.
     """
     scene, robot = contact.scene, contact.scene.robot
     plant = CompliantScenePlant(contact)
     joints = np.zeros(robot.n)
     start = robot.state_from_qv(state.q[scene.robot_q], state.v[scene.robot_v]).frame_pose
     hold = Target(start.rotation, start.position, np.zeros(3), np.zeros(3))
-    times, speeds, impulse, peak = [], [], np.zeros(3), 0.0
+    times, speeds, gaps, impulse, peak = [], [], [], np.zeros(3), 0.0
     first, touched, steps = float("nan"), False, round(duration / period)
     origin, drift = _stacked(scene.momentum(state)), 0.0
     for k in range(steps + 1):
         drift = max(drift, float(np.abs(_stacked(scene.momentum(state)) - origin).max()))
         now = contact.at(state.q, state.v)
         times.append(k * period)
+        gaps.append(-now.depth)
         if now.depth > 0.0:
             speeds.append(float(np.linalg.norm(now.relative)))
             if not touched:
@@ -99,31 +108,31 @@ def strike_and_grasp(
                 rest = detumble(held, after, law(held), period, duration - k * period)
                 return Sequence(
                     "grasped", first, k * period, impulse, peak, np.array(times),
-                    np.array(speeds), rest, drift + rest.momentum_drift,
+                    np.array(speeds), np.array(gaps), rest, drift + rest.momentum_drift,
                 )  # fmt: skip
         else:
             speeds.append(float("nan"))
             if touched:  # the contact ended before the hand could close on the target
-                return _ended("bounced", first, impulse, peak, times, speeds, drift)
+                return _ended("bounced", first, impulse, peak, times, speeds, gaps, drift)
         if k == steps:
             break
         if holding is not None:
             measured = robot.state_from_qv(state.q[scene.robot_q], state.v[scene.robot_v])
-            joints = holding.command(measured, hold).torque
+            joints = holding.command(measured, hold if guide is None else guide(k)).torque
         strike = plant.strike(state, joints, period)
         state, impulse = strike.state, impulse + strike.impulse
         peak = max(peak, strike.peak_force)
     outcome = "missed" if not touched else "bounced"
-    return _ended(outcome, first, impulse, peak, times, speeds, drift)
+    return _ended(outcome, first, impulse, peak, times, speeds, gaps, drift)
 
 
 def _stacked(momentum: Momentum) -> np.ndarray:
     return np.concatenate([momentum.linear, momentum.angular])
 
 
-def _ended(outcome: str, first: float, impulse, peak: float, times, speeds, drift) -> Sequence:
+def _ended(outcome: str, first: float, impulse, peak, times, speeds, gaps, drift) -> Sequence:
     """A sequence that ends without a grasp."""
     return Sequence(
-        outcome, first, float("nan"), impulse, peak, np.array(times), np.array(speeds), None,
-        drift,
+        outcome, first, float("nan"), impulse, peak, np.array(times), np.array(speeds),
+        np.array(gaps), None, drift,
     )  # fmt: skip
