@@ -1,4 +1,10 @@
-"""A capture run from a scenario's ``[capture]`` section: grasp at t = 0, then the law.
+"""A capture run from a scenario's ``[capture]`` section: grasp at t = 0, or an approach first.
+
+With ``approach_time`` (and ``[approach]``) the run is :mod:`gjmctl.capture.run_system`'s:
+the target starts apart from the hand, the ``[approach]`` law follows the grasp frame on its
+predicted flight (:class:`~gjmctl.capture.approach.GraspApproach`, the grasp point the
+target's point nearest the hand at t = 0) through compliant contact, the grasp closes on its
+condition, then the ``[controller]`` law holds the hand where it closed. Without, as follows.
 
 The registered system builder of ``[capture]`` (:data:`gjmctl.sim.registry.SYSTEMS`): the
 robot of ``[robot]`` at its ``[initial]`` state, the target of ``[capture]`` beside its hand,
@@ -12,12 +18,18 @@ record is a single robot's, drawn and played back with the target on the hand; i
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import coal
 import numpy as np
+import pinocchio as pin
 
+from gjmctl.capture.approach import GraspApproach
+from gjmctl.capture.contact import TOHOKU, CompliantContact
 from gjmctl.capture.grasp import close_grasp, grasped_robot
+from gjmctl.capture.phases import CapturePhase, CaptureTrajectory, PhasedLaw
+from gjmctl.capture.run_system import CapturePlant, CaptureSystem
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import FreeTarget
 from gjmctl.exceptions import ScenarioError
@@ -32,7 +44,7 @@ from gjmctl.sim.build import (
 )
 from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.loop import Setup
-from gjmctl.sim.registry import PLANTS
+from gjmctl.sim.registry import LAWS, PLANTS, PlantParts
 from gjmctl.sim.spec import Scenario
 from gjmctl.sim.system import RobotSystem
 
@@ -49,9 +61,11 @@ def build_capture(scenario: Scenario) -> Setup:
     target = FreeTarget(spec.shape, spec.size, spec.mass)
     scene = CaptureScene(robot, target)
     placement = Pose.from_rpy(spec.rpy, start.frame_pose.position + np.asarray(spec.offset))
-    _check_touching(scenario, target, placement, start.frame_pose.position)
     flying = target.state(placement, spec.velocity, spec.spin)
     before = scene.state(PlantState(np.asarray(start.q), np.asarray(start.v)), flying)
+    if spec.approach_time is not None:
+        return _approach_setup(scenario, scene, before, start.frame_pose)
+    _check_touching(scenario, target, placement, start.frame_pose.position)
     grasp = close_grasp(scene, before)
     held, state = grasped_robot(scene, grasp.after)
     grasped = held.state_from_qv(state.q, state.v)
@@ -61,6 +75,78 @@ def build_capture(scenario: Scenario) -> Setup:
     digital = digital_settings(scenario.digital, scenario.where, [held.n], held.dynamics.state)
     meta = {**scenario_meta(scenario), "capture": capture_meta(spec, grasp)}
     return scenario_setup(scenario, RobotSystem(held), parts, trajectory, grasped, meta, digital)
+
+
+def _approach_setup(
+    scenario: Scenario, scene: CaptureScene, before: PlantState, hand: Pose
+) -> Setup:
+    """The setup of a capture with an approach (module doc), the target apart from the hand.
+
+    The grasp point is the target's point nearest the hand's shape at t = 0, and its normal
+    the direction from it to the hand; the standoff closes by the gap and ``press`` more.
+
+    Raises:
+        ScenarioError: The hand starts touching the target, or has no collision shape.
+    """
+    spec, simulation = scenario.capture, scenario.simulation
+    law = dataclasses.replace(
+        TOHOKU,
+        **{
+            name: value
+            for name, value in (
+                ("stiffness", spec.contact_stiffness),
+                ("damping", spec.contact_damping),
+                ("friction", spec.friction),
+            )
+            if value is not None
+        },
+    )
+    contact = CompliantContact(scene, law)
+    near = contact.at(before.q, before.v)
+    gap = -near.depth
+    if not gap > 0.0:
+        raise ScenarioError(
+            f"{scenario.where}: [capture] offset puts the hand on the target; an approach "
+            "(approach_time) starts with the target apart from the hand"
+        )
+    surface = near.point - 0.5 * gap * near.normal  # the target's nearest point
+    _, flying = scene.split(before)
+    body = pin.XYZQUATToSE3(flying.q)  # the target's body frame in the inertial one
+    standoff = float(near.normal @ (hand.position - surface))
+    guide = GraspApproach(
+        scene.target, flying, body.actInv(surface), body.rotation.T @ near.normal,
+        hand.rotation, standoff, standoff - gap - (0.02 if spec.press is None else spec.press),
+        spec.approach_time, simulation.period, simulation.duration,
+    )  # fmt: skip
+    phase, robot = CapturePhase(), scene.robot
+    trajectory = CaptureTrajectory(phase, guide)
+    approach = scenario.approach
+    laws = PhasedLaw(
+        phase,
+        LAWS[approach.law].make(robot, trajectory, **approach.gains()),
+        scenario_law(scenario, robot, trajectory),
+    )
+    step = simulation.max_step or min(simulation.period, 1e-3)
+    plant = CapturePlant(contact, phase, step, simulation.tolerance)
+    system = CaptureSystem(contact, phase, spec.grasp_speed or 0.01)
+    digital = digital_settings(
+        scenario.digital, scenario.where, [robot.n],
+        lambda q, v: (phase.held or robot).dynamics.state(q, v),
+    )  # fmt: skip
+    meta = {
+        **scenario_meta(scenario),
+        "capture": {
+            "target": {"shape": spec.shape, "size": list(spec.size), "mass": spec.mass},
+            "spin": list(spec.spin),
+            "grasp_point": guide.point.tolist(),
+            "grasp_normal": guide.normal.tolist(),
+            "standoff": [guide.start, guide.end],
+            "contact": dataclasses.asdict(law),
+        },
+    }
+    return scenario_setup(
+        scenario, system, PlantParts([laws], plant), trajectory, before, meta, digital
+    )
 
 
 def _check_touching(

@@ -104,6 +104,10 @@ class CoopRobotsSystem:
         """Per-robot commands (each robot's θ order) as the tree's joint vector."""
         return self.tree.stack(commands, "command")
 
+    def closing_meta(self, record: Any) -> dict[str, Any]:
+        """The record's ``meta`` entries read from the run at its end: none (the loop's own)."""
+        return {}
+
     def meta(self) -> dict[str, Any]:
         """The record's model entries: the object and one model dict per robot."""
         tree = self.tree

@@ -1,9 +1,14 @@
-"""The ``[capture]`` section: a tumbling target the robot's hand grasps at the start.
+"""The ``[capture]`` section: a tumbling target the hand grasps, at once or after an approach.
 
-A scenario with ``[capture]`` is a capture run (``gjmctl.capture.build``): the target is put
-beside the hand at the ``[initial]`` pose, the grasp closes at t = 0 (a plastic impulse,
-docs/theory.md#grasp), and the ``[controller]`` law then runs on the robot holding it, to
-the ``[target]`` pose (``theta = [initial] theta`` holds the target where it was grasped).
+A scenario with ``[capture]`` is a capture run (``gjmctl.capture.build``). Without
+``approach_time`` the target is put against the hand at the ``[initial]`` pose, the grasp
+closes at t = 0 (a plastic impulse, docs/theory.md#grasp), and the ``[controller]`` law then
+runs on the robot holding it, to the ``[target]`` pose (``theta = [initial] theta`` holds
+the target where it was grasped). With ``approach_time`` the target starts apart from the
+hand; the ``[approach]`` law closes the hand on it (docs/theory.md#approach) through
+compliant contact; the grasp closes when the hand is on the target and no longer sliding
+(``grasp_speed``), and the ``[controller]`` law then holds it where it was grasped
+(``[target] motion = "grasp"``). A grasp that never closes is an outcome, not an error.
 """
 
 from __future__ import annotations
@@ -46,6 +51,35 @@ class CaptureSpec:
         metadata=key("the target's centre velocity [x, y, z] in m/s, inertial axes", size=3),
     )
     """The target's centre velocity at t = 0 [m/s]."""
+    approach_time: float | None = field(
+        default=None, metadata=key("the approach's closing time in s", positive=True)
+    )
+    """With ``[approach]``: how long the hand's standoff from the grasp point takes to close
+    [s]; without, the grasp closes at t = 0."""
+    press: float | None = field(
+        default=None, metadata=key("a depth in m (default 0.02)", nonnegative=True)
+    )
+    """How far past the target's surface the approach aims [m], about the law's lag."""
+    grasp_speed: float | None = field(
+        default=None, metadata=key("a speed in m/s (default 0.01)", positive=True)
+    )
+    """The grasp closes once the hand touches the target slower than this [m/s]."""
+    contact_stiffness: float | None = field(
+        default=None, metadata=key("a stiffness in N/m (default 1000, Tohoku)", positive=True)
+    )
+    """k of the compliant contact [N/m] (docs/theory.md#compliant-contact)."""
+    contact_damping: float | None = field(
+        default=None, metadata=key("a damping in N·s/m (default 20, Tohoku)", nonnegative=True)
+    )
+    """c of the compliant contact [N·s/m]."""
+    friction: float | None = field(
+        default=None, metadata=key("Coulomb's μ (default 0.3, Tohoku)", nonnegative=True)
+    )
+    """Coulomb's μ of the compliant contact."""
+
+
+#: The ``[capture]`` keys of a run with an approach only.
+APPROACH_KEYS = ("press", "grasp_speed", "contact_stiffness", "contact_damping", "friction")
 
 
 def check_capture(where: str, sections: dict[str, Any]) -> None:
@@ -57,9 +91,14 @@ def check_capture(where: str, sections: dict[str, Any]) -> None:
     Raises:
         ScenarioError: A rule is broken (named).
     """
-    capture = sections.get("capture")
+    capture, target = sections.get("capture"), sections["target"]
     if capture is None:
+        for name, given in (("[approach]", "approach" in sections),
+                            ("[target] motion = 'grasp'", target.motion == "grasp")):  # fmt: skip
+            if given:
+                raise ScenarioError(f"{where}: {name} belongs to a capture run ([capture])")
         return
+    _check_approach(where, sections, capture, target)
     for other in ("coop", "dispersion"):
         if other in sections:
             raise ScenarioError(f"{where}: [capture] is a run of one robot without [{other}]")
@@ -74,4 +113,35 @@ def check_capture(where: str, sections: dict[str, Any]) -> None:
         raise ScenarioError(
             f"{where}: [capture] size of a {capture.shape} is {len(lengths)} lengths "
             f"[{', '.join(lengths)}] in m, got {len(capture.size)}"
+        )
+
+
+def _check_approach(where: str, sections: dict[str, Any], capture: Any, target: Any) -> None:
+    """An approach needs all three of ``approach_time``, ``[approach]``, ``motion = 'grasp'``.
+
+    Raises:
+        ScenarioError: One without the others, a grasp target with a pose, or an approach
+            key without an approach (named).
+    """
+    approach = capture.approach_time is not None
+    if approach != ("approach" in sections):
+        raise ScenarioError(
+            f"{where}: [capture] approach_time and the [approach] section go together: the "
+            "approach's law closes the hand on the target over approach_time"
+        )
+    if approach != (target.motion == "grasp"):
+        raise ScenarioError(
+            f"{where}: [target] motion = 'grasp' (hold the hand where the grasp closed) is the "
+            f"target of a capture with an approach, and only of one; got {target.motion!r}"
+        )
+    if approach and (target.theta is not None or target.position is not None):
+        raise ScenarioError(
+            f"{where}: [target] motion = 'grasp' takes its pose from the grasp; remove "
+            "'theta' and 'position'"
+        )
+    stray = [name for name in APPROACH_KEYS if getattr(capture, name) is not None]
+    if stray and not approach:
+        raise ScenarioError(
+            f"{where}: [capture] {', '.join(stray)} apply to a capture with an approach "
+            "(approach_time and [approach])"
         )

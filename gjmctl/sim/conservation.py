@@ -197,12 +197,15 @@ def monitor(setup: Any, recorder: Recorder, meta: dict[str, Any]) -> Conservatio
         meta: The record's meta so far (its ``robots``, for a cooperative run's joints).
     """
     system, plant = setup.system, setup.plant
-    model = system.tree.model if hasattr(system, "tree") else system.robot.model
+    model = getattr(system, "conserving_model", None)  # a capture's scene (robot and target)
+    if model is None:
+        model = system.tree.model if hasattr(system, "tree") else system.robot.model
     wrench = np.asarray(getattr(plant, "object_wrench", np.zeros(6)), dtype=float)
     held = setup.rate_period is None and not plant.implicit
     every_torque = float(setup.digital.delay).is_integer()
     locks = any(fault.mode == "lock" for fault in getattr(system, "faults", ()))
     locks = locks or getattr(system, "brakes", False)  # a team's brakes lock like a fault
+    locks = locks or getattr(system, "dissipative", False)  # contact, a grasp: no work identity
     joints = _joint_columns(meta, setup.initial) if held and every_torque and not locks else None
     if getattr(plant, "adaptive", False):
         hint = "lower [simulation] tolerance or max_step"

@@ -192,6 +192,7 @@ def run(
         record.meta["plant_steps"] = _plant_steps(plant, plan)
         record.meta["conservation"] = watch.meta()
         note_joint_limits(record, system)
+        record.meta.update(system.closing_meta(record))  # what the system reads from its run
         if output is not None and not keep_record(record, output) and complete:
             raise RecordWriteError(f"{name}: the run is complete, but {record.save_error}", record)
         return record  # a partial record's save_error is read by whoever catches the exception
@@ -249,12 +250,7 @@ def _stepper(
     applies (:class:`~gjmctl.sim.compiled.RoutePlan`), else ``None``.
     """
     guard = ControllerGuard(setup.controllers)  # what the controllers return is checked
-    system, plant, controllers, period = (
-        setup.system,
-        setup.plant,
-        guard.controllers,
-        setup.period,
-    )
+    system, plant, controllers, period = setup.system, setup.plant, guard.controllers, setup.period
     target_at = setup.trajectory.target
     none = np.full(system.n, np.nan)
     none.flags.writeable = False  # the "no torque / no rate" row, shared, never copied

@@ -11,7 +11,7 @@ law's own gains, all it needs of them), and the sizes that keep a run bounded:
 * at least one and at most :data:`MAX_STEPS` control periods;
 * at most :data:`MAX_SUBSTEPS` integrator or servo steps per control period
   (``period / max_step``, ``period / rate_period``), and ``rate_period ≤ period``;
-* at most :data:`MAX_ROBOTS` cooperating robots;
+* at most :data:`~gjmctl.sim.coop_rules.MAX_ROBOTS` cooperating robots;
 * ``dense_samples`` only on a single robot's held-torque plant, at most
   :data:`MAX_DENSE_SAMPLES`;
 * ``[dispersion]`` spreads below 1, not on the discrete-model plant.
@@ -31,6 +31,7 @@ from typing import Any
 
 from gjmctl.control.two_rate import whole_substeps
 from gjmctl.exceptions import GainError, ScenarioError, did_you_mean
+from gjmctl.sim.coop_rules import check_cooperative
 from gjmctl.sim.digital import check_digital
 from gjmctl.sim.registry import LAWS, PLANTS
 from gjmctl.sim.sections import SECTIONS
@@ -42,8 +43,6 @@ MAX_SUBSTEPS = 10_000
 #: Most instants recorded inside one control period (``dense_samples``), and in a run.
 MAX_DENSE_SAMPLES = 1000
 MAX_DENSE_TOTAL = 10_000_000
-#: Most robots holding one object.
-MAX_ROBOTS = 64
 #: Largest magnitude of any number in a scenario (beyond it, a typo: gains of 1e300 overflow).
 MAX_MAGNITUDE = 1e15
 
@@ -59,24 +58,14 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
                 f"{where}: [robot] {key} applies to a 'model'; a mounted 'arm' is spatial and "
                 "finds its meshes in example-robot-data"
             )
-    if (target.theta is None) == (target.position is None):
+    if target.motion != "grasp" and (target.theta is None) == (target.position is None):
         raise ScenarioError(f"{where}: [target] needs exactly one of 'theta' or 'position'")
-    controller, simulation = sections["controller"], sections["simulation"]
+    simulation = sections["simulation"]
     if "coop" in sections:
-        _check_cooperative(where, sections)
-    accepted = LAWS[controller.law].gain_keys
-    unknown = sorted(set(controller.gains()) - set(accepted))
-    if unknown:
-        raise ScenarioError(
-            f"{where}: [controller] keys {unknown} do not apply to law = {controller.law!r}; "
-            f"it takes: {', '.join(accepted)}"
-        )
-    missing = [key for key in LAWS[controller.law].required_keys if key not in controller.gains()]
-    if missing:
-        raise ScenarioError(
-            f"{where}: [controller] law = {controller.law!r} needs the keys {missing}; "
-            f"it takes: {', '.join(accepted)}"
-        )
+        check_cooperative(where, sections)
+    for name in ("controller", "approach"):
+        if name in sections:
+            check_law_keys(where, name, sections[name])
     if PLANTS[simulation.plant].needs_rate_period and simulation.rate_period is None:
         raise ScenarioError(
             f"{where}: [simulation] plant = {simulation.plant!r} needs rate_period (T1 in s)"
@@ -87,6 +76,27 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
     check_digital(where, sections)
     if sections.get("dispersion") is not None:
         _check_dispersion(where, sections)
+
+
+def check_law_keys(where: str, section: str, spec: Any) -> None:
+    """The gains of ``[section]`` (``[controller]``, ``[approach]``) are its law's, all given.
+
+    Raises:
+        ScenarioError: A key the law does not take, or one it needs and lacks (named).
+    """
+    accepted = LAWS[spec.law].gain_keys
+    unknown = sorted(set(spec.gains()) - set(accepted))
+    if unknown:
+        raise ScenarioError(
+            f"{where}: [{section}] keys {unknown} do not apply to law = {spec.law!r}; "
+            f"it takes: {', '.join(accepted)}"
+        )
+    missing = [key for key in LAWS[spec.law].required_keys if key not in spec.gains()]
+    if missing:
+        raise ScenarioError(
+            f"{where}: [{section}] law = {spec.law!r} needs the keys {missing}; "
+            f"it takes: {', '.join(accepted)}"
+        )
 
 
 def _check_servo(where: str, simulation: Any) -> None:
@@ -176,79 +186,6 @@ def _check_sizes(where: str, simulation: Any) -> None:
                 f"{where}: [simulation] {key} = {step!r} makes {period / step:.3g} steps per "
                 f"period = {period!r}; at most {MAX_SUBSTEPS}"
             )
-
-
-def _check_cooperative(where: str, sections: dict[str, Any]) -> None:
-    """What a ``[coop]`` scenario needs of the other sections."""
-    simulation, controller = sections["simulation"], sections["controller"]
-    if not PLANTS[simulation.plant].cooperative:
-        valid = [repr(name) for name, entry in PLANTS.items() if entry.cooperative]
-        raise ScenarioError(
-            f"{where}: [simulation] plant = {simulation.plant!r}: a [coop] run "
-            f"supports the {' and '.join(valid)} plants"
-        )
-    if not LAWS[controller.law].cooperative:
-        valid = [entry.label(name) for name, entry in LAWS.items() if entry.cooperative]
-        raise ScenarioError(
-            f"{where}: [controller] law = {controller.law!r}: a [coop] run "
-            f"takes {' or '.join(valid)}"
-        )
-    if sections["target"].theta is not None:
-        raise ScenarioError(
-            f"{where}: [target] of a [coop] scenario needs position (and rpy), not theta"
-        )
-    coop = sections["coop"]
-    if sections["robot"].model is None:
-        raise ScenarioError(f"{where}: [coop] needs [robot] model (every robot is a copy of it)")
-    if coop.robots > MAX_ROBOTS:
-        raise ScenarioError(
-            f"{where}: [coop] robots = {coop.robots}; at most {MAX_ROBOTS} robots hold one object"
-        )
-    if coop.models is not None and len(coop.models) != coop.robots:
-        raise ScenarioError(
-            f"{where}: [coop] models names {len(coop.models)} models for robots = {coop.robots}"
-        )
-    if coop.grasp_angles is not None and len(coop.grasp_angles) != coop.robots:
-        raise ScenarioError(
-            f"{where}: [coop] grasp_angles needs {coop.robots} angles [rad], got "
-            f"{len(coop.grasp_angles)}"
-        )
-    _check_cooperative_plant(where, simulation, coop)
-    if coop.reconfigure != "none" and sections.get("dispersion") is not None:
-        raise ScenarioError(
-            f"{where}: [coop] reconfigure = {coop.reconfigure!r} needs the controllers' own "
-            "models as the plant (no [dispersion])"
-        )
-
-
-def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
-    """The ``[coop]`` keys that belong to one plant, and what velocity servos cannot do."""
-    if simulation.plant != "velocity_servo":
-        for key in ("observer_time_constant", "object_wrench"):
-            if getattr(coop, key) is not None:
-                raise ScenarioError(
-                    f"{where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
-                )
-        return
-    if coop.reconfigure != "none":
-        raise ScenarioError(
-            f"{where}: [coop] reconfigure = {coop.reconfigure!r} reads joint-torque residuals: "
-            "it needs [simulation] plant = 'torque'"
-        )
-    if simulation.servo == "torque":
-        if coop.object_wrench is not None:  # the drives' held-torque tree takes no wrench
-            raise ScenarioError(f"{where}: [coop] object_wrench needs servo = 'kinematic'")
-        return
-    if simulation.servo_time_constant != 0.0:
-        raise ScenarioError(
-            f"{where}: [simulation] servo_time_constant: a [coop] run on kinematic servos has "
-            "ideal servos only (servo_time_constant = 0); first-order drives are servo = 'torque'"
-        )
-    if coop.faults:
-        raise ScenarioError(
-            f"{where}: [coop] faults with plant = 'velocity_servo' need servo = 'torque' "
-            "(a broken robot's joints have no rate to follow on kinematic servos)"
-        )
 
 
 @functools.cache

@@ -90,9 +90,12 @@ class TargetSpec:
     )
     """Target orientation as roll, pitch, yaw [rad] (default identity)."""
     motion: str = field(
-        default="stationary", metadata=key("the motion", choices=("stationary", "straight_line"))
+        default="stationary",
+        metadata=key("the motion", choices=("stationary", "straight_line", "grasp")),
     )
-    """``stationary`` (jump to the target at t = 0) or ``straight_line``."""
+    """``stationary`` (jump to the target at t = 0), ``straight_line``, or ``grasp``: after a
+    capture's approach (``[approach]``), hold the hand's pose at the grasp, carried at the
+    centre of mass's velocity (no ``theta`` or ``position``)."""
     profile: str = field(
         default="minimum_jerk",
         metadata=key("the path profile", choices=("minimum_jerk", "trapezoidal")),
@@ -151,6 +154,15 @@ class ControllerSpec:
             for f in dataclasses.fields(self)
             if f.name != "law" and getattr(self, f.name) is not None
         }
+
+
+@dataclass(frozen=True)
+class ApproachSpec(ControllerSpec):
+    """``[approach]``: the law and gains the hand closes on a capture's target with.
+
+    Its target is the grasp frame on the target's predicted motion (docs/theory.md#approach);
+    ``[controller]`` is the law after the grasp.
+    """
 
 
 @dataclass(frozen=True)
@@ -308,6 +320,7 @@ SECTIONS: dict[str, type] = {
     "simulation": SimulationSpec,
     "coop": CoopSpec,
     "capture": CaptureSpec,
+    "approach": ApproachSpec,
     "digital": DigitalSpec,
     "dispersion": DispersionSpec,
 }

@@ -35,6 +35,7 @@ from gjmctl.sim.scenario_rules import section as check_section
 from gjmctl.sim.sections import (
     SECTIONS,
     TOP_LEVEL,
+    ApproachSpec,
     CaptureSpec,
     ControllerSpec,
     CoopSpec,
@@ -58,6 +59,7 @@ class Scenario:
         robot, initial, target, controller, simulation: The sections.
         coop: The ``[coop]`` section of a cooperative scenario, else ``None``.
         capture: The ``[capture]`` section of a capture run, else ``None``.
+        approach: The ``[approach]`` section of a capture run with an approach, else ``None``.
         digital: The ``[digital]`` section (delay, noise, limits), else ``None``.
         dispersion: The ``[dispersion]`` section (the plant's inertias), else ``None``.
         description: Free text.
@@ -75,6 +77,7 @@ class Scenario:
     simulation: SimulationSpec
     coop: CoopSpec | None = None
     capture: CaptureSpec | None = None
+    approach: ApproachSpec | None = None
     digital: DigitalSpec | None = None
     dispersion: DispersionSpec | None = None
     description: str | None = None

@@ -17,6 +17,8 @@ object are :class:`gjmctl.coop.robots_system.CoopRobotsSystem`):
 * ``meta()`` and ``row(...)`` — the record's metadata and one record row
   (:data:`gjmctl.record.CHANNELS`, plus
   :data:`~gjmctl.record_schema.COOP_CHANNELS` for a cooperative system);
+* ``closing_meta(record)`` — what the system adds to the finished (or partial) record's
+  ``meta`` from the run itself (a capture run's outcome and metrics); nothing for these;
 * optionally ``compiled_period(setup)`` and ``compiled_servo_period(setup)`` — the
   compiled routes that stand for its Python step, or why they do not
   (:mod:`gjmctl.sim.compiled`).
@@ -113,6 +115,10 @@ class RobotSystem:
     def meta(self) -> dict[str, Any]:
         """The model's entries of the record's ``meta``."""
         return model_meta(self.robot)
+
+    def closing_meta(self, record: Any) -> dict[str, Any]:
+        """The record's ``meta`` entries read from the run at its end: none for one robot."""
+        return {}
 
     def compiled_period(self, setup: Any) -> PeriodKernel | Declined:
         """The whole control period compiled (:mod:`gjmctl.sim.compiled.single`), or why not."""

@@ -1,0 +1,88 @@
+"""The rules of a ``[coop]`` scenario: what it needs of the other sections, and its own keys.
+
+Called by :func:`gjmctl.sim.scenario_rules.check_combinations` once the values are checked;
+each failure is a :class:`~gjmctl.exceptions.ScenarioError` naming the ``[section] key``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gjmctl.exceptions import ScenarioError
+from gjmctl.sim.registry import LAWS, PLANTS
+
+#: Most robots holding one object.
+MAX_ROBOTS = 64
+
+
+def check_cooperative(where: str, sections: dict[str, Any]) -> None:
+    """What a ``[coop]`` scenario needs of the other sections."""
+    simulation, controller = sections["simulation"], sections["controller"]
+    if not PLANTS[simulation.plant].cooperative:
+        valid = [repr(name) for name, entry in PLANTS.items() if entry.cooperative]
+        raise ScenarioError(
+            f"{where}: [simulation] plant = {simulation.plant!r}: a [coop] run "
+            f"supports the {' and '.join(valid)} plants"
+        )
+    if not LAWS[controller.law].cooperative:
+        valid = [entry.label(name) for name, entry in LAWS.items() if entry.cooperative]
+        raise ScenarioError(
+            f"{where}: [controller] law = {controller.law!r}: a [coop] run "
+            f"takes {' or '.join(valid)}"
+        )
+    if sections["target"].theta is not None:
+        raise ScenarioError(
+            f"{where}: [target] of a [coop] scenario needs position (and rpy), not theta"
+        )
+    coop = sections["coop"]
+    if sections["robot"].model is None:
+        raise ScenarioError(f"{where}: [coop] needs [robot] model (every robot is a copy of it)")
+    if coop.robots > MAX_ROBOTS:
+        raise ScenarioError(
+            f"{where}: [coop] robots = {coop.robots}; at most {MAX_ROBOTS} robots hold one object"
+        )
+    if coop.models is not None and len(coop.models) != coop.robots:
+        raise ScenarioError(
+            f"{where}: [coop] models names {len(coop.models)} models for robots = {coop.robots}"
+        )
+    if coop.grasp_angles is not None and len(coop.grasp_angles) != coop.robots:
+        raise ScenarioError(
+            f"{where}: [coop] grasp_angles needs {coop.robots} angles [rad], got "
+            f"{len(coop.grasp_angles)}"
+        )
+    _check_cooperative_plant(where, simulation, coop)
+    if coop.reconfigure != "none" and sections.get("dispersion") is not None:
+        raise ScenarioError(
+            f"{where}: [coop] reconfigure = {coop.reconfigure!r} needs the controllers' own "
+            "models as the plant (no [dispersion])"
+        )
+
+
+def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
+    """The ``[coop]`` keys that belong to one plant, and what velocity servos cannot do."""
+    if simulation.plant != "velocity_servo":
+        for key in ("observer_time_constant", "object_wrench"):
+            if getattr(coop, key) is not None:
+                raise ScenarioError(
+                    f"{where}: [coop] {key} needs [simulation] plant = 'velocity_servo'"
+                )
+        return
+    if coop.reconfigure != "none":
+        raise ScenarioError(
+            f"{where}: [coop] reconfigure = {coop.reconfigure!r} reads joint-torque residuals: "
+            "it needs [simulation] plant = 'torque'"
+        )
+    if simulation.servo == "torque":
+        if coop.object_wrench is not None:  # the drives' held-torque tree takes no wrench
+            raise ScenarioError(f"{where}: [coop] object_wrench needs servo = 'kinematic'")
+        return
+    if simulation.servo_time_constant != 0.0:
+        raise ScenarioError(
+            f"{where}: [simulation] servo_time_constant: a [coop] run on kinematic servos has "
+            "ideal servos only (servo_time_constant = 0); first-order drives are servo = 'torque'"
+        )
+    if coop.faults:
+        raise ScenarioError(
+            f"{where}: [coop] faults with plant = 'velocity_servo' need servo = 'torque' "
+            "(a broken robot's joints have no rate to follow on kinematic servos)"
+        )
