@@ -15,7 +15,9 @@ scene shows (:mod:`gjmctl.viz.scene_marks`; no ground grid, no origin axes)
 * for cooperative records, each robot of ``meta["robots"]`` and, when the
   record has ``object_position`` / ``object_rotation`` channels, the object
   (a disc of ``meta["object"]["radius"]`` [m] when given, else a box of
-  ``meta["object"]["size"]`` [m], default 0.5 m).
+  ``meta["object"]["size"]`` [m], default 0.5 m) — in a capture run with an approach the
+  target, and its contact force (``contact_force`` at ``contact_point``) as a magenta rod
+  1 m long at the run's peak force.
 
 A robot whose mesh files are missing is drawn as its kinematic skeleton, with
 a warning (:mod:`gjmctl.viz.skeleton`). The page carries its own controls
@@ -64,8 +66,10 @@ from gjmctl.viz.recorded_models import (
 )
 from gjmctl.viz.scene_marks import (
     aim_camera,
+    draw_force_arrow,
     draw_paths,
     draw_target_marker,
+    force_pose,
     hide_floor,
     scene_view,
 )
@@ -322,6 +326,10 @@ def build_scene(
     has_object = "object_position" in run.channels and "object_rotation" in run.channels
     if has_object:
         _draw_object(viewer["object"], run.meta.get("object", {}))
+    forces = run["contact_force"] if "contact_force" in run.channels else None
+    if forces is not None:
+        draw_force_arrow(viewer["contact"], view.path_radius)
+        peak = float(np.linalg.norm(forces, axis=1).max()) or 1.0
     aim_camera(viewer, view)
 
     animation = Animation(default_framerate=1)
@@ -338,6 +346,10 @@ def build_scene(
                 frame["object"].set_transform(
                     _homogeneous(run["object_rotation"][k], run["object_position"][k])
                 )
+            if forces is not None:
+                matrix, scale = force_pose(run["contact_point"][k], forces[k], peak)
+                frame["contact"].set_transform(matrix)
+                frame["contact"].set_property("scale", "vector3", scale)
     viewer.set_animation(animation, play=autoplay, repetitions=math.inf)  # it loops
     return animation
 

@@ -118,6 +118,36 @@ def draw_target_marker(node: meshcat.Visualizer, radius: float) -> None:
         rod.set_transform(mtf.translation_matrix(shift) @ turn)
 
 
+#: Colour of the contact force's arrow, and its length at the run's peak force [m].
+FORCE_COLOR = 0xD020D0
+FORCE_LENGTH = 1.0
+
+
+def draw_force_arrow(node: meshcat.Visualizer, radius: float) -> None:
+    """The contact force: a rod of unit length along the node's y axis, from its origin."""
+    rod = node["rod"]
+    rod.set_object(mg.Cylinder(1.0, 3.0 * radius), mg.MeshLambertMaterial(color=FORCE_COLOR))
+    rod.set_transform(mtf.translation_matrix([0.0, 0.5, 0.0]))
+
+
+def force_pose(point: np.ndarray, force: np.ndarray, peak: float) -> tuple[np.ndarray, list]:
+    """The arrow's transform and scale for ``force`` [N] at ``point`` [m]: its y axis along F.
+
+    Its length is :data:`FORCE_LENGTH` at the ``peak`` force; without a force (apart, or
+    held after the grasp) it shrinks to nothing at the origin.
+    """
+    size = float(np.linalg.norm(force))
+    if not (size > 0.0 and np.isfinite(point).all()):
+        return np.eye(4), [1e-9, 1e-9, 1e-9]
+    along = force / size
+    side = np.cross(along, [1.0, 0.0, 0.0] if abs(along[0]) < 0.9 else [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    matrix = np.eye(4)
+    matrix[:3, :3] = np.column_stack([side, along, np.cross(side, along)])
+    matrix[:3, 3] = point
+    return matrix, [1.0, FORCE_LENGTH * size / peak, 1.0]
+
+
 def tube(points: np.ndarray, radius: float, sides: int = 8) -> mg.TriangularMeshGeometry | None:
     """A tube of ``radius`` [m] along the polyline ``points`` (n, 3), or None for a point.
 
