@@ -65,6 +65,8 @@ def test_the_run_is_the_capture_packages_grasp_and_detumbling(record) -> None:
     assert metrics.peak_base_rate == pytest.approx(np.rad2deg(theirs.base_rate.max()), abs=1e-7)
     assert metrics.peak_torque_ratio == pytest.approx(np.abs(theirs.torque).max() / 1000.0)
     assert metrics.grasp_energy_lost == record.meta["capture"]["grasp_energy_lost"]
+    assert record.meta["capture"]["metrics"] == metrics._asdict()  # the run wrote them itself
+    assert record.meta["route"] == "compiled"  # and kept the compiled period
 
 
 def test_too_weak_a_law_is_a_failed_capture_not_an_error() -> None:

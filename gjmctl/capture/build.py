@@ -29,7 +29,7 @@ from gjmctl.capture.approach import GraspApproach
 from gjmctl.capture.contact import TOHOKU, CompliantContact
 from gjmctl.capture.grasp import close_grasp, grasped_robot
 from gjmctl.capture.phases import CapturePhase, CaptureTrajectory, PhasedLaw
-from gjmctl.capture.run_system import CapturePlant, CaptureSystem
+from gjmctl.capture.run_system import CapturePlant, CaptureSystem, HeldTargetSystem
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import FreeTarget
 from gjmctl.exceptions import ScenarioError
@@ -46,7 +46,6 @@ from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import LAWS, PLANTS, PlantParts
 from gjmctl.sim.spec import Scenario
-from gjmctl.sim.system import RobotSystem
 
 #: How near the target's surface the hand must be for the grasp to close [m].
 TOUCH = 0.01
@@ -74,7 +73,9 @@ def build_capture(scenario: Scenario) -> Setup:
     parts = PLANTS[scenario.simulation.plant].builder(cooperative=False)(scenario, held, held, law)
     digital = digital_settings(scenario.digital, scenario.where, [held.n], held.dynamics.state)
     meta = {**scenario_meta(scenario), "capture": capture_meta(spec, grasp)}
-    return scenario_setup(scenario, RobotSystem(held), parts, trajectory, grasped, meta, digital)
+    return scenario_setup(
+        scenario, HeldTargetSystem(held), parts, trajectory, grasped, meta, digital
+    )
 
 
 def _approach_setup(

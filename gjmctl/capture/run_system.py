@@ -1,4 +1,4 @@
-"""A capture with an approach as a run of the simulation loop: its system and its plant.
+"""A capture as a run of the simulation loop: its systems and the plant of an approach.
 
 The registered ``[capture]`` system (:mod:`gjmctl.capture.build`) with ``approach_time``.
 The plant's state is the scene's (robot and target, :class:`~gjmctl.capture.scene.CaptureScene`)
@@ -11,6 +11,8 @@ through the whole run, so the record keeps one layout:
   scene's momentum (robot and target, conserved through contact and grasp) and the
   target's pose, twist and the contact force into each row; and at the end writes the
   outcome and the capture metrics into the record's ``meta["capture"]``;
+* :class:`HeldTargetSystem` — a capture without an approach, the target held from t = 0: one
+  robot's system that writes the capture metrics into the record at the end;
 * :class:`CapturePlant` — the compliant contact plant until the grasp
   (:class:`~gjmctl.capture.plant.CompliantScenePlant`), the grasped robot's held-torque
   plant after it, the target then carried on the hand.
@@ -142,6 +144,21 @@ class CaptureSystem(RobotSystem):
         }
         capture["metrics"] = capture_metrics(record, capture=capture)._asdict()
         return {"capture": capture}
+
+
+class HeldTargetSystem(RobotSystem):
+    """The robot holding the target from t = 0 (a capture without an approach).
+
+    The grasped robot's own system; at the end it writes the capture metrics into the
+    record's ``meta["capture"]``. It redefines none of the methods the compiled period
+    replaces, so such a run keeps the compiled route.
+    """
+
+    def closing_meta(self, record: Any) -> dict[str, Any]:
+        """``meta["capture"]`` with the capture metrics."""
+        capture = record.meta.get("capture", {})
+        metrics = capture_metrics(record, capture=capture)._asdict()
+        return {"capture": {**capture, "metrics": metrics}}
 
 
 class CapturePlant:
