@@ -10,8 +10,10 @@ box and the contact force in a real browser.
 from __future__ import annotations
 
 import colorsys
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -68,13 +70,13 @@ def test_the_run_is_the_capture_packages_sequence(record) -> None:
     period = SCENARIO.simulation.period
     hand = ROBOT.state_from_qv(robot.q, robot.v).frame_pose
     guide = GraspApproach(SCENE.target, box, [0.0, 0.0, 0.75], [0.0, 0.0, 1.0], hand.rotation,
-                          0.35, 0.03, 4.0, period, 10.0)  # fmt: skip
+                          0.35, 0.03, 4.0, period, 15.0)  # fmt: skip
     gains = SCENARIO.approach.gains()
     v_max, w_max = guide.max_speeds()
     law = TrackingLaw(ROBOT, **gains, v_max=v_max, w_max=w_max)
     run = strike_and_grasp(
         CompliantContact(SCENE, TOHOKU), SCENE.state(robot, box),
-        lambda held: TransposeLaw(held, 1500.0, 1500.0, 3000.0, 300.0), period, 10.0, 0.01,
+        lambda held: TransposeLaw(held, 1500.0, 1500.0, 3000.0, 300.0), period, 15.0, 0.01,
         law, guide.at,
     )  # fmt: skip
     capture = record.meta["capture"]
@@ -141,7 +143,7 @@ def test_the_metrics_are_in_the_record_and_read_back_from_its_file(record, tmp_p
     assert metrics["success"] and metrics["outcome"] == "grasped"
     assert 3.8 < metrics["first_contact"] < metrics["grasp_time"] < 4.5
     assert 0.0 < metrics["peak_contact_force"] < 20.0  # the soft Tohoku contact
-    assert metrics["detumble_time"] < 10.0 and metrics["final_target_rate"] < 0.1
+    assert metrics["detumble_time"] < 10.0 and metrics["final_target_rate"] < 0.01
     assert metrics["peak_torque_ratio"] < 1.0 and 0.0 < metrics["base_attitude_change"] < 10.0
     assert metrics["momentum_drift"] < 1e-9
     record.save(tmp_path / "approach.npz")
@@ -229,3 +231,50 @@ def test_the_playback_shows_the_box_and_the_contact_force(browser, record, tmp_p
     apart = _screenshot(browser)
     _set_visible(browser, "contact", True)
     assert _changed(apart, _screenshot(browser)).sum() < 20
+
+
+def _docs_rows() -> dict[str, list[str]]:
+    """docs/experiments.md#approach's table: each row's label and the numbers it prints."""
+    lines = (Path(__file__).parent.parent / "docs" / "experiments.md").read_text().splitlines()
+    start = lines.index("| sixdof_approach | value |") + 2
+    rows = {}
+    for line in lines[start:]:
+        if not line.startswith("|"):
+            break
+        label, value = (cell.strip() for cell in line.strip("|").split("|"))
+        rows[label] = re.findall(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?", value)
+    return rows
+
+
+def test_the_docs_table_is_the_runs(record) -> None:
+    """Each printed number within half a unit of its last digit and 1 % (as test_docs_tables)."""
+    metrics, capture = record.meta["capture"]["metrics"], record.meta["capture"]
+    speed = np.linalg.norm(record["target_linear_velocity"], axis=1)
+    before = record["grasped"][:, 0] < 0.5
+    lag = np.linalg.norm(record["frame_position"] - record["target_position"], axis=1)
+    rate = np.rad2deg(np.linalg.norm(record["object_twist"][:, 3:], axis=1))
+    expected = {
+        "grasp point moving at": [speed[before].min(), speed[before].max(),
+                                  100 * lag[before].max()],
+        "first touch, grasp": [metrics["first_contact"], metrics["grasp_time"]],
+        "contact: peak force, ‖∫F dt‖": [metrics["peak_contact_force"],
+                                        metrics["strike_impulse"]],
+        "grasp: impulse, energy lost": [metrics["grasp_impulse"],
+                                        1e3 * capture["grasp_energy_lost"]],
+        "box below 0.1°/s from": [metrics["detumble_time"], rate[record["time"] > 12].max(), 12],
+        "largest joint torque": [np.abs(record["torque_command"]).max(),
+                                 metrics["peak_torque_ratio"]],
+        "base rotation from the start, peak base rate": [metrics["base_attitude_change"],
+                                                          metrics["peak_base_rate"]],
+    }  # fmt: skip
+    rows = _docs_rows()
+    for label, values in expected.items():
+        printed = rows[label]
+        assert len(printed) == len(values), (label, printed)
+        for text, value in zip(printed, values, strict=True):
+            decimals = len(text.split(".")[1].split("e")[0]) if "." in text else 0
+            exponent = int(text.split("e")[1]) if "e" in text else 0
+            rounding = 0.5 * 10.0 ** (exponent - decimals)
+            assert abs(value - float(text)) <= rounding + 0.01 * float(text), (label, text, value)
+    (drift,) = rows["momentum drift (robot and box, all phases)"]
+    assert metrics["momentum_drift"] < 10 * float(drift)  # the last bits vary by machine

@@ -13,15 +13,19 @@
   target (:mod:`gjmctl.capture.grasp`);
 * :func:`detumble` — law (18) holding the grasped target's attitude
   (:mod:`gjmctl.capture.detumble`);
-* :func:`strike_and_grasp` — the target drifts in, the contact, then the grasp, or a bounce
-  or a miss (:mod:`gjmctl.capture.sequence`);
+* :class:`GraspApproach` — the hand's desired pose and twist on the grasp frame of the
+  target's predicted flight, for the approach (:mod:`gjmctl.capture.approach`);
+* :func:`strike_and_grasp` — the target drifts in (or the hand follows a guide), the contact,
+  then the grasp, or a bounce or a miss (:mod:`gjmctl.capture.sequence`);
 * :func:`least_disturbing` — the arm's configuration before a strike that turns the base
   least (:mod:`gjmctl.capture.choice`);
 * :func:`capture_metrics` — a ``[capture]`` run's outcome from its record
   (:mod:`gjmctl.capture.metrics`); ``gjmctl.capture.build`` is the ``[capture]`` system's
-  builder.
+  builder, and a capture with an approach runs as :mod:`gjmctl.capture.run_system`'s system
+  and plant, switched by :mod:`gjmctl.capture.phases`.
 """
 
+from gjmctl.capture.approach import GraspApproach
 from gjmctl.capture.choice import Choice, least_disturbing
 from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.detumble import Detumbling, detumble
@@ -45,6 +49,7 @@ __all__ = [
     "Detumbling",
     "FreeTarget",
     "Grasp",
+    "GraspApproach",
     "Impact",
     "Momentum",
     "Sequence",
