@@ -105,6 +105,7 @@ def test_law_38_at_the_designed_period_follows_the_grasp_point_grasps_and_detumb
     assert np.rad2deg(np.abs(rest.base_rotation).max()) < 2.0  # the base turns about 1°
 
 
+@pytest.mark.slow
 def test_above_the_designed_period_the_same_approach_does_not_grasp() -> None:
     guide = approach(0.01)  # 2.8 T_max: the damping loop of law (38) is unstable
     contact = CompliantContact(SCENE, TOHOKU)

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from test_playback import (  # noqa: F401
     _changed,
     _control,
@@ -35,7 +37,7 @@ import gjmctl
 from gjmctl.capture import CaptureScene, FreeTarget, capture_metrics
 from gjmctl.capture.approach import GraspApproach
 from gjmctl.capture.contact import TOHOKU, CompliantContact
-from gjmctl.capture.sequence import strike_and_grasp
+from gjmctl.capture.sequence import OUTCOMES, strike_and_grasp
 from gjmctl.control.tracking import TrackingLaw
 from gjmctl.control.transpose import TransposeLaw
 from gjmctl.exceptions import ScenarioError
@@ -199,6 +201,7 @@ def test_approach_keys_and_the_grasp_target_outside_an_approach_are_refused() ->
         parse_scenario(basic + "\n" + approach)
 
 
+@pytest.mark.slow
 def test_the_command_line_runs_it_and_prints_what_it_achieved(tmp_path) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "gjmctl", "run", "sixdof_approach", "-q", "-o", "a.npz"],
@@ -278,3 +281,33 @@ def test_the_docs_table_is_the_runs(record) -> None:
             assert abs(value - float(text)) <= rounding + 0.01 * float(text), (label, text, value)
     (drift,) = rows["momentum drift (robot and box, all phases)"]
     assert metrics["momentum_drift"] < 10 * float(drift)  # the last bits vary by machine
+
+
+_KEYS = ["approach_time", "press", "grasp_speed", "contact_stiffness", "contact_damping",
+         "friction", "offset", "spin", "velocity", "mass", "size"]  # fmt: skip
+_VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(1e-3, 10.0),
+    st.integers(-10, 10),
+    st.text(max_size=5),
+    st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3),
+)
+
+
+@settings(max_examples=40, deadline=None)
+@given(key=st.sampled_from(_KEYS), value=_VALUES)
+def test_any_approach_value_runs_to_an_outcome_or_is_refused_with_a_named_error(key, value) -> None:
+    """Whatever an approach's key holds, the run ends in an outcome, or a GjmctlError says why."""
+    try:
+        setup = gjmctl.build(
+            SCENARIO.with_overrides({f"capture.{key}": value, "simulation.duration": 0.2})
+        )
+        record = gjmctl.run(setup)
+    except gjmctl.GjmctlError as error:
+        assert str(error) and "\n" not in str(error)
+        return
+    assert record.complete and record.meta["capture"]["outcome"] in OUTCOMES
+    metrics = record.meta["capture"]["metrics"]
+    assert metrics["outcome"] == record.meta["capture"]["outcome"]
+    start = np.abs(np.concatenate([record["momentum_linear"][0], record["momentum_angular"][0]]))
+    assert metrics["momentum_drift"] <= 1e-9 * max(1.0, start.max())

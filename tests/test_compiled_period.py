@@ -98,9 +98,15 @@ def assert_records_agree(ours, reference) -> None:
     """
     assert ours.channels.keys() == reference.channels.keys()
     skip = HOW | (GROWING if not reference.complete else set())
-    assert {k: v for k, v in ours.meta.items() if k not in skip} == {
-        k: v for k, v in reference.meta.items() if k not in skip
-    }
+    metas = [
+        {k: v for k, v in record.meta.items() if k not in skip} for record in (ours, reference)
+    ]
+    # a capture's metrics are read from the rows, so they agree as the rows do
+    metrics = [meta.pop("capture", {}).copy() for meta in metas]
+    assert metas[0] == metas[1]
+    found = [capture.pop("metrics", {}) for capture in metrics]
+    assert metrics[0] == metrics[1]
+    assert found[0] == pytest.approx(found[1], rel=TOLERANCE, abs=TOLERANCE, nan_ok=True)
     if not reference.complete:
         steps, expected = ours.meta["plant_steps"], reference.meta["plant_steps"]
         allowed = max(2.0, DECISIONS * expected["accepted"])
