@@ -33,6 +33,7 @@ pytestmark = pytest.mark.skipif(compiled is None, reason="gjmctl._native is not 
 #: or the cooperative robots under their distributed laws (gjmctl.coop.compiled_period).
 COMPILED = {
     "coop_basic",
+    "coop_box",
     "coop_singular",
     "coop_tracking",
     "coop_velocity",

@@ -23,6 +23,7 @@ from gjmctl.coop import (
     check_shares,
     distributed_gjm,
     distributed_gjms,
+    face_grasp,
     momentum_coefficients,
     object_momentum_coefficient,
     rim_grasp,
@@ -64,7 +65,19 @@ def random_state(system, rng, spread=1.0, rate=0.5):
     return pose, system.state(pose, thetas, rates)
 
 
-SYSTEMS = {"planar_ring3": lambda: planar_ring(3).system, "sixdof_pair": sixdof_pair}
+@functools.cache
+def sixdof_box_pair() -> gjmctl.coop.CooperativeSystem:
+    """Two robot-A arms holding a 300 kg 1.0 × 1.0 × 1.5 m box: on its top face, and its -x."""
+    six = gjmctl.load_robot("sixdof")
+    box = ObjectBody.box(300.0, (1.0, 1.0, 1.5))
+    return assemble([six, six], box, [face_grasp("+z", box.size), face_grasp("-x", box.size)])
+
+
+SYSTEMS = {
+    "planar_ring3": lambda: planar_ring(3).system,
+    "sixdof_pair": sixdof_pair,
+    "sixdof_box_pair": sixdof_box_pair,
+}
 
 
 @pytest.fixture(params=sorted(SYSTEMS))

@@ -1,7 +1,8 @@
 """Cooperative manipulation: M robots rigidly holding one floating object (§cooperative).
 
-* :mod:`gjmctl.coop.grasp` — the object (:class:`ObjectBody`) and the grasps
-  on its rim (:func:`rim_grasp`, :func:`check_grasp`);
+* :mod:`gjmctl.coop.grasp` — the object (:class:`ObjectBody`: a disc, a cylinder or a box)
+  and the grasps on its rim or a face (:func:`rim_grasp`, :func:`face_grasp`,
+  :func:`check_grasp`);
 * :mod:`gjmctl.coop.tree` — one Pinocchio tree rooted at the object with every
   robot's chain reversed (:class:`Branch`);
 * :mod:`gjmctl.coop.system` — :func:`assemble` builds the
@@ -42,7 +43,14 @@ from gjmctl.coop.distributed import (
     object_momentum_coefficient,
     poi_matrix,
 )
-from gjmctl.coop.grasp import OBJECT_531, OBJECT_532, ObjectBody, check_grasp, rim_grasp
+from gjmctl.coop.grasp import (
+    OBJECT_531,
+    OBJECT_532,
+    ObjectBody,
+    check_grasp,
+    face_grasp,
+    rim_grasp,
+)
 from gjmctl.coop.state import CoopState
 from gjmctl.coop.system import CooperativeSystem, assemble
 from gjmctl.coop.tree import Branch
@@ -69,6 +77,7 @@ __all__ = [
     "distributed_gjm",
     "distributed_gjms",
     "equal_shares",
+    "face_grasp",
     "momentum_coefficients",
     "object_momentum_coefficient",
     "poi_matrix",

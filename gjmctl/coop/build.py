@@ -18,7 +18,7 @@ from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.dispersed_system import DispersedCoopSystem
 from gjmctl.coop.distributed import check_shares
 from gjmctl.coop.faults import Fault, check_faults
-from gjmctl.coop.grasp import ObjectBody, rim_grasp
+from gjmctl.coop.grasp import ObjectBody, face_grasp, rim_grasp
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
 from gjmctl.coop.reconfigure import ReconfiguringSystem
 from gjmctl.coop.robots_system import CoopRobotsSystem
@@ -44,7 +44,7 @@ from gjmctl.trajectory import Trajectory
 
 
 def build_cooperative(scenario: Scenario) -> Setup:
-    """M robots holding one disc-shaped object, one distributed law (46) each, one plant."""
+    """M robots holding one object (disc, cylinder, box), one distributed law (46) each."""
     spec, simulation = scenario.coop, scenario.simulation
     count = spec.robots
     first = scenario_robot(scenario)  # [robot] model: its task rows are every robot's
@@ -61,14 +61,8 @@ def build_cooperative(scenario: Scenario) -> Setup:
         for model in dict.fromkeys(models)
     }
     robots = [loaded[model] for model in models]
-    obj = ObjectBody.disc(
-        mass=spec.object_mass,
-        izz=spec.object_izz,
-        diameter=spec.object_diameter,
-        thickness=spec.object_thickness,
-    )
-    angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
-    tree = assemble(robots, obj, [rim_grasp(angle, obj.radius) for angle in angles])
+    obj, grasps = _object_and_grasps(spec)
+    tree = assemble(robots, obj, grasps)
     shares = check_shares(tree, spec.shares)
     faults = check_faults(tree, spec.faults, simulation.duration)
     thetas = spec.thetas or [scenario.initial.theta] * count
@@ -112,6 +106,30 @@ def build_cooperative(scenario: Scenario) -> Setup:
     else:
         system = DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws)
     return scenario_setup(scenario, system, parts, trajectory, start, meta, digital)
+
+
+def _object_and_grasps(spec: Any) -> tuple[ObjectBody, list[Pose]]:
+    """The ``[coop]`` object and each robot's grasp: on the rim, or at a box face's centre."""
+    count = spec.robots
+    if spec.object_shape == "box":
+        obj = ObjectBody.box(spec.object_mass, spec.object_size)
+        faces = spec.grasp_faces or [FACE_ORDER[h % len(FACE_ORDER)] for h in range(count)]
+        return obj, [face_grasp(face, obj.size) for face in faces]
+    if spec.object_shape == "cylinder":
+        obj = ObjectBody.cylinder(spec.object_mass, spec.object_diameter, spec.object_thickness)
+    else:
+        obj = ObjectBody.disc(
+            mass=spec.object_mass,
+            izz=spec.object_izz,
+            diameter=spec.object_diameter,
+            thickness=spec.object_thickness,
+        )
+    angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
+    return obj, [rim_grasp(angle, obj.radius) for angle in angles]
+
+
+#: The faces robots grasp a box at by default, robot by robot.
+FACE_ORDER = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 def torque_plant(

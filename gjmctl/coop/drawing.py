@@ -1,4 +1,4 @@
-"""Visual geometry of a cooperative system: every robot's URDF visuals and the object disc."""
+"""Visual geometry of a cooperative system: every robot's URDF visuals and the object."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from gjmctl.coop.system import CooperativeSystem
 def visual_model(system: CooperativeSystem) -> pin.GeometryModel:
     """A Pinocchio visual geometry model of the cooperative tree.
 
-    The object is drawn as a cylinder of its radius and thickness (at least
-    1 mm) in its colour; each robot's URDF visuals are re-attached to the
+    The object is drawn as its box, or as a cylinder of its radius and thickness (at
+    least 1 mm), in its colour; each robot's URDF visuals are re-attached to the
     tree joints that carry their links, named with the robot's prefix
     (``r{h}/``). Place them with ``pin.updateGeometryPlacements(system.model,
     system.data, geometry, geometry_data, q)``.
@@ -24,13 +24,12 @@ def visual_model(system: CooperativeSystem) -> pin.GeometryModel:
 
     geometry = pin.GeometryModel()
     obj = system.obj
-    disc = pin.GeometryObject(
-        "object_disc",
-        1,
-        system.object_frame_id,
-        pin.SE3.Identity(),
-        coal.Cylinder(obj.radius, max(obj.thickness, 1e-3)),
+    shape = (
+        coal.Box(*obj.size)
+        if obj.shape == "box"
+        else coal.Cylinder(obj.radius, max(obj.thickness, 1e-3))
     )
+    disc = pin.GeometryObject("object_disc", 1, system.object_frame_id, pin.SE3.Identity(), shape)
     disc.meshColor = np.asarray(obj.color, dtype=float)
     geometry.addGeometryObject(disc)
     for branch in system.branches:

@@ -1,9 +1,11 @@
 """The floating object of a cooperative system and the grasps that hold it (§cooperative).
 
-The object is a rigid disc whose axis is the object z axis and whose frame
-origin is its CoM (:class:`ObjectBody`); a robot holds it with its hand on the
-disc's rim (:func:`rim_grasp` builds such a hand pose, :func:`check_grasp`
-checks one).
+The object is a rigid body whose frame origin is its CoM (:class:`ObjectBody`): a disc
+(the paper's: its axis the object z axis, its Izz given), a uniform cylinder (the same
+shape, its inertia from its mass) or a uniform box (edges along the object axes). A robot
+holds a disc or a cylinder with its hand on the rim (:func:`rim_grasp` builds such a hand
+pose) and a box on a face (:func:`face_grasp`); :func:`check_grasp` checks that a grasp
+puts the hand on the object's surface.
 """
 
 from __future__ import annotations
@@ -28,9 +30,12 @@ class ObjectBody:
         mass: Mass m_0 [kg].
         inertia: Rotational inertia I_0 about the CoM in object axes [kg·m²]:
             principal moments ``(Ixx, Iyy, Izz)`` or a 3×3 tensor.
-        radius: Disc radius [m]; grasp points must lie on its rim.
-        thickness: Disc thickness along object z [m] (drawing and grasp check).
+        radius: Disc or cylinder radius [m]; grasp points must lie on its rim. A box's is
+            half the diagonal of its x–y face (what a drawing or a view needs of its size).
+        thickness: Disc thickness (cylinder length) along object z [m]; a box's z edge.
         color: RGBA colour for drawing.
+        shape: ``"disc"`` or ``"cylinder"`` (round, grasped on the rim) or ``"box"``.
+        size: A box's edges (a, b, c) along the object axes [m]; empty otherwise.
     """
 
     mass: float
@@ -38,6 +43,8 @@ class ObjectBody:
     radius: float
     thickness: float = 0.1
     color: tuple[float, float, float, float] = (0.95, 0.55, 0.15, 0.85)
+    shape: str = "disc"
+    size: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         tensor = self.inertia_tensor
@@ -60,6 +67,29 @@ class ObjectBody:
         Ixx = Iyy = Izz / 2 (thin-disc ratio; they do not enter planar motion).
         """
         return cls(mass, (izz / 2.0, izz / 2.0, izz), diameter / 2.0, thickness)
+
+    @classmethod
+    def cylinder(cls, mass: float, diameter: float, length: float) -> ObjectBody:
+        """A uniform cylinder (axis = object z): Izz = m r²/2, Ixx = Iyy = m (3r² + l²)/12."""
+        radius = diameter / 2.0
+        side = mass * (3.0 * radius**2 + length**2) / 12.0
+        return cls(mass, (side, side, mass * radius**2 / 2.0), radius, length, shape="cylinder")
+
+    @classmethod
+    def box(cls, mass: float, size: tuple[float, float, float]) -> ObjectBody:
+        """A uniform box of edges (a, b, c) along the object axes: I = m/12 (b²+c², a²+c², a²+b²).
+
+        Raises:
+            ModelError: Not three positive edges.
+        """
+        edges = np.asarray(size, dtype=float)
+        if edges.shape != (3,) or not (np.isfinite(edges).all() and edges.min() > 0.0):
+            raise ModelError(f"a box object needs three positive edges [m], got {size!r}")
+        a, b, c = edges
+        moments = (mass / 12.0 * (b * b + c * c), mass / 12.0 * (a * a + c * c),
+                   mass / 12.0 * (a * a + b * b))  # fmt: skip
+        half_diagonal = float(np.hypot(a, b)) / 2.0
+        return cls(mass, moments, half_diagonal, float(c), shape="box", size=tuple(edges.tolist()))
 
     @property
     def inertia_tensor(self) -> np.ndarray:
@@ -94,12 +124,43 @@ def rim_grasp(angle: float, radius: float, z: float = 0.0) -> Pose:
     return Pose(rotation, np.array([radius * np.cos(angle), radius * np.sin(angle), z]))
 
 
+#: A box's faces: the outward normal of each, in object axes.
+FACES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0),
+         "+z": (0, 0, 1), "-z": (0, 0, -1)}  # fmt: skip
+
+
+def face_grasp(face: str, size: tuple[float, ...]) -> Pose:
+    """Hand pose at the centre of a box's face, hand x axis along the inward normal.
+
+    On the x and y faces this is :func:`rim_grasp` at the face's angle and half-edge (the
+    hand's z axis along the object's, as a planar robot's); on the z faces the hand is
+    turned about the object y axis.
+
+    Args:
+        face: One of :data:`FACES`.
+        size: The box's edges (a, b, c) [m].
+
+    Raises:
+        GraspError: An unknown face (the valid ones listed).
+    """
+    if face not in FACES:
+        raise GraspError(f"unknown box face {face!r}; valid: {', '.join(FACES)}")
+    normal = np.asarray(FACES[face], dtype=float)
+    axis = int(np.flatnonzero(normal)[0])
+    point = normal * (np.asarray(size, dtype=float)[axis] / 2.0)
+    if axis < 2:
+        angle = float(np.arctan2(normal[1], normal[0]))
+        return Pose(pin.rpy.rpyToMatrix(0.0, 0.0, angle + np.pi), point)
+    return Pose(pin.rpy.rpyToMatrix(0.0, float(normal[2]) * np.pi / 2.0, 0.0), point)
+
+
 def check_grasp(obj: ObjectBody, grasp: Pose, h: int, tolerance: float = GRASP_TOLERANCE) -> None:
-    """Check that a grasp puts robot h's hand on the disc's rim.
+    """Check that a grasp puts robot h's hand on the object's surface.
 
     The grasp point (the hand frame origin, in object coordinates) must lie
-    within ``tolerance`` of the rim: radial distance in the object x–y plane
-    within ``radius ± tolerance`` and height within ``thickness/2 + tolerance``.
+    within ``tolerance`` of the rim of a disc or cylinder (radial distance in
+    the object x–y plane within ``radius ± tolerance``, height within
+    ``thickness/2 + tolerance``), or of a box's surface (its signed distance).
 
     Args:
         obj: The object.
@@ -111,6 +172,16 @@ def check_grasp(obj: ObjectBody, grasp: Pose, h: int, tolerance: float = GRASP_T
         GraspError: The hand is off the object or inside it.
     """
     point = np.asarray(grasp.p, dtype=float)
+    if obj.shape == "box":
+        beyond = np.abs(point) - np.asarray(obj.size) / 2.0
+        distance = float(np.linalg.norm(np.maximum(beyond, 0.0)) + min(beyond.max(), 0.0))
+        if abs(distance) > tolerance:
+            raise GraspError(
+                f"grasp of robot {h} does not put the hand on the object: grasp point "
+                f"{point.tolist()} m is {distance:.6g} m from the surface of the "
+                f"{' x '.join(f'{e:g}' for e in obj.size)} m box (±{tolerance:g} m)"
+            )
+        return
     radial = float(np.hypot(point[0], point[1]))
     if abs(radial - obj.radius) > tolerance or abs(point[2]) > obj.thickness / 2 + tolerance:
         raise GraspError(

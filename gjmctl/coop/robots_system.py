@@ -144,8 +144,14 @@ class CoopRobotsSystem:
             "object": {
                 "mass": obj.mass,
                 "inertia": obj.inertia_tensor.tolist(),
-                "radius": obj.radius,
-                "size": [2 * obj.radius, 2 * obj.radius, max(obj.thickness, 1e-3)],
+                **(
+                    {"size": list(obj.size)}  # the playback draws a box of this size
+                    if obj.shape == "box"
+                    else {
+                        "radius": obj.radius,
+                        "size": [2 * obj.radius, 2 * obj.radius, max(obj.thickness, 1e-3)],
+                    }
+                ),
             },
             "faults": [fault._asdict() for fault in self.faults],
         }

@@ -35,6 +35,7 @@ def check_cooperative(where: str, sections: dict[str, Any]) -> None:
             f"{where}: [target] of a [coop] scenario needs position (and rpy), not theta"
         )
     coop = sections["coop"]
+    _check_object(where, coop)
     if sections["robot"].model is None:
         raise ScenarioError(f"{where}: [coop] needs [robot] model (every robot is a copy of it)")
     if coop.robots > MAX_ROBOTS:
@@ -85,4 +86,34 @@ def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
         raise ScenarioError(
             f"{where}: [coop] faults with plant = 'velocity_servo' need servo = 'torque' "
             "(a broken robot's joints have no rate to follow on kinematic servos)"
+        )
+
+
+#: The ``[coop]`` object keys each shape needs, and those it does not take.
+OBJECT_KEYS = {
+    "disc": (("object_diameter", "object_izz"), ("object_size", "grasp_faces")),
+    "cylinder": (("object_diameter",), ("object_izz", "object_size", "grasp_faces")),
+    "box": (("object_size",), ("object_diameter", "object_izz", "grasp_angles")),
+}
+
+
+def _check_object(where: str, coop: Any) -> None:
+    """The object keys of ``[coop] object_shape``: all it needs, none it does not take."""
+    needs, refuses = OBJECT_KEYS[coop.object_shape]
+    shape = f"object_shape = {coop.object_shape!r}"
+    missing = [name for name in needs if getattr(coop, name) is None]
+    if missing:
+        raise ScenarioError(f"{where}: [coop] {shape} needs {', '.join(missing)}")
+    stray = [name for name in refuses if getattr(coop, name) is not None]
+    if stray:
+        raise ScenarioError(f"{where}: [coop] {', '.join(stray)} do not apply to {shape}")
+    if coop.grasp_faces is not None and len(coop.grasp_faces) != coop.robots:
+        raise ScenarioError(
+            f"{where}: [coop] grasp_faces needs {coop.robots} faces, got {len(coop.grasp_faces)}"
+        )
+    faces = ("+x", "-x", "+y", "-y", "+z", "-z")
+    unknown = [face for face in coop.grasp_faces or () if face not in faces]
+    if unknown:
+        raise ScenarioError(
+            f"{where}: [coop] grasp_faces {unknown}: valid faces: {', '.join(faces)}"
         )

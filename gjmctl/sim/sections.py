@@ -239,24 +239,42 @@ class SimulationSpec:
 
 @dataclass(frozen=True)
 class CoopSpec:
-    """``[coop]``: M robots holding a disc-shaped object (the robots are ``[robot]`` copies)."""
+    """``[coop]``: M robots holding one object: a disc, a cylinder or a box."""
 
     robots: int = field(metadata=key("the number of robots M", positive=True))
     """Number of robots M."""
-    object_diameter: float = field(metadata=key("the disc diameter in m", positive=True))
-    """Disc diameter [m]."""
     object_mass: float = field(metadata=key("the object mass in kg", positive=True))
     """Object mass [kg]."""
-    object_izz: float = field(metadata=key("the object Izz in kg·m²", positive=True))
-    """Object moment of inertia about its axis [kg·m²]."""
+    object_shape: str = field(
+        default="disc", metadata=key("the object's shape", choices=("disc", "cylinder", "box"))
+    )
+    """``disc`` (the paper's: diameter, thickness and Izz given), ``cylinder`` (uniform:
+    diameter and thickness, its length) or ``box`` (uniform: ``object_size``)."""
+    object_diameter: float | None = field(
+        default=None, metadata=key("the disc's or cylinder's diameter in m", positive=True)
+    )
+    """Disc or cylinder diameter [m]."""
+    object_izz: float | None = field(
+        default=None, metadata=key("the disc's Izz in kg·m²", positive=True)
+    )
+    """The disc's moment of inertia about its axis [kg·m²]."""
+    object_size: tuple[float, ...] | None = field(
+        default=None, metadata=key("the box's edges [x, y, z] in m", size=3, positive=True)
+    )
+    """The box's edges along the object axes [m]."""
+    grasp_faces: tuple[str, ...] | None = field(
+        default=None, metadata=key("one box face per robot: +x, -x, +y, -y, +z or -z")
+    )
+    """Robot h grasps the centre of the box's face ``grasp_faces[h]`` (default +x, -x, +y,
+    -y, … in turn)."""
     models: tuple[str, ...] | None = field(
         default=None, metadata=key("one bundled model name or URDF path per robot")
     )
     """Robot h's model (default: copies of ``[robot] model``, whose task rows all use)."""
     object_thickness: float = field(
-        default=0.1, metadata=key("the disc thickness in m", positive=True)
+        default=0.1, metadata=key("the disc's thickness, the cylinder's length in m", positive=True)
     )
-    """Disc thickness [m]."""
+    """Disc thickness, cylinder length [m]."""
     object_position: tuple[float, ...] | None = field(
         default=None, metadata=key("the object CoM position [x, y, z] in m", size=3)
     )

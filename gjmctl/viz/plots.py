@@ -217,24 +217,21 @@ def plot_motion(
         for i in range(points.shape[1]):
             suffix = f" (robot {i})" if points.shape[1] > 1 else ""
             axes.plot(points[:, i, 0], points[:, i, 1], label=label + suffix, **style)
-    radius = run.meta.get("object", {}).get("radius")
+    drawn = run.meta.get("object", {})
     for recorded in recorded_robots(run):
         configurations = recorded.configurations(run)
         for moment, k, colour in moments:
             draw_outline(axes, recorded, configurations[k], colour, f"{moment} outline")
-    if radius is not None and "object_position" in run.channels:
+    if "object_position" in run.channels and ("radius" in drawn or "size" in drawn):
         for moment, k, colour in moments:
-            centre = run["object_position"][k, :2]
-            axes.add_patch(
-                plt.Circle(
-                    centre,
-                    radius,
-                    fill=False,
-                    color=colour,
-                    linestyle=":",
-                    label=f"{moment} object",
-                )
-            )
+            centre, style = run["object_position"][k, :2], dict(fill=False, color=colour)
+            if "radius" in drawn:  # a disc or cylinder: its rim
+                patch = plt.Circle(centre, drawn["radius"], linestyle=":", **style)
+            else:  # a box: its x-y face, turned as the object
+                corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * drawn["size"][:2] / 2
+                turned = corners @ run["object_rotation"][k][:2, :2].T + centre
+                patch = plt.Polygon(turned, linestyle=":", **style)
+            axes.add_patch(patch).set_label(f"{moment} object")
     axes.set_aspect("equal", adjustable="datalim")
     axes.set_xlabel("x [m]")
     axes.set_ylabel("y [m]")
