@@ -311,3 +311,18 @@ def test_any_approach_value_runs_to_an_outcome_or_is_refused_with_a_named_error(
     assert metrics["outcome"] == record.meta["capture"]["outcome"]
     start = np.abs(np.concatenate([record["momentum_linear"][0], record["momentum_angular"][0]]))
     assert metrics["momentum_drift"] <= 1e-9 * max(1.0, start.max())
+
+
+@pytest.mark.slow
+def test_the_approach_monte_carlo_runs_on_real_workers(tmp_path) -> None:
+    """Four points of tests/fixtures/approach_monte_carlo.py on two Dask worker processes."""
+    from tests.fixtures.approach_monte_carlo import grid
+
+    fields = {**grid(masses=1), "capture.approach_time": [4.0], "capture.offset": [[0, 0, -1.1]],
+              "capture.spin": grid()["capture.spin"][::2]}  # 2 and 10 deg/s  # fmt: skip
+    table = gjmctl.sweep("sixdof_approach", fields, tmp_path / "mc", workers=2, progress=False)
+    assert len(table) == 2 and all(row["status"] == "done" for row in table)
+    metrics = [gjmctl.load_run(tmp_path / "mc" / row["record"]).meta["capture"]["metrics"]
+               for row in table]  # fmt: skip
+    assert all(m["outcome"] == "grasped" and m["momentum_drift"] < 1e-9 for m in metrics)
+    assert metrics[0]["success"]  # 2 deg/s: grasped and still
