@@ -42,6 +42,7 @@ from gjmctl.exceptions import GjmctlError, OutputError
 #: 10⁶-step run of robot A (the most steps a scenario may have) is about 0.94 GB.
 SIZE_LIMITS: dict[str, int] = {
     "robot description": 16 * 2**20,
+    "target URDF": 16 * 2**20,
     "scenario": 2**20,
     "run record": 2**30,
     "sweep file": 64 * 2**20,

@@ -32,6 +32,7 @@ from gjmctl.capture.phases import CapturePhase, CaptureTrajectory, PhasedLaw
 from gjmctl.capture.run_system import CapturePlant, CaptureSystem, HeldTargetSystem
 from gjmctl.capture.scene import CaptureScene
 from gjmctl.capture.target import FreeTarget
+from gjmctl.capture.urdf_target import urdf_target
 from gjmctl.exceptions import ScenarioError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
@@ -57,7 +58,11 @@ def build_capture(scenario: Scenario) -> Setup:
     robot = scenario_robot(scenario)
     base_pose = Pose.from_rpy(initial.base_rpy or (0, 0, 0), initial.base_position or (0, 0, 0))
     start = robot.state(initial.theta, initial.theta_dot, base_pose=base_pose)
-    target = FreeTarget(spec.shape, spec.size, spec.mass)
+    target = (
+        FreeTarget(spec.shape, spec.size, spec.mass)
+        if spec.urdf is None
+        else urdf_target(scenario.resolve(spec.urdf))
+    )
     scene = CaptureScene(robot, target)
     placement = Pose.from_rpy(spec.rpy, start.frame_pose.position + np.asarray(spec.offset))
     flying = target.state(placement, spec.velocity, spec.spin)
@@ -72,7 +77,7 @@ def build_capture(scenario: Scenario) -> Setup:
     law = scenario_law(scenario, held, trajectory)
     parts = PLANTS[scenario.simulation.plant].builder(cooperative=False)(scenario, held, held, law)
     digital = digital_settings(scenario.digital, scenario.where, [held.n], held.dynamics.state)
-    meta = {**scenario_meta(scenario), "capture": capture_meta(spec, grasp)}
+    meta = {**scenario_meta(scenario), "capture": capture_meta(target, spec, grasp)}
     return scenario_setup(
         scenario, HeldTargetSystem(held), parts, trajectory, grasped, meta, digital
     )
@@ -137,7 +142,7 @@ def _approach_setup(
     meta = {
         **scenario_meta(scenario),
         "capture": {
-            "target": {"shape": spec.shape, "size": list(spec.size), "mass": spec.mass},
+            "target": target_meta(scene.target),
             "spin": list(spec.spin),
             "grasp_point": guide.point.tolist(),
             "grasp_normal": guide.normal.tolist(),
@@ -172,10 +177,16 @@ def _check_touching(
         )
 
 
-def capture_meta(spec: Any, grasp: Any) -> dict[str, Any]:
+def target_meta(target: FreeTarget) -> dict[str, Any]:
+    """The record's ``meta["capture"]["target"]``: shape, size, mass, and a URDF's inertia."""
+    drawn = {"shape": target.shape, "size": list(target.size), "mass": target.mass}
+    return drawn if target.moments is None else {**drawn, "inertia": target.inertia.tolist()}
+
+
+def capture_meta(target: FreeTarget, spec: Any, grasp: Any) -> dict[str, Any]:
     """The record's ``meta["capture"]``: the target, and the grasp's impulse and energy."""
     return {
-        "target": {"shape": spec.shape, "size": list(spec.size), "mass": spec.mass},
+        "target": target_meta(target),
         "spin": list(spec.spin),
         "grasp_impulse": grasp.impulse.tolist(),
         "grasp_energy_lost": grasp.energy_lost,

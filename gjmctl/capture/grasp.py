@@ -108,13 +108,16 @@ def _with_target(urdf: str, hand: str, target: FreeTarget, placement: pin.SE3) -
         shape = f'<box size="{" ".join(repr(s) for s in target.size)}"/>'
     else:
         shape = f'<cylinder radius="{target.size[0]!r}" length="{target.size[1]!r}"/>'
-    ixx, iyy, izz = (repr(float(m)) for m in np.diag(target.inertia))
+    tensor = target.inertia
+    ixx, iyy, izz, ixy, ixz, iyz = (
+        repr(float(tensor[i, j])) for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+    )
     link = f"""
   <link name="target">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="{target.mass!r}"/>
-      <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/>
+      <inertia ixx="{ixx}" ixy="{ixy}" ixz="{ixz}" iyy="{iyy}" iyz="{iyz}" izz="{izz}"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

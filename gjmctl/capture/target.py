@@ -46,11 +46,15 @@ class FreeTarget:
         shape: ``"box"`` (edges along the body axes) or ``"cylinder"`` (axis along body z).
         size: The box's edges (x, y, z), or the cylinder's (radius, length) [m].
         mass: Mass [kg].
+        moments: The inertia about the centre of mass in the body frame, a 3 × 3 tensor
+            [kg·m²], where the body is not uniform (a target from a URDF,
+            :func:`gjmctl.capture.urdf_target.urdf_target`); ``None``: the uniform body's.
     """
 
     shape: str
     size: tuple[float, ...]
     mass: float
+    moments: tuple[tuple[float, ...], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
@@ -68,14 +72,29 @@ class FreeTarget:
             raise ModelError(f"a target's mass is positive and finite [kg], got {self.mass!r}")
         object.__setattr__(self, "size", size)
         object.__setattr__(self, "mass", float(self.mass))
+        if self.moments is not None:
+            tensor = np.asarray(self.moments, dtype=float)
+            if tensor.shape != (3, 3) or not (
+                np.isfinite(tensor).all()
+                and np.allclose(tensor, tensor.T, rtol=0.0, atol=1e-12 * np.abs(tensor).max())
+                and np.linalg.eigvalsh(tensor).min() > 0.0
+            ):
+                raise ModelError(
+                    f"a target's inertia is a symmetric positive definite 3 x 3 tensor "
+                    f"[kg·m²], got {self.moments!r:.120}"
+                )
+            object.__setattr__(self, "moments", tuple(map(tuple, tensor.tolist())))
 
     @property
     def inertia(self) -> np.ndarray:
         """The inertia about the centre of mass in the body frame, shape (3, 3) [kg·m²].
 
         A uniform box of edges a, b, c: m/12 diag(b² + c², a² + c², a² + b²); a uniform
-        cylinder of radius r and length l: diag(m(3r² + l²)/12, the same, m r²/2).
+        cylinder of radius r and length l: diag(m(3r² + l²)/12, the same, m r²/2); else
+        :attr:`moments`.
         """
+        if self.moments is not None:
+            return np.array(self.moments)
         m = self.mass
         if self.shape == "box":
             a, b, c = self.size

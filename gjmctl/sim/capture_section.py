@@ -24,19 +24,29 @@ from gjmctl.sim.section_key import key
 class CaptureSpec:
     """``[capture]``: the target a capture run grasps at t = 0."""
 
-    shape: str = field(metadata=key("the target's shape", choices=("box", "cylinder")))
-    """``"box"`` (edges along its body axes) or ``"cylinder"`` (axis along body z)."""
-    size: tuple[float, ...] = field(
-        metadata=key("the box's [x, y, z] or the cylinder's [radius, length] in m", positive=True)
-    )
-    """The box's edges, or the cylinder's radius and length [m]."""
-    mass: float = field(metadata=key("the target's mass in kg", positive=True))
-    """Mass of the uniform target [kg]."""
     offset: tuple[float, ...] = field(
         metadata=key("the target's centre from the hand, [x, y, z] in m, inertial axes", size=3)
     )
-    """Where the target's centre is from the hand frame's origin at t = 0 [m]; the hand must
-    be on the target's surface (within 1 cm), where the grasp closes."""
+    """Where the target's centre is from the hand frame's origin at t = 0 [m]; without an
+    approach the hand must be on the target's surface (within 1 cm), where the grasp closes."""
+    shape: str | None = field(
+        default=None, metadata=key("the target's shape", choices=("box", "cylinder"))
+    )
+    """``"box"`` (edges along its body axes) or ``"cylinder"`` (axis along body z); with
+    ``size`` and ``mass``, a uniform body (or give ``urdf``)."""
+    size: tuple[float, ...] | None = field(
+        default=None,
+        metadata=key("the box's [x, y, z] or the cylinder's [radius, length] in m", positive=True),
+    )
+    """The box's edges, or the cylinder's radius and length [m]."""
+    mass: float | None = field(default=None, metadata=key("the target's mass in kg", positive=True))
+    """Mass of the uniform target [kg]."""
+    urdf: str | None = field(
+        default=None, metadata=key("a one-link URDF file of the target (instead of shape)")
+    )
+    """The target from a URDF (``gjmctl.capture.urdf_target``): one link, its mass and
+    inertia (not necessarily uniform), one box or cylinder ``<collision>`` centred on its
+    centre of mass; relative to the scenario's folder."""
     rpy: tuple[float, ...] = field(
         default=(0.0, 0.0, 0.0), metadata=key("the target's roll, pitch, yaw in rad", size=3)
     )
@@ -107,6 +117,20 @@ def check_capture(where: str, sections: dict[str, Any]) -> None:
         raise ScenarioError(
             f"{where}: [capture] needs [simulation] plant = 'torque', not {plant!r}: the grasped "
             "target brings momentum, which the other plants assume zero"
+        )
+    uniform = [name for name in ("shape", "size", "mass") if getattr(capture, name) is not None]
+    if capture.urdf is not None:
+        if uniform:
+            raise ScenarioError(
+                f"{where}: [capture] urdf gives the target; {', '.join(uniform)} would give "
+                "another: keep one"
+            )
+        return
+    if len(uniform) != 3:
+        missing = [name for name in ("shape", "size", "mass") if name not in uniform]
+        raise ScenarioError(
+            f"{where}: [capture] needs the target: shape, size and mass (missing "
+            f"{', '.join(missing)}), or urdf"
         )
     lengths = {"box": ("x", "y", "z"), "cylinder": ("radius", "length")}[capture.shape]
     if len(capture.size) != len(lengths):
