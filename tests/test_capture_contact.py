@@ -157,3 +157,60 @@ def test_the_urdf_hand_is_the_sphere_of_its_radius() -> None:
     given = CompliantContact(SCENE, TOHOKU, hand_radius=RADIUS).at(state.q, state.v)
     for ours, theirs in zip(from_urdf, given, strict=True):
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-12)
+
+
+def _two_fingertips() -> CaptureScene:
+    """sixdof_hand with a second fingertip sphere 8 cm beside the first (hand frame y)."""
+    robot = gjmctl.load_robot("sixdof_hand")
+    second = (
+        '<collision>\n      <origin xyz="0 0.08 0" rpy="0 0 0"/>\n'
+        '      <geometry><sphere radius="0.05"/></geometry>\n    </collision>\n  </link>\n</robot>'
+    )
+    urdf = robot.urdf_xml[: robot.urdf_xml.rindex("</link>")] + second
+    twin = gjmctl.Robot(urdf, robot.frame_name, robot.task, "two fingertips", robot.source)
+    return CaptureScene(twin, SCENE.target)
+
+
+def test_a_hand_of_several_shapes_takes_the_sum_of_their_contacts() -> None:
+    """Each shape's contact is one sphere's; the hand takes their sum, and the nearest reports."""
+    scene = _two_fingertips()
+    both = CompliantContact(scene, TOHOKU)
+    assert len(both.hand_shapes) == 2
+    parts = []
+    for shape in both.hand_shapes:
+        alone = CompliantContact(scene, TOHOKU)
+        alone.hand_shapes = (shape,)
+        parts.append(alone)
+    robot_state, _ = HAND.split(touching(gap=-0.004))
+    hand = scene.robot.state_from_qv(robot_state.q, robot_state.v).frame_pose
+    first, second = hand.position, hand.position + hand.rotation @ np.array([0.0, 0.08, 0.0])
+    # the box's top face tilted so that it lies 2 mm nearer the second sphere's centre than
+    # the first's: the first sinks 4 mm into it, the second 6 mm
+    offset = second - first  # = a z + b e, e horizontal
+    up = np.array([0.0, 0.0, 1.0])
+    across = (offset - offset[2] * up) / np.linalg.norm(offset - offset[2] * up)
+    aligned = np.arctan2(offset @ across, offset[2])
+    turns = aligned + np.array([1.0, -1.0]) * np.arccos(-0.002 / np.linalg.norm(offset))
+    turn = turns[np.argmin(np.abs(turns))]  # n = cos φ z + sin φ e with n · offset = −2 mm
+    normal = np.cos(turn) * up + np.sin(turn) * across
+    tilt = pin.exp3(turn * np.cross(up, across))  # turns z onto n
+    centre = first - (RADIUS - 0.004) * normal - 0.75 * normal
+    box = scene.target.state(Pose(tilt, centre), 0.05 * normal, SPIN)
+    state = scene.state(robot_state, box)
+    force, contact = both.joint_force(state.q, state.v)
+    alone = [part.joint_force(state.q, state.v) for part in parts]
+    np.testing.assert_allclose(force, alone[0][0] + alone[1][0], rtol=1e-14, atol=1e-12)
+    np.testing.assert_allclose(contact.force, alone[0][1].force + alone[1][1].force, atol=1e-12)
+    depths = [c.depth for _, c in alone]
+    assert min(depths) > 0.0 and abs(depths[0] - depths[1]) > 1e-3  # both touch, unequally
+    deeper = alone[int(np.argmax(depths))][1]
+    assert contact.depth == deeper.depth and np.array_equal(contact.point, deeper.point)
+    # a strike on both spheres keeps the scene's momentum, like one sphere's
+    plant = CompliantScenePlant(both)
+    after = plant.strike(state, np.zeros(6), 0.05)
+    assert after.impulse.any()
+    start, end = scene.momentum(state), scene.momentum(after.state)
+    size = max(np.abs(start.linear).max(), np.abs(start.angular).max())
+    assert np.abs(
+        np.concatenate([end.linear - start.linear, end.angular - start.angular])
+    ).max() < (1e-9 * size)

@@ -1,10 +1,11 @@
 """Compliant contact between the hand and the target: a spring–damper with Coulomb friction.
 
-The hand's collision shape is the one its URDF puts on the controlled frame's link (the
-bundled ``sixdof_hand``: a 5 cm fingertip sphere), or a sphere of a given radius about the
-controlled frame; the target's is its own box or cylinder. coal (Pinocchio's collision
-library) gives their signed distance d and nearest points; while they overlap (d < 0) the
-hand takes, at the midpoint of the nearest points, the force (docs/theory.md#compliant-contact)
+The hand's collision shapes are those its URDF puts on the controlled frame's link (the
+bundled ``sixdof_hand``: a 5 cm fingertip sphere; a palm and fingers are several), or a
+sphere of a given radius about the controlled frame; the target's is its own box or cylinder.
+For each hand shape coal (Pinocchio's collision library) gives the signed distance d to the
+target and the nearest points; while they overlap (d < 0) the hand takes, at the midpoint
+of the nearest points, the force (docs/theory.md#compliant-contact)
 
     f_n = max(0, k δ − c n·u),   δ = −d,
     f_t = −μ f_n u_t / √(|u_t|² + ε²),   F = f_n n + f_t,
@@ -13,7 +14,7 @@ with n the normal from the target to the hand, u the hand point's velocity relat
 target's (:meth:`CaptureScene.point_jacobian`), u_t its tangential part, and the target
 takes −F. The normal force never pulls; below the slip speed ε the friction grows linearly
 with the sliding speed (Coulomb's law smoothed so the steps can resolve it). The joint force
-the pair exerts is ``Jᵀ F``: internal to the scene, it leaves the momentum unchanged.
+of the pairs is ``Σ Jᵢᵀ Fᵢ``: internal to the scene, it leaves the momentum unchanged.
 """
 
 from __future__ import annotations
@@ -61,18 +62,29 @@ TOHOKU = ContactLaw(stiffness=1000.0, damping=20.0, friction=0.3)
 
 
 class ContactForce(NamedTuple):
-    """The contact at one state."""
+    """The contact at one state: of the hand shape nearest the target (deepest in it)."""
 
     point: np.ndarray
-    """Where the force acts: the midpoint of the nearest points, inertial frame [m]."""
+    """Where its force acts: the midpoint of the nearest points, inertial frame [m]."""
     normal: np.ndarray
     """n, from the target towards the hand (unit)."""
     depth: float
     """δ = −d, how far the shapes overlap [m] (negative: apart)."""
     force: np.ndarray
-    """F on the hand, inertial frame, shape (3,) [N]; zero while apart."""
+    """F on the hand, inertial frame, shape (3,) [N], the sum over the hand's shapes; zero
+    while apart."""
     relative: np.ndarray
     """u, the hand point's velocity relative to the target's there [m/s]; NaN while apart."""
+
+
+class HandShape(NamedTuple):
+    """One collision shape of the hand, on the joint that carries it."""
+
+    shape: coal.CollisionGeometry
+    joint: int
+    """The model's joint the shape moves with."""
+    placement: pin.SE3
+    """The shape's placement in that joint's frame."""
 
 
 class CompliantContact:
@@ -87,7 +99,7 @@ class CompliantContact:
 
     Raises:
         ModelError: ``hand_radius`` is not positive, or it is not given and the URDF has
-            not exactly one collision shape on the controlled frame's link.
+            no collision shape on the controlled frame's link.
     """
 
     def __init__(
@@ -97,34 +109,43 @@ class CompliantContact:
         robot = scene.robot
         frame = robot.model.frames[robot.frame_id]
         if hand_radius is None:
-            self.hand_shape, self.hand_joint, self.hand_in_joint = _urdf_hand(robot)
+            self.hand_shapes = _urdf_hand(robot)
         elif np.isfinite(hand_radius) and hand_radius > 0.0:
-            self.hand_shape = coal.Sphere(float(hand_radius))
-            self.hand_joint, self.hand_in_joint = frame.parentJoint, frame.placement
+            sphere = coal.Sphere(float(hand_radius))
+            self.hand_shapes = (HandShape(sphere, frame.parentJoint, frame.placement),)
         else:
             raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
         self.target_shape = scene.target.collision_shape()
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc)."""
-        return self._touch(q, v)[0]
+        return self.joint_force(q, v)[1]
 
     def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ContactForce]:
-        """Jᵀ F, the generalized force of the contact, shape (nv,), and the contact."""
-        contact, jacobian = self._touch(q, v)
-        if jacobian is None or not contact.force.any():
-            return np.zeros(self.scene.model.nv), contact
-        return jacobian.T @ contact.force, contact
+        """Σ Jᵢᵀ Fᵢ, the generalized force of the contact, shape (nv,), and the contact."""
+        pin.framesForwardKinematics(self.scene.model, self.scene.data, q)
+        pairs = [self._touch(shape, q, v) for shape in self.hand_shapes]
+        pushed = np.zeros(self.scene.model.nv)
+        for contact, jacobian in pairs:
+            if jacobian is not None and contact.force.any():
+                pushed += jacobian.T @ contact.force
+        nearest = max((contact for contact, _ in pairs), key=lambda contact: contact.depth)
+        total = sum((contact.force for contact, _ in pairs), np.zeros(3))
+        return pushed, nearest._replace(force=total)
 
-    def _touch(self, q: np.ndarray, v: np.ndarray) -> tuple[ContactForce, np.ndarray | None]:
-        """The contact and, while the shapes overlap, J at its point (None while apart)."""
+    def _touch(
+        self, hand_shape: HandShape, q: np.ndarray, v: np.ndarray
+    ) -> tuple[ContactForce, np.ndarray | None]:
+        """One hand shape's contact and, while it overlaps, J at its point (None while apart).
+
+        The scene's frame placements are those of ``q`` (:meth:`joint_force` updates them).
+        """
         scene, law = self.scene, self.law
-        pin.framesForwardKinematics(scene.model, scene.data, q)
-        hand = scene.data.oMi[self.hand_joint] * self.hand_in_joint
+        hand = scene.data.oMi[hand_shape.joint] * hand_shape.placement
         target = scene.data.oMf[scene.target_frame]
         result = coal.DistanceResult()
         distance = coal.distance(
-            self.hand_shape,
+            hand_shape.shape,
             coal.Transform3s(hand.rotation, hand.translation),
             self.target_shape,
             coal.Transform3s(target.rotation, target.translation),
@@ -145,22 +166,22 @@ class CompliantContact:
         return ContactForce(point, normal, -distance, force, relative), jacobian
 
 
-def _urdf_hand(robot: Robot) -> tuple[coal.CollisionGeometry, int, pin.SE3]:
-    """The URDF's one collision shape on the controlled frame's link.
+def _urdf_hand(robot: Robot) -> tuple[HandShape, ...]:
+    """The URDF's collision shapes on the controlled frame's link.
 
-    Returns:
-        The shape, its parent joint and its placement in that joint.
+    Raises:
+        ModelError: There are none.
     """
     geometry = pin.buildGeomFromUrdfString(robot.model, robot.urdf_xml, pin.GeometryType.COLLISION)
-    on_hand = [
-        shape
+    on_hand = tuple(
+        HandShape(shape.geometry, shape.parentJoint, shape.placement)
         for shape in geometry.geometryObjects
         if robot.model.frames[shape.parentFrame].name == robot.frame_name
-    ]
-    if len(on_hand) != 1:
+    )
+    if not on_hand:
         raise ModelError(
-            f"robot {robot.name!r} has {len(on_hand)} collision shapes on its hand "
-            f"{robot.frame_name!r}, not one: give hand_radius, or a model whose hand link has "
-            "one <collision> (the bundled 'sixdof_hand')"
+            f"robot {robot.name!r} has 0 collision shapes on its hand {robot.frame_name!r}: "
+            "give hand_radius, or a model whose hand link has a <collision> (the bundled "
+            "'sixdof_hand')"
         )
-    return on_hand[0].geometry, on_hand[0].parentJoint, on_hand[0].placement
+    return on_hand
