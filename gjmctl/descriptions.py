@@ -45,6 +45,7 @@ class BundledModel:
 BUNDLED_MODELS: dict[str, BundledModel] = {
     "sixdof": BundledModel("sixdof.urdf", "end_effector", "spatial"),
     "sixdof_hand": BundledModel("sixdof_hand.urdf", "end_effector", "spatial"),
+    "sixdof_gripper": BundledModel("sixdof_gripper.urdf", "end_effector", "spatial"),
     "planar3": BundledModel("planar3.urdf", "poi", "planar"),
     "planar3_arm": BundledModel("planar3_arm.urdf", "hand", "planar"),
 }

@@ -19,6 +19,7 @@ of the pairs is ``Σ Jᵢᵀ Fᵢ``: internal to the scene, it leaves the moment
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -144,18 +145,18 @@ class CompliantContact:
         hand = scene.data.oMi[hand_shape.joint] * hand_shape.placement
         target = scene.data.oMf[scene.target_frame]
         result = coal.DistanceResult()
-        distance = coal.distance(
+        placed = (
             hand_shape.shape,
             coal.Transform3s(hand.rotation, hand.translation),
             self.target_shape,
             coal.Transform3s(target.rotation, target.translation),
-            coal.DistanceRequest(),
-            result,
         )
+        distance = coal.distance(*placed, coal.DistanceRequest(), result)
         point = 0.5 * (result.getNearestPoint1() + result.getNearestPoint2())
         normal = -np.asarray(result.normal)  # coal's runs from the hand into the target
         if distance >= 0.0:
             return ContactForce(point, normal, -distance, np.zeros(3), np.full(3, np.nan)), None
+        point = _patch_centre(placed, point)
         jacobian = self.scene.point_jacobian(q, point)
         relative = jacobian @ v
         approach = float(normal @ relative)
@@ -164,6 +165,37 @@ class CompliantContact:
         speed = np.sqrt(sliding @ sliding + law.slip**2)
         force = pushing * normal - law.friction * pushing * sliding / speed
         return ContactForce(point, normal, -distance, force, relative), jacobian
+
+
+def _patch_centre(placed: tuple, nearest: np.ndarray) -> np.ndarray:
+    """Where the force of an overlapping pair acts: its contact patch's centre.
+
+    Where two flat or straight surfaces meet (a face on a face, a bar on a face) the nearest
+    points are not unique, and the ones coal returns move along the patch from one state to
+    the next: a force there would jump, and the error-controlled steps with it. The patch
+    (coal's contact patch, a polygon in the contact plane) has one centre: its area centroid,
+    or the middle of a segment. A patch of one point (a sphere's) is the nearest points'
+    midpoint, kept as it is.
+    """
+    collision = coal.CollisionResult()
+    coal.collide(*placed, coal.CollisionRequest(), collision)
+    if not collision.isCollision():  # touching at rounding level: the nearest points
+        return nearest
+    request = coal.ContactPatchRequest()
+    patches = coal.ContactPatchResult(request)
+    coal.computeContactPatch(*placed, collision, request, patches)
+    patch = patches.getContactPatch(0)
+    corners = np.array([patch.getPoint(i) for i in range(patch.size())])
+    if len(corners) < 2:
+        return nearest
+    if len(corners) == 2:
+        return corners.mean(axis=0)
+    fan = [(corners[0], a, b) for a, b in itertools.pairwise(corners[1:])]
+    areas = np.array([np.linalg.norm(np.cross(a - o, b - o)) for o, a, b in fan])
+    if not areas.sum() > 0.0:  # the corners on one line
+        return corners.mean(axis=0)
+    centres = np.array([(o + a + b) / 3.0 for o, a, b in fan])
+    return areas @ centres / areas.sum()
 
 
 def _urdf_hand(robot: Robot) -> tuple[HandShape, ...]:

@@ -7,8 +7,10 @@ control period the grasp condition is read: the shapes touch and the hand's cont
 relative to the target's by less than ``grasp_speed`` — the hand is on the target and no longer
 sliding over or bouncing off it. Then the grasp closes
 (:func:`~gjmctl.capture.grasp.close_grasp`) and the given law detumbles the grasped robot
-(:func:`~gjmctl.capture.detumble.detumble`). If the contact ends first, the target bounced off;
-if it never came, it was missed. Either is an outcome, recorded, not an error
+(:func:`~gjmctl.capture.detumble.detumble`). A contact that ends does not end the run: the
+target may come back, or meet another of the hand's shapes (a finger, then the palm). If the
+grasp never closed, the target bounced off (it touched) or was missed (it never touched).
+Either is an outcome, recorded, not an error
 (docs/experiments.md#sequence).
 """
 
@@ -112,8 +114,6 @@ def strike_and_grasp(
                 )  # fmt: skip
         else:
             speeds.append(float("nan"))
-            if touched:  # the contact ended before the hand could close on the target
-                return _ended("bounced", first, impulse, peak, times, speeds, gaps, drift)
         if k == steps:
             break
         if holding is not None:
