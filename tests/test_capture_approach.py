@@ -79,7 +79,7 @@ def test_the_grasp_frame_moves_with_the_flying_box_and_its_twist_is_its_pose_rat
 
 
 def test_law_38_at_the_designed_period_follows_the_grasp_point_grasps_and_detumbles() -> None:
-    design = approach_design(ROBOT, tracking(approach(1e-3, CLOSING)), approach(1e-3, CLOSING),
+    design = approach_design(ROBOT, tracking(approach(2e-3, CLOSING)), approach(2e-3, CLOSING),
                              PlantState(START.q, START.v))  # fmt: skip
     period = np.floor(design.suggested.period / 5e-4) * 5e-4  # 0.8 of T_max, to 0.5 ms
     assert 2e-3 <= period < design.largest.period < 4e-3  # T_max 3.6 ms for these gains

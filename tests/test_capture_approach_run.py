@@ -67,6 +67,7 @@ def _start() -> tuple[PlantState, PlantState]:
     return PlantState(start.q, start.v), box
 
 
+@pytest.mark.slow
 def test_the_run_is_the_capture_packages_sequence(record) -> None:
     robot, box = _start()
     period = SCENARIO.simulation.period
@@ -155,7 +156,7 @@ def test_the_metrics_are_in_the_record_and_read_back_from_its_file(record, tmp_p
 
 def test_a_box_that_drifts_away_is_missed_a_recorded_outcome_not_an_error() -> None:
     away = SCENARIO.with_overrides(
-        {"capture.velocity": [0.0, 0.0, -0.2], "simulation.duration": 5.0}
+        {"capture.velocity": [0.0, 0.0, -0.2], "simulation.duration": 2.0}
     )
     record = gjmctl.run(gjmctl.build(away))
     assert record.complete

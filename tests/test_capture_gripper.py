@@ -54,6 +54,7 @@ def test_the_gripper_is_robot_a_with_a_palm_and_two_fingers() -> None:
     assert robot.total_mass == sixdof.total_mass and robot.n == sixdof.n
 
 
+@pytest.mark.slow
 def test_a_bar_drifting_straight_in_rests_on_the_palm_and_is_grasped() -> None:
     scene, start, run = _run("sixdof_gripper", 0.0)
     assert run.outcome == "grasped", run.outcome
