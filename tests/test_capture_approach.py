@@ -105,14 +105,20 @@ def test_law_38_at_the_designed_period_follows_the_grasp_point_grasps_and_detumb
     assert np.rad2deg(np.abs(rest.base_rotation).max()) < 2.0  # the base turns about 1°
 
 
-@pytest.mark.slow
 def test_above_the_designed_period_the_same_approach_does_not_grasp() -> None:
-    guide = approach(0.01)  # 2.8 T_max: the damping loop of law (38) is unstable
-    contact = CompliantContact(SCENE, TOHOKU)
-    start = SCENE.state(PlantState(START.q, START.v), BOX)
-    run = strike_and_grasp(contact, start, lambda robot: None, 0.01, 2 * CLOSING, 0.01,
-                           tracking(guide), guide.at)  # fmt: skip
-    assert run.outcome == "bounced" and run.detumbling is None
+    """sixdof_approach at T = 10 ms (2.8 T_max): the damping loop of law (38) is unstable.
+
+    The hand shakes onto the face at 3.93 s and off it again: bounced, recorded (not an error)
+    at 4.2 s; the run goes on to diverge at 5.3 s (joint rates above 1000 rad/s).
+    """
+    unstable = {"simulation.period": 0.01, "simulation.duration": 4.2}
+    record = gjmctl.run(
+        gjmctl.build(gjmctl.load_scenario("sixdof_approach").with_overrides(unstable))
+    )
+    capture = record.meta["capture"]
+    assert record.complete and capture["outcome"] == "bounced"
+    assert capture["first_contact"] == pytest.approx(3.93) and np.isnan(capture["grasp_time"])
+    assert np.nanmax(record["damping_margin"]) > 2.0  # μ > 2: the sampled loop is unstable
 
 
 @pytest.mark.parametrize(
