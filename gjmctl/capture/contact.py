@@ -156,7 +156,8 @@ class CompliantContact:
         normal = -np.asarray(result.normal)  # coal's runs from the hand into the target
         if distance >= 0.0:
             return ContactForce(point, normal, -distance, np.zeros(3), np.full(3, np.nan)), None
-        point = _patch_centre(placed, point)
+        if not isinstance(hand_shape.shape, coal.Sphere):  # a sphere's patch is one point
+            point = _patch_centre(placed, point)
         jacobian = self.scene.point_jacobian(q, point)
         relative = jacobian @ v
         approach = float(normal @ relative)

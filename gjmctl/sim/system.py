@@ -19,6 +19,10 @@ object are :class:`gjmctl.coop.robots_system.CoopRobotsSystem`):
   :data:`~gjmctl.record_schema.COOP_CHANNELS` for a cooperative system);
 * ``closing_meta(record)`` — what the system adds to the finished (or partial) record's
   ``meta`` from the run itself (a capture run's outcome and metrics); nothing for these;
+* optionally ``conserving_model`` — the model whose momentum the rows' ``momentum_*`` are,
+  where it is not the robot's or the tree's (a capture's scene, robot and target), and
+  ``dissipative = True`` where contact or a plastic grasp takes energy, so the conservation
+  monitor (:mod:`gjmctl.sim.conservation`) checks the momentum only;
 * optionally ``compiled_period(setup)`` and ``compiled_servo_period(setup)`` — the
   compiled routes that stand for its Python step, or why they do not
   (:mod:`gjmctl.sim.compiled`).
