@@ -29,7 +29,6 @@ class CapturePhase:
         grasp_time: When it closed [s] (NaN before).
         hold: The hand's pose at the grasp, and the centre of mass's velocity P/m [m/s].
         first_contact: The first control instant the shapes touched at [s] (NaN before).
-        bounced: The contact ended before the grasp closed.
         impulse: ∫ F dt on the hand before the grasp, inertial frame [N·s].
         peak_force: The largest |F| before the grasp [N].
         contact: The contact at the last control instant.
@@ -45,17 +44,16 @@ class CapturePhase:
         self.grasp_time = float("nan")
         self.hold: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.first_contact = float("nan")
-        self.bounced = False
         self.impulse = np.zeros(3)
         self.peak_force = 0.0
         self.contact: ContactForce | None = None
 
     @property
     def outcome(self) -> str:
-        """``"grasped"``, ``"bounced"`` (touched, then apart, no grasp) or ``"missed"``."""
+        """``"grasped"``, ``"bounced"`` (touched, no grasp) or ``"missed"`` (never touched)."""
         if self.held is not None:
             return "grasped"
-        return "bounced" if self.bounced or not np.isnan(self.first_contact) else "missed"
+        return "missed" if np.isnan(self.first_contact) else "bounced"
 
 
 class PhasedLaw(Controller):

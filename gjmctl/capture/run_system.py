@@ -75,8 +75,6 @@ class CaptureSystem(RobotSystem):
                     phase.first_contact = t
                 if float(np.linalg.norm(contact.relative)) < self.grasp_speed:
                     state = self._close(state, t)
-            elif not np.isnan(phase.first_contact):
-                phase.bounced = True
         self._state = state
         return state
 
