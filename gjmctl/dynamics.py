@@ -272,3 +272,25 @@ def inverse_mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.n
     """
     inverse = pin.computeMinverse(model, data, q)
     return np.triu(inverse) + np.triu(inverse, 1).T
+
+
+def uniform_inertia(shape: str, size: tuple[float, ...], mass: float) -> np.ndarray:
+    """The principal moments of a uniform box or cylinder about its centre of mass [kg·m²].
+
+    A box of edges (a, b, c) along its axes: m/12 (b² + c², a² + c², a² + b²); a cylinder of
+    radius r and length l along its z axis: (m(3r² + l²)/12, the same, m r²/2).
+
+    Args:
+        shape: ``"box"`` or ``"cylinder"``.
+        size: The box's edges, or the cylinder's (radius, length) [m].
+        mass: m [kg].
+
+    Returns:
+        (Ixx, Iyy, Izz), shape (3,).
+    """
+    if shape == "box":
+        a, b, c = size
+        return np.array([b * b + c * c, a * a + c * c, a * a + b * b]) * (mass / 12.0)
+    r, length = size
+    side = mass * (3.0 * r * r + length * length) / 12.0
+    return np.array([side, side, 0.5 * mass * r * r])

@@ -20,6 +20,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.dynamics import uniform_inertia
 from gjmctl.exceptions import ModelError, StateError
 from gjmctl.integrator import DEFAULT_TOLERANCE
 from gjmctl.plant import PlantState, held_torque_loop
@@ -89,19 +90,11 @@ class FreeTarget:
     def inertia(self) -> np.ndarray:
         """The inertia about the centre of mass in the body frame, shape (3, 3) [kg·m²].
 
-        A uniform box of edges a, b, c: m/12 diag(b² + c², a² + c², a² + b²); a uniform
-        cylinder of radius r and length l: diag(m(3r² + l²)/12, the same, m r²/2); else
-        :attr:`moments`.
+        The uniform body's (:func:`gjmctl.dynamics.uniform_inertia`), else :attr:`moments`.
         """
         if self.moments is not None:
             return np.array(self.moments)
-        m = self.mass
-        if self.shape == "box":
-            a, b, c = self.size
-            return np.diag([b * b + c * c, a * a + c * c, a * a + b * b]) * (m / 12.0)
-        r, length = self.size
-        side = m * (3.0 * r * r + length * length) / 12.0
-        return np.diag([side, side, 0.5 * m * r * r])
+        return np.diag(uniform_inertia(self.shape, self.size, self.mass))
 
     def collision_shape(self) -> coal.CollisionGeometry:
         """Its shape for coal (Pinocchio's collision library), centred on its centre of mass."""

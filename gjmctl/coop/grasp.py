@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from gjmctl.dynamics import uniform_inertia
 from gjmctl.exceptions import GraspError, ModelError
 from gjmctl.pose import Pose
 
@@ -71,9 +72,8 @@ class ObjectBody:
     @classmethod
     def cylinder(cls, mass: float, diameter: float, length: float) -> ObjectBody:
         """A uniform cylinder (axis = object z): Izz = m r²/2, Ixx = Iyy = m (3r² + l²)/12."""
-        radius = diameter / 2.0
-        side = mass * (3.0 * radius**2 + length**2) / 12.0
-        return cls(mass, (side, side, mass * radius**2 / 2.0), radius, length, shape="cylinder")
+        moments = tuple(uniform_inertia("cylinder", (diameter / 2.0, length), mass))
+        return cls(mass, moments, diameter / 2.0, length, shape="cylinder")
 
     @classmethod
     def box(cls, mass: float, size: tuple[float, float, float]) -> ObjectBody:
@@ -85,11 +85,10 @@ class ObjectBody:
         edges = np.asarray(size, dtype=float)
         if edges.shape != (3,) or not (np.isfinite(edges).all() and edges.min() > 0.0):
             raise ModelError(f"a box object needs three positive edges [m], got {size!r}")
-        a, b, c = edges
-        moments = (mass / 12.0 * (b * b + c * c), mass / 12.0 * (a * a + c * c),
-                   mass / 12.0 * (a * a + b * b))  # fmt: skip
-        half_diagonal = float(np.hypot(a, b)) / 2.0
-        return cls(mass, moments, half_diagonal, float(c), shape="box", size=tuple(edges.tolist()))
+        moments = tuple(uniform_inertia("box", tuple(edges), mass))
+        half_diagonal = float(np.hypot(edges[0], edges[1])) / 2.0
+        return cls(mass, moments, half_diagonal, float(edges[2]), shape="box",
+                   size=tuple(edges.tolist()))  # fmt: skip
 
     @property
     def inertia_tensor(self) -> np.ndarray:
