@@ -20,6 +20,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_capture_run import run_or_refused
 from test_playback import (  # noqa: F401
     _changed,
     _control,
@@ -299,13 +300,8 @@ _VALUES = st.one_of(
 @given(key=st.sampled_from(_KEYS), value=_VALUES)
 def test_any_approach_value_runs_to_an_outcome_or_is_refused_with_a_named_error(key, value) -> None:
     """Whatever an approach's key holds, the run ends in an outcome, or a GjmctlError says why."""
-    try:
-        setup = gjmctl.build(
-            SCENARIO.with_overrides({f"capture.{key}": value, "simulation.duration": 0.2})
-        )
-        record = gjmctl.run(setup)
-    except gjmctl.GjmctlError as error:
-        assert str(error) and "\n" not in str(error)
+    record = run_or_refused(SCENARIO, key, value)
+    if record is None:
         return
     assert record.complete and record.meta["capture"]["outcome"] in OUTCOMES
     metrics = record.meta["capture"]["metrics"]

@@ -159,18 +159,25 @@ _VALUES = st.one_of(
 )
 
 
+def run_or_refused(scenario: gjmctl.Scenario, key: str, value: object) -> gjmctl.RunRecord | None:
+    """0.2 s of ``scenario`` with ``[capture] key = value``; ``None`` where a one-line
+    GjmctlError refused it (a test's failure where the error is any other, or spans lines)."""
+    try:
+        setup = gjmctl.build(
+            scenario.with_overrides({f"capture.{key}": value, "simulation.duration": 0.2})
+        )
+        return gjmctl.run(setup)
+    except gjmctl.GjmctlError as error:
+        assert str(error) and "\n" not in str(error)
+        return None
+
+
 @settings(max_examples=40, deadline=None)
 @given(key=st.sampled_from(["shape", "size", "mass", "offset", "rpy", "spin", "velocity"]),
        value=_VALUES)  # fmt: skip
 def test_any_capture_value_runs_or_is_refused_with_a_named_error(key, value) -> None:
     """Whatever a [capture] key holds, the run completes, or stops, or a GjmctlError says why."""
-    scenario = gjmctl.load_scenario("sixdof_capture")
-    try:
-        setup = gjmctl.build(
-            scenario.with_overrides({f"capture.{key}": value, "simulation.duration": 0.2})
-        )
-        record = gjmctl.run(setup)
-    except gjmctl.GjmctlError as error:
-        assert str(error) and "\n" not in str(error)
+    record = run_or_refused(gjmctl.load_scenario("sixdof_capture"), key, value)
+    if record is None:
         return
     assert record.complete and record.meta["capture"]["grasp_energy_lost"] >= 0.0
