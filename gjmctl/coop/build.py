@@ -18,7 +18,7 @@ from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.dispersed_system import DispersedCoopSystem
 from gjmctl.coop.distributed import check_shares
 from gjmctl.coop.faults import Fault, check_faults
-from gjmctl.coop.grasp import ObjectBody, face_grasp, rim_grasp
+from gjmctl.coop.grasp import FACES, ObjectBody, face_grasp, rim_grasp
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
 from gjmctl.coop.reconfigure import ReconfiguringSystem
 from gjmctl.coop.robots_system import CoopRobotsSystem
@@ -113,7 +113,8 @@ def _object_and_grasps(spec: Any) -> tuple[ObjectBody, list[Pose]]:
     count = spec.robots
     if spec.object_shape == "box":
         obj = ObjectBody.box(spec.object_mass, spec.object_size)
-        faces = spec.grasp_faces or [FACE_ORDER[h % len(FACE_ORDER)] for h in range(count)]
+        order = tuple(FACES)  # +x, -x, +y, -y, +z, -z in turn
+        faces = spec.grasp_faces or [order[h % len(order)] for h in range(count)]
         return obj, [face_grasp(face, obj.size) for face in faces]
     if spec.object_shape == "cylinder":
         obj = ObjectBody.cylinder(spec.object_mass, spec.object_diameter, spec.object_thickness)
@@ -126,10 +127,6 @@ def _object_and_grasps(spec: Any) -> tuple[ObjectBody, list[Pose]]:
         )
     angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
     return obj, [rim_grasp(angle, obj.radius) for angle in angles]
-
-
-#: The faces robots grasp a box at by default, robot by robot.
-FACE_ORDER = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 def torque_plant(
