@@ -92,7 +92,7 @@ def strike_and_grasp(
     start = robot.state_from_qv(state.q[scene.robot_q], state.v[scene.robot_v]).frame_pose
     hold = Target(start.rotation, start.position, np.zeros(3), np.zeros(3))
     times, speeds, gaps, impulse, peak = [], [], [], np.zeros(3), 0.0
-    first, touched, steps = float("nan"), False, round(duration / period)
+    first, steps = float("nan"), round(duration / period)
     origin, drift = _stacked(scene.momentum(state)), 0.0
     for k in range(steps + 1):
         drift = max(drift, float(np.abs(_stacked(scene.momentum(state)) - origin).max()))
@@ -101,8 +101,8 @@ def strike_and_grasp(
         gaps.append(-now.depth)
         if now.depth > 0.0:
             speeds.append(float(np.linalg.norm(now.relative)))
-            if not touched:
-                first, touched = k * period, True
+            if np.isnan(first):
+                first = k * period
             if speeds[-1] < grasp_speed:
                 grasp = close_grasp(scene, state)
                 held, after = grasped_robot(scene, grasp.after)
@@ -122,17 +122,11 @@ def strike_and_grasp(
         strike = plant.strike(state, joints, period)
         state, impulse = strike.state, impulse + strike.impulse
         peak = max(peak, strike.peak_force)
-    outcome = "missed" if not touched else "bounced"
-    return _ended(outcome, first, impulse, peak, times, speeds, gaps, drift)
+    return Sequence(
+        "missed" if np.isnan(first) else "bounced", first, float("nan"), impulse, peak,
+        np.array(times), np.array(speeds), np.array(gaps), None, drift,
+    )  # fmt: skip
 
 
 def _stacked(momentum: Momentum) -> np.ndarray:
     return np.concatenate([momentum.linear, momentum.angular])
-
-
-def _ended(outcome: str, first: float, impulse, peak, times, speeds, gaps, drift) -> Sequence:
-    """A sequence that ends without a grasp."""
-    return Sequence(
-        outcome, first, float("nan"), impulse, peak, np.array(times), np.array(speeds),
-        np.array(gaps), None, drift,
-    )  # fmt: skip
