@@ -48,6 +48,7 @@ BUNDLED_MODELS: dict[str, BundledModel] = {
     "sixdof_gripper": BundledModel("sixdof_gripper.urdf", "end_effector", "spatial"),
     "planar3": BundledModel("planar3.urdf", "poi", "planar"),
     "planar3_arm": BundledModel("planar3_arm.urdf", "hand", "planar"),
+    "dualarm": BundledModel("dualarm.urdf", "left_hand", "spatial"),
 }
 
 

@@ -22,7 +22,7 @@ import pytest
 
 import gjmctl
 from gjmctl.capture import CaptureScene, axisymmetric_attitude, impulsive_impact
-from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
+from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw, _Bounds
 from gjmctl.capture.plant import CompliantScenePlant
 from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import ModelError
@@ -180,6 +180,7 @@ def test_a_hand_of_several_shapes_takes_the_sum_of_their_contacts() -> None:
     for shape in both.hand_shapes:
         alone = CompliantContact(scene, TOHOKU)
         alone.hand_shapes = (shape,)
+        alone._bounds = _Bounds(alone.hand_shapes, alone.target_shape)
         parts.append(alone)
     robot_state, _ = HAND.split(touching(gap=-0.004))
     hand = scene.robot.state_from_qv(robot_state.q, robot_state.v).frame_pose
@@ -197,13 +198,16 @@ def test_a_hand_of_several_shapes_takes_the_sum_of_their_contacts() -> None:
     centre = first - (RADIUS - 0.004) * normal - 0.75 * normal
     box = scene.target.state(Pose(tilt, centre), 0.05 * normal, SPIN)
     state = scene.state(robot_state, box)
-    force, contact = both.joint_force(state.q, state.v)
-    alone = [part.joint_force(state.q, state.v) for part in parts]
-    np.testing.assert_allclose(force, alone[0][0] + alone[1][0], rtol=1e-14, atol=1e-12)
-    np.testing.assert_allclose(contact.force, alone[0][1].force + alone[1][1].force, atol=1e-12)
-    depths = [c.depth for _, c in alone]
+    force, on_hand = both.joint_force(state.q, state.v)
+    contact = both.at(state.q, state.v)
+    pushed = [part.joint_force(state.q, state.v) for part in parts]
+    alone = [part.at(state.q, state.v) for part in parts]
+    np.testing.assert_allclose(force, pushed[0][0] + pushed[1][0], rtol=1e-14, atol=1e-12)
+    np.testing.assert_allclose(on_hand, pushed[0][1] + pushed[1][1], atol=1e-12)
+    np.testing.assert_allclose(contact.force, on_hand, atol=1e-12)
+    depths = [c.depth for c in alone]
     assert min(depths) > 0.0 and abs(depths[0] - depths[1]) > 1e-3  # both touch, unequally
-    deeper = alone[int(np.argmax(depths))][1]
+    deeper = alone[int(np.argmax(depths))]
     assert contact.depth == deeper.depth and np.array_equal(contact.point, deeper.point)
     # a strike on both spheres keeps the scene's momentum, like one sphere's
     plant = CompliantScenePlant(both)

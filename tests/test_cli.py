@@ -44,7 +44,7 @@ def test_a_user_mistake_is_one_line_with_exit_status_2():
     assert result.returncode == 2
     assert result.stderr.strip() == (
         "gjmctl: error: unknown model 'sixdoff' in the bundled models; "
-        "did you mean 'sixdof'? (valid model names: planar3, planar3_arm, sixdof, "
+        "did you mean 'sixdof'? (valid model names: dualarm, planar3, planar3_arm, sixdof, "
         "sixdof_gripper, sixdof_hand)"
     )
     assert "Traceback" not in result.stderr

@@ -55,6 +55,14 @@ def browser():
     reason = _browser_missing()
     if reason:
         pytest.skip(reason)
+    driver, profile = start_browser()
+    yield driver
+    driver.quit()
+    shutil.rmtree(profile, ignore_errors=True)
+
+
+def start_browser() -> tuple[object, str]:
+    """A headless Chromium (Selenium's driver) and its temporary profile folder."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -77,10 +85,7 @@ def browser():
         "--window-size=800,600",
     ):
         options.add_argument(argument)
-    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
-    yield driver
-    driver.quit()
-    shutil.rmtree(profile, ignore_errors=True)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options), profile
 
 
 #: The exported page's title: the scenario, and the law its scenario text names.

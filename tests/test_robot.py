@@ -74,7 +74,7 @@ def test_missing_file(tmp_path):
 
 def test_unknown_bundled_name_lists_the_bundled_models():
     with pytest.raises(
-        gjmctl.UnknownNameError, match="valid model names: planar3, planar3_arm, sixdof"
+        gjmctl.UnknownNameError, match="valid model names: dualarm, planar3, planar3_arm, sixdof"
     ):
         gjmctl.load_robot("sixdoff")
 

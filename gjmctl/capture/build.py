@@ -26,7 +26,8 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.capture.approach import GraspApproach
-from gjmctl.capture.contact import TOHOKU, CompliantContact
+from gjmctl.capture.cage import CageSystem, CageTrajectory, HandLaw
+from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.grasp import close_grasp, grasped_robot
 from gjmctl.capture.phases import CapturePhase, CaptureTrajectory, PhasedLaw
 from gjmctl.capture.run_system import CapturePlant, CaptureSystem, HeldTargetSystem
@@ -36,6 +37,7 @@ from gjmctl.capture.urdf_target import urdf_target
 from gjmctl.exceptions import ScenarioError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
+from gjmctl.robot import Robot
 from gjmctl.sim.build import (
     scenario_law,
     scenario_meta,
@@ -47,6 +49,7 @@ from gjmctl.sim.digital import digital_settings
 from gjmctl.sim.loop import Setup
 from gjmctl.sim.registry import LAWS, PLANTS, PlantParts
 from gjmctl.sim.spec import Scenario
+from gjmctl.trajectory import StraightLine
 
 #: How near the target's surface the hand must be for the grasp to close [m].
 TOUCH = 0.01
@@ -64,6 +67,8 @@ def build_capture(scenario: Scenario) -> Setup:
         else urdf_target(scenario.resolve(spec.urdf))
     )
     scene = CaptureScene(robot, target)
+    if scenario.target.motion == "cage":
+        return _cage_setup(scenario, scene, start)
     placement = Pose.from_rpy(spec.rpy, start.frame_pose.position + np.asarray(spec.offset))
     flying = target.state(placement, spec.velocity, spec.spin)
     before = scene.state(PlantState(np.asarray(start.q), np.asarray(start.v)), flying)
@@ -95,18 +100,7 @@ def _approach_setup(
         ScenarioError: The hand starts touching the target, or has no collision shape.
     """
     spec, simulation = scenario.capture, scenario.simulation
-    law = dataclasses.replace(
-        TOHOKU,
-        **{
-            name: value
-            for name, value in (
-                ("stiffness", spec.contact_stiffness),
-                ("damping", spec.contact_damping),
-                ("friction", spec.friction),
-            )
-            if value is not None
-        },
-    )
+    law = contact_law(spec)
     contact = CompliantContact(scene, law)
     near = contact.at(before.q, before.v)
     gap = -near.depth
@@ -153,6 +147,83 @@ def _approach_setup(
     return scenario_setup(
         scenario, system, PlantParts([laws], plant), trajectory, before, meta, digital
     )
+
+
+def contact_law(spec: Any) -> ContactLaw:
+    """The Tohoku contact with the ``[capture]`` section's stiffness, damping and friction."""
+    given = {
+        "stiffness": spec.contact_stiffness,
+        "damping": spec.contact_damping,
+        "friction": spec.friction,
+    }
+    return dataclasses.replace(
+        TOHOKU, **{name: value for name, value in given.items() if value is not None}
+    )
+
+
+def _cage_setup(scenario: Scenario, scene: CaptureScene, start: Any) -> Setup:
+    """The setup of a cage (:mod:`gjmctl.capture.cage`): two hands close on the target.
+
+    The target starts at ``offset`` from the hands' midpoint. Each hand moves along the
+    straight line from where it starts toward the target's starting centre, by a
+    minimum-jerk profile over ``approach_time``, to ``cage_width / 2`` from it, keeping its
+    orientation; each hand's ``[controller]`` law is built on the robot seen at that hand.
+
+    Raises:
+        ScenarioError: ``second_hand`` is the first hand, or the target's centre is on a hand.
+        UnknownNameError: ``second_hand`` is not a frame of the robot (valid ones listed).
+        ModelError: A hand's link carries no collision shape.
+    """
+    spec, simulation, robot = scenario.capture, scenario.simulation, scene.robot
+    if spec.second_hand == robot.frame_name:
+        raise ScenarioError(
+            f"{scenario.where}: [capture] second_hand {spec.second_hand!r} is the robot's "
+            "controlled frame, the first hand; name the other hand (dualarm: 'right_hand')"
+        )
+    second = Robot(
+        robot.urdf_xml, spec.second_hand, robot.task, robot.name, robot.source, robot.package_dirs
+    )
+    hands = (robot, second)
+    poses = [hand.state_from_qv(start.q, start.v).frame_pose for hand in hands]
+    middle = 0.5 * (poses[0].position + poses[1].position)
+    placement = Pose.from_rpy(spec.rpy, middle + np.asarray(spec.offset))
+    flying = scene.target.state(placement, spec.velocity, spec.spin)
+    before = scene.state(PlantState(np.asarray(start.q), np.asarray(start.v)), flying)
+    lines = []
+    for pose in poses:
+        outward = pose.position - placement.p
+        if not np.linalg.norm(outward) > 1e-6:
+            raise ScenarioError(
+                f"{scenario.where}: [capture] offset puts the target's centre on a hand; a "
+                "cage's hands close on it from either side"
+            )
+        end = placement.p + 0.5 * spec.cage_width * outward / np.linalg.norm(outward)
+        lines.append(StraightLine(pose.position, end, pose.rotation, duration=spec.approach_time))
+    trajectory = CageTrajectory(*lines)
+    laws = [
+        HandLaw(scenario_law(scenario, hand, line), index)
+        for index, (hand, line) in enumerate(zip(hands, lines, strict=True))
+    ]
+    names = (robot.frame_name, second.frame_name)
+    contact = CompliantContact(scene, contact_law(spec), hands=names)
+    phase = CapturePhase()
+    step = simulation.max_step or min(simulation.period, 1e-3)
+    plant = CapturePlant(contact, phase, step, simulation.tolerance)
+    system = CageSystem(contact, phase, hands, spec.cage_radius, spec.approach_time)
+    meta = {
+        **scenario_meta(scenario),
+        "capture": {
+            "target": target_meta(scene.target),
+            "spin": list(spec.spin),
+            "second_hand": second.frame_name,
+            "cage_width": spec.cage_width,
+            "contact": dataclasses.asdict(contact.law),
+        },
+    }
+    return scenario_setup(
+        scenario, system, PlantParts(laws, plant), trajectory, before, meta,
+        digital_settings(None, scenario.where, [robot.n, robot.n], None),
+    )  # fmt: skip
 
 
 def _check_touching(

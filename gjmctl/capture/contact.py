@@ -20,6 +20,7 @@ of the pairs is ``Σ Jᵢᵀ Fᵢ``: internal to the scene, it leaves the moment
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -95,37 +96,66 @@ class CompliantContact:
         scene: The robot and the target.
         law: The contact's spring, damper and friction.
         hand_radius: A sphere of this radius about the hand's controlled frame [m]; by
-            default the collision shape the robot's URDF puts on the controlled frame's link
-            (the bundled ``sixdof_hand`` has a 5 cm sphere there).
+            default the collision shapes the robot's URDF puts on the hands' links (the
+            bundled ``sixdof_hand`` has a 5 cm sphere there).
+        hands: The frames whose links' URDF shapes touch the target; by default the
+            robot's controlled frame (the bundled ``dualarm``'s cage: both its hands).
 
     Raises:
         ModelError: ``hand_radius`` is not positive, or it is not given and the URDF has
-            no collision shape on the controlled frame's link.
+            no collision shape on a hand's link.
     """
 
     def __init__(
-        self, scene: CaptureScene, law: ContactLaw, hand_radius: float | None = None
+        self,
+        scene: CaptureScene,
+        law: ContactLaw,
+        hand_radius: float | None = None,
+        hands: tuple[str, ...] | None = None,
     ) -> None:
         self.scene, self.law = scene, law
         robot = scene.robot
         frame = robot.model.frames[robot.frame_id]
         if hand_radius is None:
-            self.hand_shapes = _urdf_hand(robot)
+            self.hand_shapes = sum(
+                (_urdf_hand(robot, name) for name in hands or (robot.frame_name,)), ()
+            )
         elif np.isfinite(hand_radius) and hand_radius > 0.0:
             sphere = coal.Sphere(float(hand_radius))
             self.hand_shapes = (HandShape(sphere, frame.parentJoint, frame.placement),)
         else:
             raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
         self.target_shape = scene.target.collision_shape()
+        self._bounds = _Bounds(self.hand_shapes, self.target_shape)
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
-        """The contact at the state (q, v) (module doc)."""
-        return self.joint_force(q, v)[1]
-
-    def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ContactForce]:
-        """Σ Jᵢᵀ Fᵢ, the generalized force of the contact, shape (nv,), and the contact."""
+        """The contact at the state (q, v) (module doc): of the hand shape nearest the target."""
         pin.framesForwardKinematics(self.scene.model, self.scene.data, q)
-        pairs = [self._touch(shape, q, v) for shape in self.hand_shapes]
+        return self._sum(q, v, self.hand_shapes)[1]
+
+    def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Σ Jᵢᵀ Fᵢ, the generalized force of the contact, shape (nv,), and F on the hand [N].
+
+        Only the shapes whose bounding boxes the target's bounding sphere reaches are
+        measured (:class:`_Bounds`); the others are apart and push with no force.
+        """
+        data = self.scene.data
+        pin.framesForwardKinematics(self.scene.model, data, q)
+        centre = data.oMf[self.scene.target_frame].translation
+        near = self._bounds.near(data, centre)
+        if not near:
+            return np.zeros(self.scene.model.nv), np.zeros(3)
+        pushed, contact = self._sum(q, v, [self.hand_shapes[i] for i in near])
+        return pushed, contact.force
+
+    def _sum(
+        self, q: np.ndarray, v: np.ndarray, shapes: Sequence[HandShape]
+    ) -> tuple[np.ndarray, ContactForce]:
+        """Σ Jᵢᵀ Fᵢ over ``shapes`` and the nearest one's contact with their total force.
+
+        The scene's frame placements are those of ``q``.
+        """
+        pairs = [self._touch(shape, q, v) for shape in shapes]
         pushed = np.zeros(self.scene.model.nv)
         for contact, jacobian in pairs:
             if jacobian is not None and contact.force.any():
@@ -139,7 +169,7 @@ class CompliantContact:
     ) -> tuple[ContactForce, np.ndarray | None]:
         """One hand shape's contact and, while it overlaps, J at its point (None while apart).
 
-        The scene's frame placements are those of ``q`` (:meth:`joint_force` updates them).
+        The scene's frame placements are those of ``q``.
         """
         scene, law = self.scene, self.law
         hand = scene.data.oMi[hand_shape.joint] * hand_shape.placement
@@ -158,7 +188,7 @@ class CompliantContact:
             return ContactForce(point, normal, -distance, np.zeros(3), np.full(3, np.nan)), None
         if not isinstance(hand_shape.shape, coal.Sphere):  # a sphere's patch is one point
             point = _patch_centre(placed, point)
-        jacobian = self.scene.point_jacobian(q, point)
+        jacobian = self.scene.point_jacobian(q, point, hand_shape.joint)
         relative = jacobian @ v
         approach = float(normal @ relative)
         pushing = max(0.0, law.stiffness * -distance - law.damping * approach)
@@ -166,6 +196,39 @@ class CompliantContact:
         speed = np.sqrt(sliding @ sliding + law.slip**2)
         force = pushing * normal - law.friction * pushing * sliding / speed
         return ContactForce(point, normal, -distance, force, relative), jacobian
+
+
+class _Bounds:
+    """Which hand shapes the target may touch: a broad phase before coal's distances.
+
+    A shape is near when the target's centre lies within the target's bounding radius
+    (coal's ``aabb_radius``) of the shape's own bounding box, in the shape's frame: a
+    bound, so a shape left out is apart and its force zero. For hands of many shapes (the
+    ``dualarm``'s two cups, ten boxes) it spares most of coal's distances, the plant's
+    largest cost.
+    """
+
+    def __init__(self, shapes: Sequence[HandShape], target: coal.CollisionGeometry) -> None:
+        target.computeLocalAABB()
+        self.reach = target.aabb_radius
+        self.joints = sorted({shape.joint for shape in shapes})
+        self.carrier = np.array([self.joints.index(shape.joint) for shape in shapes])
+        self.rotations = np.array([shape.placement.rotation for shape in shapes])
+        self.origins = np.array([shape.placement.translation for shape in shapes])
+        boxes = []
+        for shape in shapes:
+            shape.shape.computeLocalAABB()
+            boxes.append((shape.shape.aabb_local.min_, shape.shape.aabb_local.max_))
+        self.lower, self.upper = (np.array(side) for side in zip(*boxes, strict=True))
+
+    def near(self, data: pin.Data, centre: np.ndarray) -> list[int]:
+        """The indices of the shapes within reach of the target's centre ``centre`` [m]."""
+        placed = [data.oMi[joint] for joint in self.joints]
+        relative = np.array([joint.rotation.T @ (centre - joint.translation) for joint in placed])
+        # the centre in each shape's frame, from its joint's
+        local = np.einsum("kji,kj->ki", self.rotations, relative[self.carrier] - self.origins)
+        gap = local - np.clip(local, self.lower, self.upper)
+        return np.flatnonzero(np.einsum("ki,ki->k", gap, gap) <= self.reach**2).tolist()
 
 
 def _patch_centre(placed: tuple, nearest: np.ndarray) -> np.ndarray:
@@ -199,8 +262,8 @@ def _patch_centre(placed: tuple, nearest: np.ndarray) -> np.ndarray:
     return areas @ centres / areas.sum()
 
 
-def _urdf_hand(robot: Robot) -> tuple[HandShape, ...]:
-    """The URDF's collision shapes on the controlled frame's link.
+def _urdf_hand(robot: Robot, hand: str) -> tuple[HandShape, ...]:
+    """The URDF's collision shapes on the link of the frame ``hand``.
 
     Raises:
         ModelError: There are none.
@@ -209,11 +272,11 @@ def _urdf_hand(robot: Robot) -> tuple[HandShape, ...]:
     on_hand = tuple(
         HandShape(shape.geometry, shape.parentJoint, shape.placement)
         for shape in geometry.geometryObjects
-        if robot.model.frames[shape.parentFrame].name == robot.frame_name
+        if robot.model.frames[shape.parentFrame].name == hand
     )
     if not on_hand:
         raise ModelError(
-            f"robot {robot.name!r} has 0 collision shapes on its hand {robot.frame_name!r}: "
+            f"robot {robot.name!r} has 0 collision shapes on its hand {hand!r}: "
             "give hand_radius, or a model whose hand link has a <collision> (the bundled "
             "'sixdof_hand')"
         )

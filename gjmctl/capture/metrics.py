@@ -3,7 +3,9 @@
 Success is defined here, once: the run completed, the grasp closed, the target ends held
 still — its rate below ``still`` from some instant on to the end (the target's own rate
 where the record has it, ``object_twist``, else the hand's, which holds it) — and every
-commanded joint torque stayed within the URDF's effort limits. The rest are the issue's
+commanded joint torque stayed within the URDF's effort limits. A cage
+(:mod:`gjmctl.capture.cage`) succeeds when it held (outcome ``"caged"``) with every torque
+within its limit; its target need not come to rest. The rest are the issue's
 capture metrics: when the hand first touched the target and when the grasp closed (both at
 t = 0 without an approach), the impulses and the peak contact force, what the base felt from
 the start, how long the target took to come to rest, and the plant's momentum drift. A
@@ -30,10 +32,11 @@ class CaptureMetrics(NamedTuple):
     """A capture run's outcome (module doc)."""
 
     success: bool
-    """Completed and grasped, the target still from ``detumble_time`` on, every torque
-    within its limit."""
+    """Completed, every torque within its limit, and grasped with the target still from
+    ``detumble_time`` on, or caged."""
     outcome: str
-    """``"grasped"``, ``"bounced"`` or ``"missed"`` (:mod:`gjmctl.capture.phases`)."""
+    """``"grasped"``, ``"bounced"`` or ``"missed"`` (:mod:`gjmctl.capture.phases`), or a
+    cage's ``"caged"`` or ``"escaped"``."""
     first_contact: float
     """When the hand first touched the target [s]; NaN if never."""
     grasp_time: float
@@ -58,15 +61,24 @@ class CaptureMetrics(NamedTuple):
     """max over joints and steps of |τ_i| over joint i's effort limit [-]."""
     momentum_drift: float
     """:attr:`~gjmctl.summary.RunSummary.momentum_drift` [kg·m/s, kg·m²/s]."""
+    caged_for: float = float("nan")
+    """A cage's: how long the target stayed in the hands' envelope once they had closed
+    [s]; NaN for a grasp."""
 
     def lines(self) -> list[str]:
         """The metrics as the command line prints them."""
         at = "never" if np.isnan(self.detumble_time) else f"from {self.detumble_time:.2f} s"
+        if np.isnan(self.caged_for):
+            held = (
+                f"grasp at {self.grasp_time:.2f} s, impulse {self.grasp_impulse:.3g} N·s, "
+                f"{self.grasp_energy_lost:.3g} J lost"
+            )
+        else:
+            held = f"in the hands' envelope for {self.caged_for:.2f} s after they closed"
         return [
             f"  capture: {'success' if self.success else 'failure'} ({self.outcome}); first "
             f"touch at {self.first_contact:.2f} s, peak force {self.peak_contact_force:.3g} N, "
-            f"impulse {self.strike_impulse:.3g} N·s; grasp at {self.grasp_time:.2f} s, impulse "
-            f"{self.grasp_impulse:.3g} N·s, {self.grasp_energy_lost:.3g} J lost",
+            f"impulse {self.strike_impulse:.3g} N·s; {held}",
             f"  target still (below {np.rad2deg(STILL):.2g}°/s) {at}, "
             f"{self.final_target_rate:.2g}°/s at the end; base turned "
             f"{self.base_attitude_change:.3g}°, peak {self.peak_base_rate:.3g}°/s; "
@@ -108,9 +120,9 @@ def capture_metrics(
     ratio = float(np.nanmax(torque / efforts[: torque.shape[1]])) if torque.size else 0.0
     summary = summarize(record)
     outcome = capture.get("outcome", "grasped")
-    grasped = outcome == "grasped"
+    held = (outcome == "grasped" and not np.isnan(detumbled)) or outcome == "caged"
     return CaptureMetrics(
-        success=bool(record.complete and grasped and not np.isnan(detumbled) and ratio <= 1.0),
+        success=bool(record.complete and held and ratio <= 1.0),
         outcome=outcome,
         first_contact=float(capture.get("first_contact", 0.0)),
         grasp_time=float(capture.get("grasp_time", 0.0)),
@@ -124,4 +136,5 @@ def capture_metrics(
         detumble_time=detumbled,
         peak_torque_ratio=ratio,
         momentum_drift=summary.momentum_drift,
+        caged_for=float(capture.get("caged_for", np.nan)),
     )

@@ -32,6 +32,8 @@ class CapturePhase:
         impulse: ∫ F dt on the hand before the grasp, inertial frame [N·s].
         peak_force: The largest |F| before the grasp [N].
         contact: The contact at the last control instant.
+        cage: A cage's outcome, how long it held [s] and its envelope's radius [m], set as
+            the run ends (:class:`~gjmctl.capture.cage.CageSystem`); ``None`` otherwise.
     """
 
     def __init__(self) -> None:
@@ -47,10 +49,16 @@ class CapturePhase:
         self.impulse = np.zeros(3)
         self.peak_force = 0.0
         self.contact: ContactForce | None = None
+        self.cage: dict | None = None
 
     @property
     def outcome(self) -> str:
-        """``"grasped"``, ``"bounced"`` (touched, no grasp) or ``"missed"`` (never touched)."""
+        """``"grasped"``, ``"bounced"`` (touched, no grasp), ``"missed"`` (never touched).
+
+        A cage's: ``"caged"`` or ``"escaped"``.
+        """
+        if self.cage is not None:
+            return self.cage["outcome"]
         if self.held is not None:
             return "grasped"
         return "missed" if np.isnan(self.first_contact) else "bounced"

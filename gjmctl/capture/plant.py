@@ -70,9 +70,9 @@ class CompliantScenePlant:
 
         def field(q: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             v = x[:nv]
-            pushed, contact = self.contact.joint_force(q, v)
+            pushed, on_hand = self.contact.joint_force(q, v)
             acceleration = pin.aba(self.model, self._data, q, v, force + pushed)
-            return v, np.concatenate([acceleration, contact.force])
+            return v, np.concatenate([acceleration, on_hand])
 
         ends: list[tuple[float, np.ndarray, np.ndarray]] = []
         start = np.concatenate([state.v, np.zeros(3)])
@@ -89,7 +89,7 @@ class CompliantScenePlant:
         )
         peak = max(
             (
-                float(np.linalg.norm(self.contact.at(q_end, x_end[:nv]).force))
+                float(np.linalg.norm(self.contact.joint_force(q_end, x_end[:nv])[1]))
                 for _, q_end, x_end in ends
             ),
             default=0.0,

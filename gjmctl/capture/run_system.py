@@ -43,7 +43,8 @@ class CaptureSystem(RobotSystem):
     Args:
         contact: The hand's and the target's contact (its scene holds both).
         phase: The run's phase, shared with its plant, law and trajectory.
-        grasp_speed: The grasp closes once the hand touches the target slower than this [m/s].
+        grasp_speed: The grasp closes once the hand touches the target slower than this
+            [m/s]; ``None``: it never closes (a cage, :mod:`gjmctl.capture.cage`).
 
     Attributes:
         conserving_model: The scene's model, whose momentum the record's ``momentum_*`` are.
@@ -53,7 +54,9 @@ class CaptureSystem(RobotSystem):
 
     dissipative = True
 
-    def __init__(self, contact: CompliantContact, phase: CapturePhase, grasp_speed: float) -> None:
+    def __init__(
+        self, contact: CompliantContact, phase: CapturePhase, grasp_speed: float | None
+    ) -> None:
         super().__init__(contact.scene.robot)
         self.scene, self.contact, self.phase = contact.scene, contact, phase
         self.grasp_speed = grasp_speed
@@ -73,10 +76,16 @@ class CaptureSystem(RobotSystem):
             if contact.depth > 0.0:
                 if np.isnan(phase.first_contact):
                     phase.first_contact = t
-                if float(np.linalg.norm(contact.relative)) < self.grasp_speed:
+                if self.grasps(contact):
                     state = self._close(state, t)
         self._state = state
         return state
+
+    def grasps(self, contact: Any) -> bool:
+        """Whether the grasp closes on a touching contact: slower than ``grasp_speed``."""
+        return self.grasp_speed is not None and bool(
+            np.linalg.norm(contact.relative) < self.grasp_speed
+        )
 
     def _close(self, state: PlantState, t: float) -> PlantState:
         """Close the grasp at t: the plastic impulse, the robot holding the target, the hold."""
@@ -139,6 +148,7 @@ class CaptureSystem(RobotSystem):
             "peak_contact_force": phase.peak_force,
             "grasp_impulse": (np.zeros(6) if grasp is None else grasp.impulse).tolist(),
             "grasp_energy_lost": 0.0 if grasp is None else grasp.energy_lost,
+            **(phase.cage or {}),
         }
         capture["metrics"] = capture_metrics(record, capture=capture)._asdict()
         return {"capture": capture}

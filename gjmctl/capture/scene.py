@@ -75,18 +75,28 @@ class CaptureScene:
         """½ vᵀ M(q) v of robot and target [J]."""
         return float(pin.computeKineticEnergy(self.model, self.data, state.q, state.v))
 
-    def point_jacobian(self, q: np.ndarray, point: np.ndarray) -> np.ndarray:
+    def point_jacobian(
+        self, q: np.ndarray, point: np.ndarray, joint: int | None = None
+    ) -> np.ndarray:
         """The relative point Jacobian J at ``point`` (inertial frame), shape (3, nv).
 
         J v is the velocity of the hand's material point at ``point`` relative to the
         target's material point there [m/s]. Each point moves as its body:
         v_p = v_F + ω_F × (p − p_F) for the frame F it is on.
+
+        Args:
+            q: The scene's configuration.
+            point: The point, inertial frame [m].
+            joint: The joint whose body the hand's point is on; by default the controlled
+                frame's (a robot with two hands touches with either).
         """
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
+        joint = self.model.frames[self.hand].parentJoint if joint is None else joint
+        target = self.model.frames[self.target_frame].parentJoint
         jacobian = np.zeros((3, self.model.nv))
-        for frame, sign in ((self.hand, 1.0), (self.target_frame, -1.0)):
-            full = pin.getFrameJacobian(self.model, self.data, frame, pin.LOCAL_WORLD_ALIGNED)
-            lever = point - self.data.oMf[frame].translation
+        for body, sign in ((joint, 1.0), (target, -1.0)):
+            full = pin.getJointJacobian(self.model, self.data, body, pin.LOCAL_WORLD_ALIGNED)
+            lever = point - self.data.oMi[body].translation
             jacobian += sign * (full[:3] - pin.skew(lever) @ full[3:])
         return jacobian

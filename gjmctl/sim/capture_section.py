@@ -9,6 +9,12 @@ hand; the ``[approach]`` law closes the hand on it (docs/theory.md#approach) thr
 compliant contact; the grasp closes when the hand is on the target and no longer sliding
 (``grasp_speed``), and the ``[controller]`` law then holds it where it was grasped
 (``[target] motion = "grasp"``). A grasp that never closes is an outcome, not an error.
+
+A cage (``[target] motion = "cage"``, ``gjmctl.capture.cage``) needs a robot with two hands
+(the bundled ``dualarm``): its controlled frame and ``second_hand``. The target starts at
+``offset`` from the hands' midpoint; over ``approach_time`` both hands close on its starting
+centre along straight lines, each by the ``[controller]`` law, to ``cage_width`` apart; the
+run records whether the target stayed in the hands' envelope (``cage_radius``).
 """
 
 from __future__ import annotations
@@ -27,8 +33,9 @@ class CaptureSpec:
     offset: tuple[float, ...] = field(
         metadata=key("the target's centre from the hand, [x, y, z] in m, inertial axes", size=3)
     )
-    """Where the target's centre is from the hand frame's origin at t = 0 [m]; without an
-    approach the hand must be on the target's surface (within 1 cm), where the grasp closes."""
+    """Where the target's centre is from the hand frame's origin at t = 0 [m] (a cage's: from
+    the midpoint of its two hands); without an approach the hand must be on the target's
+    surface (within 1 cm), where the grasp closes."""
     shape: str | None = field(
         default=None, metadata=key("the target's shape", choices=("box", "cylinder"))
     )
@@ -65,7 +72,7 @@ class CaptureSpec:
         default=None, metadata=key("the approach's closing time in s", positive=True)
     )
     """With ``[approach]``: how long the hand's standoff from the grasp point takes to close
-    [s]; without, the grasp closes at t = 0."""
+    [s] (a cage's: how long its hands take to close); without, the grasp closes at t = 0."""
     press: float | None = field(
         default=None, metadata=key("a depth in m (default 0.02)", nonnegative=True)
     )
@@ -86,10 +93,25 @@ class CaptureSpec:
         default=None, metadata=key("Coulomb's μ (default 0.3, Tohoku)", nonnegative=True)
     )
     """Coulomb's μ of the compliant contact."""
+    second_hand: str | None = field(
+        default=None, metadata=key("the frame of a cage's second hand (dualarm: 'right_hand')")
+    )
+    """A cage's second hand: a frame of the robot whose link carries collision shapes."""
+    cage_width: float | None = field(
+        default=None, metadata=key("the cage's palm-to-palm distance in m", positive=True)
+    )
+    """How far apart a cage's hand frames (the palms' faces) end [m]."""
+    cage_radius: float | None = field(
+        default=None, metadata=key("the hands' envelope's radius in m", positive=True)
+    )
+    """The radius of the cylinder between the hands that a caged target's centre stays in
+    [m] (``gjmctl.capture.cage``)."""
 
 
 #: The ``[capture]`` keys of a run with an approach only.
 APPROACH_KEYS = ("press", "grasp_speed", "contact_stiffness", "contact_damping", "friction")
+#: The ``[capture]`` keys of a cage, all needed; the contact's keys apply to it too.
+CAGE_KEYS = ("second_hand", "cage_width", "cage_radius")
 
 
 def check_capture(where: str, sections: dict[str, Any]) -> None:
@@ -104,11 +126,15 @@ def check_capture(where: str, sections: dict[str, Any]) -> None:
     capture, target = sections.get("capture"), sections["target"]
     if capture is None:
         for name, given in (("[approach]", "approach" in sections),
-                            ("[target] motion = 'grasp'", target.motion == "grasp")):  # fmt: skip
+                            (f"[target] motion = {target.motion!r}",
+                             target.motion in ("grasp", "cage"))):  # fmt: skip
             if given:
                 raise ScenarioError(f"{where}: {name} belongs to a capture run ([capture])")
         return
-    _check_approach(where, sections, capture, target)
+    if target.motion == "cage":
+        _check_cage(where, sections, capture, target)
+    else:
+        _check_approach(where, sections, capture, target)
     for other in ("coop", "dispersion"):
         if other in sections:
             raise ScenarioError(f"{where}: [capture] is a run of one robot without [{other}]")
@@ -163,9 +189,41 @@ def _check_approach(where: str, sections: dict[str, Any], capture: Any, target: 
             f"{where}: [target] motion = 'grasp' takes its pose from the grasp; remove "
             "'theta' and 'position'"
         )
+    caging = [name for name in CAGE_KEYS if getattr(capture, name) is not None]
+    if caging:
+        raise ScenarioError(
+            f"{where}: [capture] {', '.join(caging)} apply to a cage ([target] motion = 'cage')"
+        )
     stray = [name for name in APPROACH_KEYS if getattr(capture, name) is not None]
     if stray and not approach:
         raise ScenarioError(
             f"{where}: [capture] {', '.join(stray)} apply to a capture with an approach "
             "(approach_time and [approach])"
+        )
+
+
+def _check_cage(where: str, sections: dict[str, Any], capture: Any, target: Any) -> None:
+    """A cage needs ``approach_time`` and :data:`CAGE_KEYS`, and no approach, pose or effects.
+
+    Raises:
+        ScenarioError: A key missing or out of place (named).
+    """
+    missing = [name for name in ("approach_time", *CAGE_KEYS) if getattr(capture, name) is None]
+    if missing:
+        raise ScenarioError(
+            f"{where}: [target] motion = 'cage' needs [capture] {', '.join(missing)}"
+        )
+    for name in ("approach", "digital"):
+        if name in sections:
+            raise ScenarioError(
+                f"{where}: a cage ([target] motion = 'cage') has no [{name}] section: the "
+                "[controller] law closes both hands, on their true state"
+            )
+    stray = [name for name in ("press", "grasp_speed") if getattr(capture, name) is not None]
+    if target.theta is not None or target.position is not None:
+        stray.append("[target] theta/position")
+    if stray:
+        raise ScenarioError(
+            f"{where}: a cage ([target] motion = 'cage') closes no grasp and takes its hands' "
+            f"targets from the target's centre: remove {', '.join(stray)}"
         )

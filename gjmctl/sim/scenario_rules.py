@@ -58,7 +58,8 @@ def check_combinations(where: str, sections: dict[str, Any]) -> None:
                 f"{where}: [robot] {key} applies to a 'model'; a mounted 'arm' is spatial and "
                 "finds its meshes in example-robot-data"
             )
-    if target.motion != "grasp" and (target.theta is None) == (target.position is None):
+    posed = target.motion not in ("grasp", "cage")  # those two take the pose from the run
+    if posed and (target.theta is None) == (target.position is None):
         raise ScenarioError(f"{where}: [target] needs exactly one of 'theta' or 'position'")
     simulation = sections["simulation"]
     if "coop" in sections:

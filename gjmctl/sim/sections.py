@@ -91,11 +91,12 @@ class TargetSpec:
     """Target orientation as roll, pitch, yaw [rad] (default identity)."""
     motion: str = field(
         default="stationary",
-        metadata=key("the motion", choices=("stationary", "straight_line", "grasp")),
+        metadata=key("the motion", choices=("stationary", "straight_line", "grasp", "cage")),
     )
-    """``stationary`` (jump to the target at t = 0), ``straight_line``, or ``grasp``: after a
+    """``stationary`` (jump to the target at t = 0), ``straight_line``, ``grasp``: after a
     capture's approach (``[approach]``), hold the hand's pose at the grasp, carried at the
-    centre of mass's velocity (no ``theta`` or ``position``)."""
+    centre of mass's velocity, or ``cage``: close two hands on the target (``[capture]``);
+    neither of the last two takes ``theta`` or ``position``."""
     profile: str = field(
         default="minimum_jerk",
         metadata=key("the path profile", choices=("minimum_jerk", "trapezoidal")),

@@ -11,6 +11,7 @@ in space has no ground: meshcat's default grid and origin axes are hidden
 from __future__ import annotations
 
 import warnings
+import xml.etree.ElementTree as ET
 from typing import NamedTuple
 
 import numpy as np
@@ -57,16 +58,45 @@ class SceneView(NamedTuple):
 
 
 def scene_view(run: RunRecord) -> SceneView:
-    """A view that shows all of the base's and the controlled point's motion."""
+    """A view that shows all of the base's and the controlled point's motion.
+
+    The view keeps a margin around the motion, and sees at least a 2 m wide scene, both
+    scaled by the robot's size: its base's largest box edge over robot A's 3.5 m, at most 1
+    (:func:`base_scale`), so that a small robot (``dualarm``'s 0.6 m base) fills the view.
+    """
     points = np.concatenate(
         [per_robot(run[name]).reshape(-1, 3) for name in ("base_position", "frame_position")]
     )
     points = points[np.all(np.isfinite(points), axis=1)]
+    scale = base_scale(run.meta.get("model_urdf", ""))
     if len(points) == 0:
-        return SceneView(np.zeros(3), 5.5)
+        return SceneView(np.zeros(3), 5.5 * scale)
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    extent = max(float(np.ptp(points, axis=0).max()), 2.0)
-    return SceneView(centre, 1.3 * extent + 2.5)
+    extent = max(float(np.ptp(points, axis=0).max()), 2.0 * scale)
+    return SceneView(centre, 1.3 * extent + 2.5 * scale)
+
+
+#: Robot A's base edge [m]: the size the playback's view was set for.
+ROBOT_A_BASE = 3.5
+
+
+def base_scale(urdf: str) -> float:
+    """The base's largest visual box edge over :data:`ROBOT_A_BASE`, in [0.1, 1].
+
+    The base is the URDF's root link (the one no joint has as its child); 1 where it has no
+    box visual or the text is no URDF.
+    """
+    try:
+        robot = ET.fromstring(urdf)
+    except ET.ParseError:
+        return 1.0
+    children = {child.get("link") for child in robot.iter("child")}
+    roots = [link for link in robot.iter("link") if link.get("name") not in children]
+    boxes = [
+        box.get("size", "") for root in roots[:1] for box in root.iterfind("visual/geometry/box")
+    ]
+    edges = [float(edge) for size in boxes for edge in size.split()]
+    return float(np.clip(max(edges, default=ROBOT_A_BASE) / ROBOT_A_BASE, 0.1, 1.0))
 
 
 def aim_camera(viewer: meshcat.Visualizer, view: SceneView) -> None:
