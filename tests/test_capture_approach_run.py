@@ -238,10 +238,10 @@ def test_the_playback_shows_the_box_and_the_contact_force(browser, record, tmp_p
     assert _changed(apart, _screenshot(browser)).sum() < 20
 
 
-def _docs_rows() -> dict[str, list[str]]:
-    """docs/experiments.md#approach's table: each row's label and the numbers it prints."""
+def docs_rows(header: str) -> dict[str, list[str]]:
+    """The docs/experiments.md table under ``header``: each row's label and its numbers."""
     lines = (Path(__file__).parent.parent / "docs" / "experiments.md").read_text().splitlines()
-    start = lines.index("| sixdof_approach | value |") + 2
+    start = lines.index(header) + 2
     rows = {}
     for line in lines[start:]:
         if not line.startswith("|"):
@@ -272,7 +272,14 @@ def test_the_docs_table_is_the_runs(record) -> None:
         "base rotation from the start, peak base rate": [metrics["base_attitude_change"],
                                                           metrics["peak_base_rate"]],
     }  # fmt: skip
-    rows = _docs_rows()
+    rows = docs_rows("| sixdof_approach | value |")
+    assert_printed(rows, expected)
+    (drift,) = rows["momentum drift (robot and box, all phases)"]
+    assert metrics["momentum_drift"] < 10 * float(drift)  # the last bits vary by machine
+
+
+def assert_printed(rows: dict[str, list[str]], expected: dict[str, list[float]]) -> None:
+    """Each printed number within half a unit of its last digit and 1 % (as test_docs_tables)."""
     for label, values in expected.items():
         printed = rows[label]
         assert len(printed) == len(values), (label, printed)
@@ -281,8 +288,6 @@ def test_the_docs_table_is_the_runs(record) -> None:
             exponent = int(text.split("e")[1]) if "e" in text else 0
             rounding = 0.5 * 10.0 ** (exponent - decimals)
             assert abs(value - float(text)) <= rounding + 0.01 * float(text), (label, text, value)
-    (drift,) = rows["momentum drift (robot and box, all phases)"]
-    assert metrics["momentum_drift"] < 10 * float(drift)  # the last bits vary by machine
 
 
 _KEYS = ["approach_time", "press", "grasp_speed", "contact_stiffness", "contact_damping",

@@ -22,6 +22,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from test_capture_approach_run import assert_printed, docs_rows
 from test_capture_run import run_or_refused
 from test_playback import (  # noqa: F401
     _changed,
@@ -44,6 +45,7 @@ from gjmctl.exceptions import ScenarioError
 from gjmctl.pose import Pose
 from gjmctl.sim.spec import parse_scenario
 from gjmctl.viz import export_html
+from tests.fixtures import dualarm_urdf
 
 SCENARIO = gjmctl.load_scenario("dual_cage")
 LEFT = gjmctl.load_robot("dualarm")
@@ -55,6 +57,12 @@ OBJECT_HUE = colorsys.rgb_to_hsv(0xCC / 255, 0x88 / 255, 0x33 / 255)[0] * 360.0
 @pytest.fixture(scope="module")
 def record() -> gjmctl.RunRecord:
     return gjmctl.run(gjmctl.build(SCENARIO))
+
+
+def test_the_bundled_dualarm_is_its_scripts_output() -> None:
+    """models/urdf/dualarm.urdf is what tests/fixtures/dualarm_urdf.py writes from its numbers."""
+    assert dualarm_urdf.urdf() == dualarm_urdf.PATH.read_text()
+    assert LEFT.total_mass == pytest.approx(60.0 + 2 * (0.8 + 1.0 + 0.8 + 0.3 + 0.3 + 0.2 + 0.6))
 
 
 def test_the_cage_holds_the_tumbling_box(record) -> None:
@@ -81,6 +89,30 @@ def test_the_cage_holds_the_tumbling_box(record) -> None:
     rate = np.linalg.norm(record["object_twist"][:, 3:], axis=1)
     assert rate[0] == pytest.approx(np.linalg.norm([1.0, 0.0, 5.0]), rel=1e-12)
     assert rate[-1] < 0.5 * rate[0]
+
+
+def test_the_docs_table_is_the_runs(record) -> None:
+    """docs/experiments.md#caging against the run (as test_capture_approach_run's)."""
+    metrics = record.meta["capture"]["metrics"]
+    width = np.linalg.norm(record["frame_position"] - record["hand2_position"], axis=1)
+    rate = np.rad2deg(np.linalg.norm(record["object_twist"][:, 3:], axis=1))
+    expected = {
+        "palms apart, start and end": [width[0], width[-1]],
+        "outcome": [metrics["caged_for"]],
+        "first touch": [metrics["first_contact"]],
+        "contact: peak force, ‖∫F dt‖": [metrics["peak_contact_force"],
+                                        metrics["strike_impulse"]],
+        "box's rate, start and end": [rate[0], rate[-1]],
+        "largest joint torque": [np.abs(record["torque_command"]).max(),
+                                 metrics["peak_torque_ratio"], 10],
+        "base rotation from the start, peak base rate": [metrics["base_attitude_change"],
+                                                          metrics["peak_base_rate"]],
+    }  # fmt: skip
+    rows = docs_rows("| dual_cage | value |")
+    assert_printed(rows, expected)
+    assert metrics["outcome"] == "caged"  # the row "outcome" says caged
+    (drift,) = rows["momentum drift (robot and box, every contact)"]
+    assert metrics["momentum_drift"] < 10 * float(drift)  # the last bits vary by machine
 
 
 def test_the_scenes_momentum_is_kept_through_every_contact(record) -> None:

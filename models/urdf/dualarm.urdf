@@ -1,18 +1,20 @@
 <?xml version="1.0"?>
 <robot name="dualarm">
   <!-- gjmctl model "dual arm" (ours, not the paper's; docs/models.md#dualarm): a free-flying
-       0.6 m, 60 kg uniform cube base with two mirrored 6-DOF arms on its +x face, at
-       y = +0.25 m (left) and -0.25 m (right). Each arm: joint 1 yaw (z), joints 2 and 3 pitch
-       (y), a roll (x), pitch (y), yaw (z) wrist; links 0.10, 0.35, 0.35, 0.06, 0.06, 0.06 m
-       along their frames' +x, of 0.8, 1.0, 0.8, 0.3, 0.3, 0.2 kg, uniform 0.04 m square bars;
-       every joint's effort limit 10 N m (the Tohoku debris-capture arms'). Each hand
-       ({left,right}_hand, at the tip of link 6, x = tool axis) carries a cup of collision
-       boxes: a 0.44 x 0.44 m palm, 0.02 m thick, its face at the hand frame facing +x,
-       and four rims 0.15 m deep along +x around its edge; the cup's 0.6 kg as a
-       uniform box of its outline. Two cups facing each other
-       are the cage of the Tohoku caging preset (scenarios/dual_cage.toml).
-       Written by a short script from these numbers; the root link is the base, gjmctl adds
-       the free-flyer root joint itself. -->
+       0.6 m, 60 kg uniform cube base with two mirrored 6-DOF arms on its
+       +x face,
+       at y = +0.25 m (left) and -0.25 m (right). Each arm: joint 1 yaw (z), joints 2
+       and 3 pitch (y), a roll (x), pitch (y), yaw (z) wrist; links along their frames' +x,
+       0.1, 0.35, 0.35, 0.06, 0.06, 0.06 m long,
+       0.8, 1, 0.8, 0.3, 0.3, 0.2 kg,
+       uniform 0.04 m square bars; every joint's effort limit 10 N m (the Tohoku
+       debris-capture arms'). Each hand ({left,right}_hand, at the
+       tip of link 6, x = tool axis) carries a cup of collision boxes: a 0.44 x 0.44 m
+       palm, 0.02 m thick, its face at the hand frame facing +x, and four rims 0.15 m
+       deep along +x around its edge; the cup's 0.6 kg as a uniform box of its
+       outline. Two cups facing each other are the cage of scenarios/dual_cage.toml.
+       Written by tests/fixtures/dualarm_urdf.py; the root link is the base, gjmctl adds the
+       free-flyer root joint itself. -->
   <material name="gold"><color rgba="0.85 0.70 0.25 1"/></material>
   <material name="blue"><color rgba="0.20 0.40 0.85 1"/></material>
   <material name="lightblue"><color rgba="0.45 0.65 0.95 1"/></material>
