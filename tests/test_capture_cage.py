@@ -196,11 +196,11 @@ def test_the_broad_phase_leaves_out_only_shapes_that_are_apart(where, turn, twis
     box = BOX.state(placement, twist[:3], twist[3:])
     state = SCENE.state(gjmctl.plant.PlantState(START.q, START.v), box)
     pushed, force = CONTACT.joint_force(state.q, state.v)
-    everything = CONTACT._sum(state.q, state.v, CONTACT.hand_shapes)
-    np.testing.assert_array_equal(pushed, everything[0])
-    np.testing.assert_array_equal(force, everything[1].force)
+    every, total, nearest = CONTACT._sum(state.q, state.v, CONTACT.hand_shapes, report=True)
+    np.testing.assert_array_equal(pushed, every)
+    np.testing.assert_array_equal(force, total)
     if where == [0.0, -0.06, 0.0]:  # 6 cm along the tool axis: 2 cm into the palm
-        assert force.any() and everything[1].depth > 0.0
+        assert force.any() and nearest.depth > 0.0
 
 
 def test_a_box_faster_than_the_closing_hands_escapes_a_recorded_outcome() -> None:

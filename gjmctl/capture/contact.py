@@ -127,11 +127,13 @@ class CompliantContact:
             raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
         self.target_shape = scene.target.collision_shape()
         self._bounds = _Bounds(self.hand_shapes, self.target_shape)
+        self._request = coal.DistanceRequest()
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc): of the hand shape nearest the target."""
         pin.framesForwardKinematics(self.scene.model, self.scene.data, q)
-        return self._sum(q, v, self.hand_shapes)[1]
+        _, total, nearest = self._sum(q, v, self.hand_shapes, report=True)
+        return nearest._replace(force=total)
 
     def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Σ Jᵢᵀ Fᵢ, the generalized force of the contact, shape (nv,), and F on the hand [N].
@@ -142,33 +144,36 @@ class CompliantContact:
         data = self.scene.data
         pin.framesForwardKinematics(self.scene.model, data, q)
         centre = data.oMf[self.scene.target_frame].translation
-        near = self._bounds.near(data, centre)
-        if not near:
-            return np.zeros(self.scene.model.nv), np.zeros(3)
-        pushed, contact = self._sum(q, v, [self.hand_shapes[i] for i in near])
-        return pushed, contact.force
+        near = [self.hand_shapes[i] for i in self._bounds.near(data, centre)]
+        pushed, total, _ = self._sum(q, v, near, report=False)
+        return pushed, total
 
     def _sum(
-        self, q: np.ndarray, v: np.ndarray, shapes: Sequence[HandShape]
-    ) -> tuple[np.ndarray, ContactForce]:
-        """Σ Jᵢᵀ Fᵢ over ``shapes`` and the nearest one's contact with their total force.
+        self, q: np.ndarray, v: np.ndarray, shapes: Sequence[HandShape], report: bool
+    ) -> tuple[np.ndarray, np.ndarray, ContactForce | None]:
+        """Σ Jᵢᵀ Fᵢ over ``shapes``, their total force, and (``report``) the nearest's contact.
 
         The scene's frame placements are those of ``q``.
         """
-        pairs = [self._touch(shape, q, v) for shape in shapes]
-        pushed = np.zeros(self.scene.model.nv)
-        for contact, jacobian in pairs:
+        pushed, total, nearest = np.zeros(self.scene.model.nv), np.zeros(3), None
+        for shape in shapes:
+            touch = self._touch(shape, q, v, report)
+            if touch is None:  # apart, not reported
+                continue
+            contact, jacobian = touch
             if jacobian is not None and contact.force.any():
                 pushed += jacobian.T @ contact.force
-        nearest = max((contact for contact, _ in pairs), key=lambda contact: contact.depth)
-        total = sum((contact.force for contact, _ in pairs), np.zeros(3))
-        return pushed, nearest._replace(force=total)
+                total += contact.force
+            if report and (nearest is None or contact.depth > nearest.depth):
+                nearest = contact
+        return pushed, total, nearest
 
     def _touch(
-        self, hand_shape: HandShape, q: np.ndarray, v: np.ndarray
-    ) -> tuple[ContactForce, np.ndarray | None]:
+        self, hand_shape: HandShape, q: np.ndarray, v: np.ndarray, report: bool
+    ) -> tuple[ContactForce, np.ndarray | None] | None:
         """One hand shape's contact and, while it overlaps, J at its point (None while apart).
 
+        Apart, the contact (its nearest points and gap) only where ``report``; else ``None``.
         The scene's frame placements are those of ``q``.
         """
         scene, law = self.scene, self.law
@@ -181,7 +186,9 @@ class CompliantContact:
             self.target_shape,
             coal.Transform3s(target.rotation, target.translation),
         )
-        distance = coal.distance(*placed, coal.DistanceRequest(), result)
+        distance = coal.distance(*placed, self._request, result)
+        if distance >= 0.0 and not report:
+            return None
         point = 0.5 * (result.getNearestPoint1() + result.getNearestPoint2())
         normal = -np.asarray(result.normal)  # coal's runs from the hand into the target
         if distance >= 0.0:
