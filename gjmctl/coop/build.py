@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from gjmctl.capture.urdf_target import urdf_target
 from gjmctl.control.base import Controller
 from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.dispersed_system import DispersedCoopSystem
@@ -61,7 +62,7 @@ def build_cooperative(scenario: Scenario) -> Setup:
         for model in dict.fromkeys(models)
     }
     robots = [loaded[model] for model in models]
-    obj, grasps = _object_and_grasps(spec)
+    obj, grasps = _object_and_grasps(scenario)
     tree = assemble(robots, obj, grasps)
     shares = check_shares(tree, spec.shares)
     faults = check_faults(tree, spec.faults, simulation.duration)
@@ -108,15 +109,15 @@ def build_cooperative(scenario: Scenario) -> Setup:
     return scenario_setup(scenario, system, parts, trajectory, start, meta, digital)
 
 
-def _object_and_grasps(spec: Any) -> tuple[ObjectBody, list[Pose]]:
+def _object_and_grasps(scenario: Scenario) -> tuple[ObjectBody, list[Pose]]:
     """The ``[coop]`` object and each robot's grasp: on the rim, or at a box face's centre."""
+    spec = scenario.coop
     count = spec.robots
-    if spec.object_shape == "box":
+    if spec.object_shape == "urdf":
+        obj = _urdf_object(scenario)
+    elif spec.object_shape == "box":
         obj = ObjectBody.box(spec.object_mass, spec.object_size)
-        order = tuple(FACES)  # +x, -x, +y, -y, +z, -z in turn
-        faces = spec.grasp_faces or [order[h % len(order)] for h in range(count)]
-        return obj, [face_grasp(face, obj.size) for face in faces]
-    if spec.object_shape == "cylinder":
+    elif spec.object_shape == "cylinder":
         obj = ObjectBody.cylinder(spec.object_mass, spec.object_diameter, spec.object_thickness)
     else:
         obj = ObjectBody.disc(
@@ -125,8 +126,39 @@ def _object_and_grasps(spec: Any) -> tuple[ObjectBody, list[Pose]]:
             diameter=spec.object_diameter,
             thickness=spec.object_thickness,
         )
+    if obj.shape == "box":
+        order = tuple(FACES)  # +x, -x, +y, -y, +z, -z in turn
+        faces = spec.grasp_faces or [order[h % len(order)] for h in range(count)]
+        return obj, [face_grasp(face, obj.size) for face in faces]
     angles = spec.grasp_angles or [2.0 * np.pi * h / count for h in range(count)]
     return obj, [rim_grasp(angle, obj.radius) for angle in angles]
+
+
+def _urdf_object(scenario: Scenario) -> ObjectBody:
+    """The ``[coop] object_urdf``: a one-link URDF's mass, inertia and box or cylinder.
+
+    The link is read as a capture's target is (:func:`gjmctl.capture.urdf_target.urdf_target`:
+    its collision shape centred on its centre of mass, the body axes the shape's); the object
+    is the uniform box or cylinder of that outline with the URDF's own inertia.
+
+    Raises:
+        ScenarioError: The grasps given are not the shape's (a box is grasped at its faces,
+            ``grasp_faces``; a cylinder on its rim, ``grasp_angles``).
+    """
+    spec = scenario.coop
+    target = urdf_target(scenario.resolve(spec.object_urdf))
+    wrong = {"box": "grasp_angles", "cylinder": "grasp_faces"}[target.shape]
+    if getattr(spec, wrong) is not None:
+        raise ScenarioError(
+            f"{scenario.where}: [coop] {wrong} do not apply to the object_urdf's "
+            f"{target.shape} (a box is grasped at its faces, a cylinder on its rim)"
+        )
+    if target.shape == "box":
+        outline = ObjectBody.box(target.mass, target.size)
+    else:
+        radius, length = target.size
+        outline = ObjectBody.cylinder(target.mass, 2.0 * radius, length)
+    return dataclasses.replace(outline, inertia=target.inertia)
 
 
 def torque_plant(

@@ -91,9 +91,19 @@ def _check_cooperative_plant(where: str, simulation: Any, coop: Any) -> None:
 
 #: The ``[coop]`` object keys each shape needs, and those it does not take.
 OBJECT_KEYS = {
-    "disc": (("object_diameter", "object_izz"), ("object_size", "grasp_faces")),
-    "cylinder": (("object_diameter",), ("object_izz", "object_size", "grasp_faces")),
-    "box": (("object_size",), ("object_diameter", "object_izz", "grasp_angles")),
+    "disc": (
+        ("object_mass", "object_diameter", "object_izz"),
+        ("object_size", "grasp_faces", "object_urdf"),
+    ),
+    "cylinder": (
+        ("object_mass", "object_diameter"),
+        ("object_izz", "object_size", "grasp_faces", "object_urdf"),
+    ),
+    "box": (
+        ("object_mass", "object_size"),
+        ("object_diameter", "object_izz", "grasp_angles", "object_urdf"),
+    ),
+    "urdf": (("object_urdf",), ("object_mass", "object_diameter", "object_izz", "object_size")),
 }
 
 

@@ -244,13 +244,24 @@ class CoopSpec:
 
     robots: int = field(metadata=key("the number of robots M", positive=True))
     """Number of robots M."""
-    object_mass: float = field(metadata=key("the object mass in kg", positive=True))
-    """Object mass [kg]."""
+    object_mass: float | None = field(
+        default=None, metadata=key("the object mass in kg", positive=True)
+    )
+    """Object mass [kg] (not with ``object_shape = "urdf"``, whose URDF gives it)."""
     object_shape: str = field(
-        default="disc", metadata=key("the object's shape", choices=("disc", "cylinder", "box"))
+        default="disc",
+        metadata=key("the object's shape", choices=("disc", "cylinder", "box", "urdf")),
     )
     """``disc`` (the paper's: diameter, thickness and Izz given), ``cylinder`` (uniform:
-    diameter and thickness, its length) or ``box`` (uniform: ``object_size``)."""
+    diameter and thickness, its length), ``box`` (uniform: ``object_size``) or ``urdf``
+    (``object_urdf``: its mass, inertia and box or cylinder)."""
+    object_urdf: str | None = field(
+        default=None, metadata=key("a one-link URDF file of the object")
+    )
+    """The object from a one-link URDF, read as a capture's ``[capture] urdf`` target is: its
+    mass and inertia (not necessarily uniform), one box or cylinder ``<collision>`` centred
+    on its centre of mass, grasped at the box's faces or the cylinder's rim; relative to the
+    scenario's folder."""
     object_diameter: float | None = field(
         default=None, metadata=key("the disc's or cylinder's diameter in m", positive=True)
     )
