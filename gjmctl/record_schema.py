@@ -86,6 +86,24 @@ COOP_CHANNELS: dict[str, tuple[str, str, str]] = {
     ),
 }
 
+#: Channels of a capture run's record beyond :data:`gjmctl.record.CHANNELS`
+#: (:mod:`gjmctl.capture`; name -> shape after the step axis, unit, meaning). Its target's
+#: pose and twist are the ``object_*`` channels of :data:`COOP_CHANNELS`, its ``momentum_*``,
+#: ``center_of_mass`` and ``kinetic_energy`` the whole scene's (robot and target).
+CAPTURE_CHANNELS: dict[str, tuple[str, str, str]] = {
+    "contact_point": (
+        "3",
+        "m",
+        "where the contact force acts, on the hand shape deepest in the target (NaN while apart)",
+    ),
+    "contact_force": ("3", "N", "the contact's force on the hand(s), summed over their shapes"),
+    "grasped": ("1", "-", "1 once the grasp has closed, else 0"),
+    "hand2_position": ("3", "m", "a cage's second hand: its frame's position"),
+    "hand2_rotation": ("3x3", "-", "a cage's second hand: its frame's orientation"),
+    "hand2_target_position": ("3", "m", "a cage's second hand: its desired position"),
+    "caged": ("1", "-", "a cage's: 1 while the target's centre is in the hands' envelope"),
+}
+
 #: Channels of a dispersed run's record beyond :data:`gjmctl.record.CHANNELS`
 #: (name -> shape after the step axis, unit, meaning). Its ``momentum_*`` and
 #: ``center_of_mass`` are the plant's (the conserved ones); ``damping_margin`` is the nominal μ.

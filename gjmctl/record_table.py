@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from gjmctl.record_schema import (
+    CAPTURE_CHANNELS,
     CHANNELS,
     COOP_CHANNELS,
     DENSE_CHANNELS,
@@ -26,6 +27,7 @@ from gjmctl.record_schema import (
 #: Every channel's (shape, unit, meaning) that a record may hold.
 CATALOG = {
     **CHANNELS,
+    **CAPTURE_CHANNELS,
     **COOP_CHANNELS,
     **DENSE_CHANNELS,
     **DERIVED_CHANNELS,

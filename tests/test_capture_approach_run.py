@@ -44,6 +44,7 @@ from gjmctl.control.transpose import TransposeLaw
 from gjmctl.exceptions import ScenarioError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
+from gjmctl.record_table import CATALOG
 from gjmctl.sim.spec import parse_scenario
 from gjmctl.viz import export_html
 
@@ -140,6 +141,10 @@ def test_after_the_grasp_the_box_rides_on_the_hand_and_before_it_does_not(record
     assert touching[first - 1] and not touching[first:].any()  # the contact became the grasp
     force = np.linalg.norm(record["contact_force"], axis=1)
     assert force[touching].min() > 0.0 and force[~touching].max() == 0.0
+
+
+def test_every_channel_is_in_the_catalog(record) -> None:
+    assert set(record.channels) <= set(CATALOG)
 
 
 def test_the_metrics_are_in_the_record_and_read_back_from_its_file(record, tmp_path) -> None:

@@ -43,6 +43,7 @@ from gjmctl.capture.cage import CAGED_FOR, inside
 from gjmctl.capture.contact import TOHOKU, CompliantContact
 from gjmctl.exceptions import ScenarioError
 from gjmctl.pose import Pose
+from gjmctl.record_table import CATALOG
 from gjmctl.sim.spec import parse_scenario
 from gjmctl.viz import export_html
 from tests.fixtures import dualarm_urdf
@@ -113,6 +114,14 @@ def test_the_docs_table_is_the_runs(record) -> None:
     assert metrics["outcome"] == "caged"  # the row "outcome" says caged
     (drift,) = rows["momentum drift (robot and box, every contact)"]
     assert metrics["momentum_drift"] < 10 * float(drift)  # the last bits vary by machine
+
+
+def test_every_channel_has_its_unit_and_meaning(record) -> None:
+    """The record's channels are all in the catalog (gjmctl.record_schema), so its table
+    names each component with its unit."""
+    assert set(record.channels) <= set(CATALOG)
+    columns = record.to_pandas().columns
+    assert "hand2_position[x] [m]" in columns and "contact_force[z] [N]" in columns
 
 
 def test_the_scenes_momentum_is_kept_through_every_contact(record) -> None:
