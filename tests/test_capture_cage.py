@@ -297,3 +297,21 @@ def test_the_playback_shows_both_cups_and_the_box(browser, record, tmp_path) -> 
     box = _changed(shot, _screenshot(browser))
     assert box.sum() > 200  # the 0.16 x 0.16 x 0.32 m box between the cups
     assert _hue_pixels(shot, box, OBJECT_HUE, 15.0) > 100  # in the object's colour
+
+
+@pytest.mark.slow
+def test_the_cage_sweep_runs_on_real_workers(tmp_path) -> None:
+    """Two points of tests/fixtures/cage_sweep.py on two Dask worker processes: at rest the
+    box is caged; drifting at 0.5 m/s it leaves before the 1 s closing (the map's corners)."""
+    from tests.fixtures.cage_sweep import grid
+
+    fields = {**grid(), "capture.velocity": [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0]],
+              "capture.approach_time": [1.0], "capture.spin": [[1.0, 0.0, 5.0]]}  # fmt: skip
+    table = gjmctl.sweep("dual_cage", fields, tmp_path / "cage", workers=2, progress=False)
+    outcomes = {
+        row["capture.velocity"][0]: gjmctl.load_run(tmp_path / "cage" / row["record"]).meta[
+            "capture"
+        ]["metrics"]["outcome"]
+        for row in table
+    }
+    assert outcomes == {0.0: "caged", 0.5: "escaped"}
