@@ -42,6 +42,16 @@ steps is the fixed-step grid. Where a step below :data:`SMALLEST_STEP` ×
 torque of 1e13 N·m, rates on their way to the divergence check) the rule gives
 up on the interval and takes its rest in fixed steps (``StepCount.gave_up``);
 the loop's divergence check and conservation monitor judge what follows.
+
+**Compensated sums** (docs/theory.md#step-control). Each accepted step adds its increment
+to the joint angles and to x; in floating point every such sum loses up to half an ulp of
+the larger term, and over the hundreds of thousands of steps of a fast, long run that
+rounding walks the momentum away (``coop_singular`` at 40 s: 3e-8 kg·m²/s). The held-torque
+plants therefore add with Kahan's compensated sum: the rounding each step loses is kept
+(:class:`Compensation`) and taken off the next increment, through a hold interval and into
+the next one where it starts at the state the last ended on. The free flyers' poses move
+by the exponential map and are not compensated; their rounding rotates the whole system,
+which leaves its momentum's size alone.
 """
 
 from __future__ import annotations
@@ -139,6 +149,52 @@ def next_step(step: float, ratio: float) -> float:
     return step * min(GROWTH, max(SHRINK, SAFETY * ratio**-0.25))
 
 
+class Compensation:
+    """The rounding the compensated sums have lost so far (module doc): one plant's.
+
+    Args:
+        model: The plant's model: its one-coordinate (revolute) joints' angles are summed
+            with compensation, the free flyers' poses are not.
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        joints = [j for j in range(1, model.njoints) if model.nqs[j] == 1]
+        self.angles = np.array([model.idx_qs[j] for j in joints], dtype=int)
+        """Where the revolute joints' angles are in q."""
+        self.rates = np.array([model.idx_vs[j] for j in joints], dtype=int)
+        """Where their increments are in v (and in Θ)."""
+        self._end: tuple[np.ndarray, np.ndarray] | None = None
+        self._lost: Lost | None = None
+
+    def resume(self, q: np.ndarray, x: np.ndarray) -> Lost:
+        """The rounding carried into an interval from (q, x).
+
+        The last interval's where it ended at (q, x); else none (the state was set anew).
+        """
+        end, lost = self._end, self._lost
+        if (
+            end is not None
+            and lost is not None
+            and np.array_equal(end[0], q)
+            and (np.array_equal(end[1], x))
+        ):
+            return lost
+        return Lost(np.zeros(len(self.angles)), np.zeros(np.shape(x)))
+
+    def keep(self, q: np.ndarray, x: np.ndarray, lost: Lost) -> None:
+        """An interval ended at (q, x) having lost ``lost``."""
+        self._end, self._lost = (q, x), lost
+
+
+class Lost(NamedTuple):
+    """What the compensated sums have lost to rounding (:class:`Compensation`)."""
+
+    angles: np.ndarray
+    """The joint angles' [rad], in :attr:`Compensation.angles` order."""
+    x: np.ndarray
+    """x's, shape of x."""
+
+
 def lie_rk4_step(
     model: pin.Model,
     q: np.ndarray,
@@ -165,7 +221,7 @@ def lie_rk4_step(
     Returns:
         q and x after the step.
     """
-    q_next, x_next, _, _, _ = _rk4_stages(model, q, x, step, field, field(q, x), flyers)
+    q_next, x_next, _, _, _, _ = _rk4_stages(model, q, x, step, field, field(q, x), flyers)
     return q_next, x_next
 
 
@@ -177,12 +233,17 @@ def _rk4_stages(
     field: Field,
     first: tuple[np.ndarray, np.ndarray],
     flyers: tuple[int, ...],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    carried: tuple[Compensation, Lost] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, Lost | None]:
     """The four RKMK4 stages from ``first`` = field(q, x) (:func:`lie_rk4_step`).
+
+    With ``carried`` (the plant's :class:`Compensation` and what it has lost so far) the
+    step's increments are added to the joint angles and to x by compensated sums.
 
     Returns:
         q and x after the step; then Θ, the step's algebra increment, K₄ = h Θ̇₄ and F₄,
-        the last stage's rate of x (what :func:`lie_rk4_pair` compares with the step's end).
+        the last stage's rate of x (what :func:`lie_rk4_pair` compares with the step's end);
+        and what the compensated sums have lost after it (``None`` without ``carried``).
     """
     velocity, rate = first
     k1 = step * velocity  # the rate of Θ at Θ = 0 is ξ itself
@@ -197,8 +258,18 @@ def _rk4_stages(
     k4 = step * algebra_rate(theta, velocity, flyers)
     theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
     q_next = pin.integrate(model, q, theta)
-    x_next = x + step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
-    return q_next, x_next, theta, k4, rate4
+    rise = step / 6.0 * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+    if carried is None:
+        return q_next, x + rise, theta, k4, rate4, None
+    compensation, lost = carried
+    # Kahan: take off what the earlier sums lost, keep what this one loses
+    angles = q[compensation.angles]
+    turn = theta[compensation.rates] - lost.angles
+    q_next[compensation.angles] = angles + turn
+    rise = rise - lost.x
+    x_next = x + rise
+    kept = Lost((q_next[compensation.angles] - angles) - turn, (x_next - x) - rise)
+    return q_next, x_next, theta, k4, rate4, kept
 
 
 def lie_rk4_pair(
@@ -209,7 +280,8 @@ def lie_rk4_pair(
     field: Field,
     first: tuple[np.ndarray, np.ndarray],
     flyers: tuple[int, ...] = (0,),
-) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray]]:
+    carried: tuple[Compensation, Lost] | None = None,
+) -> tuple[np.ndarray, np.ndarray, float, tuple[np.ndarray, np.ndarray], Lost | None]:
     """One RKMK4 step (:func:`lie_rk4_step`, the same arithmetic) and its error estimate.
 
     Args:
@@ -221,19 +293,23 @@ def lie_rk4_pair(
         first: ``field(q, x)``, already evaluated (the previous step's last).
         flyers: Where each free flyer's six coordinates start in v (:func:`free_flyers`);
             the root's alone by default.
+        carried: The compensated sums' :class:`Compensation` and what they have lost so far.
 
     Returns:
         q and x after the step; the largest entry of the local error estimate
-        (K₄ − K₅)/6, h(F₄ − F₅)/6 [the units of q's algebra and of x]; and
-        ``field`` at the step's end (the next step's first stage).
+        (K₄ − K₅)/6, h(F₄ − F₅)/6 [the units of q's algebra and of x]; ``field`` at the
+        step's end (the next step's first stage); and what the compensated sums have lost
+        after the step (``None`` without ``carried``).
     """
-    q_next, x_next, theta, k4, rate4 = _rk4_stages(model, q, x, step, field, first, flyers)
+    q_next, x_next, theta, k4, rate4, lost = _rk4_stages(
+        model, q, x, step, field, first, flyers, carried
+    )
     last = field(q_next, x_next)
     k5 = step * algebra_rate(theta, last[0], flyers)
     error = float(np.abs(k4 - k5).max(initial=0.0)) / 6.0
     if x.size:
         error = max(error, step * float(np.abs(rate4 - last[1]).max()) / 6.0)
-    return q_next, x_next, error, last
+    return q_next, x_next, error, last, lost
 
 
 def integrate_interval(
@@ -246,6 +322,7 @@ def integrate_interval(
     proposal: float,
     ends: list[tuple[float, np.ndarray, np.ndarray]] | None = None,
     flyers: tuple[int, ...] = (0,),
+    compensation: Compensation | None = None,
 ) -> tuple[np.ndarray, np.ndarray, StepCount]:
     """Error-controlled RKMK4 steps of q̇ = q·ξ(q, x), ẋ = f(q, x) over one hold interval.
 
@@ -268,6 +345,8 @@ def integrate_interval(
             appended to it.
         flyers: Where each free flyer's six coordinates start in v (:func:`free_flyers`);
             the root's alone by default.
+        compensation: The plant's compensated sums (module doc), carried on from the last
+            interval where this one starts at its end; none by default.
 
     Returns:
         q and x at the interval's end, and the proposal and step counts.
@@ -278,6 +357,17 @@ def integrate_interval(
     """
     remaining, accepted, rejected = duration, 0, 0
     first = field(q, x)
+    lost = None if compensation is None else compensation.resume(q, x)
+
+    def attempt(step: float) -> tuple:
+        carried = None if compensation is None else (compensation, lost)
+        return lie_rk4_pair(model, q, x, step, field, first, flyers, carried)
+
+    def ended(count: StepCount) -> tuple[np.ndarray, np.ndarray, StepCount]:
+        if compensation is not None:
+            compensation.keep(q, x, lost)
+        return q, x, count
+
     while True:
         pieces = equal_steps(remaining, min(proposal, control.max_step))
         step = remaining / pieces
@@ -285,21 +375,21 @@ def integrate_interval(
             rest = equal_steps(remaining, control.max_step)
             fixed = remaining / rest
             for _ in range(rest):
-                q, x, _, first = lie_rk4_pair(model, q, x, fixed, field, first, flyers)
+                q, x, _, first, lost = attempt(fixed)
                 remaining = remaining - fixed
                 if ends is not None:
                     ends.append((duration - remaining, q, x))
-            return q, x, StepCount(control.max_step, accepted + rest, rejected, 1)
-        q_next, x_next, error, last = lie_rk4_pair(model, q, x, step, field, first, flyers)
+            return ended(StepCount(control.max_step, accepted + rest, rejected, 1))
+        q_next, x_next, error, last, lost_next = attempt(step)
         ratio = error / control.tolerance
         if ratio <= 1.0 or not math.isfinite(ratio):
             accepted += 1
-            q, x, first, remaining = q_next, x_next, last, remaining - step
+            q, x, first, lost, remaining = q_next, x_next, last, lost_next, remaining - step
             proposal = next_step(step, ratio) if math.isfinite(ratio) else step
             if ends is not None:
                 ends.append((duration - remaining, q, x))
             if pieces == 1:
-                return q, x, StepCount(proposal, accepted, rejected)
+                return ended(StepCount(proposal, accepted, rejected))
         else:
             rejected += 1
             proposal = next_step(step, ratio)

@@ -30,6 +30,7 @@ from gjmctl.dynamics import State
 from gjmctl.exceptions import ModelError
 from gjmctl.integrator import (
     DEFAULT_TOLERANCE,
+    Compensation,
     StepControl,
     StepCount,
     equal_steps,
@@ -96,6 +97,7 @@ class PythonHeldTorqueRK4:
         self.model = model
         self._data = model.createData()
         self._force = np.zeros(model.nv)
+        self._compensation = Compensation(model)
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """v̇ = ABA(q, v, [0; torque]) [m/s², rad/s²]."""
@@ -160,8 +162,9 @@ class PythonHeldTorqueRK4:
         if control.adaptive:
             field = self._field(torque)
             q, v, count = integrate_interval(
-                self.model, q, v, duration, field, control, proposal, ends
-            )
+                self.model, q, v, duration, field, control, proposal, ends,
+                compensation=self._compensation,
+            )  # fmt: skip
             return q, v, *count
         steps = equal_steps(duration, control.max_step)
         if ends is None:

@@ -26,7 +26,11 @@ namespace gjmctl {
 
 struct HeldTorqueRK4::Dynamics {
   explicit Dynamics(const ModelArrays& arrays)
-      : data(build(model, arrays)), force(VectorXd::Zero(model.nv)) {}
+      : data(build(model, arrays)), force(VectorXd::Zero(model.nv)) {
+    for (int j = 1; j < model.njoints; ++j) {  // the one-coordinate (revolute) joints
+      if (model.nqs[j] == 1) angles.emplace_back(model.idx_qs[j], model.idx_vs[j]);
+    }
+  }
 
   /// Pinocchio's ABA, through the instantiation libpinocchio_default ships.
   const VectorXd& aba(const VectorRef& q, const VectorRef& v) {
@@ -59,7 +63,16 @@ struct HeldTorqueRK4::Dynamics {
     k4 = step * algebra_rate(theta, v4);
     theta = (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
     integrate(q, theta, q_out);
-    v_out = v + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    // Compensated (Kahan) sums: each step's increment adds to the joint angles and the
+    // velocity with the rounding the previous steps lost carried in cq, cv.
+    for (const auto& [iq, iv] : angles) {
+      const double y = theta[iv] - cq[iv], t = q[iq] + y;
+      cq_next[iv] = (t - q[iq]) - y;
+      q_out[iq] = t;
+    }
+    rise = step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4) - cv;
+    v_out = v + rise;
+    cv_next = (v_out - v) - rise;
     a_out = aba(q_out, v_out);
     k5 = step * algebra_rate(theta, v_out);
     return std::max((k4 - k5).cwiseAbs().maxCoeff() / 6.0,
@@ -78,6 +91,9 @@ struct HeldTorqueRK4::Dynamics {
   pinocchio::Data data;
   VectorXd force;  // generalized force [0; τ]: the base force-free
   VectorXd stage, theta, a2, a3, a4, v2, v3, v4, k1, k2, k3, k4, k5;  // pair()'s stages
+  std::vector<std::pair<int, int>> angles;  // (q index, v index) of each revolute joint
+  VectorXd cq, cv, cq_next, cv_next, rise;  // the compensated sums' lost rounding
+  VectorXd last_q, last_v;                  // the last interval's end, where cq, cv hold
 };
 
 HeldTorqueRK4::HeldTorqueRK4(const ModelArrays& arrays)
@@ -148,6 +164,13 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::interval(const VectorRef& q0, const
   Dynamics& d = *dynamics_;
   d.hold(q0, v0, torque);
   d.stage.resize(d.model.nq);
+  const Eigen::Index nv = d.model.nv;
+  if (d.last_q.size() != q0.size() || d.last_q != q0 || d.last_v != v0) {
+    d.cq = VectorXd::Zero(nv);  // not where the last interval ended: nothing carried
+    d.cv = VectorXd::Zero(nv);
+  }
+  d.cq_next = d.cq;
+  d.cv_next = d.cv;
   VectorXd q = q0, v = v0, a = d.aba(q, v), q_next(d.model.nq), v_next, a_next;
   step_interval(
       duration, control, count,
@@ -156,12 +179,17 @@ std::pair<VectorXd, VectorXd> HeldTorqueRK4::interval(const VectorRef& q0, const
         q.swap(q_next);
         v.swap(v_next);
         a.swap(a_next);
+        d.cq.swap(d.cq_next);
+        d.cv.swap(d.cv_next);
+        d.cq_next = d.cq;
         if (ends != nullptr) {
           ends->times.push_back(time);
           ends->q.push_back(q);
           ends->v.push_back(v);
         }
       });
+  d.last_q = q;
+  d.last_v = v;
   return {q, v};
 }
 

@@ -43,6 +43,7 @@ from gjmctl.coop.plant import PythonCoopServoRK4
 from gjmctl.integrator import (
     GROWTH,
     SHRINK,
+    Compensation,
     StepControl,
     equal_steps,
     integrate_interval,
@@ -93,7 +94,7 @@ def test_the_estimate_is_fourth_power_and_bounds_the_accepted_step(problem):
     field = loop._field(torque)
     estimates = []
     for step in (0.1, 0.05, 0.025, 0.0125):
-        q1, v1, estimate, _ = lie_rk4_pair(robot.model, q, v, step, field, field(q, v))
+        q1, v1, estimate, *_ = lie_rk4_pair(robot.model, q, v, step, field, field(q, v))
         fine_q, fine_v = q, v
         for _ in range(64):
             fine_q, fine_v = lie_rk4_step(robot.model, fine_q, fine_v, step / 64, field)
@@ -135,6 +136,15 @@ def test_compiled_held_torque_loop_decides_as_the_python_one(problem):
     assert ours[3:] == theirs[3:] and theirs[4] > 0  # accepted, rejected, given up; it rejected
     assert ours[2] == pytest.approx(theirs[2], rel=1e-9)  # the next proposal
     assert _error(robot.model, ours[:2], theirs[:2]) < 1e-12 * np.abs(theirs[1]).max()
+    # intervals that start where the last ended carry the compensated sums' lost rounding
+    # on, in both: the same arithmetic, so the same numbers (to rounding of the ABA calls)
+    states = [ours[:2], theirs[:2]]
+    for _ in range(3):
+        states = [
+            runner.interval(*state, 50.0 * torque, 0.5, 0.1, 1e-12, True, 0.1)[:2]
+            for runner, state in zip((native, loop), states, strict=True)
+        ]
+    assert _error(robot.model, *states) < 1e-12 * np.abs(states[1][1]).max()
 
 
 @needs_compiled
@@ -217,3 +227,52 @@ def test_equal_steps_cover_the_interval_and_respect_the_bound(duration, longest)
     assert steps >= 1
     assert duration / steps <= longest * (1 + 1e-8)
     assert steps == 1 or duration / (steps - 1) > longest * (1 - 1e-8)  # no more than needed
+
+
+def test_compensated_sums_lose_no_rounding_where_plain_ones_lose_much() -> None:
+    """A free flyer and one revolute joint moving at constant rates, 20 000 equal steps of
+    an increment that does not round evenly: the compensated sum of the angle and of x (what
+    Compensation keeps) is the exact sum of the increments (math.fsum) to two ulps, carried
+    across intervals that start where the last ended; the plain sum is off by hundreds."""
+    robot = robot_named("planar3")
+    model = pin.buildModelFromXML(robot.urdf_xml, pin.JointModelFreeFlyer())
+    joint = model.idx_qs[2]
+    rate = np.zeros(model.nv)
+    rate[model.idx_vs[2]] = 0.1  # the first arm joint turns at 0.1 rad/s
+    gain = np.full(3, 0.3)  # x grows at 0.3 a second
+
+    def field(q: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return rate, gain
+
+    step, steps, intervals = 2.0**-12, 1000, 20  # a binary step: every step exactly `step`
+    control = StepControl(step, 1.0, True)  # never rejects, never longer than `step`
+    compensation = Compensation(model)
+    ends = {}
+    for kept in (compensation, None):
+        q, x = pin.neutral(model), np.full(3, 100.0)
+        q[joint] = 100.0  # far from zero: each plain sum rounds off the same low bits
+        for _ in range(intervals):
+            q, x, _ = integrate_interval(model, q, x, steps * step, field, control, step,
+                                         compensation=kept)  # fmt: skip
+        ends[kept is None] = q[joint], x[0]
+    # each step's increments as the stages make them: Θ = (K₁ + 2K₂ + 2K₃ + K₄)/6
+    k = step * 0.1
+    turn = (k + 2.0 * k + 2.0 * k + k) / 6.0
+    rise = step / 6.0 * (0.3 + 2.0 * 0.3 + 2.0 * 0.3 + 0.3)
+    total = steps * intervals
+    exact = (math.fsum([100.0] + [turn] * total), math.fsum([100.0] + [rise] * total))
+    for value, truth in zip(ends[False], exact, strict=True):
+        assert abs(value - truth) <= 2 * math.ulp(truth)  # Kahan's bound: 2ε|Σ|
+    assert abs(ends[True][0] - exact[0]) > 100 * math.ulp(exact[0])
+    assert abs(ends[True][1] - exact[1]) > 100 * math.ulp(exact[1])
+
+
+@pytest.mark.slow
+@needs_compiled
+def test_coop_singular_to_40_s_keeps_its_momentum_within_1e_8() -> None:
+    """The limp robot's motion reaches 27 rad/s by 40 s: 433 000 steps at the scenario's
+    1e-14, their sums compensated. The drift is within 1e-8 kg·m/s and kg·m²/s absolute
+    (measured 2.2e-9 and 2.0e-9); at the default 1e-13 it is 2e-8, the steps' own error."""
+    record = gjmctl.run_scenario("coop_singular", simulation__duration=40.0)
+    for name in ("momentum_linear", "momentum_angular"):
+        assert np.abs(record[name] - record[name][0]).max() < 1e-8

@@ -32,6 +32,7 @@ from gjmctl.coop.system import CooperativeSystem
 from gjmctl.exceptions import StateError
 from gjmctl.integrator import (
     DEFAULT_TOLERANCE,
+    Compensation,
     StepControl,
     equal_steps,
     integrate_interval,
@@ -72,6 +73,7 @@ class CoopTorquePlant(SteppedPlant):
         self._data = system.model.createData()
         self._generalized = np.zeros(system.model.nv)
         self.loop = held_torque_loop(system.model, "the cooperative tree")
+        self._compensation = Compensation(system.model)  # the locked robots' Python steps
         self.locked = np.zeros(0, dtype=int)
         """Indices into v of the joints held rigid (:meth:`lock`)."""
         self.begin()
@@ -158,8 +160,9 @@ class CoopTorquePlant(SteppedPlant):
 
         if control.adaptive:
             q, v, count = integrate_interval(
-                model, q, v, duration, field, control, self.count.proposal
-            )
+                model, q, v, duration, field, control, self.count.proposal,
+                compensation=self._compensation,
+            )  # fmt: skip
             self.counted(*count)
             return PlantState(q, v)
         steps = equal_steps(duration, self.max_step)
