@@ -99,11 +99,16 @@ def test_the_default_plant_runs_coop_singular_within_1e_8() -> None:
 
 
 def test_coop_singular_to_40_s_conserves_to_its_own_scale() -> None:
+    """To its own scale (1e-11), and within the issue's 1e-8 kg·m/s and kg·m²/s absolute:
+    the limp robot reaches 27 rad/s; 433 000 steps at the scenario's 1e-14, their sums
+    compensated (measured 2.2e-9, 2.0e-9; at the default 1e-13 the steps' error leaves 2e-8)."""
     record = gjmctl.run_scenario("coop_singular", simulation__duration=40.0)
     assert record.complete and record.steps == 4001
     scale = np.sqrt(2.0 * _mass("coop_singular") * record["kinetic_energy"].max())
     assert _drift(record).max() < 1e-11 * scale
     assert record.meta["conservation"]["momentum"]["relative"] < 1e-11
+    for name in ("momentum_linear", "momentum_angular"):
+        assert np.abs(record[name] - record[name][0]).max() < 1e-8
 
 
 class OverdrivenPlant(TorquePlant):

@@ -265,14 +265,3 @@ def test_compensated_sums_lose_no_rounding_where_plain_ones_lose_much() -> None:
         assert abs(value - truth) <= 2 * math.ulp(truth)  # Kahan's bound: 2ε|Σ|
     assert abs(ends[True][0] - exact[0]) > 100 * math.ulp(exact[0])
     assert abs(ends[True][1] - exact[1]) > 100 * math.ulp(exact[1])
-
-
-@pytest.mark.slow
-@needs_compiled
-def test_coop_singular_to_40_s_keeps_its_momentum_within_1e_8() -> None:
-    """The limp robot's motion reaches 27 rad/s by 40 s: 433 000 steps at the scenario's
-    1e-14, their sums compensated. The drift is within 1e-8 kg·m/s and kg·m²/s absolute
-    (measured 2.2e-9 and 2.0e-9); at the default 1e-13 it is 2e-8, the steps' own error."""
-    record = gjmctl.run_scenario("coop_singular", simulation__duration=40.0)
-    for name in ("momentum_linear", "momentum_angular"):
-        assert np.abs(record[name] - record[name][0]).max() < 1e-8
