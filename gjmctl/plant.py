@@ -6,9 +6,9 @@ Three plants, one interface (``advance``), all on the Pinocchio model of a
 * :class:`TorquePlant` — the plant of record. The full floating-base dynamics
   on all 6 + n degrees of freedom (Pinocchio's ABA, the base force-free),
   torques held over each control period (zero-order hold), integrated with
-  the Lie-group RK4 of :mod:`gjmctl.integrator` (fourth order in the base
-  pose and the joints), its steps error-controlled within each hold interval
-  (or fixed, ``adaptive=False``).
+  the Lie-group RK4 of :mod:`gjmctl.integrator` (fourth order in the base pose
+  and the joints), its steps error-controlled within each hold interval (or
+  fixed, ``adaptive=False``) and their sums compensated.
 * :class:`~gjmctl.servo_plant.VelocityServoPlant` (:mod:`gjmctl.servo_plant`) —
   joints with ideal velocity servos: θ̇ follows the commanded rate held over T1,
   the base responds through momentum conservation (q̇ = [−M_bb⁻¹M_bj θ̇; θ̇]);
@@ -94,8 +94,7 @@ class PythonHeldTorqueRK4:
     """
 
     def __init__(self, model: pin.Model) -> None:
-        self.model = model
-        self._data = model.createData()
+        self.model, self._data = model, model.createData()
         self._force = np.zeros(model.nv)
         self._compensation = Compensation(model)
 
@@ -160,11 +159,9 @@ class PythonHeldTorqueRK4:
     ) -> tuple[np.ndarray, np.ndarray, float, int, int, int]:
         """:meth:`interval`; with ``ends``, each accepted step's (time, q, v) appended to it."""
         if control.adaptive:
-            field = self._field(torque)
-            q, v, count = integrate_interval(
-                self.model, q, v, duration, field, control, proposal, ends,
-                compensation=self._compensation,
-            )  # fmt: skip
+            field, kept = self._field(torque), self._compensation
+            q, v, count = integrate_interval(self.model, q, v, duration, field, control,
+                                             proposal, ends, compensation=kept)  # fmt: skip
             return q, v, *count
         steps = equal_steps(duration, control.max_step)
         if ends is None:

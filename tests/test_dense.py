@@ -106,7 +106,9 @@ def test_a_scenario_records_the_samples_inside_its_periods(python_loop):
         PERIOD,
         20,
     )
-    np.testing.assert_array_equal(replay.theta_dot, dense["dense_theta_dot"][k])
+    # the run carried its compensated sums' lost rounding into period k, the replay starts
+    # with none (gjmctl.integrator.Compensation): the same steps, to a few ulps
+    np.testing.assert_allclose(replay.theta_dot, dense["dense_theta_dot"][k], rtol=2e-15)
 
 
 @pytest.mark.parametrize(
