@@ -36,6 +36,7 @@ COMPILED = {
     "coop_box",
     "coop_singular",
     "coop_tracking",
+    "coop_tumbling",
     "coop_velocity",
     "coop_velocity_basic",
     "planar_capture",

@@ -15,6 +15,7 @@ import numpy as np
 
 from gjmctl.capture.urdf_target import urdf_target
 from gjmctl.control.base import Controller
+from gjmctl.coop.closure import close_on_moving_object
 from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.dispersed_system import DispersedCoopSystem
 from gjmctl.coop.distributed import check_shares
@@ -83,6 +84,17 @@ def build_cooperative(scenario: Scenario) -> Setup:
         plant_tree = assemble(plant_robots, obj, tree.grasps)
         meta["dispersion"] = robots_meta(dispersions)
     start = plant_tree.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
+    if spec.object_velocity is not None or spec.object_spin is not None:  # §closure
+        moving = [np.asarray(value or (0.0, 0.0, 0.0)) for value in
+                  (spec.object_velocity, spec.object_spin)]  # fmt: skip
+        closure = close_on_moving_object(plant_tree, start.q, *moving)
+        start = plant_tree.state_from_qv(start.q, closure.v)
+        meta["closure"] = {
+            "object_velocity": moving[0].tolist(),
+            "object_spin": moving[1].tolist(),
+            "energy_lost": closure.energy_lost,
+            "object_twist": closure.object_twist.tolist(),
+        }
     trajectory = scenario_trajectory(robots[0], scenario.target, start.tree.frame_pose, None)
     laws = _distributed_laws(scenario, tree, robots, trajectory, shares)
     plant_laws = (  # the same laws on the plant's tree: their μ is the plant's

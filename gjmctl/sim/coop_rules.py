@@ -52,6 +52,12 @@ def check_cooperative(where: str, sections: dict[str, Any]) -> None:
             f"{len(coop.grasp_angles)}"
         )
     _check_cooperative_plant(where, simulation, coop)
+    moving = [name for name in ("object_velocity", "object_spin") if getattr(coop, name)]
+    if moving and simulation.plant != "torque":
+        raise ScenarioError(
+            f"{where}: [coop] {', '.join(moving)} need [simulation] plant = 'torque', not "
+            f"{simulation.plant!r}: the object brings momentum, which the servo plants assume zero"
+        )
     if coop.reconfigure != "none" and sections.get("dispersion") is not None:
         raise ScenarioError(
             f"{where}: [coop] reconfigure = {coop.reconfigure!r} needs the controllers' own "

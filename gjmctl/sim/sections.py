@@ -295,6 +295,15 @@ class CoopSpec:
         default=None, metadata=key("the object roll, pitch, yaw in rad", size=3)
     )
     """Object start orientation [rad]."""
+    object_velocity: tuple[float, ...] | None = field(
+        default=None, metadata=key("the object's centre velocity [x, y, z] in m/s", size=3)
+    )
+    """The object's velocity when the team's grasp closes on it at t = 0, the robots at rest
+    (``gjmctl.coop.closure``: a plastic closure; default at rest, zero momentum)."""
+    object_spin: tuple[float, ...] | None = field(
+        default=None, metadata=key("the object's angular velocity [x, y, z] in rad/s", size=3)
+    )
+    """The object's tumble when the team's grasp closes on it at t = 0 [rad/s]."""
     grasp_angles: tuple[float, ...] | None = field(
         default=None, metadata=key("one rim angle per robot in rad")
     )
