@@ -53,6 +53,7 @@ LEFT = gjmctl.load_robot("dualarm")
 RIGHT = gjmctl.load_robot("dualarm", frame="right_hand")
 BOX = FreeTarget("box", (0.16, 0.16, 0.32), 4.096)
 OBJECT_HUE = colorsys.rgb_to_hsv(0xCC / 255, 0x88 / 255, 0x33 / 255)[0] * 360.0
+FORCE_HUE = colorsys.rgb_to_hsv(0xD0 / 255, 0x20 / 255, 0xD0 / 255)[0] * 360.0  # the force rod
 
 
 @pytest.fixture(scope="module")
@@ -284,7 +285,9 @@ def test_the_command_line_runs_it_and_prints_the_cage(tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_the_playback_shows_both_cups_and_the_box(browser, record, tmp_path) -> None:  # noqa: F811
+def test_the_playback_shows_both_cups_the_box_and_the_contact_force(
+    browser, record, tmp_path
+) -> None:  # noqa: F811
     page = export_html(record, tmp_path / "cage.html")
     _open(browser, page.as_uri())
     _hide_page_controls(browser)
@@ -297,6 +300,12 @@ def test_the_playback_shows_both_cups_and_the_box(browser, record, tmp_path) -> 
     box = _changed(shot, _screenshot(browser))
     assert box.sum() > 200  # the 0.16 x 0.16 x 0.32 m box between the cups
     assert _hue_pixels(shot, box, OBJECT_HUE, 15.0) > 100  # in the object's colour
+    _set_visible(browser, "object", True)
+    _scrub(browser, 1.17)  # the largest contact force, 9.4 N, the box on a palm
+    touching = _screenshot(browser)
+    _set_visible(browser, "contact", False)
+    force = _changed(touching, _screenshot(browser))
+    assert force.sum() > 30 and _hue_pixels(touching, force, FORCE_HUE) > 15  # a magenta rod
 
 
 @pytest.mark.slow
