@@ -285,9 +285,7 @@ def test_the_command_line_runs_it_and_prints_the_cage(tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_the_playback_shows_both_cups_the_box_and_the_contact_force(
-    browser, record, tmp_path
-) -> None:  # noqa: F811
+def test_the_playback_shows_the_cups_the_box_and_the_force(browser, record, tmp_path):  # noqa: F811
     page = export_html(record, tmp_path / "cage.html")
     _open(browser, page.as_uri())
     _hide_page_controls(browser)
