@@ -123,8 +123,6 @@ class CageSystem(CaptureSystem):
     above (Weyl's inequality: both terms are similar to symmetric matrices through H*^½).
     """
 
-    count = 2
-
     def __init__(
         self,
         contact: CompliantContact,
@@ -135,7 +133,7 @@ class CageSystem(CaptureSystem):
     ) -> None:
         super().__init__(contact, phase, grasp_speed=None)
         self.hands, self.radius, self.closed = hands, radius, closed
-        self.count = 2
+        self.count = 2  # two controllers, one per hand
 
     def measure(self, state: PlantState) -> tuple[State, State]:
         """The robot's joints measured at each hand."""

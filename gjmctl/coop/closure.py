@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from gjmctl.coop.system import CooperativeSystem
+from gjmctl.dynamics import inverse_mass_matrix
 
 
 class TeamClosure(NamedTuple):
@@ -56,9 +57,8 @@ def close_on_moving_object(
     inertia = tree.obj.spatial_inertia.matrix()  # about the object's CoM, its frame
     momentum = np.zeros(model.nv)
     momentum[:6] = inertia @ before
-    mass_matrix = pin.crba(model, data, q)
-    mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
-    after = np.linalg.solve(mass_matrix, momentum)
-    lost = 0.5 * float(before @ inertia @ before) - 0.5 * float(after @ mass_matrix @ after)
+    after = inverse_mass_matrix(model, data, q) @ momentum
+    # ½ u⁺ᵀ M u⁺ = ½ u⁺ᵀ p, since M u⁺ = p
+    lost = 0.5 * float(before @ inertia @ before) - 0.5 * float(after @ momentum)
     twist = np.concatenate([rotation @ after[:3], rotation @ after[3:6]])
     return TeamClosure(after, lost, twist)
