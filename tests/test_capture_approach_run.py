@@ -23,14 +23,13 @@ from hypothesis import strategies as st
 from test_capture_run import run_or_refused
 from test_playback import (  # noqa: F401
     _changed,
-    _control,
     _hide_page_controls,
     _hue_pixels,
     _open,
+    _pause,
     _screenshot,
     _scrub,
     _set_visible,
-    _toggle_controls,
     browser,
 )
 
@@ -223,9 +222,7 @@ def test_the_playback_shows_the_box_and_the_contact_force(browser, record, tmp_p
     page = export_html(record, tmp_path / "approach.html")
     _open(browser, page.as_uri())
     _hide_page_controls(browser)
-    _toggle_controls(browser)
-    _control(browser, "pause").click()
-    _toggle_controls(browser)
+    _pause(browser)
     _scrub(browser, 4.1)  # in contact: between the first touch (3.94 s) and the grasp (4.18 s)
     shot = _screenshot(browser)
     _set_visible(browser, "contact", False)

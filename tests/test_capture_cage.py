@@ -26,14 +26,13 @@ from test_capture_approach_run import assert_printed, docs_rows
 from test_capture_run import run_or_refused
 from test_playback import (  # noqa: F401
     _changed,
-    _control,
     _hide_page_controls,
     _hue_pixels,
     _open,
+    _pause,
     _screenshot,
     _scrub,
     _set_visible,
-    _toggle_controls,
     browser,
 )
 
@@ -289,9 +288,7 @@ def test_the_playback_shows_the_cups_the_box_and_the_force(browser, record, tmp_
     page = export_html(record, tmp_path / "cage.html")
     _open(browser, page.as_uri())
     _hide_page_controls(browser)
-    _toggle_controls(browser)
-    _control(browser, "pause").click()
-    _toggle_controls(browser)
+    _pause(browser)
     _scrub(browser, 2.0)
     shot = _screenshot(browser)
     _set_visible(browser, "object", False)

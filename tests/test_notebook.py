@@ -33,14 +33,13 @@ from test_playback import (
     BLUE_HUE,
     GOLD_HUE,
     _changed,
-    _control,
     _dilate,
     _hide_page_controls,
     _hue_pixels,
+    _pause,
     _screenshot,
     _scrub,
     _set_visible,
-    _toggle_controls,
     browser,  # noqa: F401 (the fixture)
 )
 
@@ -228,9 +227,7 @@ def test_chromium_plays_the_notebook_cell_and_the_robot_moves(browser, served_ce
         assert browser.execute_script("return viewer.animator.duration") == pytest.approx(
             DURATION, abs=1e-3
         )
-        _toggle_controls(browser)
-        _control(browser, "pause").click()
-        _toggle_controls(browser)
+        _pause(browser)
         _set_visible(browser, "markers", False)
         _hide_page_controls(browser)  # the page's time display changes too
         shots, robot = {}, False

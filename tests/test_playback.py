@@ -160,6 +160,13 @@ def _toggle_controls(driver) -> None:
     driver.find_element(By.CSS_SELECTOR, "div.close-button").click()
 
 
+def _pause(driver) -> None:
+    """Pause the animation from meshcat's controls, and close them again."""
+    _toggle_controls(driver)
+    _control(driver, "pause").click()
+    _toggle_controls(driver)
+
+
 def _scrub(driver, seconds: float) -> None:
     """Type a time into meshcat's animation "time" slider, as a user does."""
     from selenium.webdriver.common.by import By
@@ -226,9 +233,7 @@ def test_browser_scrubs_the_animation_and_the_robot_moves_in_its_colours(browser
     _hide_page_controls(browser)
     duration = browser.execute_script("return viewer.animator.duration")
     assert duration == pytest.approx(2.95, abs=1e-3)  # the record's last time [s]
-    _toggle_controls(browser)
-    _control(browser, "pause").click()
-    _toggle_controls(browser)
+    _pause(browser)
     _set_visible(browser, "markers", False)  # only the robot moves in the pictures
     shots, masks = {}, {}
     for seconds in TIMES:
