@@ -192,12 +192,13 @@ def _cage_setup(scenario: Scenario, scene: CaptureScene, start: Any) -> Setup:
     lines = []
     for pose in poses:
         outward = pose.position - placement.p
-        if not np.linalg.norm(outward) > 1e-6:
+        distance = float(np.linalg.norm(outward))
+        if not distance > 1e-6:
             raise ScenarioError(
                 f"{scenario.where}: [capture] offset puts the target's centre on a hand; a "
                 "cage's hands close on it from either side"
             )
-        end = placement.p + 0.5 * spec.cage_width * outward / np.linalg.norm(outward)
+        end = placement.p + 0.5 * spec.cage_width * outward / distance
         lines.append(StraightLine(pose.position, end, pose.rotation, duration=spec.approach_time))
     trajectory = CageTrajectory(*lines)
     laws = [

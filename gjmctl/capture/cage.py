@@ -172,10 +172,10 @@ class CageSystem(CaptureSystem):
         time = np.asarray(record["time"], dtype=float)
         caged = np.asarray(record["caged"], dtype=float)[:, 0] > 0.5
         after = time >= self.closed - 1e-9
-        left = np.flatnonzero(after & ~caged)
-        until = float(time[left[0]]) if left.size else float(time[-1])
+        outside = np.flatnonzero(after & ~caged)
+        until = float(time[outside[0]]) if outside.size else float(time[-1])
         held = max(0.0, until - self.closed)
-        outcome = "caged" if not left.size and held >= CAGED_FOR - 1e-9 else "escaped"
+        outcome = "caged" if not outside.size and held >= CAGED_FOR - 1e-9 else "escaped"
         self.phase.cage = {
             "outcome": outcome,
             "caged_for": held,

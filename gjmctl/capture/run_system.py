@@ -76,12 +76,12 @@ class CaptureSystem(RobotSystem):
             if contact.depth > 0.0:
                 if np.isnan(phase.first_contact):
                     phase.first_contact = t
-                if self.grasps(contact):
+                if self._grasps(contact):
                     state = self._close(state, t)
         self._state = state
         return state
 
-    def grasps(self, contact: Any) -> bool:
+    def _grasps(self, contact: Any) -> bool:
         """Whether the grasp closes on a touching contact: slower than ``grasp_speed``."""
         return self.grasp_speed is not None and bool(
             np.linalg.norm(contact.relative) < self.grasp_speed
