@@ -163,27 +163,21 @@ class Compensation:
         """Where the revolute joints' angles are in q."""
         self.rates = np.array([model.idx_vs[j] for j in joints], dtype=int)
         """Where their increments are in v (and in Θ)."""
-        self._end: tuple[np.ndarray, np.ndarray] | None = None
-        self._lost: Lost | None = None
+        self._last: tuple[np.ndarray, np.ndarray, Lost] | None = None  # where it ended, lost
 
     def resume(self, q: np.ndarray, x: np.ndarray) -> Lost:
         """The rounding carried into an interval from (q, x).
 
         The last interval's where it ended at (q, x); else none (the state was set anew).
         """
-        end, lost = self._end, self._lost
-        if (
-            end is not None
-            and lost is not None
-            and np.array_equal(end[0], q)
-            and (np.array_equal(end[1], x))
-        ):
-            return lost
+        last = self._last
+        if last is not None and np.array_equal(last[0], q) and np.array_equal(last[1], x):
+            return last[2]
         return Lost(np.zeros(len(self.angles)), np.zeros(np.shape(x)))
 
     def keep(self, q: np.ndarray, x: np.ndarray, lost: Lost) -> None:
         """An interval ended at (q, x) having lost ``lost``."""
-        self._end, self._lost = (q, x), lost
+        self._last = (q, x, lost)
 
 
 class Lost(NamedTuple):
