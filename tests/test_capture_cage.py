@@ -5,7 +5,7 @@ rad/s and drifting at 6 cm/s. Checked here: the cage holds (the outcome the reco
 against the envelope recomputed from the recorded hands and box), the scene's momentum
 through all the contacts, each hand's GJM against finite differences of the zero-momentum
 motion (the coupling that makes the two laws' sum the stacked task's law), the envelope test
-and the contact's broad phase by generated inputs, a box too fast for the closing hands
+and the contact's geometry pass by generated inputs, a box too fast for the closing hands
 escaping as a recorded outcome, the scenario rules, the command line and the playback in a
 real browser.
 """
@@ -17,6 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -39,7 +40,7 @@ from test_playback import (  # noqa: F401
 import gjmctl
 from gjmctl.capture import CaptureScene, FreeTarget
 from gjmctl.capture.cage import CAGED_FOR, inside
-from gjmctl.capture.contact import TOHOKU, CompliantContact
+from gjmctl.capture.contact import GEOMETRY_TOLERANCE, TOHOKU, CompliantContact
 from gjmctl.exceptions import ScenarioError
 from gjmctl.pose import Pose
 from gjmctl.record_table import CATALOG
@@ -198,18 +199,37 @@ CUP = START.frame_pose
     turn=st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),
     twist=st.lists(st.floats(-2.0, 2.0), min_size=6, max_size=6),
 )
-def test_the_broad_phase_leaves_out_only_shapes_that_are_apart(where, turn, twist):
-    """Around the left cup, the force of the shapes the broad phase keeps is the force of
-    all ten shapes (exactly: those it leaves out push with none)."""
+def test_the_geometry_pass_measures_every_shape_as_coal_does(where, turn, twist):
+    """Around the left cup, the one geometry pass gives each of the ten shapes coal's own
+    distance to the box, placed from the joints by hand, to 1e-11 m (both searches stop at
+    the contact's GEOMETRY_TOLERANCE, 1e-12 m; the placements are composed in another
+    order). The hand pushes only where one overlaps."""
     placement = Pose(pin.exp3(np.asarray(turn)), CUP.position + np.asarray(where))
     box = BOX.state(placement, twist[:3], twist[3:])
     state = SCENE.state(gjmctl.plant.PlantState(START.q, START.v), box)
-    pushed, force = CONTACT.joint_force(state.q, state.v)
-    every, total, nearest = CONTACT._sum(state.q, state.v, CONTACT.hand_shapes, report=True)
-    np.testing.assert_array_equal(pushed, every)
-    np.testing.assert_array_equal(force, total)
+    _, force = CONTACT.joint_force(state.q, state.v)
+    data = SCENE.model.createData()
+    pin.forwardKinematics(SCENE.model, data, state.q)
+    target = coal.Transform3s(placement.R, placement.p)
+    gaps = []
+    for pair, shape in enumerate(CONTACT.hand_shapes):
+        hand = data.oMi[shape.joint] * shape.placement
+        request = coal.DistanceRequest()
+        request.gjk_tolerance = request.epa_tolerance = GEOMETRY_TOLERANCE
+        gap = coal.distance(
+            shape.shape,
+            coal.Transform3s(hand.rotation, hand.translation),
+            CONTACT.target_shape,
+            target,
+            request,
+            coal.DistanceResult(),
+        )
+        measured = CONTACT._geometry_data.distanceResults[pair].min_distance
+        assert abs(measured - gap) < 1e-11
+        gaps.append(gap)
+    assert min(gaps) < 0.0 or not force.any()  # (an overlap that opens fast pushes none)
     if where == [0.0, -0.06, 0.0]:  # 6 cm along the tool axis: 2 cm into the palm
-        assert force.any() and nearest.depth > 0.0
+        assert force.any() and CONTACT.at(state.q, state.v).depth > 0.0
 
 
 def test_a_box_faster_than_the_closing_hands_escapes_a_recorded_outcome() -> None:

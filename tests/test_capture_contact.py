@@ -22,7 +22,7 @@ import pytest
 
 import gjmctl
 from gjmctl.capture import CaptureScene, axisymmetric_attitude, impulsive_impact
-from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw, _Bounds
+from gjmctl.capture.contact import TOHOKU, CompliantContact, ContactLaw
 from gjmctl.capture.plant import CompliantScenePlant
 from gjmctl.dynamics import inverse_mass_matrix
 from gjmctl.exceptions import ModelError
@@ -159,29 +159,30 @@ def test_the_urdf_hand_is_the_sphere_of_its_radius() -> None:
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-12)
 
 
-def _two_fingertips() -> CaptureScene:
-    """sixdof_hand with a second fingertip sphere 8 cm beside the first (hand frame y)."""
+def _fingertips(first: bool = True, second: bool = True) -> CaptureScene:
+    """sixdof_hand with its fingertip sphere, one 8 cm beside it (hand frame y), or both."""
     robot = gjmctl.load_robot("sixdof_hand")
-    second = (
-        '<collision>\n      <origin xyz="0 0.08 0" rpy="0 0 0"/>\n'
-        '      <geometry><sphere radius="0.05"/></geometry>\n    </collision>\n  </link>\n</robot>'
-    )
-    urdf = robot.urdf_xml[: robot.urdf_xml.rindex("</link>")] + second
-    twin = gjmctl.Robot(urdf, robot.frame_name, robot.task, "two fingertips", robot.source)
+    urdf = robot.urdf_xml
+    if not first:
+        opening = urdf.rindex("<collision>")
+        urdf = urdf[:opening] + urdf[urdf.index("</collision>", opening) + len("</collision>") :]
+    if second:
+        urdf = urdf[: urdf.rindex("</link>")] + (
+            '<collision>\n      <origin xyz="0 0.08 0" rpy="0 0 0"/>\n'
+            '      <geometry><sphere radius="0.05"/></geometry>\n    </collision>\n'
+            "  </link>\n</robot>"
+        )
+    twin = gjmctl.Robot(urdf, robot.frame_name, robot.task, "fingertips", robot.source)
     return CaptureScene(twin, SCENE.target)
 
 
 def test_a_hand_of_several_shapes_takes_the_sum_of_their_contacts() -> None:
     """Each shape's contact is one sphere's; the hand takes their sum, and the nearest reports."""
-    scene = _two_fingertips()
+    scene = _fingertips()
     both = CompliantContact(scene, TOHOKU)
     assert len(both.hand_shapes) == 2
-    parts = []
-    for shape in both.hand_shapes:
-        alone = CompliantContact(scene, TOHOKU)
-        alone.hand_shapes = (shape,)
-        alone._bounds = _Bounds(alone.hand_shapes, alone.target_shape)
-        parts.append(alone)
+    parts = [CompliantContact(_fingertips(second=False), TOHOKU)]
+    parts.append(CompliantContact(_fingertips(first=False), TOHOKU))
     robot_state, _ = HAND.split(touching(gap=-0.004))
     hand = scene.robot.state_from_qv(robot_state.q, robot_state.v).frame_pose
     first, second = hand.position, hand.position + hand.rotation @ np.array([0.0, 0.08, 0.0])

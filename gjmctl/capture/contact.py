@@ -58,6 +58,10 @@ class ContactLaw:
                 raise ModelError(f"contact {name} must be finite and {sign}, got {value!r}")
 
 
+#: Where coal's GJK and EPA stop [m]: distances and depths to rounding, not to coal's
+#: default 1e-6 m (its error would be k × 1e-6 of force); the Tohoku cage takes the same steps.
+GEOMETRY_TOLERANCE = 1e-12
+
 #: The Tohoku debris-capture contact (Uchida, Uno, Yoshida, arXiv 2405.00943):
 #: k = 1000 N/m, c = 20 N·s/m, μ = 0.3.
 TOHOKU = ContactLaw(stiffness=1000.0, damping=20.0, friction=0.3)
@@ -126,41 +130,48 @@ class CompliantContact:
         else:
             raise ModelError(f"the hand's radius must be positive [m], got {hand_radius!r}")
         self.target_shape = scene.target.collision_shape()
-        self._bounds = _Bounds(self.hand_shapes, self.target_shape)
-        self._request = coal.DistanceRequest()
+        self.geometry = _pairs(scene, self.hand_shapes, self.target_shape)
+        self._geometry_data = pin.GeometryData(self.geometry)
+        for request in self._geometry_data.collisionRequests:  # coal's own, for the patches
+            request.enable_contact, request.distance_upper_bound = True, np.inf
+        for request in (
+            *self._geometry_data.distanceRequests,
+            *self._geometry_data.collisionRequests,
+        ):
+            request.gjk_tolerance = request.epa_tolerance = GEOMETRY_TOLERANCE
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc): of the hand shape nearest the target."""
-        pin.framesForwardKinematics(self.scene.model, self.scene.data, q)
-        _, total, nearest = self._sum(q, v, self.hand_shapes, report=True)
+        _, total, nearest = self._sum(q, v, report=True)
         return nearest._replace(force=total)
 
     def joint_force(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Σ Jᵢᵀ Fᵢ, the generalized force of the contact, shape (nv,), and F on the hand [N].
-
-        Only the shapes whose bounding boxes the target's bounding sphere reaches are
-        measured (:class:`_Bounds`); the others are apart and push with no force.
-        """
-        data = self.scene.data
-        pin.framesForwardKinematics(self.scene.model, data, q)
-        centre = data.oMf[self.scene.target_frame].translation
-        near = [self.hand_shapes[i] for i in self._bounds.near(data, centre)]
-        pushed, total, _ = self._sum(q, v, near, report=False)
+        """Σ Jᵢᵀ Fᵢ, the generalized force of the contact, shape (nv,), and F on the hand [N]."""
+        pushed, total, _ = self._sum(q, v, report=False)
         return pushed, total
 
     def _sum(
-        self, q: np.ndarray, v: np.ndarray, shapes: Sequence[HandShape], report: bool
+        self, q: np.ndarray, v: np.ndarray, report: bool
     ) -> tuple[np.ndarray, np.ndarray, ContactForce | None]:
-        """Σ Jᵢᵀ Fᵢ over ``shapes``, their total force, and (``report``) the nearest's contact.
+        """Σ Jᵢᵀ Fᵢ over the hand's shapes, their total force, and (``report``) the nearest's.
 
-        The scene's frame placements are those of ``q``.
+        One pass of Pinocchio's geometry places every shape at q and gives each pair's signed
+        distance (coal's GJK and EPA, in C++): the shapes apart push with no force, and only
+        those that overlap need their patch and their Jacobian.
         """
-        pushed, total, nearest = np.zeros(self.scene.model.nv), np.zeros(3), None
-        for shape in shapes:
-            touch = self._touch(shape, q, v, report)
-            if touch is None:  # apart, not reported
-                continue
-            contact, jacobian = touch
+        model, data, geometry = self.scene.model, self.scene.data, self._geometry_data
+        deepest = pin.computeDistances(model, data, self.geometry, geometry, q)
+        results = geometry.distanceResults
+        pushed, total, nearest = np.zeros(model.nv), np.zeros(3), None
+        overlapping = (
+            [pair for pair, result in enumerate(results) if result.min_distance < 0.0]
+            if results[deepest].min_distance < 0.0
+            else []
+        )
+        if overlapping:
+            pin.computeJointJacobians(model, data, q)
+        for pair in range(len(results)) if report else overlapping:
+            contact, jacobian = self._touch(pair, v)
             if jacobian is not None and contact.force.any():
                 pushed += jacobian.T @ contact.force
                 total += contact.force
@@ -168,34 +179,22 @@ class CompliantContact:
                 nearest = contact
         return pushed, total, nearest
 
-    def _touch(
-        self, hand_shape: HandShape, q: np.ndarray, v: np.ndarray, report: bool
-    ) -> tuple[ContactForce, np.ndarray | None] | None:
+    def _touch(self, pair: int, v: np.ndarray) -> tuple[ContactForce, np.ndarray | None]:
         """One hand shape's contact and, while it overlaps, J at its point (None while apart).
 
-        Apart, the contact (its nearest points and gap) only where ``report``; else ``None``.
-        The scene's frame placements are those of ``q``.
+        The geometry's distances and (while any overlap) the joint Jacobians are those of q.
         """
-        scene, law = self.scene, self.law
-        hand = scene.data.oMi[hand_shape.joint] * hand_shape.placement
-        target = scene.data.oMf[scene.target_frame]
-        result = coal.DistanceResult()
-        placed = (
-            hand_shape.shape,
-            coal.Transform3s(hand.rotation, hand.translation),
-            self.target_shape,
-            coal.Transform3s(target.rotation, target.translation),
-        )
-        distance = coal.distance(*placed, self._request, result)
-        if distance >= 0.0 and not report:
-            return None
+        law, geometry = self.law, self._geometry_data
+        result = geometry.distanceResults[pair]
+        distance = result.min_distance
         point = 0.5 * (result.getNearestPoint1() + result.getNearestPoint2())
         normal = -np.asarray(result.normal)  # coal's runs from the hand into the target
         if distance >= 0.0:
             return ContactForce(point, normal, -distance, np.zeros(3), np.full(3, np.nan)), None
+        hand_shape = self.hand_shapes[pair]
         if not isinstance(hand_shape.shape, coal.Sphere):  # a sphere's patch is one point
-            point = _patch_centre(placed, point)
-        jacobian = self.scene.point_jacobian(q, point, hand_shape.joint)
+            point = _patch_centre(self.geometry, geometry, pair, point)
+        jacobian = self.scene.relative_jacobian(point, hand_shape.joint)
         relative = jacobian @ v
         approach = float(normal @ relative)
         pushing = max(0.0, law.stiffness * -distance - law.damping * approach)
@@ -205,40 +204,27 @@ class CompliantContact:
         return ContactForce(point, normal, -distance, force, relative), jacobian
 
 
-class _Bounds:
-    """Which hand shapes the target may touch: a broad phase before coal's distances.
-
-    A shape is near when the target's centre lies within the target's bounding radius
-    (coal's ``aabb_radius``) of the shape's own bounding box, in the shape's frame: a
-    bound, so a shape left out is apart and its force zero. For hands of many shapes (the
-    ``dualarm``'s two cups, ten boxes) it spares most of coal's distances, the plant's
-    largest cost.
-    """
-
-    def __init__(self, shapes: Sequence[HandShape], target: coal.CollisionGeometry) -> None:
-        target.computeLocalAABB()
-        self.reach = target.aabb_radius
-        self.joints = sorted({shape.joint for shape in shapes})
-        self.carrier = np.array([self.joints.index(shape.joint) for shape in shapes])
-        self.rotations = np.array([shape.placement.rotation for shape in shapes])
-        self.origins = np.array([shape.placement.translation for shape in shapes])
-        boxes = []
-        for shape in shapes:
-            shape.shape.computeLocalAABB()
-            boxes.append((shape.shape.aabb_local.min_, shape.shape.aabb_local.max_))
-        self.lower, self.upper = (np.array(side) for side in zip(*boxes, strict=True))
-
-    def near(self, data: pin.Data, centre: np.ndarray) -> list[int]:
-        """The indices of the shapes within reach of the target's centre ``centre`` [m]."""
-        placed = [data.oMi[joint] for joint in self.joints]
-        relative = np.array([joint.rotation.T @ (centre - joint.translation) for joint in placed])
-        # the centre in each shape's frame, from its joint's
-        local = np.einsum("kji,kj->ki", self.rotations, relative[self.carrier] - self.origins)
-        gap = local - np.clip(local, self.lower, self.upper)
-        return np.flatnonzero(np.einsum("ki,ki->k", gap, gap) <= self.reach**2).tolist()
+def _pairs(
+    scene: CaptureScene, hand: Sequence[HandShape], target: coal.CollisionGeometry
+) -> pin.GeometryModel:
+    """The hand's shapes and the target's as a Pinocchio geometry, pair i = (hand i, target)."""
+    geometry = pin.GeometryModel()
+    for index, shape in enumerate(hand):
+        geometry.addGeometryObject(
+            pin.GeometryObject(f"hand_{index}", shape.joint, shape.placement, shape.shape)
+        )
+    carrier = scene.model.frames[scene.target_frame].parentJoint
+    last = geometry.addGeometryObject(
+        pin.GeometryObject("target", carrier, pin.SE3.Identity(), target)
+    )
+    for index in range(len(hand)):
+        geometry.addCollisionPair(pin.CollisionPair(index, last))
+    return geometry
 
 
-def _patch_centre(placed: tuple, nearest: np.ndarray) -> np.ndarray:
+def _patch_centre(
+    model: pin.GeometryModel, data: pin.GeometryData, pair: int, nearest: np.ndarray
+) -> np.ndarray:
     """Where the force of an overlapping pair acts: its contact patch's centre.
 
     Where two flat or straight surfaces meet (a face on a face, a bar on a face) the nearest
@@ -246,16 +232,12 @@ def _patch_centre(placed: tuple, nearest: np.ndarray) -> np.ndarray:
     the next: a force there would jump, and the error-controlled steps with it. The patch
     (coal's contact patch, a polygon in the contact plane) has one centre: its area centroid,
     or the middle of a segment. A patch of one point (a sphere's) is the nearest points'
-    midpoint, kept as it is.
+    midpoint, kept as it is. ``data`` holds the pair's placements.
     """
-    collision = coal.CollisionResult()
-    coal.collide(*placed, coal.CollisionRequest(), collision)
-    if not collision.isCollision():  # touching at rounding level: the nearest points
+    if not pin.computeCollision(model, data, pair):  # touching at rounding level
         return nearest
-    request = coal.ContactPatchRequest()
-    patches = coal.ContactPatchResult(request)
-    coal.computeContactPatch(*placed, collision, request, patches)
-    patch = patches.getContactPatch(0)
+    pin.computeContactPatch(model, data, pair)
+    patch = data.contactPatchResults[pair].getContactPatch(0)
     corners = np.array([patch.getPoint(i) for i in range(patch.size())])
     if len(corners) < 2:
         return nearest

@@ -91,8 +91,15 @@ class CaptureScene:
                 frame's (a robot with two hands touches with either).
         """
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
         joint = self.model.frames[self.hand].parentJoint if joint is None else joint
+        return self.relative_jacobian(point, joint)
+
+    def relative_jacobian(self, point: np.ndarray, joint: int) -> np.ndarray:
+        """:meth:`point_jacobian` at the joint Jacobians the scene's data already holds.
+
+        For a caller that has run ``pin.computeJointJacobians`` at q once and needs the
+        Jacobian at several points (a hand of several shapes, each overlapping the target).
+        """
         target = self.model.frames[self.target_frame].parentJoint
         jacobian = np.zeros((3, self.model.nv))
         for body, sign in ((joint, 1.0), (target, -1.0)):
