@@ -83,10 +83,10 @@ endif()
 # libpinocchio, and both would only lengthen the build.
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 set(PINOCCHIO_SOURCES native/model.cpp native/plant_rk4.cpp native/period_dynamics.cpp
-                      native/servo_period.cpp native/coop.cpp)
+                      native/servo_period.cpp native/coop.cpp native/contact_rk4.cpp)
 set(EIGEN_SOURCES native/decompositions.cpp native/task_law.cpp native/control_period.cpp
                   native/coop_period.cpp native/module.cpp native/servo_period_bindings.cpp
-                  native/coop_bindings.cpp)
+                  native/coop_bindings.cpp native/contact_bindings.cpp)
 pybind11_add_module(_native ${PINOCCHIO_SOURCES} ${EIGEN_SOURCES})
 set_target_properties(_native PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 set_source_files_properties(${PINOCCHIO_SOURCES} PROPERTIES UNITY_GROUP pinocchio)
@@ -94,8 +94,9 @@ set_source_files_properties(${EIGEN_SOURCES} PROPERTIES UNITY_GROUP eigen)
 target_compile_features(_native PRIVATE cxx_std_17)
 # libpinocchio_default holds the aba/integrate instantiations the module calls
 # (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION comes with the target), so the
-# module instantiates none of Pinocchio's algorithms itself.
-target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
+# module instantiates none of Pinocchio's algorithms itself; libcoal holds the
+# distances, collisions and contact patches of the compliant capture plant.
+target_link_libraries(_native PRIVATE pinocchio::pinocchio_default coal::coal)
 # The deprecation warnings come from inside Pinocchio's headers.
 target_compile_options(_native PRIVATE -O2 -Wno-deprecated-declarations)
 # GCC names a system header by its resolved path, which would take the

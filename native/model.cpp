@@ -38,7 +38,8 @@ void check_size(const char* name, Eigen::Index size, Eigen::Index expected) {
   }
 }
 
-const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays) {
+const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays,
+                              bool free_flyers) {
   const std::size_t n = arrays.kinds.size();
   if (arrays.parents.size() != n || arrays.axes.size() != n || arrays.placements.size() != n ||
       arrays.masses.size() != n || arrays.levers.size() != n || arrays.inertias.size() != n) {
@@ -48,7 +49,7 @@ const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays
     throw std::invalid_argument("the model has no free-flyer base");
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (i > 0 && arrays.kinds[i] == "JointModelFreeFlyer") {
+    if (i > 0 && arrays.kinds[i] == "JointModelFreeFlyer" && !free_flyers) {
       // The RK4 loop's Lie-group correction acts on the root's twist only.
       throw std::invalid_argument("only the root joint may be a free flyer");
     }
@@ -70,10 +71,17 @@ const pinocchio::Model& build(pinocchio::Model& model, const ModelArrays& arrays
 }
 
 VectorXd algebra_rate(const VectorXd& theta, const VectorXd& velocity) {
-  const pinocchio::Motion base(theta.head<6>());
-  const pinocchio::Motion once = base.cross(pinocchio::Motion(velocity.head<6>()));
+  return algebra_rate(theta, velocity, {0});
+}
+
+VectorXd algebra_rate(const VectorXd& theta, const VectorXd& velocity,
+                      const std::vector<int>& flyers) {
   VectorXd rate = velocity;
-  rate.head<6>() += 0.5 * once.toVector() + base.cross(once).toVector() / 12.0;
+  for (const int start : flyers) {
+    const pinocchio::Motion base(theta.segment<6>(start));
+    const pinocchio::Motion once = base.cross(pinocchio::Motion(velocity.segment<6>(start)));
+    rate.segment<6>(start) += 0.5 * once.toVector() + base.cross(once).toVector() / 12.0;
+  }
   return rate;
 }
 

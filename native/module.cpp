@@ -5,6 +5,7 @@
 // servo_period.hpp (a velocity-servo period). Python wrappers: gjmctl.native.
 
 #include "column_list.hpp"
+#include "contact_rk4.hpp"
 #include "control_period.hpp"
 #include "coop.hpp"
 #include "coop_period.hpp"
@@ -340,5 +341,6 @@ PYBIND11_MODULE(_native, module) {
           "The same at q with joint rates θ̇ and zero momentum (eq. (2)).");
   bind_control_period(module);
   gjmctl::bind_servo_period(module);
+  gjmctl::bind_contact(module);
   gjmctl::bind_coop_period(module);
 }

@@ -156,27 +156,30 @@ class CompliantContact:
         """Σ Jᵢᵀ Fᵢ over the hand's shapes, their total force, and (``report``) the nearest's.
 
         One pass of Pinocchio's geometry places every shape at q and gives each pair's signed
-        distance (coal's GJK and EPA, in C++): the shapes apart push with no force, and only
-        those that overlap need their patch and their Jacobian.
+        distance (coal's GJK and EPA, in C++) and the pair of the least (the deepest overlap,
+        or the nearest to touching): the shapes apart push with no force, and only those that
+        overlap need their patch and their Jacobian.
         """
         model, data, geometry = self.scene.model, self.scene.data, self._geometry_data
-        deepest = pin.computeDistances(model, data, self.geometry, geometry, q)
+        nearest_pair = pin.computeDistances(model, data, self.geometry, geometry, q)
         results = geometry.distanceResults
         pushed, total, nearest = np.zeros(model.nv), np.zeros(3), None
         overlapping = (
             [pair for pair, result in enumerate(results) if result.min_distance < 0.0]
-            if results[deepest].min_distance < 0.0
+            if results[nearest_pair].min_distance < 0.0
             else []
         )
         if overlapping:
             pin.computeJointJacobians(model, data, q)
-        for pair in range(len(results)) if report else overlapping:
+        for pair in overlapping:
             contact, jacobian = self._touch(pair, v)
-            if jacobian is not None and contact.force.any():
+            if contact.force.any():
                 pushed += jacobian.T @ contact.force
                 total += contact.force
-            if report and (nearest is None or contact.depth > nearest.depth):
+            if pair == nearest_pair:
                 nearest = contact
+        if report and nearest is None:  # apart: the pair nearest to touching
+            nearest, _ = self._touch(nearest_pair, v)
         return pushed, total, nearest
 
     def _touch(self, pair: int, v: np.ndarray) -> tuple[ContactForce, np.ndarray | None]:
