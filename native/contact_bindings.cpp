@@ -28,16 +28,16 @@ void bind_contact(py::module_& module) {
   py::class_<ContactRK4>(module, "ContactRK4")
       .def(py::init([](const ModelArrays& model, const std::vector<ShapeSpec>& hand,
                        const ShapeSpec& target, double stiffness, double damping,
-                       double friction, double slip, double tolerance) {
+                       double friction, double slip, const std::vector<double>& tolerances) {
              return std::make_unique<ContactRK4>(
                  model, hand, target, ContactLawSpec{stiffness, damping, friction, slip},
-                 tolerance);
+                 tolerances);
            }),
            py::arg("model"), py::arg("hand"), py::arg("target"), py::arg("stiffness"),
-           py::arg("damping"), py::arg("friction"), py::arg("slip"), py::arg("tolerance"),
+           py::arg("damping"), py::arg("friction"), py::arg("slip"), py::arg("tolerances"),
            "The capture scene of gjmctl.native.model_arrays (its root and the target free "
            "flyers), the hand's shapes and the target's, the contact law (k [N/m], c "
-           "[N·s/m], μ, ε [m/s]) and where GJK and EPA stop [m].")
+           "[N·s/m], μ, ε [m/s]) and where GJK and EPA stop on each hand shape's pair [m].")
       .def("field", &ContactRK4::field, py::arg("q"), py::arg("v"), py::arg("torque"),
            "(v̇, F on the hand [N]) at (q, v) with the joint torques held.")
       .def(

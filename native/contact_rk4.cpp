@@ -2,7 +2,7 @@
 //
 // Each stage, as gjmctl.capture.plant.CompliantScenePlant's field: forward kinematics
 // at q, coal's signed distance of each (hand shape, target) pair with GJK and EPA
-// stopping at the given tolerance; for each pair that overlaps the force of
+// stopping at the pair's tolerance; for each pair that overlaps the force of
 // gjmctl.capture.contact at the nearest points' midpoint (a sphere) or the contact
 // patch's area centroid (a flat shape), applied through the relative point Jacobian;
 // then ABA with the held torques and the contact's joint force. The RK4 stages and
@@ -40,21 +40,29 @@ std::shared_ptr<coal::CollisionGeometry> geometry(const ShapeSpec& spec) {
   throw std::invalid_argument("shape " + spec.kind + " is not supported (box, sphere, cylinder)");
 }
 
-/// A shape placed on its joint.
+/// A shape placed on its joint, and (a hand's) coal's requests for its pair with the target.
 struct Placed {
   std::shared_ptr<coal::CollisionGeometry> geometry;
   bool sphere;
   pinocchio::JointIndex joint;
   pinocchio::SE3 placement;
+  coal::DistanceRequest distance;
+  coal::CollisionRequest collision{coal::CONTACT, 1};
 };
 
-Placed placed(const ShapeSpec& spec, int njoints) {
+/// ``spec`` on its joint; GJK and EPA to stop at ``tolerance`` [m] on its pair.
+Placed placed(const ShapeSpec& spec, int njoints, double tolerance) {
   if (spec.joint < 0 || spec.joint >= njoints) {
     throw std::invalid_argument("a shape's joint " + std::to_string(spec.joint) +
                                 " is not one of the model's");
   }
-  return {geometry(spec), spec.kind == "sphere", static_cast<pinocchio::JointIndex>(spec.joint),
-          pinocchio::SE3(spec.placement)};
+  Placed out{geometry(spec), spec.kind == "sphere",
+             static_cast<pinocchio::JointIndex>(spec.joint), pinocchio::SE3(spec.placement)};
+  out.distance.gjk_tolerance = out.distance.epa_tolerance = tolerance;
+  out.collision.enable_contact = true;  // as coal's Python default, for the patches
+  out.collision.distance_upper_bound = std::numeric_limits<double>::infinity();
+  out.collision.gjk_tolerance = out.collision.epa_tolerance = tolerance;
+  return out;
 }
 
 coal::Transform3s transform(const pinocchio::SE3& placement) {
@@ -65,28 +73,30 @@ coal::Transform3s transform(const pinocchio::SE3& placement) {
 
 struct ContactRK4::Scene {
   Scene(const ModelArrays& arrays, const std::vector<ShapeSpec>& hand_specs,
-        const ShapeSpec& target_spec, const ContactLawSpec& contact_law, double tolerance)
+        const ShapeSpec& target_spec, const ContactLawSpec& contact_law,
+        const std::vector<double>& tolerances)
       : data(build(model, arrays, true)),
-        target(placed(target_spec, model.njoints)),
+        target(placed(target_spec, model.njoints, 0.0)),
         law(contact_law),
         force(VectorXd::Zero(model.nv)),
         jacobian(Eigen::MatrixXd::Zero(6, model.nv)),
         relative(Eigen::MatrixXd::Zero(3, model.nv)) {
-    for (const ShapeSpec& spec : hand_specs) hand.push_back(placed(spec, model.njoints));
+    if (tolerances.size() != hand_specs.size()) {
+      throw std::invalid_argument("one tolerance for each hand shape's pair with the target");
+    }
+    for (std::size_t i = 0; i < hand_specs.size(); ++i) {
+      hand.push_back(placed(hand_specs[i], model.njoints, tolerances[i]));
+    }
     for (int j = 1; j < model.njoints; ++j) {
       if (model.nvs[j] == 6) flyers.push_back(model.idx_vs[j]);
     }
-    distance_request.gjk_tolerance = distance_request.epa_tolerance = tolerance;
-    collision_request.enable_contact = true;
-    collision_request.distance_upper_bound = std::numeric_limits<double>::infinity();
-    collision_request.gjk_tolerance = collision_request.epa_tolerance = tolerance;
   }
 
   /// Where the force of an overlapping pair acts (gjmctl.capture.contact._patch_centre).
   Vector3d patch_centre(const Placed& shape, const coal::Transform3s& at,
                         const coal::Transform3s& target_at, const Vector3d& nearest) const {
     coal::CollisionResult collision;
-    coal::collide(shape.geometry.get(), at, target.geometry.get(), target_at, collision_request,
+    coal::collide(shape.geometry.get(), at, target.geometry.get(), target_at, shape.collision,
                   collision);
     if (!collision.isCollision()) return nearest;  // touching at rounding level
     coal::ContactPatchResult patches(patch_request);
@@ -125,7 +135,7 @@ struct ContactRK4::Scene {
       const coal::Transform3s at = transform(data.oMi[shape.joint] * shape.placement);
       coal::DistanceResult result;
       const double distance = coal::distance(shape.geometry.get(), at, target.geometry.get(),
-                                             target_at, distance_request, result);
+                                             target_at, shape.distance, result);
       if (!(distance < 0.0)) continue;  // apart: no force
       if (!jacobians) {
         pinocchio::computeJointJacobians(model, data, q);
@@ -208,8 +218,6 @@ struct ContactRK4::Scene {
   Placed target;
   ContactLawSpec law;
   std::vector<int> flyers;  // where each free flyer's six coordinates start in v
-  coal::DistanceRequest distance_request;
-  coal::CollisionRequest collision_request{coal::CONTACT, 1};
   coal::ContactPatchRequest patch_request;
   VectorXd force, pushed, generalized;  // [0; τ; 0], Σ Jᵢᵀ Fᵢ, their sum
   Vector3d total;
@@ -218,8 +226,9 @@ struct ContactRK4::Scene {
 };
 
 ContactRK4::ContactRK4(const ModelArrays& scene, const std::vector<ShapeSpec>& hand,
-                       const ShapeSpec& target, const ContactLawSpec& law, double tolerance)
-    : scene_(std::make_unique<Scene>(scene, hand, target, law, tolerance)) {}
+                       const ShapeSpec& target, const ContactLawSpec& law,
+             const std::vector<double>& tolerances)
+    : scene_(std::make_unique<Scene>(scene, hand, target, law, tolerances)) {}
 
 ContactRK4::~ContactRK4() = default;
 

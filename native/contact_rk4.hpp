@@ -52,9 +52,11 @@ struct ContactInterval {
 class ContactRK4 {
  public:
   /// ``scene``: the scene's model (its root and the target free flyers, revolute joints);
-  /// ``hand``, ``target``: the shapes; ``tolerance``: where GJK and EPA stop [m].
+  /// ``hand``, ``target``: the shapes; ``tolerances``: where GJK and EPA stop for each
+  /// pair (hand shape, target) [m] (gjmctl.capture.contact.geometry_tolerance).
   ContactRK4(const ModelArrays& scene, const std::vector<ShapeSpec>& hand,
-             const ShapeSpec& target, const ContactLawSpec& law, double tolerance);
+             const ShapeSpec& target, const ContactLawSpec& law,
+             const std::vector<double>& tolerances);
   ~ContactRK4();
   ContactRK4(const ContactRK4&) = delete;
   ContactRK4& operator=(const ContactRK4&) = delete;

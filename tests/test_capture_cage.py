@@ -40,7 +40,7 @@ from test_playback import (  # noqa: F401
 import gjmctl
 from gjmctl.capture import CaptureScene, FreeTarget
 from gjmctl.capture.cage import CAGED_FOR, inside
-from gjmctl.capture.contact import GEOMETRY_TOLERANCE, TOHOKU, CompliantContact
+from gjmctl.capture.contact import EXACT_TOLERANCE, TOHOKU, CompliantContact
 from gjmctl.exceptions import ScenarioError
 from gjmctl.pose import Pose
 from gjmctl.record_table import CATALOG
@@ -202,7 +202,7 @@ CUP = START.frame_pose
 def test_the_geometry_pass_measures_every_shape_as_coal_does(where, turn, twist):
     """Around the left cup, the one geometry pass gives each of the ten shapes coal's own
     distance to the box, placed from the joints by hand, to 1e-11 m (both searches stop at
-    the contact's GEOMETRY_TOLERANCE, 1e-12 m; the placements are composed in another
+    the contact's EXACT_TOLERANCE, 1e-12 m, for boxes; the placements are composed in another
     order). The hand pushes only where one overlaps."""
     placement = Pose(pin.exp3(np.asarray(turn)), CUP.position + np.asarray(where))
     box = BOX.state(placement, twist[:3], twist[3:])
@@ -215,7 +215,7 @@ def test_the_geometry_pass_measures_every_shape_as_coal_does(where, turn, twist)
     for pair, shape in enumerate(CONTACT.hand_shapes):
         hand = data.oMi[shape.joint] * shape.placement
         request = coal.DistanceRequest()
-        request.gjk_tolerance = request.epa_tolerance = GEOMETRY_TOLERANCE
+        request.gjk_tolerance = request.epa_tolerance = EXACT_TOLERANCE
         gap = coal.distance(
             shape.shape,
             coal.Transform3s(hand.rotation, hand.translation),

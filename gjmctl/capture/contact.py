@@ -58,9 +58,21 @@ class ContactLaw:
                 raise ModelError(f"contact {name} must be finite and {sign}, got {value!r}")
 
 
-#: Where coal's GJK and EPA stop [m]: distances and depths to rounding, not to coal's
-#: default 1e-6 m (its error would be k × 1e-6 of force); the Tohoku cage takes the same steps.
-GEOMETRY_TOLERANCE = 1e-12
+#: Where coal's GJK and EPA stop [m] for a pair of boxes: polytopes, on which both searches
+#: end on the shapes' features, so their distances and depths come to rounding (not to
+#: coal's default 1e-6 m, whose error would be k × 1e-6 of force).
+EXACT_TOLERANCE = 1e-12
+#: The same for a pair with a curved shape (a cylinder): coal's default. There the searches
+#: only converge towards the surface, and at EXACT_TOLERANCE EPA runs out of iterations and
+#: returns no distance at all.
+CURVED_TOLERANCE = 1e-6
+
+
+def geometry_tolerance(hand: coal.CollisionGeometry, target: coal.CollisionGeometry) -> float:
+    """Where coal's GJK and EPA stop for the pair (hand shape, target) [m]."""
+    boxes = isinstance(hand, coal.Box) and isinstance(target, coal.Box)
+    return EXACT_TOLERANCE if boxes else CURVED_TOLERANCE
+
 
 #: The Tohoku debris-capture contact (Uchida, Uno, Yoshida, arXiv 2405.00943):
 #: k = 1000 N/m, c = 20 N·s/m, μ = 0.3.
@@ -134,11 +146,18 @@ class CompliantContact:
         self._geometry_data = pin.GeometryData(self.geometry)
         for request in self._geometry_data.collisionRequests:  # coal's own, for the patches
             request.enable_contact, request.distance_upper_bound = True, np.inf
-        for request in (
-            *self._geometry_data.distanceRequests,
-            *self._geometry_data.collisionRequests,
-        ):
-            request.gjk_tolerance = request.epa_tolerance = GEOMETRY_TOLERANCE
+        self.tolerances = [
+            geometry_tolerance(shape.shape, self.target_shape) for shape in self.hand_shapes
+        ]
+        requests = zip(
+            self._geometry_data.distanceRequests,
+            self._geometry_data.collisionRequests,
+            self.tolerances,
+            strict=True,
+        )
+        for distance, collision, tolerance in requests:
+            distance.gjk_tolerance = distance.epa_tolerance = tolerance
+            collision.gjk_tolerance = collision.epa_tolerance = tolerance
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc): of the hand shape nearest the target."""

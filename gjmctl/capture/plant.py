@@ -20,7 +20,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from gjmctl.capture.contact import GEOMETRY_TOLERANCE, CompliantContact
+from gjmctl.capture.contact import CompliantContact
 from gjmctl.integrator import DEFAULT_TOLERANCE, StepControl, free_flyers, integrate_interval
 from gjmctl.native import compiled, model_arrays, warn_missing
 from gjmctl.plant import PlantState
@@ -138,7 +138,7 @@ def compiled_contact(contact: CompliantContact) -> Any | None:
         law.damping,
         law.friction,
         law.slip,
-        GEOMETRY_TOLERANCE,
+        contact.tolerances,
     )
 
 
