@@ -13,6 +13,7 @@ against.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -23,7 +24,7 @@ import pinocchio as pin
 from gjmctl.dynamics import uniform_inertia
 from gjmctl.exceptions import ModelError, StateError
 from gjmctl.integrator import DEFAULT_TOLERANCE
-from gjmctl.plant import PlantState, held_torque_loop
+from gjmctl.plant import HeldTorqueRK4, PlantState, PythonHeldTorqueRK4, held_torque_loop
 from gjmctl.pose import Pose
 
 #: The shapes a target can have, and the numbers that size each [m].
@@ -163,11 +164,16 @@ class FreeTarget:
                 (:class:`~gjmctl.integrator.StepControl`).
             adaptive: Error-controlled steps; else equal steps no longer than ``max_step``.
         """
-        loop = held_torque_loop(self.model(), f"the {self.shape} target")
-        q, v, *_ = loop.interval(
+        q, v, *_ = _flight_loop(self).interval(
             state.q, state.v, np.zeros(0), duration, max_step, tolerance, adaptive, max_step
         )
         return PlantState(np.asarray(q), np.asarray(v))
+
+
+@functools.lru_cache(maxsize=16)
+def _flight_loop(target: FreeTarget) -> HeldTorqueRK4 | PythonHeldTorqueRK4:
+    """The target's RK4 loop, made once: an approach predicts 6000 intervals of its flight."""
+    return held_torque_loop(target.model(), f"the {target.shape} target")
 
 
 def axisymmetric_attitude(

@@ -8,6 +8,8 @@ stop on these two conditions and word them the same way.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from gjmctl.plant import PlantState
@@ -20,7 +22,7 @@ NON_FINITE = "non-finite state"
 """The cause of a state with a NaN or an infinity."""
 
 
-def too_fast(margins: np.ndarray) -> str:
+def too_fast(margins: Sequence[float] | np.ndarray) -> str:
     """The cause of joint rates above :data:`DIVERGED_RATE`, with the run's μ(k) so far.
 
     Args:
@@ -37,7 +39,7 @@ def too_fast(margins: np.ndarray) -> str:
     )
 
 
-def divergence(state: PlantState, margins: np.ndarray) -> str | None:
+def divergence(state: PlantState, margins: Sequence[float] | np.ndarray) -> str | None:
     """Why ``state`` counts as diverged, or ``None`` while it does not.
 
     Args:

@@ -321,7 +321,7 @@ def _stepper(
         recorder.append(**row)
         guard.check(step)  # a controller that failed ends the run, its period's row kept
         margins_so_far.append(peak(margins))
-        return divergence(state, np.asarray(margins_so_far))
+        return divergence(state, margins_so_far)  # read only on a divergence
 
     return step_once
 
