@@ -40,8 +40,8 @@ PYTHON_EXAMPLES = [
 ]
 
 
-def test_the_manual_has_its_ten_python_examples():
-    assert len(PYTHON_EXAMPLES) == 10
+def test_the_manual_has_its_eleven_python_examples():
+    assert len(PYTHON_EXAMPLES) == 11
     assert len(README.splitlines()) <= 250  # the README introduces; docs/guide.md has the rest
 
 
@@ -102,6 +102,11 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["grasp"].energy_lost == pytest.approx(0.544, abs=5e-4)  # as printed
         assert run.detumbled_at(np.deg2rad(0.1)) == pytest.approx(4.42, abs=0.005)
         assert np.rad2deg(run.base_rotation[-1]) == pytest.approx(6.3, abs=0.05)
+    elif "team_capture" in PYTHON_EXAMPLES[index]:  # a team's grasp closed on the move
+        run = namespace["run"]
+        assert run.outcome == "grasped" and run.grasp_time == pytest.approx(1.23)
+        assert run.closure.energy_lost == pytest.approx(10.3, abs=0.05)  # as printed
+        assert namespace["rate"] == pytest.approx(0.036, abs=5e-4)
     else:  # the sweep: 3 gains × 20 random starts, and its figure
         table = namespace["table"]
         assert len(table) == 60 and all(row["status"] == "done" for row in table)

@@ -9,6 +9,7 @@ their joint counts, the grasps on the object, the shares, the breakdowns — is 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,7 @@ from gjmctl.coop.control import DistributedLaw
 from gjmctl.coop.dispersed_system import DispersedCoopSystem
 from gjmctl.coop.distributed import check_shares
 from gjmctl.coop.faults import Fault, check_faults
-from gjmctl.coop.grasp import FACES, ObjectBody, face_grasp, rim_grasp
+from gjmctl.coop.grasp import FACES, GRASP_TOLERANCE, ObjectBody, face_grasp, rim_grasp
 from gjmctl.coop.plant import CoopTorquePlant, CoopVelocityServoPlant
 from gjmctl.coop.reconfigure import ReconfiguringSystem
 from gjmctl.coop.robots_system import CoopRobotsSystem
@@ -45,26 +46,29 @@ from gjmctl.torque_servo import TorqueServoPlant, torque_servos
 from gjmctl.trajectory import Trajectory
 
 
-def build_cooperative(scenario: Scenario) -> Setup:
-    """M robots holding one object (disc, cylinder, box), one distributed law (46) each."""
+def build_cooperative(
+    scenario: Scenario,
+    grasps: Sequence[Pose] | None = None,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
+    tolerance: float = GRASP_TOLERANCE,
+) -> Setup:
+    """M robots holding one object (disc, cylinder, box), one distributed law (46) each.
+
+    Args:
+        scenario: The ``[coop]`` scenario.
+        grasps: Each hand's pose on the object in place of the scenario's, and ``start`` the
+            tree's (q, v) in place of its start: a team's grasp closed during a run
+            (:mod:`gjmctl.coop.team_capture`); not with ``[dispersion]``.
+        start: See ``grasps``.
+        tolerance: How far a grasp point may lie off the object's surface [m].
+    """
     spec, simulation = scenario.coop, scenario.simulation
+    if start is not None and scenario.dispersion is not None:
+        raise ScenarioError(f"{scenario.where}: a team's capture takes no [dispersion]")
     count = spec.robots
-    first = scenario_robot(scenario)  # [robot] model: its task rows are every robot's
-    models = spec.models or [scenario.robot.model] * count
-    loaded = {
-        model: first
-        if model == scenario.robot.model
-        else load_robot(
-            scenario.resolve(model),
-            frame=scenario.robot.frame,
-            task=first.task,
-            package_dirs=first.package_dirs,
-        )
-        for model in dict.fromkeys(models)
-    }
-    robots = [loaded[model] for model in models]
-    obj, grasps = _object_and_grasps(scenario)
-    tree = assemble(robots, obj, grasps)
+    robots = team_robots(scenario)
+    obj, face_grasps = object_and_grasps(scenario)
+    tree = assemble(robots, obj, face_grasps if grasps is None else grasps, tolerance=tolerance)
     shares = check_shares(tree, spec.shares)
     faults = check_faults(tree, spec.faults, simulation.duration)
     thetas = spec.thetas or [scenario.initial.theta] * count
@@ -83,19 +87,22 @@ def build_cooperative(scenario: Scenario) -> Setup:
         plant_robots, dispersions = dispersed_robots(robots, spreads)
         plant_tree = assemble(plant_robots, obj, tree.grasps)
         meta["dispersion"] = robots_meta(dispersions)
-    start = plant_tree.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
-    if spec.object_velocity is not None or spec.object_spin is not None:  # §closure
+    if start is not None:  # the tree at a grasp closed during a run (no [dispersion], docs)
+        start_state = plant_tree.state_from_qv(*start)
+    else:
+        start_state = plant_tree.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
+    if start is None and (spec.object_velocity is not None or spec.object_spin is not None):
         moving = [np.asarray(value or (0.0, 0.0, 0.0)) for value in
                   (spec.object_velocity, spec.object_spin)]  # fmt: skip
-        closure = close_on_moving_object(plant_tree, start.q, *moving)
-        start = plant_tree.state_from_qv(start.q, closure.v)
+        closure = close_on_moving_object(plant_tree, start_state.q, *moving)
+        start_state = plant_tree.state_from_qv(start_state.q, closure.v)
         meta["closure"] = {
             "object_velocity": moving[0].tolist(),
             "object_spin": moving[1].tolist(),
             "energy_lost": closure.energy_lost,
             "object_twist": closure.object_twist.tolist(),
         }
-    trajectory = scenario_trajectory(robots[0], scenario.target, start.tree.frame_pose, None)
+    trajectory = scenario_trajectory(robots[0], scenario.target, start_state.tree.frame_pose, None)
     laws = _distributed_laws(scenario, tree, robots, trajectory, shares)
     plant_laws = (  # the same laws on the plant's tree: their μ is the plant's
         laws
@@ -118,10 +125,29 @@ def build_cooperative(scenario: Scenario) -> Setup:
         system = CoopRobotsSystem(tree, shares, faults)
     else:
         system = DispersedCoopSystem(tree, shares, faults, plant_tree, plant_laws)
-    return scenario_setup(scenario, system, parts, trajectory, start, meta, digital)
+    return scenario_setup(scenario, system, parts, trajectory, start_state, meta, digital)
 
 
-def _object_and_grasps(scenario: Scenario) -> tuple[ObjectBody, list[Pose]]:
+def team_robots(scenario: Scenario) -> list[Robot]:
+    """The ``[coop]`` robots: ``models`` or M times ``[robot] model``, its task rows each's."""
+    spec = scenario.coop
+    first = scenario_robot(scenario)
+    models = spec.models or [scenario.robot.model] * spec.robots
+    loaded = {
+        model: first
+        if model == scenario.robot.model
+        else load_robot(
+            scenario.resolve(model),
+            frame=scenario.robot.frame,
+            task=first.task,
+            package_dirs=first.package_dirs,
+        )
+        for model in dict.fromkeys(models)
+    }
+    return [loaded[model] for model in models]
+
+
+def object_and_grasps(scenario: Scenario) -> tuple[ObjectBody, list[Pose]]:
     """The ``[coop]`` object and each robot's grasp: on the rim, or at a box face's centre."""
     spec = scenario.coop
     count = spec.robots
