@@ -78,9 +78,7 @@ def build_cooperative(
                 f"{scenario.where}: robot {h} ({robot_h.name}) has {robot_h.n} joints but its "
                 f"start angles ([coop] thetas or [initial] theta) have {len(theta)}"
             )
-    object_pose = Pose.from_rpy(
-        spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0)
-    )
+    object_pose = object_start(scenario)
     plant_tree, plant_robots, meta = tree, robots, scenario_meta(scenario)
     if scenario.dispersion is not None:  # the plant's models only (§dispersion)
         spreads = Spreads(**dataclasses.asdict(scenario.dispersion))
@@ -145,6 +143,12 @@ def team_robots(scenario: Scenario) -> list[Robot]:
         for model in dict.fromkeys(models)
     }
     return [loaded[model] for model in models]
+
+
+def object_start(scenario: Scenario) -> Pose:
+    """The object's pose at the start: ``[coop] object_position`` and ``object_rpy``."""
+    spec = scenario.coop
+    return Pose.from_rpy(spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0))
 
 
 def object_and_grasps(scenario: Scenario) -> tuple[ObjectBody, list[Pose]]:

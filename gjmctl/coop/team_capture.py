@@ -32,7 +32,7 @@ import pinocchio as pin
 from gjmctl.capture.approach import GraspApproach
 from gjmctl.capture.target import FreeTarget
 from gjmctl.control.tracking import TrackingLaw
-from gjmctl.coop.build import build_cooperative, object_and_grasps, team_robots
+from gjmctl.coop.build import build_cooperative, object_and_grasps, object_start, team_robots
 from gjmctl.coop.closure import TeamClosure, close_on_moving_object
 from gjmctl.coop.grasp import GRASP_TOLERANCE, ObjectBody
 from gjmctl.coop.robot_views import single_robot_states
@@ -125,8 +125,7 @@ def start_apart(scenario: Scenario, standoff: float) -> tuple[list[Robot], list[
         robots, obj, standoff_grasps(grasps, standoff), tolerance=standoff + GRASP_TOLERANCE
     )
     thetas = spec.thetas or [scenario.initial.theta] * spec.robots
-    pose = Pose.from_rpy(spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0))
-    tree_state = apart.state(pose, [np.asarray(t, dtype=float) for t in thetas])
+    tree_state = apart.state(object_start(scenario), [np.asarray(t, dtype=float) for t in thetas])
     tree_state = apart.state_from_qv(tree_state.q, np.zeros(apart.model.nv))
     qs, _ = single_robot_states(tree_state)
     return robots, [PlantState(q, np.zeros(r.model.nv)) for q, r in zip(qs, robots, strict=True)]
@@ -144,8 +143,7 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         raise ScenarioError(f"{scenario.where}: a team's capture takes no [dispersion]")
     spec, period = scenario.coop, scenario.simulation.period
     obj, grasps = object_and_grasps(scenario)
-    target = free_target(obj)
-    pose = Pose.from_rpy(spec.object_rpy or (0.0, 0.0, 0.0), spec.object_position or (0, 0, 0))
+    target, pose = free_target(obj), object_start(scenario)
     flying = target.state(pose, spec.object_velocity or (0, 0, 0), spec.object_spin or (0, 0, 0))
     robots, states = start_apart(scenario, approach.standoff)
     steps = round(scenario.simulation.duration / period)
@@ -186,8 +184,9 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         rows["speeds"].append(speeds)
         rows["turns"].append([_angle(s0.T @ _base_rotation(s)) for s0, s in
                               zip(starts, states, strict=True)])  # fmt: skip
-        rows["momentum"].append(_momentum(robots, states, target, frames[0].flight[k]))
-        rows["object_twist"].append(np.concatenate(_world_twist(frames[0].flight[k])))
+        flown = frames[0].flight[k]  # torque-free until the grasp: the prediction is its motion
+        rows["momentum"].append(_momentum(robots, states, target, flown))
+        rows["object_twist"].append(np.concatenate(_world_twist(flown)))
         arrived = k * period >= approach.duration - 1e-12 and (
             max(gaps) < approach.reach and max(speeds) < approach.speed
         )
@@ -211,9 +210,9 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         return TeamCapture("missed", grasp_time=float("nan"), closure=None, record=None,
                            **approached)  # fmt: skip
     tolerance = approach.reach + GRASP_TOLERANCE
-    tree, q = grasped_tree(scenario, robots, states, frames[0].flight[k], tolerance)
+    tree, q = grasped_tree(scenario, robots, states, flown, tolerance)
     moving = [state.v for state in states]
-    closure = close_on_moving_object(tree, q, *_world_twist(frames[0].flight[k]), moving)
+    closure = close_on_moving_object(tree, q, *_world_twist(flown), moving)
     left = scenario.simulation.duration - k * period
     rest = scenario.with_overrides({"simulation.duration": left})
     setup = build_cooperative(rest, tree.grasps, (q, closure.v), tolerance)
@@ -258,7 +257,9 @@ def _angle(rotation: np.ndarray) -> float:
     return float(np.linalg.norm(pin.log3(rotation)))
 
 
-def _momentum(robots, states, target: FreeTarget, flying: PlantState) -> np.ndarray:
+def _momentum(
+    robots: list[Robot], states: list[PlantState], target: FreeTarget, flying: PlantState
+) -> np.ndarray:
     """[P; L about the origin] of the robots and the object."""
     total = np.zeros(6)
     for robot, state in zip(robots, states, strict=True):
