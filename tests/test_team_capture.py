@@ -39,10 +39,9 @@ SCENARIO = gjmctl.load_scenario("coop_tumbling")
 GAINS = {"kL": 1e4, "kA": 50.0, "KL": 200.0, "KA": 5.0, "alphaL": 1.0, "alphaA": 1.0,
          "gammaL": 0.5, "gammaA": 0.5}  # fmt: skip
 APPROACH = Approach(standoff=0.2, duration=1.0, gains=GAINS)
-#: The team's law (18) at a fiftieth of coop_tumbling's stiffness and 9 % of its damping:
-#: its own gains ask 10.5 times the joints' 1000 N·m of the moving team just grasped.
-HOLD = {"controller.kL": 500.0, "controller.kA": 500.0, "controller.KL": [450.0, 450.0],
-        "controller.KA": 450.0, "simulation.duration": 30.0}  # fmt: skip
+#: The team's law (18) at half coop_tumbling's gains, for the joints' 1000 N·m.
+HOLD = {"controller.kL": 2.5e4, "controller.kA": 2.5e4, "controller.KL": [2.5e3, 2.5e3],
+        "controller.KA": 2.5e3, "simulation.duration": 15.0}  # fmt: skip
 OBJ, GRASPS = object_and_grasps(SCENARIO)
 TARGET = free_target(OBJ)
 
@@ -147,7 +146,11 @@ def test_the_team_grasps_the_tumbling_box_and_stills_it(captured) -> None:
     assert 0.0 < run.closure.energy_lost < 20.0
     rate = np.linalg.norm(record["object_twist"][:, 3:], axis=1)
     still = still_from(record["time"], rate, np.deg2rad(0.1)) + run.grasp_time
-    assert still == pytest.approx(25.2, abs=0.05)
+    assert still == pytest.approx(5.56, abs=0.05)
+    grasped = run.closure.object_twist  # moving at the grasp; held at its pose then
+    assert np.linalg.norm(grasped[3:]) > np.deg2rad(10.0)
+    np.testing.assert_allclose(record["target_position"][-1], record["object_position"][0],
+                               rtol=0.0, atol=1e-12)  # fmt: skip
     limit = SCENARIO_LIMIT
     assert np.abs(run.torque).max() < limit and np.abs(record["torque_command"]).max() < limit
 
@@ -168,3 +171,13 @@ def test_a_team_capture_needs_a_coop_scenario_without_dispersion() -> None:
     spread = SCENARIO.with_overrides({"dispersion.mass": 0.1})
     with pytest.raises(ScenarioError, match=r"takes no \[dispersion\]"):
         team_capture(spread, APPROACH)
+
+
+def test_without_hold_the_team_brings_the_object_to_the_scenarios_target() -> None:
+    """``hold=False``: the [target] (coop_tumbling's: the origin, the box's axes at the start)."""
+    back = Approach(standoff=0.2, duration=1.0, gains=GAINS, hold=False)
+    run = team_capture(SCENARIO.with_overrides({"simulation.duration": 1.5}), back)
+    record = run.record
+    np.testing.assert_array_equal(record["target_position"][-1], [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(record["target_rotation"][-1], np.eye(3))
+    assert np.linalg.norm(pin.log3(record["object_rotation"][0])) > np.deg2rad(10.0)

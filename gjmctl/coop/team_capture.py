@@ -16,7 +16,8 @@ motion (``object_velocity``, ``object_spin``). The run has two phases, one after
    momentum-conserving closure of the moving team into the cooperative tree
    (:func:`~gjmctl.coop.closure.close_on_moving_object`), the tree built on the grasps the
    hands have then. The scenario's team law then runs on the tree from that state for the
-   rest of the run, on the scenario's plant (:func:`~gjmctl.coop.build.build_cooperative`).
+   rest of the run, on the scenario's plant (:func:`~gjmctl.coop.build.build_cooperative`),
+   holding the object at its pose at the grasp (``hold``; else the scenario's ``[target]``).
 
 If the hands do not arrive by the end, the run is a recorded ``missed`` outcome.
 """
@@ -57,6 +58,8 @@ class Approach:
         gains: Law (38)'s gains for each robot alone (``TrackingLaw`` keywords).
         reach: The grasp condition: every hand within this of its grasp point [m].
         speed: ... and its velocity within this of the grasp point's [m/s].
+        hold: After the grasp, hold the object at its pose at the grasp (the scenario's
+            ``[target]`` replaced by a stationary one there); ``False``: the ``[target]``.
     """
 
     standoff: float = 0.2
@@ -64,6 +67,7 @@ class Approach:
     gains: dict = field(default_factory=dict)
     reach: float = 0.01
     speed: float = 0.01
+    hold: bool = True
 
 
 class TeamCapture(NamedTuple):
@@ -213,8 +217,15 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
     tree, q = grasped_tree(scenario, robots, states, flown, tolerance)
     moving = [state.v for state in states]
     closure = close_on_moving_object(tree, q, *_world_twist(flown), moving)
-    left = scenario.simulation.duration - k * period
-    rest = scenario.with_overrides({"simulation.duration": left})
+    rest = {"simulation.duration": scenario.simulation.duration - k * period}
+    if approach.hold:
+        grasped = pin.XYZQUATToSE3(flown.q)
+        rest.update({
+            "target.motion": "stationary",
+            "target.position": grasped.translation.tolist(),
+            "target.rpy": pin.rpy.matrixToRpy(grasped.rotation).tolist(),
+        })  # fmt: skip
+    rest = scenario.with_overrides(rest)
     setup = build_cooperative(rest, tree.grasps, (q, closure.v), tolerance)
     return TeamCapture("grasped", grasp_time=k * period, closure=closure, record=run(setup),
                        **approached)  # fmt: skip
