@@ -28,9 +28,19 @@
 
 namespace gjmctl {
 
-namespace {
-
 using Eigen::Vector3d;
+
+/// A shape placed on its joint, and (a hand's) coal's requests for its pair with the target.
+struct PlacedShape {
+  std::shared_ptr<coal::CollisionGeometry> geometry;
+  bool sphere;
+  pinocchio::JointIndex joint;
+  pinocchio::SE3 placement;
+  coal::DistanceRequest distance;
+  coal::CollisionRequest collision{coal::CONTACT, 1};
+};
+
+namespace {
 
 /// coal's geometry of a ShapeSpec.
 std::shared_ptr<coal::CollisionGeometry> geometry(const ShapeSpec& spec) {
@@ -40,24 +50,14 @@ std::shared_ptr<coal::CollisionGeometry> geometry(const ShapeSpec& spec) {
   throw std::invalid_argument("shape " + spec.kind + " is not supported (box, sphere, cylinder)");
 }
 
-/// A shape placed on its joint, and (a hand's) coal's requests for its pair with the target.
-struct Placed {
-  std::shared_ptr<coal::CollisionGeometry> geometry;
-  bool sphere;
-  pinocchio::JointIndex joint;
-  pinocchio::SE3 placement;
-  coal::DistanceRequest distance;
-  coal::CollisionRequest collision{coal::CONTACT, 1};
-};
-
 /// ``spec`` on its joint; GJK and EPA to stop at ``tolerance`` [m] on its pair.
-Placed placed(const ShapeSpec& spec, int njoints, double tolerance) {
+PlacedShape placed(const ShapeSpec& spec, int njoints, double tolerance) {
   if (spec.joint < 0 || spec.joint >= njoints) {
     throw std::invalid_argument("a shape's joint " + std::to_string(spec.joint) +
                                 " is not one of the model's");
   }
-  Placed out{geometry(spec), spec.kind == "sphere",
-             static_cast<pinocchio::JointIndex>(spec.joint), pinocchio::SE3(spec.placement)};
+  PlacedShape out{geometry(spec), spec.kind == "sphere",
+                  static_cast<pinocchio::JointIndex>(spec.joint), pinocchio::SE3(spec.placement)};
   out.distance.gjk_tolerance = out.distance.epa_tolerance = tolerance;
   out.collision.enable_contact = true;  // as coal's Python default, for the patches
   out.collision.distance_upper_bound = std::numeric_limits<double>::infinity();
@@ -93,7 +93,7 @@ struct ContactRK4::Scene {
   }
 
   /// Where the force of an overlapping pair acts (gjmctl.capture.contact._patch_centre).
-  Vector3d patch_centre(const Placed& shape, const coal::Transform3s& at,
+  Vector3d patch_centre(const PlacedShape& shape, const coal::Transform3s& at,
                         const coal::Transform3s& target_at, const Vector3d& nearest) const {
     coal::CollisionResult collision;
     coal::collide(shape.geometry.get(), at, target.geometry.get(), target_at, shape.collision,
@@ -131,7 +131,7 @@ struct ContactRK4::Scene {
     pushed.setZero(model.nv);
     total.setZero();
     bool jacobians = false;
-    for (const Placed& shape : hand) {
+    for (const PlacedShape& shape : hand) {
       const coal::Transform3s at = transform(data.oMi[shape.joint] * shape.placement);
       coal::DistanceResult result;
       const double distance = coal::distance(shape.geometry.get(), at, target.geometry.get(),
@@ -214,8 +214,8 @@ struct ContactRK4::Scene {
 
   pinocchio::Model model;  // filled by build() before data is made from it
   pinocchio::Data data;
-  std::vector<Placed> hand;
-  Placed target;
+  std::vector<PlacedShape> hand;
+  PlacedShape target;
   ContactLawSpec law;
   std::vector<int> flyers;  // where each free flyer's six coordinates start in v
   coal::ContactPatchRequest patch_request;
