@@ -104,9 +104,9 @@ def test_a_readme_python_example_runs_as_written(index, tmp_path, monkeypatch):
         assert np.rad2deg(run.base_rotation[-1]) == pytest.approx(6.3, abs=0.05)
     elif "team_capture" in PYTHON_EXAMPLES[index]:  # a team's grasp closed on the move
         run = namespace["run"]
-        assert run.outcome == "grasped" and run.grasp_time == pytest.approx(1.23)
-        assert run.closure.energy_lost == pytest.approx(10.3, abs=0.05)  # as printed
-        assert namespace["rate"] == pytest.approx(2.9e-6, abs=5e-8)  # still (as printed)
+        assert run.outcome == "grasped" and run.grasp_time == pytest.approx(1.22)
+        assert run.closure.energy_lost == pytest.approx(4.4e-4, abs=5e-6)  # as printed
+        assert namespace["rate"] == pytest.approx(1.9e-6, abs=5e-8)  # still (as printed)
     else:  # the sweep: 3 gains × 20 random starts, and its figure
         table = namespace["table"]
         assert len(table) == 60 and all(row["status"] == "done" for row in table)

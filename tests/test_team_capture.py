@@ -2,8 +2,9 @@
 
 ``coop_tumbling``'s three robots C start 0.2 m off their faces of the 1200 kg box spinning at
 10°/s; each follows its grasp frame on the box's predicted flight with law (38); the grasp
-closes when every hand is within 1 cm and 1 cm/s of its grasp point, a plastic closure of
-the moving team into the cooperative tree; the team's law (18) then stills the box.
+closes when every hand is within 1 cm, 1 cm/s and 0.01 rad/s of its grasp point, a plastic
+closure of the moving team into the cooperative tree; the team's law (18) then stills the
+box.
 Checked: the start apart, the closure of a moving team (momentum, energy, the kinetic-energy
 metric of the map from the tree's velocity to each robot's own, every base where it was),
 still robots closing as before, the whole run's momentum across the switch, its outcome
@@ -36,7 +37,7 @@ from gjmctl.pose import Pose
 
 SCENARIO = gjmctl.load_scenario("coop_tumbling")
 #: Law (38) for each robot C alone (its wrist's small inertia wants small angular gains).
-GAINS = {"kL": 1e4, "kA": 50.0, "KL": 200.0, "KA": 5.0, "alphaL": 1.0, "alphaA": 1.0,
+GAINS = {"kL": 1e4, "kA": 500.0, "KL": 200.0, "KA": 50.0, "alphaL": 1.0, "alphaA": 1.0,
          "gammaL": 0.5, "gammaA": 0.5}  # fmt: skip
 APPROACH = Approach(standoff=0.2, duration=1.0, gains=GAINS)
 #: The team's law (18) at half coop_tumbling's gains, for the joints' 1000 N·m.
@@ -128,13 +129,15 @@ def captured():
 
 
 def test_the_team_grasps_the_tumbling_box_and_stills_it(captured) -> None:
-    """Grasped at 1.23 s with every hand within 1 cm and 1 cm/s of its face; the momentum of
+    """Grasped at 1.22 s with every hand within 1 cm, 1 cm/s and 0.01 rad/s of its face; the
+    momentum of
     robots and box kept through the approach (1e-9 of its size: each robot's and the box's
     own, on their plants), across the closure into the tree (the record's first row, 1e-9)
     and over the detumbling (within 1e-8, the plant's stated bound); the box still (below
     0.1°/s) from 25.2 s, every torque within the joints' 1000 N·m."""
     run = captured
-    assert run.outcome == "grasped" and run.grasp_time == pytest.approx(1.23)
+    assert run.outcome == "grasped" and run.grasp_time == pytest.approx(1.22)
+    assert run.spins[-1].max() < APPROACH.spin
     assert run.gaps[-1].max() < APPROACH.reach and run.speeds[-1].max() < APPROACH.speed
     assert run.gaps[: round(APPROACH.duration / 0.01)].max() > APPROACH.reach  # not before
     size = _scale(run.momentum[0])
@@ -143,10 +146,11 @@ def test_the_team_grasps_the_tumbling_box_and_stills_it(captured) -> None:
     stacked = np.concatenate([record["momentum_linear"], record["momentum_angular"]], axis=1)
     np.testing.assert_allclose(stacked[0], run.momentum[-1], rtol=0.0, atol=1e-9 * size)
     assert np.abs(stacked - stacked[0]).max() < 1e-8 * size
-    assert 0.0 < run.closure.energy_lost < 20.0
+    # the hands arrive moving as their faces do: the closure takes almost nothing
+    assert 0.0 < run.closure.energy_lost < 0.01
     rate = np.linalg.norm(record["object_twist"][:, 3:], axis=1)
     still = still_from(record["time"], rate, np.deg2rad(0.1)) + run.grasp_time
-    assert still == pytest.approx(5.56, abs=0.05)
+    assert still == pytest.approx(5.43, abs=0.05)
     grasped = run.closure.object_twist  # moving at the grasp; held at its pose then
     assert np.linalg.norm(grasped[3:]) > np.deg2rad(10.0)
     np.testing.assert_allclose(record["target_position"][-1], record["object_position"][0],

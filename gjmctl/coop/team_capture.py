@@ -11,9 +11,10 @@ motion (``object_velocity``, ``object_spin``). The run has two phases, one after
    standoff closing to zero over ``duration``). The hands do not touch the object before
    the grasp (the weld closes where they arrive, as a docking port's latch does).
 2. **The grasp and the detumbling.** Once the standoff has closed, the grasp closes at the
-   first control instant at which every hand is within ``reach`` of its grasp point and
-   moves within ``speed`` of it: every hand is welded to the object where it is, a plastic,
-   momentum-conserving closure of the moving team into the cooperative tree
+   first control instant at which every hand is within ``reach`` of its grasp point, moves
+   within ``speed`` of it and turns within ``spin`` of the object (their relative twist):
+   every hand is welded to the object where it is, a plastic, momentum-conserving closure of
+   the moving team into the cooperative tree
    (:func:`~gjmctl.coop.closure.close_on_moving_object`), the tree built on the grasps the
    hands have then. The scenario's team law then runs on the tree from that state for the
    rest of the run, on the scenario's plant (:func:`~gjmctl.coop.build.build_cooperative`),
@@ -57,7 +58,8 @@ class Approach:
         duration: How long the standoff takes to close [s].
         gains: Law (38)'s gains for each robot alone (``TrackingLaw`` keywords).
         reach: The grasp condition: every hand within this of its grasp point [m].
-        speed: ... and its velocity within this of the grasp point's [m/s].
+        speed: ... its velocity within this of the grasp point's [m/s] ...
+        spin: ... and its angular velocity within this of the object's [rad/s].
         hold: After the grasp, hold the object at its pose at the grasp (the scenario's
             ``[target]`` replaced by a stationary one there); ``False``: the ``[target]``.
     """
@@ -67,6 +69,7 @@ class Approach:
     gains: dict = field(default_factory=dict)
     reach: float = 0.01
     speed: float = 0.01
+    spin: float = 0.01
     hold: bool = True
 
 
@@ -81,6 +84,8 @@ class TeamCapture(NamedTuple):
     """Each hand's distance from its grasp point, shape (K, M) [m]."""
     speeds: np.ndarray
     """Each hand's speed relative to its grasp point, shape (K, M) [m/s]."""
+    spins: np.ndarray
+    """Each hand's angular speed relative to the object, shape (K, M) [rad/s]."""
     base_rotation: np.ndarray
     """Each base's rotation from its start, shape (K, M) [rad]."""
     torque: np.ndarray
@@ -174,7 +179,7 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
     plants = [TorquePlant(robot) for robot in robots]
     starts = [_base_rotation(state) for state in states]
     rows: dict[str, list] = {
-        key: [] for key in ("gaps", "speeds", "turns", "momentum", "object_twist")
+        key: [] for key in ("gaps", "speeds", "spins", "turns", "momentum", "object_twist")
     }
     torques: list[np.ndarray] = []
     for k in range(steps + 1):
@@ -185,14 +190,19 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         speeds = [float(np.linalg.norm(m.frame_twist[:3] - d.linear_velocity))
                   for m, d in zip(measured, desired, strict=True)]  # fmt: skip
         rows["gaps"].append(gaps)
+        spins = [float(np.linalg.norm(m.frame_twist[3:] - d.angular_velocity))
+                 for m, d in zip(measured, desired, strict=True)]  # fmt: skip
         rows["speeds"].append(speeds)
+        rows["spins"].append(spins)
         rows["turns"].append([_angle(s0.T @ _base_rotation(s)) for s0, s in
                               zip(starts, states, strict=True)])  # fmt: skip
         flown = frames[0].flight[k]  # torque-free until the grasp: the prediction is its motion
         rows["momentum"].append(_momentum(robots, states, target, flown))
         rows["object_twist"].append(np.concatenate(_world_twist(flown)))
         arrived = k * period >= approach.duration - 1e-12 and (
-            max(gaps) < approach.reach and max(speeds) < approach.speed
+            max(gaps) < approach.reach
+            and max(speeds) < approach.speed
+            and max(spins) < approach.spin
         )
         if arrived or k == steps:
             break
@@ -205,6 +215,7 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         "time": period * np.arange(len(rows["gaps"])),
         "gaps": arrays["gaps"],
         "speeds": arrays["speeds"],
+        "spins": arrays["spins"],
         "base_rotation": arrays["turns"],
         "torque": np.array(torques).reshape(len(torques), sum(r.n for r in robots)),
         "momentum": arrays["momentum"],
