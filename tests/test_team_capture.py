@@ -31,7 +31,7 @@ from gjmctl.coop.team_capture import (
     start_apart,
     team_capture,
 )
-from gjmctl.exceptions import ScenarioError
+from gjmctl.exceptions import ScenarioError, TrajectoryError
 from gjmctl.plant import PlantState
 from gjmctl.pose import Pose
 
@@ -185,3 +185,26 @@ def test_without_hold_the_team_brings_the_object_to_the_scenarios_target() -> No
     np.testing.assert_array_equal(record["target_position"][-1], [0.0, 0.0, 0.0])
     np.testing.assert_array_equal(record["target_rotation"][-1], np.eye(3))
     assert np.linalg.norm(pin.log3(record["object_rotation"][0])) > np.deg2rad(10.0)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("standoff", -0.1, "standoff must be finite and nonnegative"),
+        ("duration", 0.0, "duration must be finite and positive"),
+        ("reach", float("nan"), "reach must be finite and positive"),
+        ("spin", -1.0, "spin must be finite and positive"),
+    ],
+)
+def test_an_approach_out_of_range_is_refused_by_name(field, value, message) -> None:
+    with pytest.raises(TrajectoryError, match=message):
+        Approach(**{field: value})
+
+
+def test_the_record_says_when_and_how_the_grasp_closed(captured, tmp_path) -> None:
+    """In its meta, through a save and a load."""
+    captured.record.save(tmp_path / "team.npz")
+    meta = gjmctl.load_run(tmp_path / "team.npz").meta["team_capture"]
+    assert meta["grasp_time"] == captured.grasp_time
+    assert meta["energy_lost"] == captured.closure.energy_lost
+    assert meta["approach"]["standoff"] == 0.2 and meta["approach"]["hold"] is True

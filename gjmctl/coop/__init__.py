@@ -26,6 +26,9 @@ In a run (everything cooperative lives here; :mod:`gjmctl.sim` imports none of i
   joint-torque residuals and braking the broken robot or sharing out its load;
 * :mod:`gjmctl.coop.build` — a ``[coop]`` scenario built (a :data:`gjmctl.sim.registry.SYSTEMS`
   entry, and the cooperative builders of the plants);
+* :mod:`gjmctl.coop.closure` — the team's grasp closing on a moving object, the robots still
+  or moving; :mod:`gjmctl.coop.team_capture` — a team that approaches a tumbling object and
+  grasps it during the run;
 * :mod:`gjmctl.coop.compiled_period`, :mod:`gjmctl.coop.compiled_servos` — the compiled
   routes of :mod:`gjmctl.sim.compiled` for the cooperative robots.
 """

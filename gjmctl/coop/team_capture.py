@@ -39,7 +39,7 @@ from gjmctl.coop.closure import TeamClosure, close_on_moving_object
 from gjmctl.coop.grasp import GRASP_TOLERANCE, ObjectBody
 from gjmctl.coop.robot_views import single_robot_states
 from gjmctl.coop.system import CooperativeSystem, assemble
-from gjmctl.exceptions import ScenarioError
+from gjmctl.exceptions import ScenarioError, TrajectoryError
 from gjmctl.plant import PlantState, TorquePlant
 from gjmctl.pose import Pose
 from gjmctl.record import RunRecord
@@ -71,6 +71,19 @@ class Approach:
     speed: float = 0.01
     spin: float = 0.01
     hold: bool = True
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.standoff) and self.standoff >= 0.0):
+            raise TrajectoryError(
+                f"the approach's standoff must be finite and nonnegative [m], got {self.standoff!r}"
+            )
+        for name, unit in (("duration", "s"), ("reach", "m"), ("speed", "m/s"),
+                           ("spin", "rad/s")):  # fmt: skip
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise TrajectoryError(
+                    f"the approach's {name} must be finite and positive [{unit}], got {value!r}"
+                )
 
 
 class TeamCapture(NamedTuple):
@@ -238,7 +251,15 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         })  # fmt: skip
     rest = scenario.with_overrides(rest)
     setup = build_cooperative(rest, tree.grasps, (q, closure.v), tolerance)
-    return TeamCapture("grasped", grasp_time=k * period, closure=closure, record=run(setup),
+    record = run(setup)
+    record.meta["team_capture"] = {  # what happened before the record's first row
+        "grasp_time": k * period,
+        "energy_lost": closure.energy_lost,
+        "object_twist": closure.object_twist.tolist(),
+        "approach": {key: getattr(approach, key) for key in
+                     ("standoff", "duration", "reach", "speed", "spin", "hold")},
+    }  # fmt: skip
+    return TeamCapture("grasped", grasp_time=k * period, closure=closure, record=record,
                        **approached)  # fmt: skip
 
 
