@@ -117,6 +117,12 @@ class CompliantContact:
         hands: The frames whose links' URDF shapes touch the target; by default the
             robot's controlled frame (the bundled ``dualarm``'s cage: both its hands).
 
+    Attributes:
+        hand_shapes: The hand's shapes; target_shape: the target's.
+        geometry: Both as a Pinocchio geometry, pair i = (hand shape i, target).
+        tolerances: Where coal's GJK and EPA stop on each pair [m]
+            (:func:`geometry_tolerance`).
+
     Raises:
         ModelError: ``hand_radius`` is not positive, or it is not given and the URDF has
             no collision shape on a hand's link.
