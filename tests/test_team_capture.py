@@ -208,3 +208,20 @@ def test_the_record_says_when_and_how_the_grasp_closed(captured, tmp_path) -> No
     assert meta["grasp_time"] == captured.grasp_time
     assert meta["energy_lost"] == captured.closure.energy_lost
     assert meta["approach"]["standoff"] == 0.2 and meta["approach"]["hold"] is True
+
+
+def test_a_drifting_box_is_grasped_later_and_a_faster_one_missed() -> None:
+    """Drifting at 2.2 cm/s besides its spin the box is grasped at 4.81 s (the hands need
+    longer to meet their moving faces within all three bounds), its momentum kept across
+    the switch to 1e-9 of its size; at 5.8 cm/s the hands never all arrive in 15 s."""
+    drifting = [0.02, 0.01, 0.0]
+    slow = team_capture(
+        SCENARIO.with_overrides({**HOLD, "coop.object_velocity": drifting}), APPROACH
+    )
+    assert slow.outcome == "grasped" and slow.grasp_time == pytest.approx(4.81)
+    first = np.concatenate([slow.record["momentum_linear"][0], slow.record["momentum_angular"][0]])
+    size = _scale(slow.momentum[0])
+    assert np.abs(first - slow.momentum[0]).max() < 1e-9 * size
+    faster = {**HOLD, "coop.object_velocity": [0.05, -0.03, 0.0]}
+    fast = team_capture(SCENARIO.with_overrides(faster), APPROACH)
+    assert fast.outcome == "missed" and fast.record is None
