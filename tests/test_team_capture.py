@@ -52,8 +52,8 @@ def _scale(momentum: np.ndarray) -> float:
 
 
 def test_the_team_starts_still_with_each_hand_the_standoff_off_its_face() -> None:
-    robots, states = start_apart(SCENARIO, 0.2)
-    for robot, state, grasp in zip(robots, states, GRASPS, strict=True):
+    start = start_apart(SCENARIO, 0.2)
+    for robot, state, grasp in zip(start.robots, start.states, GRASPS, strict=True):
         assert not state.v.any()
         hand = robot.state_from_qv(state.q, state.v).frame_pose.position  # the box at I
         outward = -grasp.R[:, 0]
@@ -72,11 +72,11 @@ def test_a_moving_team_closes_keeping_momentum_and_losing_energy(rates, twist) -
     free bodies' in the map from u to each robot's v (Sᵀ M S, to 1e-10 of its size: the
     metric of the plastic closure), the momentum is kept to 1e-9 of its size and the energy
     after is never more than before."""
-    robots, still = start_apart(SCENARIO, 0.2)
+    robots, _, _, still = start_apart(SCENARIO, 0.2)
     states = [PlantState(s.q, np.asarray(rates[9 * h : 9 * h + 9]))
               for h, s in enumerate(still)]  # fmt: skip
     flying = TARGET.state(Pose(), twist[:3], twist[3:])
-    tree, q = grasped_tree(SCENARIO, robots, states, flying, 0.25)
+    tree, q = grasped_tree(OBJ, robots, states, flying, 0.25)
     qs, _ = single_robot_states(tree.state_from_qv(q, np.zeros(tree.model.nv)))
     for q_h, state in zip(qs, states, strict=True):
         np.testing.assert_allclose(q_h[:3], state.q[:3], rtol=0.0, atol=1e-12)
@@ -113,9 +113,9 @@ def test_a_moving_team_closes_keeping_momentum_and_losing_energy(rates, twist) -
 
 def test_still_robots_close_as_the_team_at_rest_does() -> None:
     """Zero robot velocities add nothing: the closure is the one of robots at rest, exactly."""
-    robots, states = start_apart(SCENARIO, 0.2)
+    robots, _, _, states = start_apart(SCENARIO, 0.2)
     flying = TARGET.state(Pose(), (0.0, 0.0, 0.0), SCENARIO.coop.object_spin)
-    tree, q = grasped_tree(SCENARIO, robots, states, flying, 0.25)
+    tree, q = grasped_tree(OBJ, robots, states, flying, 0.25)
     spin = np.asarray(SCENARIO.coop.object_spin)
     at_rest = close_on_moving_object(tree, q, np.zeros(3), spin)
     moving = close_on_moving_object(tree, q, np.zeros(3), spin, [s.v for s in states])

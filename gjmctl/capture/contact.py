@@ -150,8 +150,6 @@ class CompliantContact:
         self.target_shape = scene.target.collision_shape()
         self.geometry = _pairs(scene, self.hand_shapes, self.target_shape)
         self._geometry_data = pin.GeometryData(self.geometry)
-        for request in self._geometry_data.collisionRequests:  # coal's own, for the patches
-            request.enable_contact, request.distance_upper_bound = True, np.inf
         self.tolerances = [
             geometry_tolerance(shape.shape, self.target_shape) for shape in self.hand_shapes
         ]
@@ -164,6 +162,8 @@ class CompliantContact:
         for distance, collision, tolerance in requests:
             distance.gjk_tolerance = distance.epa_tolerance = tolerance
             collision.gjk_tolerance = collision.epa_tolerance = tolerance
+            collision.enable_contact = True  # coal's own defaults, for the patches
+            collision.distance_upper_bound = np.inf
 
     def at(self, q: np.ndarray, v: np.ndarray) -> ContactForce:
         """The contact at the state (q, v) (module doc): of the hand shape nearest the target."""

@@ -65,19 +65,12 @@ def build_cooperative(
     spec, simulation = scenario.coop, scenario.simulation
     if start is not None and scenario.dispersion is not None:
         raise ScenarioError(f"{scenario.where}: a team's capture takes no [dispersion]")
-    count = spec.robots
     robots = team_robots(scenario)
     obj, face_grasps = object_and_grasps(scenario)
     tree = assemble(robots, obj, face_grasps if grasps is None else grasps, tolerance=tolerance)
     shares = check_shares(tree, spec.shares)
     faults = check_faults(tree, spec.faults, simulation.duration)
-    thetas = spec.thetas or [scenario.initial.theta] * count
-    for h, (robot_h, theta) in enumerate(zip(robots, thetas, strict=True)):
-        if len(theta) != robot_h.n:
-            raise ScenarioError(
-                f"{scenario.where}: robot {h} ({robot_h.name}) has {robot_h.n} joints but its "
-                f"start angles ([coop] thetas or [initial] theta) have {len(theta)}"
-            )
+    thetas = team_thetas(scenario, robots)
     object_pose = object_start(scenario)
     plant_tree, plant_robots, meta = tree, robots, scenario_meta(scenario)
     if scenario.dispersion is not None:  # the plant's models only (§dispersion)
@@ -88,7 +81,7 @@ def build_cooperative(
     if start is not None:  # the tree at a grasp closed during a run (no [dispersion], docs)
         start_state = plant_tree.state_from_qv(*start)
     else:
-        start_state = plant_tree.state(object_pose, [np.asarray(t, dtype=float) for t in thetas])
+        start_state = plant_tree.state(object_pose, thetas)
     if start is None and (spec.object_velocity is not None or spec.object_spin is not None):
         moving = [np.asarray(value or (0.0, 0.0, 0.0)) for value in
                   (spec.object_velocity, spec.object_spin)]  # fmt: skip
@@ -143,6 +136,23 @@ def team_robots(scenario: Scenario) -> list[Robot]:
         for model in dict.fromkeys(models)
     }
     return [loaded[model] for model in models]
+
+
+def team_thetas(scenario: Scenario, robots: list[Robot]) -> list[np.ndarray]:
+    """Each robot's start angles, ``[coop] thetas`` or M times ``[initial] theta`` [rad].
+
+    Raises:
+        ScenarioError: A robot's angles are not one per joint.
+    """
+    spec = scenario.coop
+    thetas = spec.thetas or [scenario.initial.theta] * spec.robots
+    for h, (robot, theta) in enumerate(zip(robots, thetas, strict=True)):
+        if len(theta) != robot.n:
+            raise ScenarioError(
+                f"{scenario.where}: robot {h} ({robot.name}) has {robot.n} joints but its "
+                f"start angles ([coop] thetas or [initial] theta) have {len(theta)}"
+            )
+    return [np.asarray(theta, dtype=float) for theta in thetas]
 
 
 def object_start(scenario: Scenario) -> Pose:

@@ -34,7 +34,13 @@ import pinocchio as pin
 from gjmctl.capture.approach import GraspApproach
 from gjmctl.capture.target import FreeTarget
 from gjmctl.control.tracking import TrackingLaw
-from gjmctl.coop.build import build_cooperative, object_and_grasps, object_start, team_robots
+from gjmctl.coop.build import (
+    build_cooperative,
+    object_and_grasps,
+    object_start,
+    team_robots,
+    team_thetas,
+)
 from gjmctl.coop.closure import TeamClosure, close_on_moving_object
 from gjmctl.coop.grasp import GRASP_TOLERANCE, ObjectBody
 from gjmctl.coop.robot_views import single_robot_states
@@ -134,23 +140,33 @@ def standoff_grasps(grasps: list[Pose], standoff: float) -> list[Pose]:
     return [Pose(g.R, g.p - standoff * g.R[:, 0]) for g in grasps]
 
 
-def start_apart(scenario: Scenario, standoff: float) -> tuple[list[Robot], list[PlantState]]:
+class TeamStart(NamedTuple):
+    """The team apart from the object at the start, and what it will grasp."""
+
+    robots: list[Robot]
+    obj: ObjectBody
+    grasps: list[Pose]
+    """Each hand's grasp on the object (the scenario's), object frame."""
+    states: list[PlantState]
+    """Each robot still, its hand the standoff off its grasp point."""
+
+
+def start_apart(scenario: Scenario, standoff: float) -> TeamStart:
     """The robots and their still states with every hand ``standoff`` off its grasp point.
 
     The postures are the scenario's ([coop] thetas or [initial] theta), the bases where the
     tree of the moved-out grasps puts them around the object at its start pose.
     """
-    spec = scenario.coop
     robots = team_robots(scenario)
     obj, grasps = object_and_grasps(scenario)
     apart = assemble(
         robots, obj, standoff_grasps(grasps, standoff), tolerance=standoff + GRASP_TOLERANCE
     )
-    thetas = spec.thetas or [scenario.initial.theta] * spec.robots
-    tree_state = apart.state(object_start(scenario), [np.asarray(t, dtype=float) for t in thetas])
+    tree_state = apart.state(object_start(scenario), team_thetas(scenario, robots))
     tree_state = apart.state_from_qv(tree_state.q, np.zeros(apart.model.nv))
     qs, _ = single_robot_states(tree_state)
-    return robots, [PlantState(q, np.zeros(r.model.nv)) for q, r in zip(qs, robots, strict=True)]
+    states = [PlantState(q, np.zeros(r.model.nv)) for q, r in zip(qs, robots, strict=True)]
+    return TeamStart(robots, obj, grasps, states)
 
 
 def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
@@ -164,10 +180,9 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
     if scenario.dispersion is not None:
         raise ScenarioError(f"{scenario.where}: a team's capture takes no [dispersion]")
     spec, period = scenario.coop, scenario.simulation.period
-    obj, grasps = object_and_grasps(scenario)
+    robots, obj, grasps, states = start_apart(scenario, approach.standoff)
     target, pose = free_target(obj), object_start(scenario)
     flying = target.state(pose, spec.object_velocity or (0, 0, 0), spec.object_spin or (0, 0, 0))
-    robots, states = start_apart(scenario, approach.standoff)
     steps = round(scenario.simulation.duration / period)
     frames = [
         GraspApproach(
@@ -238,7 +253,7 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
         return TeamCapture("missed", grasp_time=float("nan"), closure=None, record=None,
                            **approached)  # fmt: skip
     tolerance = approach.reach + GRASP_TOLERANCE
-    tree, q = grasped_tree(scenario, robots, states, flown, tolerance)
+    tree, q = grasped_tree(obj, robots, states, flown, tolerance)
     moving = [state.v for state in states]
     closure = close_on_moving_object(tree, q, *_world_twist(flown), moving)
     rest = {"simulation.duration": scenario.simulation.duration - k * period}
@@ -264,7 +279,7 @@ def team_capture(scenario: Scenario, approach: Approach) -> TeamCapture:
 
 
 def grasped_tree(
-    scenario: Scenario,
+    obj: ObjectBody,
     robots: list[Robot],
     states: list[PlantState],
     flying: PlantState,
@@ -276,7 +291,6 @@ def grasped_tree(
     the surface); the tree's q is the object's pose and the robots' joint angles, which
     puts every base where it is.
     """
-    obj, _ = object_and_grasps(scenario)
     carrier = pin.XYZQUATToSE3(flying.q)
     grasps = []
     for robot, state in zip(robots, states, strict=True):
